@@ -1,0 +1,22 @@
+//! toposlice-core: enumeration and exact counting of contour correspondences between two
+//! parallel slices, after Owada, Shinagawa and Nielsen, "Enumeration of contour correspondence"
+//! (2003). See `SPEC.md` of the project for every term.
+//!
+//! - [`tree`]: contour trees as parent lists, validated.
+//! - [`transform`]: the transforms of one side (E0 set + valid block partition), generated lazily.
+//! - [`shape`]: rooted trees up to isomorphism (canonical codes, automorphisms).
+//! - [`count`]: exact counting without enumerating (big integers).
+//! - [`enumerate`]: a streaming, deterministic enumeration of candidates.
+
+pub mod count;
+pub mod enumerate;
+pub mod error;
+pub mod shape;
+pub mod transform;
+pub mod tree;
+
+pub use count::{census, count, count_with_blocks, min_singularities};
+pub use enumerate::{Candidate, CandidateStream};
+pub use error::{CoreError, Result, Side};
+pub use transform::{Fate, SingularKind, SingularPoint, Transform, TransformGen};
+pub use tree::ContourTree;
