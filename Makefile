@@ -1,0 +1,37 @@
+# Two commands do all the set-up on a fresh machine: `make demo` and `make test`.
+VENV    := .venv
+PY      := $(VENV)/bin/python
+export VIRTUAL_ENV := $(abspath $(VENV))
+PYTEST_FLAGS ?= -q
+
+.PHONY: all build demo test test-rust test-python bench clean
+
+all: build
+
+$(VENV)/.deps: requirements-dev.txt
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements-dev.txt
+	touch $@
+
+# Builds the Rust extension (release) and installs the package into .venv (editable).
+build: $(VENV)/.deps
+	$(VENV)/bin/maturin develop --release -q
+
+demo: build
+	$(VENV)/bin/toposlice tables
+
+test-rust:
+	cargo test --workspace --locked
+
+# pytest exits 5 when it collects no test: make treats that (like any non-zero) as a failure.
+test-python: build
+	$(PY) -m pytest $(PYTEST_FLAGS)
+
+test: test-rust test-python
+
+bench: build
+	$(PY) benchmarks/enumeration.py
+
+clean:
+	rm -rf target $(VENV) src/toposlice/*.so

@@ -1,0 +1,43 @@
+"""toposlice: closed surfaces from planar cross-sections, honest about topology.
+
+Between two slices, how the contours connect is ambiguous. toposlice enumerates every possible
+correspondence (every Reeb graph of the interspace), counts them exactly, and lets you choose.
+
+>>> import toposlice
+>>> toposlice.count_candidates(7, 6, singularities=3)
+670320
+"""
+
+from ._core import __version__
+from .errors import (
+    InfeasibleSingularitiesError,
+    InternalError,
+    InvalidTreeError,
+    OutOfRangeError,
+    ToposliceError,
+    TooLargeError,
+)
+from .topology import (
+    Candidate,
+    SingularPoint,
+    candidate_census,
+    count_candidates,
+    enumerate_candidates,
+    minimum_singularities,
+)
+
+__all__ = [
+    "__version__",
+    "Candidate",
+    "SingularPoint",
+    "candidate_census",
+    "count_candidates",
+    "enumerate_candidates",
+    "minimum_singularities",
+    "ToposliceError",
+    "InvalidTreeError",
+    "InfeasibleSingularitiesError",
+    "TooLargeError",
+    "OutOfRangeError",
+    "InternalError",
+]
