@@ -95,21 +95,51 @@ impl Classes {
         h
     }
 
+    /// `star_homs(k)` for `k = 0..=kmax`.
+    fn star_homs_table(&self, kmax: usize) -> Vec<BigInt> {
+        (0..=kmax).map(|k| BigInt::from(self.star_homs(&BigUint::from(k)))).collect()
+    }
+
     /// Number of morphisms onto the star with `c` leaves (= `c!` × transforms with `c` blocks).
     fn star_surjections(&self, c: usize) -> BigUint {
-        let mut sum = BigInt::zero();
-        let mut binom = BigInt::one();
-        for i in 0..=c {
-            let h = BigInt::from(self.star_homs(&BigUint::from(c - i)));
-            if i % 2 == 0 {
-                sum += &binom * h;
-            } else {
-                sum -= &binom * h;
-            }
-            binom = binom * BigInt::from(c - i) / BigInt::from(i + 1);
-        }
-        sum.to_biguint().unwrap_or_default()
+        surjections_from_table(&self.star_homs_table(c), c)
     }
+}
+
+/// `Σ_i (−1)^i C(c, i) H(c − i)`, with `table[k] = H(k)`.
+fn surjections_from_table(table: &[BigInt], c: usize) -> BigUint {
+    let mut sum = BigInt::zero();
+    let mut binom = BigInt::one();
+    for i in 0..=c {
+        let term = &binom * &table[c - i];
+        if i % 2 == 0 {
+            sum += term;
+        } else {
+            sum -= term;
+        }
+        binom = binom * BigInt::from(c - i) / BigInt::from(i + 1);
+    }
+    sum.to_biguint().unwrap_or_default()
+}
+
+/// Largest number of blocks for which the star formula is attempted (its cost grows as c³
+/// in bit operations: about a second at 3,000 on the reference machine).
+pub const STAR_LIMIT: usize = 6_000;
+/// The same for a whole census (every c at once).
+pub const CENSUS_STAR_LIMIT: usize = 1_000;
+
+fn check_star_limit(c: usize, limit: usize, what: &str) -> Result<()> {
+    if c > limit {
+        return Err(CoreError::TooLarge(format!(
+            "{what} with up to {c} matched contours is beyond this version's limit of {limit}
+             (flat slices have a closed form, but its exact value has millions of digits)"
+        )));
+    }
+    Ok(())
+}
+
+fn check_star(c: usize) -> Result<()> {
+    check_star_limit(c, STAR_LIMIT, "an exact count")
 }
 
 fn factorial(n: usize) -> BigUint {
@@ -299,6 +329,7 @@ pub fn side_census(tree: &ContourTree, c: usize, max_height: usize) -> Result<Ve
     }
     let height = max_height.min(tree.max_depth());
     if height <= 1 || tree.is_flat() {
+        check_star(c)?;
         if c == 0 || height >= 1 {
             let cl = Classes::new(tree);
             let aut = factorial(c);
@@ -327,7 +358,7 @@ pub fn side_census(tree: &ContourTree, c: usize, max_height: usize) -> Result<Ve
 
 fn too_large(m: usize, n: usize) -> CoreError {
     CoreError::TooLarge(format!(
-        "exact counting between nested slices of {m} and {n} contours needs more than {SHAPE_BUDGET} \
+        "exact counting between nested slices of {m} and {n} contours needs more than {SHAPE_BUDGET}
          reduced-tree shapes; flat slices of any size and nested slices of up to 12 contours are supported"
     ))
 }
@@ -344,6 +375,7 @@ pub fn count_with_blocks(lower: &ContourTree, upper: &ContourTree, c: usize) -> 
         if c > 0 && height == 0 {
             return Ok(BigUint::zero());
         }
+        check_star(c)?;
         let l = Classes::new(lower).star_surjections(c);
         if l.is_zero() {
             return Ok(l);
@@ -375,6 +407,30 @@ pub fn count_with_blocks(lower: &ContourTree, upper: &ContourTree, c: usize) -> 
 pub fn census(lower: &ContourTree, upper: &ContourTree) -> Result<BTreeMap<usize, BigUint>> {
     let (m, n) = (lower.len(), upper.len());
     let mut out = BTreeMap::new();
+    let top = m.min(n);
+    if lower.max_depth().min(upper.max_depth()) <= 1 {
+        // stars only: the morphism counts H(k) serve every c
+        check_star_limit(top, CENSUS_STAR_LIMIT, "a census of every number of singular points")?;
+        let (lt, ut) = (Classes::new(lower).star_homs_table(top), Classes::new(upper).star_homs_table(top));
+        let mut fact = BigUint::one();
+        for c in 0..=top {
+            if c > 0 {
+                fact *= c;
+            }
+            if c > 0 && lower.max_depth().min(upper.max_depth()) == 0 {
+                break;
+            }
+            let l = surjections_from_table(&lt, c);
+            if l.is_zero() {
+                continue;
+            }
+            let k = l * surjections_from_table(&ut, c) / &fact;
+            if !k.is_zero() {
+                out.insert(m + n - 2 * c, k);
+            }
+        }
+        return Ok(out);
+    }
     for c in 0..=m.min(n) {
         let k = count_with_blocks(lower, upper, c)?;
         if !k.is_zero() {
@@ -414,7 +470,7 @@ pub fn blocks_for(lower: &ContourTree, upper: &ContourTree, s: Option<usize>) ->
     let parity = if (m + n) % 2 == 0 { "even" } else { "odd" };
     if s % 2 != (m + n) % 2 {
         return Err(CoreError::InfeasibleSingularities(format!(
-            "{s} singular points is impossible between {m} and {n} contours: the number of singular \
+            "{s} singular points is impossible between {m} and {n} contours: the number of singular
              points has the parity of {m} + {n} = {} ({parity}); feasible values are {}",
             m + n,
             feasible_list(smin, m + n)

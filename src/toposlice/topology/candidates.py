@@ -127,6 +127,8 @@ def _singularities(value) -> int | None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InfeasibleSingularitiesError(f"singularities must be an integer or None, got {value!r}")
+    if int(value) >= 2**62:
+        raise InfeasibleSingularitiesError(f"{int(value)} singular points is out of range")
     return int(value)
 
 

@@ -70,7 +70,12 @@ def as_parent_list(tree: TreeLike, side: str | None = None) -> list[int]:
                 p = int(p)
             else:
                 raise InvalidTreeError(f"{where}entry {j} of the parent list is {p!r}, not an integer")
-        parents.append(int(p))
+        p = int(p)
+        if not -(2**62) < p < 2**62:  # beyond what the core's integers hold: out of range anyway
+            raise InvalidTreeError(
+                f"{where}invalid contour tree: contour {j} has parent {p}, which is out of range"
+            )
+        parents.append(p)
     if len(parents) > MAX_CONTOURS:
         raise TooLargeError(f"{where}{len(parents)} contours is more than toposlice handles ({MAX_CONTOURS})")
     _core.validate_tree(parents, side)
