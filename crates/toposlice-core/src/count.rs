@@ -131,8 +131,7 @@ pub const CENSUS_STAR_LIMIT: usize = 1_000;
 fn check_star_limit(c: usize, limit: usize, what: &str) -> Result<()> {
     if c > limit {
         return Err(CoreError::TooLarge(format!(
-            "{what} with up to {c} matched contours is beyond this version's limit of {limit}
-             (flat slices have a closed form, but its exact value has millions of digits)"
+            "{what} with up to {c} matched contours is beyond this version's limit of {limit}; ask for one number of singular points, or split the slice"
         )));
     }
     Ok(())
