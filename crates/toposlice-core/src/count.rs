@@ -357,8 +357,8 @@ pub fn side_census(tree: &ContourTree, c: usize, max_height: usize) -> Result<Ve
 
 fn too_large(m: usize, n: usize) -> CoreError {
     CoreError::TooLarge(format!(
-        "exact counting between nested slices of {m} and {n} contours needs more than {SHAPE_BUDGET}
-         reduced-tree shapes; flat slices of any size and nested slices of up to 12 contours are supported"
+        "exact counting between nested slices of {m} and {n} contours needs more than {SHAPE_BUDGET} \
+         reduced-tree shapes; flat slices (up to {STAR_LIMIT} matched contours) and nested slices of up to 12 contours are always counted"
     ))
 }
 
@@ -469,7 +469,7 @@ pub fn blocks_for(lower: &ContourTree, upper: &ContourTree, s: Option<usize>) ->
     let parity = if (m + n) % 2 == 0 { "even" } else { "odd" };
     if s % 2 != (m + n) % 2 {
         return Err(CoreError::InfeasibleSingularities(format!(
-            "{s} singular points is impossible between {m} and {n} contours: the number of singular
+            "{s} singular points is impossible between {m} and {n} contours: the number of singular \
              points has the parity of {m} + {n} = {} ({parity}); feasible values are {}",
             m + n,
             feasible_list(smin, m + n)
