@@ -20,6 +20,8 @@ struct IsoEnum {
     upper: Option<Canon>,
     /// (lower node, offset into its sorted children, run length) for runs of length >= 2
     slots: Vec<(u32, u32, u32)>,
+    /// per slot: true when every child in the run is a leaf (its permutation moves nothing else)
+    leaf_run: Vec<bool>,
     /// first slot of each lower node (index c = root)
     first_slot: Vec<u32>,
     perm: Vec<Vec<u32>>,
@@ -33,6 +35,7 @@ impl IsoEnum {
     fn reset(&mut self, lower: Canon, upper: Canon, c: usize) {
         self.c = c;
         self.slots.clear();
+        self.leaf_run.clear();
         self.first_slot.clear();
         self.perm.clear();
         // slots in breadth-first order of the lower tree, from the root
@@ -48,6 +51,8 @@ impl IsoEnum {
                 if r >= 2 {
                     self.slots.push((u as u32, off, r));
                     self.perm.push((0..r).collect());
+                    let run = &lower.sorted_children[u][off as usize..(off + r) as usize];
+                    self.leaf_run.push(run.iter().all(|&x| lower.sorted_children[x as usize].is_empty()));
                 }
                 off += r;
             }
@@ -92,6 +97,18 @@ impl IsoEnum {
         }
     }
 
+    fn update_slot(&mut self, k: usize, from: usize) {
+        let (l, u) = (self.lower.as_ref().unwrap(), self.upper.as_ref().unwrap());
+        let (a, off, r) = self.slots[k];
+        let (a, off, r) = (a as usize, off as usize, r as usize);
+        let w = if a == self.c { self.c } else { self.matching[a] as usize };
+        let (cl, cu) = (&l.sorted_children[a][off..off + r], &u.sorted_children[w][off..off + r]);
+        let p = &self.perm[k];
+        for i in from..r {
+            self.matching[cl[i] as usize] = cu[p[i] as usize];
+        }
+    }
+
     fn advance(&mut self) -> bool {
         if self.lower.is_none() {
             return false;
@@ -101,9 +118,15 @@ impl IsoEnum {
             self.compute();
             return true;
         }
-        for k in (0..self.perm.len()).rev() {
-            if next_permutation(&mut self.perm[k]) {
-                self.compute();
+        let last = self.perm.len();
+        for k in (0..last).rev() {
+            if let Some(from) = next_permutation_from(&mut self.perm[k]) {
+                if k + 1 == last && self.leaf_run[k] {
+                    // only this run of leaves moved: rewrite the entries that changed
+                    self.update_slot(k, from);
+                } else {
+                    self.compute();
+                }
                 return true;
             }
         }
@@ -113,10 +136,17 @@ impl IsoEnum {
 }
 
 /// Lexicographic next permutation; on the last one, resets to ascending and returns false.
+#[cfg(test)]
 fn next_permutation(p: &mut [u32]) -> bool {
+    next_permutation_from(p).is_some()
+}
+
+/// As [`next_permutation`], returning the first position that changed.
+#[inline]
+fn next_permutation_from(p: &mut [u32]) -> Option<usize> {
     let n = p.len();
     if n < 2 {
-        return false;
+        return None;
     }
     let mut i = n - 1;
     while i > 0 && p[i - 1] >= p[i] {
@@ -124,7 +154,7 @@ fn next_permutation(p: &mut [u32]) -> bool {
     }
     if i == 0 {
         p.reverse();
-        return false;
+        return None;
     }
     let mut j = n - 1;
     while p[j] <= p[i - 1] {
@@ -132,7 +162,7 @@ fn next_permutation(p: &mut [u32]) -> bool {
     }
     p.swap(i - 1, j);
     p[i..].reverse();
-    true
+    Some(i - 1)
 }
 
 /// One candidate as owned data.
@@ -191,7 +221,7 @@ pub struct CandidateStream {
     c: usize,
     lgen: TransformGen,
     ugen: TransformGen,
-    lcode: Vec<u8>,
+    lcanon: Option<Canon>,
     lparents: Vec<Option<u32>>,
     uparents: Vec<Option<u32>>,
     have_lower: bool,
@@ -215,7 +245,7 @@ impl CandidateStream {
             lower,
             upper,
             c,
-            lcode: Vec::new(),
+            lcanon: None,
             lparents: Vec::new(),
             uparents: Vec::new(),
             have_lower: false,
@@ -254,9 +284,9 @@ impl CandidateStream {
                 while self.ugen.advance() {
                     self.ugen.block_parents_into(&mut self.uparents);
                     let uc = Canon::new(&self.uparents);
-                    if uc.code == self.lcode {
-                        let lc = Canon::new(&self.lparents);
-                        self.iso.reset(lc, uc, self.c);
+                    let lc = self.lcanon.as_ref().expect("lower transform present");
+                    if uc.code == lc.code {
+                        self.iso.reset(lc.clone(), uc, self.c);
                         break;
                     }
                 }
@@ -270,7 +300,7 @@ impl CandidateStream {
                 return false;
             }
             self.lgen.block_parents_into(&mut self.lparents);
-            self.lcode = Canon::new(&self.lparents).code;
+            self.lcanon = Some(Canon::new(&self.lparents));
             self.ugen = TransformGen::new(self.upper.clone(), Some(self.c));
             self.have_lower = true;
             self.iso.lower = None;

@@ -23,6 +23,22 @@ impl Canon {
     pub fn new(parent: &[Option<u32>]) -> Self {
         let c = parent.len();
         let root = c;
+        if parent.iter().all(|p| p.is_none()) {
+            // a star (the common case of flat slices): no sorting needed
+            let mut code = Vec::with_capacity(2 * c + 2);
+            code.push(b'(');
+            for _ in 0..c {
+                code.extend_from_slice(b"()");
+            }
+            code.push(b')');
+            let mut sorted_children = vec![Vec::new(); c + 1];
+            sorted_children[root] = (0..c as u32).collect();
+            let mut classes = vec![Vec::new(); c + 1];
+            if c > 0 {
+                classes[root].push(c as u32);
+            }
+            return Canon { code, sorted_children, classes };
+        }
         let mut children: Vec<Vec<u32>> = vec![Vec::new(); c + 1];
         for (i, p) in parent.iter().enumerate() {
             let p = p.map_or(root, |p| p as usize);
