@@ -78,3 +78,28 @@ def test_nested_up_to_twelve_contours():
     assert toposlice.count_candidates(holes, holes) == math.factorial(11)
     # a nested slice against a flat one of any size goes through the star formula
     assert toposlice.count_candidates(holes, 40) > 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(tree=parent_lists(6), data=st.data())
+def test_joins_are_order_independent(tree, data):
+    """SPEC §4.3: replaying a block partition's joins in any order gives the same outcome."""
+    import random
+
+    import oracle
+
+    n = len(tree)
+
+    def depth(j):
+        return 0 if tree[j] < 0 else 1 + depth(tree[j])
+
+    e0 = set()
+    for j in sorted(range(n), key=depth):  # random E0 set closed under descendants (parents first)
+        if (tree[j] >= 0 and tree[j] in e0) or data.draw(st.booleans(), label=f"e0 {j}") and data.draw(st.booleans()):
+            e0.add(j)
+    surv = [j for j in range(n) if j not in e0]
+    k = data.draw(st.integers(1, max(1, len(surv))))
+    block_of = {j: data.draw(st.integers(0, k - 1)) for j in surv}
+    first = oracle.replay(tree, block_of)
+    for seed in range(4):
+        assert oracle.replay(tree, block_of, random.Random(seed)) == first
