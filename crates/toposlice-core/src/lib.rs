@@ -11,6 +11,7 @@
 pub mod count;
 pub mod enumerate;
 pub mod error;
+pub mod geometry;
 pub mod shape;
 pub mod transform;
 pub mod tree;

@@ -9,6 +9,8 @@ use std::sync::Arc;
 
 use num_bigint::BigUint;
 use pyo3::prelude::*;
+use numpy::PyArrayMethods;
+use toposlice_core::geometry;
 use toposlice_core::{
     count as core_count, CandidateStream, ContourTree, CoreError, Fate, Side, SingularPoint,
 };
@@ -206,6 +208,89 @@ impl CandidateIterator {
     }
 }
 
+// ------------------------------------------------------------------------------------------
+// Geometry of one slice
+
+fn points_of(arr: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<geometry::Pt>> {
+    let a = arr.as_array();
+    if a.ncols() != 2 {
+        return Err(pyo3::exceptions::PyValueError::new_err("points must have shape (n, 2)"));
+    }
+    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+fn split_contours<'a>(pts: &'a [geometry::Pt], offsets: &[usize]) -> PyResult<Vec<&'a [geometry::Pt]>> {
+    let mut out = Vec::with_capacity(offsets.len().saturating_sub(1));
+    for w in offsets.windows(2) {
+        if w[0] > w[1] || w[1] > pts.len() {
+            return Err(pyo3::exceptions::PyValueError::new_err("offsets must be ascending and within the points"));
+        }
+        out.push(&pts[w[0]..w[1]]);
+    }
+    Ok(out)
+}
+
+type RawDefect = (&'static str, &'static str, usize, usize, usize, usize, f64, f64);
+
+fn raw_defect(d: &geometry::Defect) -> RawDefect {
+    use geometry::Defect::*;
+    match *d {
+        SelfIntersection { contour, edge_a, edge_b, at, kind } => ("self", kind, contour, edge_a, contour, edge_b, at[0], at[1]),
+        Crossing { contour_a, edge_a, contour_b, edge_b, at, kind } => ("crossing", kind, contour_a, edge_a, contour_b, edge_b, at[0], at[1]),
+        Coincide { contour_a, contour_b } => ("coincide", "coincide", contour_a, 0, contour_b, 0, f64::NAN, f64::NAN),
+    }
+}
+
+/// slice_defects(points, offsets, tol) -> list of defects
+///
+/// `points` (N, 2) float64 holds the contours one after another; contour k is
+/// points[offsets[k]:offsets[k+1]]. Each defect is (what, kind, contour_a, edge_a, contour_b,
+/// edge_b, x, y), sorted by the contours and edges involved.
+#[pyfunction]
+fn slice_defects(py: Python<'_>, points: numpy::PyReadonlyArray2<'_, f64>, offsets: Vec<usize>, tol: f64) -> PyResult<Vec<RawDefect>> {
+    let pts = points_of(&points)?;
+    let cs = split_contours(&pts, &offsets)?;
+    let cs: Vec<Vec<geometry::Pt>> = cs.into_iter().map(|c| c.to_vec()).collect();
+    guarded(py, move || {
+        let refs: Vec<&[geometry::Pt]> = cs.iter().map(|c| c.as_slice()).collect();
+        Ok(geometry::find_defects(&refs, geometry::Tolerance { dist: tol }).iter().map(raw_defect).collect())
+    })
+}
+
+/// containment_parents(points, offsets, tol) -> list[int] | defect
+///
+/// The contour tree of a slice by containment (SPEC §2). Returns (parents, None), or
+/// ([], defect) when two contours coincide.
+#[pyfunction]
+fn containment_parents(py: Python<'_>, points: numpy::PyReadonlyArray2<'_, f64>, offsets: Vec<usize>, tol: f64) -> PyResult<(Vec<i64>, Option<RawDefect>)> {
+    let pts = points_of(&points)?;
+    let cs = split_contours(&pts, &offsets)?;
+    let cs: Vec<Vec<geometry::Pt>> = cs.into_iter().map(|c| c.to_vec()).collect();
+    guarded(py, move || {
+        let refs: Vec<&[geometry::Pt]> = cs.iter().map(|c| c.as_slice()).collect();
+        Ok(match geometry::containment_parents(&refs, geometry::Tolerance { dist: tol }) {
+            Ok(p) => (p, None),
+            Err(d) => (Vec::new(), Some(raw_defect(&d))),
+        })
+    })
+}
+
+/// split_self_touching(points, tol) -> list of (n, 2) float64 arrays
+///
+/// Splits a contour that touches itself (keyhole, pinch) into simple rings; see the core.
+#[pyfunction]
+fn split_self_touching<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, tol: f64) -> PyResult<Vec<Bound<'py, numpy::PyArray2<f64>>>> {
+    let pts = points_of(&points)?;
+    let rings = guarded(py, move || Ok(geometry::split_self_touching(&pts, geometry::Tolerance { dist: tol })))?;
+    rings
+        .into_iter()
+        .map(|r| {
+            let flat: Vec<f64> = r.iter().flat_map(|p| [p[0], p[1]]).collect();
+            numpy::PyArray1::from_vec(py, flat).reshape([r.len(), 2])
+        })
+        .collect()
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -221,6 +306,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(min_singularities, m)?)?;
     m.add_function(wrap_pyfunction!(stream_count, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    m.add_function(wrap_pyfunction!(slice_defects, m)?)?;
+    m.add_function(wrap_pyfunction!(containment_parents, m)?)?;
+    m.add_function(wrap_pyfunction!(split_self_touching, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }
