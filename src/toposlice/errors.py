@@ -14,6 +14,9 @@ __all__ = [
     "TooLargeError",
     "OutOfRangeError",
     "InternalError",
+    "ContourError",
+    "FormatError",
+    "MissingDependencyError",
 ]
 
 
@@ -46,3 +49,34 @@ class OutOfRangeError(ToposliceError, IndexError):
 
 class InternalError(ToposliceError, RuntimeError):
     """A bug inside toposlice (a failed internal check in the core). Please report it."""
+
+
+class ContourError(ToposliceError, ValueError):
+    """A contour or slice that breaks the rules of SPEC §1 (it names file, slice and contour).
+
+    Attributes
+    ----------
+    path : str or None
+        The file the stack came from.
+    slice : int or None
+        Index of the slice in the stack (sorted by z, lowest first).
+    z : float or None
+        Height of the slice.
+    contours : tuple of int
+        Input positions of the contours involved.
+    """
+
+    def __init__(self, message: str, *, path=None, slice=None, z=None, contours=()):
+        super().__init__(message)
+        self.path = path
+        self.slice = slice
+        self.z = z
+        self.contours = tuple(contours)
+
+
+class FormatError(ToposliceError, ValueError):
+    """A file that cannot be read as the format it claims (or no known format)."""
+
+
+class MissingDependencyError(ToposliceError, ImportError):
+    """An optional package needed for this format is not installed."""

@@ -1,0 +1,123 @@
+"""Geometric predicates and tolerances of toposlice (the only place that defines them).
+
+Distances below a slice's tolerance count as zero: two points closer than that are one point,
+a point closer than that to an edge lies on it. The tolerance of a slice is
+``REL_TOL * max(1, largest absolute coordinate)`` (for coordinates in mm, 1e-9 mm per mm of
+extent: 0.5 nm for a 500 mm field of view). The kernels are in the Rust core
+(``toposlice-core/src/geometry.rs``), which uses the same constants.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .. import _core
+
+__all__ = [
+    "REL_TOL",
+    "MIN_TOL",
+    "tolerance_for",
+    "signed_area",
+    "contour_defects",
+    "containment_parents",
+    "split_self_touching",
+]
+
+#: Relative distance tolerance (times the extent of the coordinates).
+REL_TOL = 1e-9
+#: Smallest absolute distance tolerance.
+MIN_TOL = 1e-12
+
+
+def tolerance_for(contours: Sequence[np.ndarray]) -> float:
+    """Distance tolerance for a set of contours (see the module notes).
+
+    Examples
+    --------
+    >>> tolerance_for([np.array([[0.0, 0.0], [500.0, 0.0], [0.0, 10.0]])])
+    5e-07
+    """
+    m = 1.0
+    for c in contours:
+        if len(c):
+            m = max(m, float(np.abs(c).max()))
+    return max(REL_TOL * m, MIN_TOL)
+
+
+def signed_area(points: np.ndarray) -> float:
+    """Signed area of a closed polygon (shoelace formula).
+
+    Parameters
+    ----------
+    points : (n, 2) float64
+        Vertices in order; the closing edge is implied.
+
+    Returns
+    -------
+    float
+        Positive when the vertices run counter-clockwise (x to the right, y up).
+
+    Examples
+    --------
+    >>> signed_area(np.array([[0, 0], [2, 0], [2, 1], [0, 1]], float))
+    2.0
+    >>> signed_area(np.array([[0, 0], [0, 1], [2, 1], [2, 0]], float))
+    -2.0
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 3:
+        return 0.0
+    q = p - p[0]
+    x, y = q[:, 0], q[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _pack(contours: Sequence[np.ndarray]) -> tuple[np.ndarray, list[int]]:
+    offsets = [0]
+    for c in contours:
+        offsets.append(offsets[-1] + len(c))
+    pts = np.ascontiguousarray(np.vstack(contours) if contours else np.zeros((0, 2)), dtype=np.float64)
+    return pts, offsets
+
+
+def contour_defects(contours: Sequence[np.ndarray], tol: float | None = None) -> list[tuple]:
+    """Self-intersections and crossings among the contours of one slice.
+
+    Returns
+    -------
+    list of tuple
+        ``(what, kind, contour_a, edge_a, contour_b, edge_b, x, y)`` with ``what`` in
+        ``{"self", "crossing"}`` and ``kind`` in ``{"cross", "touch", "overlap"}``, sorted by
+        the contours and edges involved. Two contours that touch at a point are not a defect;
+        a contour touching itself is.
+    """
+    if tol is None:
+        tol = tolerance_for(contours)
+    pts, off = _pack(contours)
+    return _core.slice_defects(pts, off, tol)
+
+
+def containment_parents(contours: Sequence[np.ndarray], tol: float | None = None):
+    """The contour tree of a slice: parent of each contour by containment (SPEC §2).
+
+    Returns
+    -------
+    (list of int, tuple or None)
+        The parent list (``-1`` for the VHC) and ``None``, or ``([], defect)`` when two
+        contours coincide.
+    """
+    if tol is None:
+        tol = tolerance_for(contours)
+    pts, off = _pack(contours)
+    return _core.containment_parents(pts, off, tol)
+
+
+def split_self_touching(points: np.ndarray, tol: float) -> list[np.ndarray]:
+    """Split a contour that touches itself (a keyhole or a pinch) into simple rings.
+
+    Vertices on non-adjacent edges are inserted into those edges, the ring is cut at repeated
+    vertices, and rings of zero area (the keyhole's channel) are dropped.
+    """
+    return _core.split_self_touching(np.ascontiguousarray(points, dtype=np.float64), tol)

@@ -1,0 +1,414 @@
+"""Contour stacks (SPEC §1): validated slices of contours, with their contour trees (SPEC §2).
+
+Every reader builds its stack through :meth:`ContourStack.from_slices`, so that the same rules
+and the same messages apply to every input.
+
+What is repaired, silently and always:
+
+- a repeated closing point (the closing edge is implied) is dropped;
+- consecutive duplicate points (closer than the slice's tolerance) are merged;
+- orientation: every contour is stored counter-clockwise (positive signed area); whether a
+  contour bounds material or a hole follows from its depth in the contour tree;
+- slices given out of order are sorted by ``z``.
+
+What is repaired on request (``split_keyholes=True``; the RTSTRUCT, CSL and VTP readers ask for
+it): a contour that touches itself, such as a *keyhole* (a hole joined to its outer contour by
+a zero-width channel), is split into simple contours; the pieces take the place of the input
+contour, in order, and ``Slice.origin`` gives the input position of each.
+
+What is refused, with a :class:`~toposlice.errors.ContourError` naming file, slice and contour:
+non-finite coordinates; fewer than 3 distinct points; zero area; a contour that intersects or
+touches itself; two contours of one slice that cross or overlap along an edge; two contours
+that coincide; two slices at the same ``z``; a contour whose points leave the slice's plane.
+Two contours that merely touch at a point are accepted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ContourError
+from .geometry.predicates import (
+    REL_TOL,
+    containment_parents,
+    contour_defects,
+    signed_area,
+    split_self_touching,
+    tolerance_for,
+)
+
+__all__ = ["Slice", "ContourStack", "Interspace"]
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.6g}"
+
+
+@dataclass(frozen=True, eq=False)
+class Slice:
+    """One slice: its height and its contours.
+
+    Attributes
+    ----------
+    z : float
+        Height of the slice's plane, in the stack's units.
+    contours : tuple of (n, 2) float64 arrays
+        The contours, counter-clockwise, without a repeated closing point (read-only arrays).
+    origin : tuple of int
+        For each contour, its position in the input (differs from its index only where a
+        self-touching contour was split).
+    """
+
+    z: float
+    contours: tuple[np.ndarray, ...]
+    origin: tuple[int, ...]
+    _parents: tuple[int, ...] = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.contours)
+
+    def contour_tree(self) -> list[int]:
+        """The contour tree as a parent list: entry ``j`` is the index of the smallest contour
+        containing contour ``j``, ``-1`` for the VHC (SPEC §2).
+
+        Examples
+        --------
+        >>> sq = lambda x, s: [[x, x], [x + s, x], [x + s, x + s], [x, x + s]]
+        >>> st = ContourStack.from_slices([(0.0, [sq(0, 10), sq(2, 4), sq(3, 1)])])
+        >>> st.slices[0].contour_tree()
+        [-1, 0, 1]
+        """
+        return list(self._parents)
+
+    def depths(self) -> list[int]:
+        """Depth of each contour: 1 for outer boundaries, 2 for holes, 3 for islands, ..."""
+        d: list[int] = []
+        for j in range(len(self._parents)):
+            k, p = 1, self._parents[j]
+            while p >= 0:
+                k, p = k + 1, self._parents[p]
+            d.append(k)
+        return d
+
+    @property
+    def max_depth(self) -> int:
+        """Largest depth (0 for an empty slice)."""
+        return max(self.depths(), default=0)
+
+    def areas(self) -> np.ndarray:
+        """Area enclosed by each contour (positive; holes are not subtracted)."""
+        return np.array([signed_area(c) for c in self.contours])
+
+    def material_area(self) -> float:
+        """Area of material: outer contours minus holes plus islands (by depth parity)."""
+        return float(sum(a if d % 2 else -a for a, d in zip(self.areas(), self.depths())))
+
+
+@dataclass(frozen=True)
+class Interspace:
+    """The space between slice ``index`` (lower) and slice ``index + 1`` (upper)."""
+
+    index: int
+    lower: Slice
+    upper: Slice
+
+    @property
+    def lower_tree(self) -> list[int]:
+        return self.lower.contour_tree()
+
+    @property
+    def upper_tree(self) -> list[int]:
+        return self.upper.contour_tree()
+
+    def count(self, *, singularities: int | None = None) -> int:
+        """Exact number of candidates (``None``: at the minimum number of singular points)."""
+        from .topology import count_candidates
+
+        return count_candidates(self.lower_tree, self.upper_tree, singularities=singularities)
+
+    def census(self) -> dict[int, int]:
+        """Every feasible number of singular points with its number of candidates."""
+        from .topology import candidate_census
+
+        return candidate_census(self.lower_tree, self.upper_tree)
+
+    def minimum_singularities(self) -> int:
+        from .topology import minimum_singularities
+
+        return minimum_singularities(self.lower_tree, self.upper_tree)
+
+    def candidates(self, *, singularities: int | None = None):
+        """Lazy iterator over the candidates (see :func:`toposlice.enumerate_candidates`)."""
+        from .topology import enumerate_candidates
+
+        return enumerate_candidates(self.lower_tree, self.upper_tree, singularities=singularities)
+
+
+class ContourStack:
+    """An ordered list of slices on parallel planes, lowest first (SPEC §1).
+
+    Build one with :meth:`from_slices` (validating) or a reader (:func:`toposlice.load`).
+
+    Attributes
+    ----------
+    slices : tuple of Slice
+        Sorted by strictly increasing ``z``. ``stack.slices[i].contours`` are ``(n, 2)``
+        float64 arrays.
+    units : str
+        Units of all coordinates (``"mm"`` for DICOM).
+    source : dict
+        Where the stack came from (``path``, ``format``, and format-specific fields).
+    """
+
+    __slots__ = ("slices", "units", "source")
+
+    def __init__(self, slices: Sequence[Slice], *, units: str = "mm", source: dict | None = None):
+        self.slices = tuple(slices)
+        self.units = units
+        self.source = dict(source or {})
+
+    # -- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_slices(
+        cls,
+        slices: Iterable,
+        *,
+        units: str = "mm",
+        source: dict | None = None,
+        split_keyholes: bool = False,
+        plane_tolerance: float | None = None,
+        labels: Sequence[Sequence[str]] | None = None,
+    ) -> "ContourStack":
+        """Validate and build a stack.
+
+        Parameters
+        ----------
+        slices : iterable of (z, contours)
+            ``z`` a float, ``contours`` a sequence of ``(n, 2)`` arrays (or ``(n, 3)``, whose
+            third column must equal ``z`` within ``plane_tolerance``).
+        units : str, optional
+            Units of the coordinates.
+        source : dict, optional
+            Metadata; ``source["path"]`` is named in error messages.
+        split_keyholes : bool, optional
+            Split contours that touch themselves instead of refusing them.
+        plane_tolerance : float, optional
+            How far (in ``units``) a point of an ``(n, 3)`` contour may be from its plane;
+            default ``1e-6 * max(1, |z|)``.
+        labels : sequence of sequences of str, optional
+            Per slice (in input order) and contour, a description added to error messages
+            (e.g. the DICOM item it came from).
+
+        Raises
+        ------
+        ContourError
+            For any contour or slice that breaks the rules (see the module notes).
+
+        Examples
+        --------
+        >>> st = ContourStack.from_slices([(2.5, [[[1, 1], [9, 1], [9, 9], [1, 9]]]),
+        ...                                (0.0, [[[0, 0], [0, 10], [10, 10], [10, 0], [0, 0]]])])
+        >>> [s.z for s in st.slices], len(st.slices[0].contours[0])
+        ([0.0, 2.5], 4)
+        >>> float(st.slices[0].areas()[0])  # stored counter-clockwise
+        100.0
+        """
+        source = dict(source or {})
+        path = source.get("path")
+        raw = []
+        for k, item in enumerate(slices):
+            try:
+                z, contours = item
+            except (TypeError, ValueError):
+                raise ContourError(f"{path or 'stack'}: slice {k} is not a (z, contours) pair",
+                                   path=path, slice=k) from None
+            try:
+                z = float(z)
+            except (TypeError, ValueError):
+                raise ContourError(f"{path or 'stack'}: slice {k} has a height z = {z!r} that is not a number",
+                                   path=path, slice=k) from None
+            if not math.isfinite(z):
+                raise ContourError(f"{path or 'stack'}: slice {k} has a non-finite height z = {z}",
+                                   path=path, slice=k, z=z)
+            lab = list(labels[k]) if labels is not None else None
+            raw.append((z, list(contours), lab, k))
+        order = sorted(range(len(raw)), key=lambda i: raw[i][0])
+        raw = [raw[i] for i in order]
+        zs = [r[0] for r in raw]
+        zscale = max([1.0] + [abs(z) for z in zs])
+        for a in range(1, len(raw)):
+            if zs[a] - zs[a - 1] <= REL_TOL * zscale:
+                raise ContourError(
+                    f"{path or 'stack'}: two slices are at the same height z = {_fmt(zs[a])} "
+                    f"(input slices {raw[a - 1][3]} and {raw[a][3]}); merge their contours into one slice",
+                    path=path, slice=a, z=zs[a])
+        built = [
+            _build_slice(i, z, contours, lab, path=path, units=units, split_keyholes=split_keyholes,
+                         plane_tolerance=plane_tolerance)
+            for i, (z, contours, lab, _) in enumerate(raw)
+        ]
+        return cls(built, units=units, source=source)
+
+    # -- access -------------------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self.slices)
+
+    def __iter__(self) -> Iterator[Slice]:
+        return iter(self.slices)
+
+    def __getitem__(self, i: int) -> Slice:
+        return self.slices[i]
+
+    def __repr__(self) -> str:
+        n = sum(len(s) for s in self.slices)
+        name = self.source.get("structure") or self.source.get("path") or ""
+        return f"<ContourStack {name!s} {len(self.slices)} slices, {n} contours, units={self.units}>".replace("  ", " ")
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, ContourStack):
+            return NotImplemented
+        if self.units != other.units or len(self.slices) != len(other.slices):
+            return False
+        for a, b in zip(self.slices, other.slices):
+            if a.z != b.z or len(a.contours) != len(b.contours):
+                return False
+            if not all(np.array_equal(p, q) for p, q in zip(a.contours, b.contours)):
+                return False
+        return True
+
+    __hash__ = None  # mutable-looking container semantics: not hashable
+
+    @property
+    def z(self) -> np.ndarray:
+        """Heights of the slices, ascending."""
+        return np.array([s.z for s in self.slices])
+
+    def interspace(self, i: int) -> Interspace:
+        """Interspace ``i``, between slice ``i`` (lower) and slice ``i + 1`` (upper)."""
+        n = len(self.slices) - 1
+        if not -n <= i < n:
+            from .errors import OutOfRangeError
+
+            raise OutOfRangeError(f"interspace {i} does not exist: the stack has {max(n, 0)} (0..{n - 1})")
+        i %= n
+        return Interspace(i, self.slices[i], self.slices[i + 1])
+
+    @property
+    def interspaces(self) -> list[Interspace]:
+        """Every interspace, lowest first."""
+        return [Interspace(i, self.slices[i], self.slices[i + 1]) for i in range(len(self.slices) - 1)]
+
+    def trees(self) -> list[list[int]]:
+        """The contour tree of every slice."""
+        return [s.contour_tree() for s in self.slices]
+
+    def save(self, path) -> None:
+        """Write the stack as toposlice JSON (SPEC §9); reading it back gives the same stack."""
+        from .io.json_stack import save
+
+        save(self, path)
+
+
+def _problem(path, i, z, units, j, label, what) -> str:
+    where = f"{path or 'stack'}: slice {i} (z = {_fmt(z)} {units})"
+    if j is not None:
+        where += f", contour {j}"
+        if label:
+            where += f" ({label})"
+    return f"{where}: {what}"
+
+
+def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
+    def fail(what):
+        raise ContourError(_problem(path, i, z, units, j, label, what), path=path, slice=i, z=z, contours=(j,))
+
+    try:
+        a = np.array(c, dtype=np.float64)
+    except (TypeError, ValueError):
+        fail("its points are not numbers")
+    if a.ndim != 2 or a.shape[1] not in (2, 3):
+        fail(f"points must have shape (n, 2) or (n, 3), got {a.shape}")
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        fail(f"point {k} has a non-finite coordinate {tuple(a[k].tolist())}")
+    if a.shape[1] == 3:
+        tol = plane_tolerance if plane_tolerance is not None else 1e-6 * max(1.0, abs(z))
+        off = np.abs(a[:, 2] - z)
+        if off.max() > tol:
+            k = int(np.argmax(off))
+            fail(f"point {k} is off the slice's plane (z = {_fmt(a[k, 2])}, {off[k]:.3g} {units} away)")
+        a = a[:, :2]
+    tol = tolerance_for([a])
+    # merge consecutive duplicates (cyclically: a repeated closing point goes too)
+    if len(a) > 1:
+        d = np.linalg.norm(np.diff(np.vstack([a, a[:1]]), axis=0), axis=1)
+        keep = d > tol
+        if not keep.any():
+            fail("has fewer than 3 distinct points")
+        a = a[keep]
+    if len(a) < 3:
+        fail(f"has fewer than 3 distinct points ({len(a)})")
+    area = signed_area(a)
+    extent = float(np.ptp(a, axis=0).max())
+    if abs(area) <= tol * max(extent, 1.0):
+        d = contour_defects([a], tol)
+        if d:
+            fail(f"intersects itself at ({_fmt(d[0][6])}, {_fmt(d[0][7])})")
+        fail("has zero area (its points are collinear)")
+    if area < 0:
+        a = a[::-1].copy()
+    return a
+
+
+def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_tolerance) -> Slice:
+    cleaned, origin = [], []
+    for j, c in enumerate(contours):
+        label = labels[j] if labels and j < len(labels) else None
+        a = _clean_contour(c, i, z, j, label, path=path, units=units, plane_tolerance=plane_tolerance)
+        if split_keyholes:
+            pieces = split_self_touching(a, tolerance_for([a]))
+            if not pieces:
+                raise ContourError(_problem(path, i, z, units, j, label, "has zero area once split at the "
+                                   "points where it touches itself"), path=path, slice=i, z=z, contours=(j,))
+            for p in pieces:
+                p = np.asarray(p, dtype=np.float64)
+                cleaned.append(p if signed_area(p) > 0 else p[::-1].copy())
+                origin.append(j)
+        else:
+            cleaned.append(a)
+            origin.append(j)
+    tol = tolerance_for(cleaned)
+    labels = list(labels or [])
+
+    def name(k):
+        j = origin[k]
+        lab = labels[j] if j < len(labels) and labels[j] else None
+        return f"contour {j}" + (f" ({lab})" if lab else "")
+
+    defects = contour_defects(cleaned, tol) if cleaned else []
+    if defects:
+        what, kind, ca, _, cb, _, x, y = defects[0]
+        at = f"({_fmt(x)}, {_fmt(y)})"
+        if what == "self":
+            verb = {"cross": "intersects itself", "touch": "touches itself", "overlap": "runs back over itself"}[kind]
+            msg = f"{name(ca)} {verb} at {at}"
+            if kind != "cross" and not split_keyholes:
+                msg += " (a keyhole or pinch; simple polygons only)"
+        else:
+            verb = {"cross": "cross", "overlap": "overlap along an edge"}[kind]
+            msg = f"{name(ca)} and {name(cb)} {verb} at {at}"
+        raise ContourError(f"{path or 'stack'}: slice {i} (z = {_fmt(z)} {units}): {msg}",
+                           path=path, slice=i, z=z, contours=(origin[ca], origin[cb]))
+    parents, defect = containment_parents(cleaned, tol) if cleaned else ([], None)
+    if defect is not None:
+        ca, cb = defect[2], defect[4]
+        raise ContourError(f"{path or 'stack'}: slice {i} (z = {_fmt(z)} {units}): {name(ca)} and "
+                           f"{name(cb)} coincide", path=path, slice=i, z=z, contours=(origin[ca], origin[cb]))
+    for c in cleaned:
+        c.setflags(write=False)
+    return Slice(z=z, contours=tuple(cleaned), origin=tuple(origin), _parents=tuple(parents))
