@@ -19,3 +19,19 @@ TABLE_ROWS = [
 @pytest.fixture(scope="session")
 def table_rows():
     return TABLE_ROWS
+
+import pathlib
+
+SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def shared_file(*parts) -> pathlib.Path:
+    """A file of ../shared/data, or skip the test with a clear reason where it is absent."""
+    p = SHARED.joinpath(*parts)
+    if not p.exists():
+        pytest.skip(f"shared test data not found at {p} (it is beside the repository in CI)")
+    return p
+
+
+def square(x, y, s):
+    return [[x, y], [x + s, y], [x + s, y + s], [x, y + s]]

@@ -11,8 +11,11 @@ def test_readme_examples():
     text = README.read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert blocks
+    globs: dict = {}
     for block in blocks:
-        test = doctest.DocTestParser().get_doctest(block, {}, "README", str(README), 0)
+        if "../shared/data" in block and not (README.parent.parent / "shared" / "data").exists():
+            continue  # the example reads the shared data, absent from a user's clone
+        test = doctest.DocTestParser().get_doctest(block, globs, "README", str(README), 0)
         runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
         runner.run(test)
         assert runner.failures == 0 and runner.tries > 0

@@ -10,6 +10,9 @@ correspondence (every Reeb graph of the interspace), counts them exactly, and le
 
 from ._core import __version__
 from .errors import (
+    ContourError,
+    FormatError,
+    MissingDependencyError,
     InfeasibleSingularitiesError,
     InternalError,
     InvalidTreeError,
@@ -17,6 +20,8 @@ from .errors import (
     ToposliceError,
     TooLargeError,
 )
+from .io import list_structures, load, save
+from .stack import ContourStack, Interspace, Slice
 from .topology import (
     Candidate,
     SingularPoint,
@@ -28,6 +33,12 @@ from .topology import (
 
 __all__ = [
     "__version__",
+    "load",
+    "save",
+    "list_structures",
+    "ContourStack",
+    "Slice",
+    "Interspace",
     "Candidate",
     "SingularPoint",
     "candidate_census",
@@ -40,4 +51,7 @@ __all__ = [
     "TooLargeError",
     "OutOfRangeError",
     "InternalError",
+    "ContourError",
+    "FormatError",
+    "MissingDependencyError",
 ]

@@ -105,6 +105,97 @@ def _cmd_candidates(args) -> int:
     return 0
 
 
+def _load_input(args):
+    from .io import load
+
+    opts = {}
+    if getattr(args, "structure", None) is not None:
+        opts["structure"] = args.structure
+    if getattr(args, "label", None) is not None:
+        opts["label"] = args.label
+    if getattr(args, "every", None) is not None:
+        opts["every"] = args.every
+    return load(args.input, format=args.format, **opts)
+
+
+def _is_multi(args) -> bool:
+    from .io import detect_format
+
+    fmt = args.format or detect_format(args.input)
+    return fmt == "rtstruct" or (fmt == "vtp" and str(args.input).lower().endswith(".vtm"))
+
+
+def _cmd_info(args) -> int:
+    from .errors import FormatError
+    from .io import list_structures
+
+    if args.structure is None and _is_multi(args):
+        infos = list_structures(args.input, format=args.format)
+        if len(infos) != 1:
+            if args.json:
+                print(json.dumps({"path": str(args.input), "structures": [
+                    {"number": i.number, "name": i.name, "slices": i.slices, "contours": i.contours}
+                    for i in infos]}))
+                return 0
+            print(f"{args.input}: {len(infos)} structures (choose one with --structure NAME)")
+            print(f"  {'number':>6}  {'slices':>6}  {'contours':>8}  name")
+            for i in infos:
+                print(f"  {i.number:>6}  {i.slices:>6}  {i.contours:>8}  {i.name}")
+            return 0
+    try:
+        stack = _load_input(args)
+    except FormatError:
+        raise
+    rows = []
+    for it in stack.interspaces:
+        row = {"index": it.index, "lower_z": it.lower.z, "upper_z": it.upper.z,
+               "lower_contours": len(it.lower), "upper_contours": len(it.upper)}
+        try:
+            s = it.minimum_singularities()
+            row["minimum_singularities"] = s
+            row["count"] = it.count(singularities=s)
+        except ToposliceError as e:
+            row["minimum_singularities"] = None
+            row["count"] = None
+            row["error"] = str(e)
+        rows.append(row)
+    depths = [s.max_depth for s in stack.slices]
+    counts = [len(s) for s in stack.slices]
+    if args.json:
+        out = {
+            "source": {k: v for k, v in stack.source.items() if isinstance(v, (str, int, float, list))},
+            "units": stack.units,
+            "slices": [{"index": i, "z": s.z, "contours": len(s), "depth": s.max_depth, "tree": s.contour_tree()}
+                       for i, s in enumerate(stack.slices)],
+            "interspaces": [dict(r, count=None if r["count"] is None else _json_int(r["count"])) for r in rows],
+        }
+        print(json.dumps(out))
+        return 0
+    name = stack.source.get("structure")
+    print(f"{args.input}" + (f": structure {name!r}" if name else ""))
+    if stack.slices:
+        z = stack.z
+        print(f"  {len(stack)} slices, z from {z[0]:.6g} to {z[-1]:.6g} {stack.units}; "
+              f"{sum(counts)} contours, up to {max(counts)} a slice; nesting depth up to {max(depths)}"
+              f" ({sum(1 for s in stack.slices for d in s.depths() if d >= 2)} nested contours)")
+    else:
+        print("  no slices")
+        return 0
+    print(f"  {'Id':>4}  {'#Contours':>9}  {'#Singularities':>14}  {'#Candidates':>14}   (upper-lower, as the paper)")
+    for r in rows:
+        cnt = "too large" if r["count"] is None else str(r["count"])
+        sing = "-" if r["minimum_singularities"] is None else str(r["minimum_singularities"])
+        print(f"  {r['index']:>4}  {str(r['upper_contours']) + '-' + str(r['lower_contours']):>9}  {sing:>14}  {cnt:>14}")
+    return 0
+
+
+def _cmd_convert(args) -> int:
+    stack = _load_input(args)
+    stack.save(args.output)
+    print(f"wrote {args.output}: {len(stack)} slices, {sum(len(s) for s in stack.slices)} contours")
+    return 0
+
+
 def _cmd_tables(args) -> int:
     all_ok = True
     report = {}
@@ -166,6 +257,30 @@ def _build_parser() -> argparse.ArgumentParser:
     interspace(q)
     q.add_argument("--limit", type=int, default=20, metavar="N", help="show at most N (default 20)")
     q.set_defaults(func=_cmd_candidates)
+
+    def source(q):
+        q.add_argument("input", metavar="INPUT", help="contour stack: .json, RTSTRUCT .dcm, .nii[.gz], "
+                       ".nrrd/.mha, .csl, .vtp/.vtm")
+        q.add_argument("--structure", metavar="NAME", help="structure (ROI name or number) of an RTSTRUCT or .vtm")
+        q.add_argument("--label", type=int, metavar="N", help="label of a label volume")
+        q.add_argument("--every", type=int, metavar="K", help="label volumes: keep every K-th slice")
+        q.add_argument("--format", choices=("json", "rtstruct", "labels", "csl", "vtp"),
+                       help="input format (default: from the file)")
+
+    q = sub.add_parser("info", help="slices, contours, nesting and candidates per interspace",
+                       description="Describe a contour stack: slices, contours a slice, nesting depth, "
+                       "and for every interspace its contour counts, minimum number of singular points "
+                       "and number of candidates at that minimum. An RTSTRUCT without --structure "
+                       "lists its structures.")
+    source(q)
+    q.add_argument("--json", action="store_true", help="machine-readable output")
+    q.set_defaults(func=_cmd_info)
+
+    q = sub.add_parser("convert", help="convert an input to toposlice JSON",
+                       description="Read any supported input, validate it, and write toposlice JSON.")
+    source(q)
+    q.add_argument("-o", "--output", required=True, metavar="OUT.json", help="output file")
+    q.set_defaults(func=_cmd_convert)
 
     q = sub.add_parser("tables", help="recompute the paper's Tables 1 and 2",
                        description="Recompute the candidate counts of the paper's Tables 1 and 2 "

@@ -356,7 +356,7 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
     area = signed_area(a)
     extent = float(np.ptp(a, axis=0).max())
     if abs(area) <= tol * max(extent, 1.0):
-        d = contour_defects([a], tol)
+        d = [x for x in contour_defects([a], tol) if x[1] == "cross"]
         if d:
             fail(f"intersects itself at ({_fmt(d[0][6])}, {_fmt(d[0][7])})")
         fail("has zero area (its points are collinear)")

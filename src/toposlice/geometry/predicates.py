@@ -36,7 +36,7 @@ def tolerance_for(contours: Sequence[np.ndarray]) -> float:
 
     Examples
     --------
-    >>> tolerance_for([np.array([[0.0, 0.0], [500.0, 0.0], [0.0, 10.0]])])
+    >>> round(tolerance_for([np.array([[0.0, 0.0], [500.0, 0.0], [0.0, 10.0]])]), 15)
     5e-07
     """
     m = 1.0

@@ -25,6 +25,14 @@ __all__ = ["load", "save", "list_structures", "detect_format", "FORMATS"]
 FORMATS = ("json", "rtstruct", "labels", "csl", "vtp")
 
 
+def _exists(path) -> None:
+    p = os.fspath(path)
+    if not os.path.exists(p):
+        raise FormatError(f"{p}: no such file")
+    if os.path.isdir(p):
+        raise FormatError(f"{p}: is a directory, not a file")
+
+
 def detect_format(path) -> str:
     """The format of a file, from its extension, else from its first bytes."""
     p = os.fspath(path)
@@ -83,9 +91,8 @@ def load(path, *, format: str | None = None, **options):
     MissingDependencyError
         The format needs a package that is not installed.
     """
+    _exists(path)
     fmt = format or detect_format(path)
-    if not os.path.exists(os.fspath(path)):
-        raise FormatError(f"{os.fspath(path)}: no such file")
     if fmt == "json":
         from .json_stack import load as _load
     elif fmt == "rtstruct":
@@ -116,6 +123,7 @@ def list_structures(path, *, format: str | None = None):
     list of StructureInfo
         ``number``, ``name``, ``slices``, ``contours`` of each.
     """
+    _exists(path)
     fmt = format or detect_format(path)
     if fmt == "rtstruct":
         from .rtstruct import list_structures as _ls

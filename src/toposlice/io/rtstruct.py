@@ -23,7 +23,7 @@ from ..errors import ContourError, FormatError
 from ..stack import ContourStack
 from ._common import StructureInfo, group_by_height, require
 
-__all__ = ["load", "list_structures"]
+__all__ = ["load", "load_all", "list_structures"]
 
 CLOSED = "CLOSED_PLANAR"
 
@@ -108,6 +108,26 @@ def _select(path, names, structure):
     raise FormatError(f"{p}: no structure named {s!r}; the structures are: {listing}")
 
 
+def load_all(path, *, z_tolerance: float = 0.01, skip_empty: bool = True) -> dict:
+    """Every ROI of an RTSTRUCT, reading the file once.
+
+    Returns
+    -------
+    dict of str to ContourStack
+        By ROI name, in the file's order; ROIs without contours are left out (or raise
+        :class:`FormatError` with ``skip_empty=False``).
+    """
+    p = os.fspath(path)
+    ds = _read(p)
+    names, contours = _rois(ds)
+    out = {}
+    for number, name in names.items():
+        if not contours.get(number) and skip_empty:
+            continue
+        out[name] = _stack(p, number, name, contours.get(number, []), z_tolerance)
+    return out
+
+
 def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
     """Read one ROI of an RTSTRUCT as a contour stack.
 
@@ -132,8 +152,10 @@ def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
     ds = _read(p)
     names, contours = _rois(ds)
     number = _select(p, names, structure)
-    name = names[number]
-    items = contours.get(number, [])
+    return _stack(p, number, names[number], contours.get(number, []), z_tolerance)
+
+
+def _stack(p, number, name, items, z_tolerance) -> ContourStack:
     if not items:
         raise FormatError(f"{p}: structure {name!r} (ROI {number}) has no contours")
     open_ones = [(k, str(getattr(it, "ContourGeometricType", "?"))) for k, it in enumerate(items)

@@ -51,10 +51,10 @@ class _Decoder:
 
     def _blocks(self, data: bytes) -> bytes:
         """Decode a (possibly compressed) binary block with its header."""
-        if not self.compressed:
-            (n,) = struct.unpack_from(self.header[1] + ("Q" if self.hsize == 8 else "I"), data, 0)
-            return data[self.hsize:self.hsize + n]
         fmt = "Q" if self.hsize == 8 else "I"
+        if not self.compressed:
+            (n,) = struct.unpack_from("<" + fmt, data, 0)
+            return data[self.hsize:self.hsize + n]
         nb, _, _ = struct.unpack_from("<3" + fmt, data, 0)
         sizes = struct.unpack_from(f"<{nb}{fmt}", data, 3 * self.hsize)
         pos = (3 + nb) * self.hsize
