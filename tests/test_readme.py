@@ -17,7 +17,7 @@ def test_readme_examples():
             continue  # the example reads the shared data, absent from a user's clone
         test = doctest.DocTestParser().get_doctest(block, globs, "README", str(README), 0)
         runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
-        runner.run(test)
+        runner.run(test, clear_globs=False)
         assert runner.failures == 0 and runner.tries > 0
 
 
