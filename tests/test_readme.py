@@ -7,7 +7,8 @@ import re
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 
 
-def test_readme_examples():
+def test_readme_examples(monkeypatch):
+    monkeypatch.chdir(README.parent)  # the examples use paths relative to the repository
     text = README.read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert blocks
@@ -18,6 +19,7 @@ def test_readme_examples():
         test = doctest.DocTestParser().get_doctest(block, globs, "README", str(README), 0)
         runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
         runner.run(test, clear_globs=False)
+        globs.update(test.globs)
         assert runner.failures == 0 and runner.tries > 0
 
 
