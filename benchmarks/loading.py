@@ -49,6 +49,24 @@ def lung_info():
     return [(it.minimum_singularities(), it.count()) for it in st.interspaces]
 
 
+def big_slice(grid: int) -> int:
+    """One slice of grid*grid rings (a 64-gon with a 64-gon hole each): build + validate + tree."""
+    import numpy as np
+
+    from toposlice.stack import ContourStack
+
+    t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    unit = np.c_[np.cos(t), np.sin(t)]
+    cs = []
+    for i in range(grid):
+        for j in range(grid):
+            cs.append(unit * 4 + [10 * i, 10 * j])
+            cs.append(unit * 2 + [10 * i, 10 * j])
+    st = ContourStack.from_slices([(0.0, cs)])
+    assert st.slices[0].contour_tree()[1] == 0
+    return len(cs)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -63,6 +81,8 @@ def main():
         "load_all_structures_s": best_of(args.repeat, all_once),
         "load_each_structure_s": best_of(args.repeat, each_by_name),
         "lt_lung_info_s": best_of(args.repeat, lung_info),
+        "big_slice_1800_s": best_of(args.repeat, lambda: big_slice(30)),
+        "big_slice_9800_s": best_of(args.repeat, lambda: big_slice(70)),
         "structures": n_struct,
         "contours": n_contours,
     }
@@ -73,6 +93,8 @@ def main():
     print(f"read once, build and validate every structure and tree  {figures['load_all_structures_s'] * 1e3:8.1f} ms  (target < 1000 ms)")
     print(f"load each structure by name (one read each)             {figures['load_each_structure_s'] * 1e3:8.1f} ms")
     print(f"Lt Lung: load + minimum s and count of 79 interspaces   {figures['lt_lung_info_s'] * 1e3:8.1f} ms")
+    print(f"one slice of 1,800 contours (64-gons): validate + tree  {figures['big_slice_1800_s'] * 1e3:8.1f} ms")
+    print(f"one slice of 9,800 contours (64-gons): validate + tree  {figures['big_slice_9800_s'] * 1e3:8.1f} ms  (linear: spatial grids)")
     print("command: python benchmarks/loading.py" + (f" --repeat {args.repeat}" if args.repeat != 5 else ""))
 
 
