@@ -1,0 +1,936 @@
+//! Ranking candidates by a geometric objective, and the exact k best by branch and bound.
+//!
+//! A candidate is a set of *parts* covering every contour of both slices: a matched part
+//! `(A, B)` joins lower block `A` with upper block `B`; a vanishing contour is a part alone.
+//! Every objective here is a sum over parts, which is what makes exact search possible.
+//!
+//! The search assigns the first unassigned contour (lower slice first, parents before
+//! children) to a part, trying the cheapest options first; a branch is cut when its cost so far
+//! plus an admissible bound on the rest (a min-cost assignment of the remaining contours in
+//! which each is paired one-to-one, or pays a lower bound of its share of any larger part) is
+//! above the k-th best complete candidate found. Nested slices are checked for validity (the
+//! folds of SPEC §4 and the tree isomorphism) when a candidate is complete.
+
+use std::cmp::Ordering;
+
+use crate::error::{CoreError, Result};
+use crate::geometry::{boundary_distance, centroid, intersection_area, signed_area, Pt, Tolerance};
+use crate::tree::ContourTree;
+
+/// Which objective to use (see the Python docstrings for the formulas).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObjectiveKind {
+    /// The paper's: fewer singular points first, then shorter distances between the contours a
+    /// candidate connects (centroids of matched blocks, gaps bridged by joins), in slice spacings.
+    Paper,
+    /// Overlap of the projected regions of matched blocks (1 − IoU), the gap each join must
+    /// bridge, and the implausibility of a contour vanishing given its size and the spacing.
+    Overlap,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Objective {
+    pub kind: ObjectiveKind,
+    /// Cost of each singular point.
+    pub w_sing: f64,
+    /// Weight of (1 − IoU) of a matched part (Overlap).
+    pub w_overlap: f64,
+    /// Weight of the join gaps, each as g / (g + h) (Overlap) or g / h (Paper).
+    pub w_join: f64,
+    /// Weight of a vanishing contour's r / (r + h), r its equivalent radius (Overlap).
+    pub w_vanish: f64,
+    /// Weight of the distance between the centroids of matched blocks, in spacings (Paper).
+    pub w_dist: f64,
+}
+
+impl Objective {
+    pub fn paper() -> Self {
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0 }
+    }
+    pub fn overlap() -> Self {
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.3, w_overlap: 1.0, w_join: 0.5, w_vanish: 1.0, w_dist: 0.0 }
+    }
+}
+
+/// The geometric quantities of an interspace that the objectives use.
+#[derive(Debug, Clone)]
+pub struct Features {
+    pub m: usize,
+    pub n: usize,
+    /// Slice spacing (> 0).
+    pub h: f64,
+    pub area: [Vec<f64>; 2],
+    pub depth: [Vec<usize>; 2],
+    pub centroid: [Vec<Pt>; 2],
+    /// overlap[i * n + j]: area of (interior of lower i) ∩ (interior of upper j)
+    pub overlap: Vec<f64>,
+    /// gap[s][i * len + k]: distance between the boundaries of contours i and k of side s
+    pub gap: [Vec<f64>; 2],
+}
+
+impl Features {
+    pub fn new(lower: &[Vec<Pt>], lt: &ContourTree, upper: &[Vec<Pt>], ut: &ContourTree, h: f64) -> Result<Self> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(CoreError::OutOfRange(format!("the slice spacing must be positive, got {h}")));
+        }
+        if lower.len() != lt.len() || upper.len() != ut.len() {
+            return Err(CoreError::OutOfRange("contours and trees differ in length".into()));
+        }
+        let all: Vec<&[Pt]> = lower.iter().chain(upper.iter()).map(|c| c.as_slice()).collect();
+        let tol = Tolerance::for_contours(&all);
+        let (m, n) = (lower.len(), upper.len());
+        let mut overlap = vec![0.0; m * n];
+        for i in 0..m {
+            for j in 0..n {
+                overlap[i * n + j] = intersection_area(&lower[i], &upper[j], tol);
+            }
+        }
+        let gaps = |cs: &[Vec<Pt>]| {
+            let k = cs.len();
+            let mut g = vec![0.0; k * k];
+            for a in 0..k {
+                for b in a + 1..k {
+                    let d = boundary_distance(&cs[a], &cs[b]);
+                    g[a * k + b] = d;
+                    g[b * k + a] = d;
+                }
+            }
+            g
+        };
+        Ok(Features {
+            m,
+            n,
+            h,
+            area: [lower.iter().map(|c| signed_area(c).abs()).collect(), upper.iter().map(|c| signed_area(c).abs()).collect()],
+            depth: [(0..m).map(|j| lt.depth(j)).collect(), (0..n).map(|j| ut.depth(j)).collect()],
+            centroid: [lower.iter().map(|c| centroid(c)).collect(), upper.iter().map(|c| centroid(c)).collect()],
+            overlap,
+            gap: [gaps(lower), gaps(upper)],
+        })
+    }
+
+    fn len(&self, side: usize) -> usize {
+        if side == 0 { self.m } else { self.n }
+    }
+    fn gap(&self, side: usize, a: usize, b: usize) -> f64 {
+        self.gap[side][a * self.len(side) + b]
+    }
+}
+
+/// Cost model: the objective evaluated on parts.
+pub struct Model<'a> {
+    pub f: &'a Features,
+    pub obj: Objective,
+}
+
+impl Model<'_> {
+    fn join_weight(&self, g: f64) -> f64 {
+        match self.obj.kind {
+            ObjectiveKind::Overlap => g / (g + self.f.h),
+            ObjectiveKind::Paper => g / self.f.h,
+        }
+    }
+
+    /// Weight of the minimum spanning tree of a block's contours (its joins' gaps).
+    fn mst(&self, side: usize, members: &[usize]) -> f64 {
+        let k = members.len();
+        if k < 2 {
+            return 0.0;
+        }
+        let mut in_tree = vec![false; k];
+        let mut best = vec![f64::INFINITY; k];
+        best[0] = 0.0;
+        let mut total = 0.0;
+        for _ in 0..k {
+            let mut u = usize::MAX;
+            for v in 0..k {
+                if !in_tree[v] && (u == usize::MAX || best[v] < best[u]) {
+                    u = v;
+                }
+            }
+            in_tree[u] = true;
+            total += best[u];
+            for v in 0..k {
+                if !in_tree[v] {
+                    let w = self.join_weight(self.f.gap(side, members[u], members[v]));
+                    if w < best[v] {
+                        best[v] = w;
+                    }
+                }
+            }
+        }
+        total
+    }
+
+    /// Nearest-neighbour join weight of a contour on its side (a lower bound of its MST edge).
+    fn nn(&self, side: usize, x: usize) -> f64 {
+        (0..self.f.len(side)).filter(|&y| y != x).map(|y| self.join_weight(self.f.gap(side, x, y))).fold(f64::INFINITY, f64::min)
+    }
+
+    fn signs(&self, side: usize, members: &[usize]) -> Vec<f64> {
+        let d0 = members.iter().map(|&x| self.f.depth[side][x]).min().unwrap_or(0);
+        members.iter().map(|&x| if (self.f.depth[side][x] - d0) % 2 == 0 { 1.0 } else { -1.0 }).collect()
+    }
+
+    /// Cost of a matched part (lower block `a`, upper block `b`), singular points included.
+    pub fn part_cost(&self, a: &[usize], b: &[usize]) -> f64 {
+        let sing = (a.len() + b.len() - 2) as f64 * self.obj.w_sing;
+        let joins = self.obj.w_join * (self.mst(0, a) + self.mst(1, b));
+        let (sa, sb) = (self.signs(0, a), self.signs(1, b));
+        match self.obj.kind {
+            ObjectiveKind::Overlap => {
+                let area_a: f64 = a.iter().zip(&sa).map(|(&i, s)| s * self.f.area[0][i]).sum();
+                let area_b: f64 = b.iter().zip(&sb).map(|(&j, s)| s * self.f.area[1][j]).sum();
+                let mut ov = 0.0;
+                for (&i, si) in a.iter().zip(&sa) {
+                    for (&j, sj) in b.iter().zip(&sb) {
+                        ov += si * sj * self.f.overlap[i * self.f.n + j];
+                    }
+                }
+                let union = area_a + area_b - ov;
+                let iou = if union > 0.0 { (ov / union).clamp(0.0, 1.0) } else { 0.0 };
+                self.obj.w_overlap * (1.0 - iou) + joins + sing
+            }
+            ObjectiveKind::Paper => {
+                let cen = |side: usize, v: &[usize], s: &[f64]| -> Pt {
+                    let (mut w, mut x, mut y) = (0.0, 0.0, 0.0);
+                    for (&k, sg) in v.iter().zip(s) {
+                        let a = sg * self.f.area[side][k];
+                        w += a;
+                        x += a * self.f.centroid[side][k][0];
+                        y += a * self.f.centroid[side][k][1];
+                    }
+                    if w.abs() > 0.0 { [x / w, y / w] } else { self.f.centroid[side][v[0]] }
+                };
+                let (ca, cb) = (cen(0, a, &sa), cen(1, b, &sb));
+                let d = ((ca[0] - cb[0]).powi(2) + (ca[1] - cb[1]).powi(2)).sqrt() / self.f.h;
+                self.obj.w_dist * d + joins + sing
+            }
+        }
+    }
+
+    /// Cost of a contour vanishing (one e0 singular point).
+    pub fn e0_cost(&self, side: usize, x: usize) -> f64 {
+        match self.obj.kind {
+            ObjectiveKind::Overlap => {
+                let r = (self.f.area[side][x] / std::f64::consts::PI).sqrt();
+                self.obj.w_sing + self.obj.w_vanish * r / (r + self.f.h)
+            }
+            ObjectiveKind::Paper => self.obj.w_sing,
+        }
+    }
+}
+
+/// One ranked candidate: its parts and its cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranked {
+    pub cost: f64,
+    pub singularities: usize,
+    /// Matched parts (lower block, upper block), each ascending, sorted by their least lower member.
+    pub parts: Vec<(Vec<usize>, Vec<usize>)>,
+    /// Vanishing contours (E0 sets) of each side, ascending.
+    pub e0: [Vec<usize>; 2],
+}
+
+impl Ranked {
+    fn key(&self) -> (&Vec<(Vec<usize>, Vec<usize>)>, &[Vec<usize>; 2]) {
+        (&self.parts, &self.e0)
+    }
+    /// Total order: cost (to 1e-9), then the parts (a deterministic tie-break).
+    pub fn cmp_rank(&self, o: &Ranked) -> Ordering {
+        let q = |c: f64| (c * 1e9).round() as i64;
+        q(self.cost).cmp(&q(o.cost)).then_with(|| self.key().cmp(&o.key()))
+    }
+}
+
+/// Outcome of a search.
+#[derive(Debug, Clone)]
+pub struct RankOutcome {
+    pub best: Vec<Ranked>,
+    /// True when the search finished (the k best are exact); false when the node limit stopped it.
+    pub exhaustive: bool,
+    pub nodes: u64,
+}
+
+/// The cost of a complete candidate, summed in a fixed order (so equal candidates get equal bits).
+pub fn canonical_cost(model: &Model, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> f64 {
+    let mut cost = 0.0;
+    for (a, b) in parts {
+        cost += model.part_cost(a, b);
+    }
+    for (side, v) in e0.iter().enumerate() {
+        for &x in v {
+            cost += model.e0_cost(side, x);
+        }
+    }
+    cost
+}
+
+/// Checks the block partition of one side (as a fold, see [`crate::transform`]) and returns the
+/// reduced tree as the parent block of each block, or None when the partition is invalid.
+pub fn fold_check(tree: &ContourTree, block_of: &[Option<usize>], nblocks: usize) -> Option<Vec<Option<usize>>> {
+    // node b+1 of Q is block b; node 0 is the root
+    let mut qpar: Vec<Option<usize>> = vec![None; nblocks + 1];
+    let mut made = vec![false; nblocks + 1];
+    made[0] = true;
+    let mut rmap = vec![0usize; tree.len()];
+    for &j in tree.order() {
+        let Some(b) = block_of[j] else { continue };
+        let x = match tree.parent(j) {
+            None => 0,
+            Some(p) => {
+                block_of[p]?; // a survivor's parent survives (E0 closed under descendants)
+                rmap[p]
+            }
+        };
+        let node = b + 1;
+        if !made[node] {
+            made[node] = true;
+            qpar[node] = Some(x);
+            rmap[j] = node;
+        } else if qpar[node] == Some(x) {
+            rmap[j] = node;
+        } else if node == x {
+            rmap[j] = qpar[x]?;
+        } else {
+            return None;
+        }
+    }
+    if !made.iter().all(|&v| v) {
+        return None;
+    }
+    Some((1..=nblocks).map(|k| qpar[k].and_then(|p| if p == 0 { None } else { Some(p - 1) })).collect())
+}
+
+/// Min-cost perfect matching of a square matrix (Hungarian algorithm, O(N³)).
+fn hungarian(n: usize, c: &[f64]) -> f64 {
+    hungarian_duals(n, c).0
+}
+
+/// As [`hungarian`], also returning feasible dual potentials (rows, columns): `u[i] + v[j] <=
+/// c[i][j]` and `Σu + Σv` is the optimum. Dropping rows and columns keeps them feasible, so the
+/// sum of the potentials left is a lower bound of the smaller problem.
+fn hungarian_duals(n: usize, c: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
+    if n == 0 {
+        return (0.0, Vec::new(), Vec::new());
+    }
+    let inf = f64::INFINITY;
+    let (mut u, mut v) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+    let (mut p, mut way) = (vec![0usize; n + 1], vec![0usize; n + 1]);
+    for i in 1..=n {
+        p[0] = i;
+        let mut j0 = 0;
+        let mut minv = vec![inf; n + 1];
+        let mut used = vec![false; n + 1];
+        loop {
+            used[j0] = true;
+            let i0 = p[j0];
+            let mut delta = inf;
+            let mut j1 = 0;
+            for j in 1..=n {
+                if !used[j] {
+                    let cur = c[(i0 - 1) * n + (j - 1)] - u[i0] - v[j];
+                    if cur < minv[j] {
+                        minv[j] = cur;
+                        way[j] = j0;
+                    }
+                    if minv[j] < delta {
+                        delta = minv[j];
+                        j1 = j;
+                    }
+                }
+            }
+            if !delta.is_finite() {
+                return (inf, vec![0.0; n], vec![0.0; n]);
+            }
+            for j in 0..=n {
+                if used[j] {
+                    u[p[j]] += delta;
+                    v[j] -= delta;
+                } else {
+                    minv[j] -= delta;
+                }
+            }
+            j0 = j1;
+            if p[j0] == 0 {
+                break;
+            }
+        }
+        loop {
+            let j1 = way[j0];
+            p[j0] = p[j1];
+            j0 = j1;
+            if j0 == 0 {
+                break;
+            }
+        }
+    }
+    let mut total = 0.0;
+    for j in 1..=n {
+        total += c[(p[j] - 1) * n + (j - 1)];
+    }
+    (total, u[1..].to_vec(), v[1..].to_vec())
+}
+
+const BIG: f64 = 1e12;
+
+struct Search<'a> {
+    /// the objective the search minimises (without the constant singular-point costs when s is fixed)
+    model: Model<'a>,
+    /// the objective reported
+    truth: Model<'a>,
+    /// truth − model on every complete candidate (w_sing · s when s is fixed)
+    offset: f64,
+    trees: [&'a ContourTree; 2],
+    k: usize,
+    s: Option<usize>,
+    node_limit: u64,
+    nodes: u64,
+    stopped: bool,
+    /// elements: (side, index); lower first, parents before children
+    order: Vec<(usize, usize)>,
+    /// state per side and contour: None = unassigned, Some(usize::MAX) = E0, Some(p) = part p
+    state: [Vec<Option<usize>>; 2],
+    parts: Vec<(Vec<usize>, Vec<usize>)>,
+    cost: f64,
+    s_used: usize,
+    pair: Vec<f64>,
+    unpaired: [Vec<f64>; 2],
+    nn: [Vec<f64>; 2],
+    best: Vec<Ranked>,
+    descendants: [Vec<Vec<usize>>; 2],
+}
+
+const E0: usize = usize::MAX;
+
+
+impl<'a> Search<'a> {
+    fn kth(&self) -> f64 {
+        if self.best.len() < self.k { f64::INFINITY } else { self.best[self.k - 1].cost - self.offset + 1e-9 }
+    }
+
+    fn parity_ok(&self, a: &[usize], b: &[usize]) -> bool {
+        let da = a.iter().map(|&x| self.model.f.depth[0][x]).min().unwrap();
+        let db = b.iter().map(|&x| self.model.f.depth[1][x]).min().unwrap();
+        da % 2 == db % 2
+    }
+
+    /// Admissible bound on the cost of covering the unassigned contours.
+    fn rest_bound(&self) -> f64 {
+        self.rest_bound_duals().0
+    }
+
+    fn dropped(drop: &[f64], d: usize) -> f64 {
+        if drop.is_empty() { 0.0 } else { drop[d.min(drop.len() - 1)] }
+    }
+
+    /// The bound, and for each unassigned contour (per side) the dual potentials it carries:
+    /// removing a set of contours lowers the bound by at most the sum of theirs.
+    fn rest_bound_duals(&self) -> (f64, [Vec<f64>; 2], Vec<f64>) {
+        let (fm, fnn) = (self.model.f.m, self.model.f.n);
+        let none = || (f64::INFINITY, [vec![0.0; fm], vec![0.0; fnn]], Vec::new());
+        let lo: Vec<usize> = (0..fm).filter(|&i| self.state[0][i].is_none()).collect();
+        let up: Vec<usize> = (0..fnn).filter(|&j| self.state[1][j].is_none()).collect();
+        let (p, q) = (lo.len(), up.len());
+        // with s fixed, at most s_rem parts of three or more contours remain, each with at most
+        // one "hub" (a member alone on its side, which pays no join): K hub slots a side
+        let mut hubs = 0;
+        if let Some(s) = self.s {
+            let rem = s as i64 - self.s_used as i64;
+            if rem < (p as i64 - q as i64).abs() || (rem - (p + q) as i64) % 2 != 0 {
+                return none();
+            }
+            hubs = rem as usize;
+        }
+        let n = p + q + hubs;
+        let mut c = vec![BIG; n * n];
+        for (a, &i) in lo.iter().enumerate() {
+            for (b, &j) in up.iter().enumerate() {
+                c[a * n + b] = self.pair[i * fnn + j];
+            }
+            c[a * n + q + a] = self.unpaired[0][i];
+            for h in 0..hubs {
+                c[a * n + q + p + h] = 0.0;
+            }
+        }
+        for (b, &j) in up.iter().enumerate() {
+            let r = (p + b) * n;
+            c[r + b] = self.unpaired[1][j];
+            for col in q..n {
+                c[r + col] = 0.0;
+            }
+        }
+        for h in 0..hubs {
+            let r = (p + q + h) * n;
+            for col in 0..n {
+                c[r + col] = 0.0;
+            }
+        }
+        let (h, u, v) = hungarian_duals(n, &c);
+        if h >= BIG {
+            return none();
+        }
+        let mut duals = [vec![0.0; fm], vec![0.0; fnn]];
+        for (a, &i) in lo.iter().enumerate() {
+            duals[0][i] = u[a] + v[q + a];
+        }
+        for (b, &j) in up.iter().enumerate() {
+            duals[1][j] = v[b] + u[p + b];
+        }
+        // hub slots, pairs of (row, column) potentials, smallest first: dropping d slots lowers
+        // the bound by at most the d smallest
+        let mut hub_rows: Vec<f64> = (0..hubs).map(|k| u[p + q + k]).collect();
+        let mut hub_cols: Vec<f64> = (0..hubs).map(|k| v[q + p + k]).collect();
+        hub_rows.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+        hub_cols.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+        let mut drop = Vec::with_capacity(hubs + 1);
+        drop.push(0.0);
+        for k in 0..hubs {
+            drop.push(drop[k] + hub_rows[k] + hub_cols[k]);
+        }
+        (h, duals, drop)
+    }
+
+    fn leaf(&mut self) {
+        // singular count
+        let s = self.s_used;
+
+        if let Some(t) = self.s {
+            if s != t {
+                return;
+            }
+        }
+        // validity of nested trees: folds and isomorphism
+        let mut reduced = [Vec::new(), Vec::new()];
+        for side in 0..2 {
+            let tree = self.trees[side];
+            if tree.is_flat() {
+                continue;
+            }
+            let block_of: Vec<Option<usize>> = self.state[side].iter().map(|s| match s {
+                Some(p) if *p != E0 => Some(*p),
+                _ => None,
+            }).collect();
+            match fold_check(tree, &block_of, self.parts.len()) {
+                Some(r) => reduced[side] = r,
+                None => return,
+            }
+        }
+        if !self.trees[0].is_flat() || !self.trees[1].is_flat() {
+            let np = self.parts.len();
+            let lp = if reduced[0].is_empty() { vec![None; np] } else { reduced[0].clone() };
+            let up = if reduced[1].is_empty() { vec![None; np] } else { reduced[1].clone() };
+            // part p matches lower block p with upper block p: parents must correspond
+            if (0..np).any(|p| lp[p] != up[p]) {
+                return;
+            }
+        }
+        let mut parts: Vec<(Vec<usize>, Vec<usize>)> = self.parts.iter().map(|(a, b)| {
+            let (mut a, mut b) = (a.clone(), b.clone());
+            a.sort_unstable();
+            b.sort_unstable();
+            (a, b)
+        }).collect();
+        parts.sort();
+        let e0 = [
+            (0..self.model.f.m).filter(|&i| self.state[0][i] == Some(E0)).collect(),
+            (0..self.model.f.n).filter(|&j| self.state[1][j] == Some(E0)).collect(),
+        ];
+        let cost = canonical_cost(&self.truth, &parts, &e0);
+        let r = Ranked { cost, singularities: s, parts, e0 };
+        let pos = self.best.partition_point(|x| x.cmp_rank(&r) == Ordering::Less);
+        if pos < self.k {
+            self.best.insert(pos, r);
+            self.best.truncate(self.k);
+        }
+    }
+
+    fn dfs(&mut self, mut pos: usize) {
+        while pos < self.order.len() && self.state[self.order[pos].0][self.order[pos].1].is_some() {
+            pos += 1;
+        }
+        if pos == self.order.len() {
+            self.leaf();
+            return;
+        }
+        self.nodes += 1;
+        if self.nodes > self.node_limit {
+            self.stopped = true;
+            return;
+        }
+        let (side, e) = self.order[pos];
+        let other = 1 - side;
+        // options: (bound, kind) where kind 0 = E0, 1 = part (stored in `cands`)
+        let mut options: Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)> = Vec::new();
+        let kth = self.kth();
+        let (h0, duals, drop) = self.rest_bound_duals();
+        if !(self.cost + h0 <= kth) {
+            return; // also when the rest cannot be completed (an infinite bound)
+        }
+        // E0 of e and its unassigned descendants
+        {
+            let desc = self.descendants[side][e].clone();
+            if desc.iter().all(|&d| self.state[side][d].is_none()) {
+                let mut c = self.model.e0_cost(side, e);
+                for &d in &desc {
+                    c += self.model.e0_cost(side, d);
+                }
+                let ds = 1 + desc.len();
+                let cheap = self.cost + c + h0 - duals[side][e] - desc.iter().map(|&d| duals[side][d]).sum::<f64>()
+                    - Self::dropped(&drop, 1 + desc.len());
+                if cheap <= kth && self.s.is_none_or(|s| self.s_used + ds <= s) {
+                    self.state[side][e] = Some(E0);
+                    for &d in &desc {
+                        self.state[side][d] = Some(E0);
+                    }
+                    self.s_used += ds;
+                    let b = self.cost + c + self.rest_bound();
+                    self.s_used -= ds;
+                    for &d in &desc {
+                        self.state[side][d] = None;
+                    }
+                    self.state[side][e] = None;
+                    if b <= kth && b.is_finite() {
+                        options.push((b, None, c, ds));
+                    }
+                }
+            }
+        }
+        // matched parts containing e
+        let pool_same: Vec<usize> = (0..self.model.f.len(side)).filter(|&x| x != e && self.state[side][x].is_none()).collect();
+        let pool_other: Vec<usize> = (0..self.model.f.len(other)).filter(|&x| self.state[other][x].is_none()).collect();
+        let budget = self.s.map(|s| s - self.s_used);
+        let max_extra = budget.unwrap_or(usize::MAX); // members beyond the first pair
+        // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
+        let mut same: Vec<usize> = vec![e];
+        let node = (h0, &duals, &drop[..]);
+        self.grow_same(&pool_same, 0, &mut same, &pool_other, max_extra, kth, side, node, &mut options);
+        options.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
+
+        for (bound, part, c, ds) in options {
+            if self.stopped || bound > self.kth() {
+                break;
+            }
+            match part {
+                None => {
+                    let desc = self.descendants[side][e].clone();
+                    self.state[side][e] = Some(E0);
+                    for &d in &desc {
+                        self.state[side][d] = Some(E0);
+                    }
+                    self.cost += c;
+                    self.s_used += ds;
+                    self.dfs(pos + 1);
+                    self.s_used -= ds;
+                    self.cost -= c;
+                    for &d in &desc {
+                        self.state[side][d] = None;
+                    }
+                    self.state[side][e] = None;
+                }
+                Some((a, b)) => {
+                    let pid = self.parts.len();
+                    let (lo, up) = if side == 0 { (a, b) } else { (b, a) };
+                    for &x in &lo {
+                        self.state[0][x] = Some(pid);
+                    }
+                    for &x in &up {
+                        self.state[1][x] = Some(pid);
+                    }
+                    self.cost += c;
+                    self.s_used += ds;
+                    self.parts.push((lo, up));
+                    self.dfs(pos + 1);
+                    let (lo, up) = self.parts.pop().unwrap();
+                    self.s_used -= ds;
+                    self.cost -= c;
+                    for &x in &lo {
+                        self.state[0][x] = None;
+                    }
+                    for &x in &up {
+                        self.state[1][x] = None;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Chooses extra members of e's side (ascending), then members of the other side.
+    #[allow(clippy::too_many_arguments)]
+    fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, pool_other: &[usize], max_extra: usize,
+                 kth: f64, side: usize, node: (f64, &[Vec<f64>; 2], &[f64]), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+        let mut other: Vec<usize> = Vec::new();
+        self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
+        if same.len() - 1 >= max_extra {
+            return;
+        }
+        for k in from..pool.len() {
+            let x = pool[k];
+            same.push(x);
+            // monotone bound for any part containing `same`: its joins and singular points
+            let lb = self.cost + self.model.obj.w_sing * (same.len() - 1) as f64
+                + self.model.obj.w_join * 0.5 * same.iter().map(|&y| self.nn[side][y]).sum::<f64>();
+            if lb <= kth {
+                self.grow_same(pool, k + 1, same, pool_other, max_extra, kth, side, node, out);
+            }
+            same.pop();
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn grow_other(&mut self, pool: &[usize], from: usize, same: &[usize], other: &mut Vec<usize>, max_extra: usize,
+                  kth: f64, side: usize, node: (f64, &[Vec<f64>; 2], &[f64]), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+        let extra = same.len() + other.len();
+        if extra > max_extra.saturating_add(2) {
+            return;
+        }
+        for k in from..pool.len() {
+            let x = pool[k];
+            other.push(x);
+            let extra = same.len() + other.len() - 2;
+            if extra <= max_extra {
+                let join_lb = |s: usize, v: &[usize]| if v.len() > 1 { 0.5 * v.iter().map(|&y| self.nn[s][y]).sum::<f64>() } else { 0.0 };
+                let lb = self.cost + self.model.obj.w_sing * extra as f64
+                    + self.model.obj.w_join * (join_lb(side, same) + join_lb(1 - side, other));
+                if lb <= kth {
+                    let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
+                    let c = if self.parity_ok(a, b) { self.model.part_cost(a, b) } else { f64::INFINITY };
+                    // (an impossible part has an infinite cost and is never applied)
+                    let cheap = self.cost + c + node.0
+                        - same.iter().map(|&y| node.1[side][y]).sum::<f64>()
+                        - other.iter().map(|&y| node.1[1 - side][y]).sum::<f64>()
+                        - Self::dropped(node.2, extra);
+                    if cheap <= kth {
+                        // apply tentatively to bound the rest
+                        for &y in same {
+                            self.state[side][y] = Some(0);
+                        }
+                        for &y in other.iter() {
+                            self.state[1 - side][y] = Some(0);
+                        }
+                        self.s_used += extra;
+                        let bound = self.cost + c + self.rest_bound();
+                        self.s_used -= extra;
+                        for &y in same {
+                            self.state[side][y] = None;
+                        }
+                        for &y in other.iter() {
+                            self.state[1 - side][y] = None;
+                        }
+                        if bound <= kth && bound.is_finite() {
+                            out.push((bound, Some((same.to_vec(), other.clone())), c, extra));
+                        }
+                    }
+                    self.grow_other(pool, k + 1, same, other, max_extra, kth, side, node, out);
+                }
+            }
+            other.pop();
+        }
+    }
+}
+
+/// The `k` best candidates of an interspace under `obj`, exactly (unless `node_limit` stops the
+/// search: then `exhaustive` is false). `s`: a fixed number of singular points, or None for
+/// all feasible numbers.
+pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64) -> RankOutcome {
+    let truth = Model { f, obj };
+    // with s fixed every candidate pays w_sing * s: search without it
+    let sobj = if s.is_some() { Objective { w_sing: 0.0, ..obj } } else { obj };
+    let offset = s.map_or(0.0, |s| obj.w_sing * s as f64);
+    let model = Model { f, obj: sobj };
+    let (m, n) = (f.m, f.n);
+    let mut pair = vec![BIG; m * n];
+    for i in 0..m {
+        for j in 0..n {
+            if f.depth[0][i] % 2 == f.depth[1][j] % 2 {
+                pair[i * n + j] = model.part_cost(&[i], &[j]);
+            }
+        }
+    }
+    let share = sobj.w_sing / 3.0;
+    let nn = [(0..m).map(|i| model.nn(0, i)).collect::<Vec<_>>(), (0..n).map(|j| model.nn(1, j)).collect::<Vec<_>>()];
+    // A contour not paired one-to-one vanishes (its e0 cost) or is one of t >= 3 members of a
+    // part, whose t - 2 singular points cost at least t * w_sing / 3 and whose joins cost at
+    // least half the nearest-neighbour gap of each member that is not alone on its side (with
+    // s fixed, the members alone on their side are the "hubs" of the bound).
+    let unpaired_of = |side: usize, x: usize, nn: f64| {
+        let multi = if s.is_some() { 0.5 * sobj.w_join * nn } else { share };
+        model.e0_cost(side, x).min(multi)
+    };
+    let unpaired = [
+        (0..m).map(|i| unpaired_of(0, i, nn[0][i])).collect(),
+        (0..n).map(|j| unpaired_of(1, j, nn[1][j])).collect(),
+    ];
+    let descendants = [lower, upper].map(|t| {
+        (0..t.len()).map(|j| {
+            let mut out = Vec::new();
+            let mut stack: Vec<usize> = t.children(j).to_vec();
+            while let Some(x) = stack.pop() {
+                out.push(x);
+                stack.extend_from_slice(t.children(x));
+            }
+            out
+        }).collect::<Vec<_>>()
+    });
+    let mut order: Vec<(usize, usize)> = lower.order().iter().map(|&j| (0, j)).collect();
+    order.extend(upper.order().iter().map(|&j| (1, j)));
+    let mut search = Search {
+        model,
+        truth,
+        offset,
+        trees: [lower, upper],
+        k: k.max(1),
+        s,
+        node_limit,
+        nodes: 0,
+        stopped: false,
+        order,
+        state: [vec![None; m], vec![None; n]],
+        parts: Vec::new(),
+        cost: 0.0,
+        s_used: 0,
+        pair,
+        unpaired,
+        nn,
+        best: Vec::new(),
+        descendants,
+    };
+    if k > 0 {
+        search.dfs(0);
+    }
+    let mut best = search.best;
+    best.truncate(k);
+    RankOutcome { best, exhaustive: !search.stopped, nodes: search.nodes }
+}
+
+/// Every candidate ranked by brute force (for tests): enumerates all candidates at `s` (or at
+/// every feasible number) and sorts them.
+pub fn brute_force(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, s: Option<usize>) -> Result<Vec<Ranked>> {
+    use crate::enumerate::CandidateStream;
+    use std::sync::Arc;
+    let model = Model { f, obj };
+    let (lt, ut) = (Arc::new(lower.clone()), Arc::new(upper.clone()));
+    let values: Vec<usize> = match s {
+        Some(s) => vec![s],
+        None => crate::count::census(lower, upper)?.keys().copied().collect(),
+    };
+    let mut out = Vec::new();
+    for s in values {
+        let mut st = CandidateStream::new(lt.clone(), ut.clone(), Some(s))?;
+        while st.advance() {
+            let c = st.current();
+            let lb = c.lower.blocks();
+            let ub = c.upper.blocks();
+            let mut parts: Vec<(Vec<usize>, Vec<usize>)> = lb.iter().enumerate().map(|(b, a)| (a.clone(), ub[c.matching[b] as usize].clone())).collect();
+            parts.sort();
+            let e0 = [c.lower.e0(), c.upper.e0()];
+            let cost = canonical_cost(&model, &parts, &e0);
+            out.push(Ranked { cost, singularities: s, parts, e0 });
+        }
+    }
+    out.sort_by(|a, b| a.cmp_rank(b));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(cx: f64, cy: f64, r: f64) -> Vec<Pt> {
+        (0..24).map(|k| {
+            let t = k as f64 / 24.0 * std::f64::consts::TAU;
+            [cx + r * t.cos(), cy + r * t.sin()]
+        }).collect()
+    }
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// A random slice on a grid of cells: outer circles, some with a hole, some holes with an island.
+    fn slice(rng: &mut Rng, cells: usize, jitter: f64) -> (Vec<Vec<Pt>>, Vec<i64>) {
+        let mut cs = Vec::new();
+        let mut parents = Vec::new();
+        for c in 0..cells {
+            if rng.next() < 0.2 {
+                continue;
+            }
+            let (cx, cy) = ((c % 3) as f64 * 10.0 + jitter * (rng.next() - 0.5), (c / 3) as f64 * 10.0 + jitter * (rng.next() - 0.5));
+            let r = 3.0 + rng.next();
+            cs.push(circle(cx, cy, r));
+            parents.push(-1);
+            let outer = cs.len() as i64 - 1;
+            if rng.next() < 0.3 {
+                cs.push(circle(cx, cy, r * 0.5));
+                parents.push(outer);
+                if rng.next() < 0.3 {
+                    cs.push(circle(cx, cy, r * 0.2));
+                    parents.push(cs.len() as i64 - 2);
+                }
+            }
+        }
+        (cs, parents)
+    }
+
+    fn check(seed: u64, cells: usize, obj: Objective, s_fixed: bool) {
+        let mut rng = Rng(seed | 1);
+        let (lc, lp) = slice(&mut rng, cells, 2.0);
+        let (uc, up) = slice(&mut rng, cells, 2.0);
+        let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+        let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        let s = if s_fixed { Some(crate::count::min_singularities(&lt, &ut).unwrap()) } else { None };
+        let total: u64 = match s {
+            Some(s) => crate::count::count(&lt, &ut, Some(s)).unwrap().try_into().unwrap(),
+            None => crate::count::census(&lt, &ut).unwrap().values().map(|v| u64::try_from(v.clone()).unwrap()).sum(),
+        };
+        if total > 300_000 {
+            return;
+        }
+        let brute = brute_force(&lt, &ut, &f, obj, s).unwrap();
+        let k = 10.min(brute.len());
+        let got = top_k(&lt, &ut, &f, obj, k, s, u64::MAX);
+        assert!(got.exhaustive);
+        if got.best.len() != k {
+            for kk in [1, 3] {
+                let g1 = top_k(&lt, &ut, &f, obj, kk, s, u64::MAX);
+                eprintln!("k={kk} -> {:?} nodes {}", g1.best.iter().map(|b| (b.cost * 1e4).round() / 1e4).collect::<Vec<_>>(), g1.nodes);
+            }
+            eprintln!("obj {:?} s {:?} lp {:?} up {:?}", obj.kind, s, lp, up);
+            for b in brute.iter().take(k) { eprintln!("brute {:.4} {:?} {:?}", b.cost, b.parts, b.e0); }
+            for b in got.best.iter() { eprintln!("got   {:.4} {:?} {:?}", b.cost, b.parts, b.e0); }
+        }
+        assert_eq!(got.best.len(), k, "seed {seed}");
+        for (a, b) in got.best.iter().zip(&brute) {
+            assert!((a.cost - b.cost).abs() < 1e-9, "seed {seed}: {} vs {}", a.cost, b.cost);
+            assert_eq!(a.parts, b.parts, "seed {seed} (cost {})", a.cost);
+            assert_eq!(a.e0, b.e0, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn top_k_equals_brute_force() {
+        for seed in 1..40u64 {
+            for obj in [Objective::overlap(), Objective::paper()] {
+                check(seed * 7919, 4, obj, true);
+                check(seed * 7919, 4, obj, false);
+            }
+        }
+        for seed in 1..10u64 {
+            check(seed * 104729, 6, Objective::overlap(), true);
+        }
+    }
+
+    #[test]
+    fn fold_check_matches_generator() {
+        let t = ContourTree::from_parents(&[-1, 0, 1]).unwrap();
+        assert_eq!(fold_check(&t, &[Some(0), Some(0), Some(1)], 2), Some(vec![None, None]));
+        assert_eq!(fold_check(&t, &[Some(0), Some(1), Some(0)], 2), None);
+        assert_eq!(fold_check(&t, &[Some(0), Some(1), None], 2), Some(vec![None, Some(0)]));
+    }
+}
