@@ -52,7 +52,7 @@ fn run(name: &str, m: usize, n: usize, s: usize, seed: u64) {
     let tf = t.elapsed();
     for obj in [Objective::overlap(), Objective::paper()] {
         let t = Instant::now();
-        let r = top_k(&lt, &ut, &f, obj, 20, Some(s), 50_000_000);
+        let r = top_k(&lt, &ut, &f, obj, 20, Some(s), std::env::var("NODES").ok().and_then(|v| v.parse().ok()).unwrap_or(50_000_000));
         println!("{name} {:?}: features {:.2} ms, top-20 in {:.2} ms, {} nodes, exhaustive {}, best {:.4}",
                  obj.kind, tf.as_secs_f64() * 1e3, t.elapsed().as_secs_f64() * 1e3, r.nodes, r.exhaustive, r.best[0].cost);
     }

@@ -39,7 +39,8 @@ pub struct Objective {
     pub w_join: f64,
     /// Weight of a vanishing contour's r / (r + h), r its equivalent radius (Overlap).
     pub w_vanish: f64,
-    /// Weight of the distance between the centroids of matched blocks, in spacings (Paper).
+    /// Weight of the distance between matched blocks: between their centroids (Paper), or the
+    /// gap between their projected regions, 0 where they overlap (Overlap); in slice spacings.
     pub w_dist: f64,
 }
 
@@ -48,7 +49,7 @@ impl Objective {
         Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0 }
     }
     pub fn overlap() -> Self {
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.3, w_overlap: 1.0, w_join: 0.5, w_vanish: 1.0, w_dist: 0.0 }
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.3, w_overlap: 1.0, w_join: 0.5, w_vanish: 0.5, w_dist: 0.5 }
     }
 }
 
@@ -66,6 +67,9 @@ pub struct Features {
     pub overlap: Vec<f64>,
     /// gap[s][i * len + k]: distance between the boundaries of contours i and k of side s
     pub gap: [Vec<f64>; 2],
+    /// cross[i * n + j]: distance between lower i and upper j projected on one plane (0 when
+    /// their regions overlap)
+    pub cross: Vec<f64>,
 }
 
 impl Features {
@@ -80,9 +84,14 @@ impl Features {
         let tol = Tolerance::for_contours(&all);
         let (m, n) = (lower.len(), upper.len());
         let mut overlap = vec![0.0; m * n];
+        let mut cross = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
-                overlap[i * n + j] = intersection_area(&lower[i], &upper[j], tol);
+                let o = intersection_area(&lower[i], &upper[j], tol);
+                overlap[i * n + j] = o;
+                if o <= 0.0 {
+                    cross[i * n + j] = boundary_distance(&lower[i], &upper[j]);
+                }
             }
         }
         let gaps = |cs: &[Vec<Pt>]| {
@@ -106,6 +115,7 @@ impl Features {
             centroid: [lower.iter().map(|c| centroid(c)).collect(), upper.iter().map(|c| centroid(c)).collect()],
             overlap,
             gap: [gaps(lower), gaps(upper)],
+            cross,
         })
     }
 
@@ -125,10 +135,7 @@ pub struct Model<'a> {
 
 impl Model<'_> {
     fn join_weight(&self, g: f64) -> f64 {
-        match self.obj.kind {
-            ObjectiveKind::Overlap => g / (g + self.f.h),
-            ObjectiveKind::Paper => g / self.f.h,
-        }
+        g / self.f.h
     }
 
     /// Weight of the minimum spanning tree of a block's contours (its joins' gaps).
@@ -189,7 +196,13 @@ impl Model<'_> {
                 }
                 let union = area_a + area_b - ov;
                 let iou = if union > 0.0 { (ov / union).clamp(0.0, 1.0) } else { 0.0 };
-                self.obj.w_overlap * (1.0 - iou) + joins + sing
+                let mut gap = f64::INFINITY;
+                for &i in a {
+                    for &j in b {
+                        gap = gap.min(self.f.cross[i * self.f.n + j]);
+                    }
+                }
+                self.obj.w_overlap * (1.0 - iou) + self.obj.w_dist * gap / self.f.h + joins + sing
             }
             ObjectiveKind::Paper => {
                 let cen = |side: usize, v: &[usize], s: &[f64]| -> Pt {
@@ -214,7 +227,7 @@ impl Model<'_> {
         match self.obj.kind {
             ObjectiveKind::Overlap => {
                 let r = (self.f.area[side][x] / std::f64::consts::PI).sqrt();
-                self.obj.w_sing + self.obj.w_vanish * r / (r + self.f.h)
+                self.obj.w_sing + self.obj.w_vanish * r / self.f.h
             }
             ObjectiveKind::Paper => self.obj.w_sing,
         }
@@ -302,12 +315,8 @@ pub fn fold_check(tree: &ContourTree, block_of: &[Option<usize>], nblocks: usize
     Some((1..=nblocks).map(|k| qpar[k].and_then(|p| if p == 0 { None } else { Some(p - 1) })).collect())
 }
 
-/// Min-cost perfect matching of a square matrix (Hungarian algorithm, O(N³)).
-fn hungarian(n: usize, c: &[f64]) -> f64 {
-    hungarian_duals(n, c).0
-}
 
-/// As [`hungarian`], also returning feasible dual potentials (rows, columns): `u[i] + v[j] <=
+/// Min-cost perfect matching of a square matrix (Hungarian algorithm, O(N³)), with feasible dual potentials (rows, columns): `u[i] + v[j] <=
 /// c[i][j]` and `Σu + Σv` is the optimum. Dropping rows and columns keeps them feasible, so the
 /// sum of the potentials left is a lower bound of the smaller problem.
 fn hungarian_duals(n: usize, c: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
@@ -383,7 +392,7 @@ struct Search<'a> {
     offset: f64,
     trees: [&'a ContourTree; 2],
     k: usize,
-    s: Option<usize>,
+    s: usize,
     node_limit: u64,
     nodes: u64,
     stopped: bool,
@@ -403,6 +412,17 @@ struct Search<'a> {
 
 const E0: usize = usize::MAX;
 
+/// Dual information of a node's rest bound (prefix sums of the smallest potentials of the
+/// interchangeable rows and columns, so that dropping d of them costs `prefix[d]`).
+struct Node {
+    duals: [Vec<f64>; 2],
+    free: Vec<f64>,
+    xl: Vec<f64>,
+    xu: Vec<f64>,
+    c_rem: usize,
+    s_rem: usize,
+}
+
 
 impl<'a> Search<'a> {
     fn kth(&self) -> f64 {
@@ -420,85 +440,111 @@ impl<'a> Search<'a> {
         self.rest_bound_duals().0
     }
 
-    fn dropped(drop: &[f64], d: usize) -> f64 {
-        if drop.is_empty() { 0.0 } else { drop[d.min(drop.len() - 1)] }
-    }
-
-    /// The bound, and for each unassigned contour (per side) the dual potentials it carries:
-    /// removing a set of contours lowers the bound by at most the sum of theirs.
-    fn rest_bound_duals(&self) -> (f64, [Vec<f64>; 2], Vec<f64>) {
+    /// The bound on the rest, as a min-cost assignment: the `c_rem` matched parts still to come
+    /// each have a "spine" pair (one lower and one upper member), at most `s_rem` of them free
+    /// (parts of three or more, whose cost is not bounded by the pair's), and exactly
+    /// `p − c_rem` lower and `q − c_rem` upper contours are extras (a join's other member, or a
+    /// vanishing contour), each paying a lower bound of its share. With the dual potentials,
+    /// dropping rows and columns gives a lower bound of any smaller problem (see `Node`).
+    fn rest_bound_duals(&self) -> (f64, Node) {
         let (fm, fnn) = (self.model.f.m, self.model.f.n);
-        let none = || (f64::INFINITY, [vec![0.0; fm], vec![0.0; fnn]], Vec::new());
         let lo: Vec<usize> = (0..fm).filter(|&i| self.state[0][i].is_none()).collect();
         let up: Vec<usize> = (0..fnn).filter(|&j| self.state[1][j].is_none()).collect();
         let (p, q) = (lo.len(), up.len());
-        // with s fixed, at most s_rem parts of three or more contours remain, each with at most
-        // one "hub" (a member alone on its side, which pays no join): K hub slots a side
-        let mut hubs = 0;
-        if let Some(s) = self.s {
-            let rem = s as i64 - self.s_used as i64;
-            if rem < (p as i64 - q as i64).abs() || (rem - (p + q) as i64) % 2 != 0 {
-                return none();
-            }
-            hubs = rem as usize;
+        let mut node = Node { duals: [vec![0.0; fm], vec![0.0; fnn]], free: Vec::new(), xl: Vec::new(), xu: Vec::new(), c_rem: 0, s_rem: 0 };
+        let rem = self.s as i64 - self.s_used as i64;
+        if rem < (p as i64 - q as i64).abs() || (rem - (p + q) as i64) % 2 != 0 || rem as usize > p + q {
+            return (f64::INFINITY, node);
         }
-        let n = p + q + hubs;
+        let s_rem = rem as usize;
+        let c_rem = (p + q - s_rem) / 2;
+        let (xl, xu) = (p - c_rem, q - c_rem);
+        let fr = s_rem.min(c_rem);
+        node.c_rem = c_rem;
+        node.s_rem = s_rem;
+        // rows: p lower, fr free rows, xu upper-extra rows; cols: q upper, fr free cols, xl lower-extra cols
+        let n = p + fr + xu;
+        debug_assert_eq!(n, q + fr + xl);
         let mut c = vec![BIG; n * n];
         for (a, &i) in lo.iter().enumerate() {
+            let r = a * n;
             for (b, &j) in up.iter().enumerate() {
-                c[a * n + b] = self.pair[i * fnn + j];
+                c[r + b] = self.pair[i * fnn + j];
             }
-            c[a * n + q + a] = self.unpaired[0][i];
-            for h in 0..hubs {
-                c[a * n + q + p + h] = 0.0;
+            for k in 0..fr {
+                c[r + q + k] = 0.0;
             }
-        }
-        for (b, &j) in up.iter().enumerate() {
-            let r = (p + b) * n;
-            c[r + b] = self.unpaired[1][j];
-            for col in q..n {
-                c[r + col] = 0.0;
+            for k in 0..xl {
+                c[r + q + fr + k] = self.unpaired[0][i];
             }
         }
-        for h in 0..hubs {
-            let r = (p + q + h) * n;
-            for col in 0..n {
-                c[r + col] = 0.0;
+        for k in 0..fr {
+            let r = (p + k) * n;
+            for b in 0..q {
+                c[r + b] = 0.0;
+            }
+            c[r + q + k] = 0.0;
+        }
+        for k in 0..xu {
+            let r = (p + fr + k) * n;
+            for (b, &j) in up.iter().enumerate() {
+                c[r + b] = self.unpaired[1][j];
             }
         }
         let (h, u, v) = hungarian_duals(n, &c);
         if h >= BIG {
-            return none();
+            return (f64::INFINITY, node);
         }
-        let mut duals = [vec![0.0; fm], vec![0.0; fnn]];
         for (a, &i) in lo.iter().enumerate() {
-            duals[0][i] = u[a] + v[q + a];
+            node.duals[0][i] = u[a];
         }
         for (b, &j) in up.iter().enumerate() {
-            duals[1][j] = v[b] + u[p + b];
+            node.duals[1][j] = v[b];
         }
-        // hub slots, pairs of (row, column) potentials, smallest first: dropping d slots lowers
-        // the bound by at most the d smallest
-        let mut hub_rows: Vec<f64> = (0..hubs).map(|k| u[p + q + k]).collect();
-        let mut hub_cols: Vec<f64> = (0..hubs).map(|k| v[q + p + k]).collect();
-        hub_rows.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
-        hub_cols.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
-        let mut drop = Vec::with_capacity(hubs + 1);
-        drop.push(0.0);
-        for k in 0..hubs {
-            drop.push(drop[k] + hub_rows[k] + hub_cols[k]);
+        let sorted = |mut x: Vec<f64>| {
+            x.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+            let mut pre = vec![0.0];
+            for (k, v) in x.iter().enumerate() {
+                pre.push(pre[k] + v);
+            }
+            pre
+        };
+        node.free = sorted((0..fr).map(|k| u[p + k] + v[q + k]).collect());
+        node.xl = sorted((0..xl).map(|k| v[q + fr + k]).collect());
+        node.xu = sorted((0..xu).map(|k| u[p + fr + k]).collect());
+        (h, node)
+    }
+
+    /// Cheap lower bound of the rest after removing `lower`/`upper` members as a part (matched:
+    /// one fewer part to come) or as vanishing contours, using `extra` singular points.
+    fn cheap_rest(node: &Node, h0: f64, lower: &[usize], upper: &[usize], matched: bool, extra: usize) -> f64 {
+        if extra > node.s_rem || (matched && node.c_rem == 0) {
+            return f64::INFINITY;
         }
-        (h, duals, drop)
+        let c2 = node.c_rem - matched as usize;
+        let s2 = node.s_rem - extra;
+        let (p_gone, q_gone) = (lower.len(), upper.len());
+        let xl_drop = p_gone - matched as usize;
+        let xu_drop = q_gone - matched as usize;
+        if xl_drop + 1 > node.xl.len() || xu_drop + 1 > node.xu.len() {
+            return f64::INFINITY;
+        }
+        let fr_drop = (node.free.len() - 1).saturating_sub(s2.min(c2));
+        let mut b = h0 - node.free[fr_drop] - node.xl[xl_drop] - node.xu[xu_drop];
+        for &i in lower {
+            b -= node.duals[0][i];
+        }
+        for &j in upper {
+            b -= node.duals[1][j];
+        }
+        b
     }
 
     fn leaf(&mut self) {
         // singular count
         let s = self.s_used;
-
-        if let Some(t) = self.s {
-            if s != t {
-                return;
-            }
+        if s != self.s {
+            return;
         }
         // validity of nested trees: folds and isomorphism
         let mut reduced = [Vec::new(), Vec::new()];
@@ -563,7 +609,7 @@ impl<'a> Search<'a> {
         // options: (bound, kind) where kind 0 = E0, 1 = part (stored in `cands`)
         let mut options: Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)> = Vec::new();
         let kth = self.kth();
-        let (h0, duals, drop) = self.rest_bound_duals();
+        let (h0, node) = self.rest_bound_duals();
         if !(self.cost + h0 <= kth) {
             return; // also when the rest cannot be completed (an infinite bound)
         }
@@ -576,9 +622,11 @@ impl<'a> Search<'a> {
                     c += self.model.e0_cost(side, d);
                 }
                 let ds = 1 + desc.len();
-                let cheap = self.cost + c + h0 - duals[side][e] - desc.iter().map(|&d| duals[side][d]).sum::<f64>()
-                    - Self::dropped(&drop, 1 + desc.len());
-                if cheap <= kth && self.s.is_none_or(|s| self.s_used + ds <= s) {
+                let mut gone = desc.clone();
+                gone.push(e);
+                let (gl, gu): (&[usize], &[usize]) = if side == 0 { (&gone, &[]) } else { (&[], &gone) };
+                let cheap = self.cost + c + Self::cheap_rest(&node, h0, gl, gu, false, ds);
+                if cheap <= kth && self.s_used + ds <= self.s {
                     self.state[side][e] = Some(E0);
                     for &d in &desc {
                         self.state[side][d] = Some(E0);
@@ -599,12 +647,10 @@ impl<'a> Search<'a> {
         // matched parts containing e
         let pool_same: Vec<usize> = (0..self.model.f.len(side)).filter(|&x| x != e && self.state[side][x].is_none()).collect();
         let pool_other: Vec<usize> = (0..self.model.f.len(other)).filter(|&x| self.state[other][x].is_none()).collect();
-        let budget = self.s.map(|s| s - self.s_used);
-        let max_extra = budget.unwrap_or(usize::MAX); // members beyond the first pair
+        let max_extra = self.s - self.s_used; // members beyond the first pair
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
         let mut same: Vec<usize> = vec![e];
-        let node = (h0, &duals, &drop[..]);
-        self.grow_same(&pool_same, 0, &mut same, &pool_other, max_extra, kth, side, node, &mut options);
+        self.grow_same(&pool_same, 0, &mut same, &pool_other, max_extra, kth, side, (h0, &node), &mut options);
         options.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
 
         for (bound, part, c, ds) in options {
@@ -658,7 +704,7 @@ impl<'a> Search<'a> {
     /// Chooses extra members of e's side (ascending), then members of the other side.
     #[allow(clippy::too_many_arguments)]
     fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, pool_other: &[usize], max_extra: usize,
-                 kth: f64, side: usize, node: (f64, &[Vec<f64>; 2], &[f64]), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+                 kth: f64, side: usize, node: (f64, &Node), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
         let mut other: Vec<usize> = Vec::new();
         self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
         if same.len() - 1 >= max_extra {
@@ -679,7 +725,7 @@ impl<'a> Search<'a> {
 
     #[allow(clippy::too_many_arguments)]
     fn grow_other(&mut self, pool: &[usize], from: usize, same: &[usize], other: &mut Vec<usize>, max_extra: usize,
-                  kth: f64, side: usize, node: (f64, &[Vec<f64>; 2], &[f64]), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+                  kth: f64, side: usize, node: (f64, &Node), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
         let extra = same.len() + other.len();
         if extra > max_extra.saturating_add(2) {
             return;
@@ -696,10 +742,8 @@ impl<'a> Search<'a> {
                     let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
                     let c = if self.parity_ok(a, b) { self.model.part_cost(a, b) } else { f64::INFINITY };
                     // (an impossible part has an infinite cost and is never applied)
-                    let cheap = self.cost + c + node.0
-                        - same.iter().map(|&y| node.1[side][y]).sum::<f64>()
-                        - other.iter().map(|&y| node.1[1 - side][y]).sum::<f64>()
-                        - Self::dropped(node.2, extra);
+                    let (gl, gu) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
+                    let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, gl, gu, true, extra);
                     if cheap <= kth {
                         // apply tentatively to bound the rest
                         for &y in same {
@@ -733,10 +777,37 @@ impl<'a> Search<'a> {
 /// search: then `exhaustive` is false). `s`: a fixed number of singular points, or None for
 /// all feasible numbers.
 pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64) -> RankOutcome {
+    let (m, n) = (f.m, f.n);
+    let values: Vec<usize> = match s {
+        Some(s) => vec![s],
+        None => (m.abs_diff(n)..=m + n).step_by(2).collect(),
+    };
+    let mut best: Vec<Ranked> = Vec::new();
+    let mut nodes = 0u64;
+    let mut exhaustive = true;
+    for s in values {
+        // every candidate at s costs at least w_sing * s: stop when that exceeds the k-th best
+        if best.len() >= k.max(1) && obj.w_sing * s as f64 > best[k.max(1) - 1].cost + 1e-9 {
+            break;
+        }
+        let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), best);
+        best = out.best;
+        nodes += out.nodes;
+        if !out.exhaustive {
+            exhaustive = false;
+            break;
+        }
+    }
+    best.truncate(k);
+    RankOutcome { best, exhaustive, nodes }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64, best: Vec<Ranked>) -> RankOutcome {
     let truth = Model { f, obj };
-    // with s fixed every candidate pays w_sing * s: search without it
-    let sobj = if s.is_some() { Objective { w_sing: 0.0, ..obj } } else { obj };
-    let offset = s.map_or(0.0, |s| obj.w_sing * s as f64);
+    // every candidate at s pays w_sing * s: search without it
+    let sobj = Objective { w_sing: 0.0, ..obj };
+    let offset = obj.w_sing * s as f64;
     let model = Model { f, obj: sobj };
     let (m, n) = (f.m, f.n);
     let mut pair = vec![BIG; m * n];
@@ -747,19 +818,12 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
             }
         }
     }
-    let share = sobj.w_sing / 3.0;
     let nn = [(0..m).map(|i| model.nn(0, i)).collect::<Vec<_>>(), (0..n).map(|j| model.nn(1, j)).collect::<Vec<_>>()];
-    // A contour not paired one-to-one vanishes (its e0 cost) or is one of t >= 3 members of a
-    // part, whose t - 2 singular points cost at least t * w_sing / 3 and whose joins cost at
-    // least half the nearest-neighbour gap of each member that is not alone on its side (with
-    // s fixed, the members alone on their side are the "hubs" of the bound).
-    let unpaired_of = |side: usize, x: usize, nn: f64| {
-        let multi = if s.is_some() { 0.5 * sobj.w_join * nn } else { share };
-        model.e0_cost(side, x).min(multi)
-    };
+    // An extra contour vanishes (its e0 cost) or joins another of its side in a part, whose
+    // joins cost at least half the nearest-neighbour gap of each member of that side.
     let unpaired = [
-        (0..m).map(|i| unpaired_of(0, i, nn[0][i])).collect(),
-        (0..n).map(|j| unpaired_of(1, j, nn[1][j])).collect(),
+        (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i])).collect(),
+        (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j])).collect(),
     ];
     let descendants = [lower, upper].map(|t| {
         (0..t.len()).map(|j| {
@@ -792,15 +856,13 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
         pair,
         unpaired,
         nn,
-        best: Vec::new(),
+        best,
         descendants,
     };
     if k > 0 {
         search.dfs(0);
     }
-    let mut best = search.best;
-    best.truncate(k);
-    RankOutcome { best, exhaustive: !search.stopped, nodes: search.nodes }
+    RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes }
 }
 
 /// Every candidate ranked by brute force (for tests): enumerates all candidates at `s` (or at
