@@ -189,6 +189,48 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_enumerate(args) -> int:
+    stack = _load_input(args)
+    n = len(stack.interspaces)
+    if n == 0:
+        raise ToposliceError(f"{args.input}: fewer than two slices, no interspace to enumerate")
+    if args.interspace is not None:
+        if not -n <= args.interspace < n:
+            raise ToposliceError(f"--interspace {args.interspace} does not exist: the stack has {n} (0..{n - 1})")
+        chosen = [stack.interspace(args.interspace)]
+    else:
+        chosen = stack.interspaces
+    out = []
+    for it in chosen:
+        r = it.ranked(args.top, singularities=args.singularities, objective=args.objective)
+        s = args.singularities if args.singularities is not None else (r.best.singularities if r.best else None)
+        count = it.count(singularities=s) if s is not None else 0
+        out.append((it, r, s, count))
+    if args.json:
+        doc = {"source": {k: v for k, v in stack.source.items() if isinstance(v, (str, int, float))},
+               "objective": args.objective,
+               "interspaces": [{
+                   "index": it.index, "lower_contours": len(it.lower), "upper_contours": len(it.upper),
+                   "singularities": s, "count": _json_int(count) if count < 2**53 else str(count),
+                   "exhaustive": r.exhaustive,
+                   "candidates": [{"rank": c.rank, "cost": c.cost, "singularities": c.singularities,
+                                   "components": [[list(a), list(b)] for a, b in c.components],
+                                   "singular_points": [{"kind": p.kind, "side": p.side, "contours": list(p.contours)}
+                                                       for p in c.singular_points]} for c in r.candidates],
+               } for it, r, s, count in out]}
+        print(json.dumps(doc))
+        return 0
+    for it, r, s, count in out:
+        how = "given" if args.singularities is not None else "chosen by the objective"
+        print(f"interspace {it.index} (z {it.lower.z:.6g} -> {it.upper.z:.6g}): {len(it.upper)}-{len(it.lower)} contours, "
+              f"{s} singular points ({how}), {count} candidates; top {len(r)} by {args.objective}"
+              + ("" if r.exhaustive else " (search stopped early: not exact)"))
+        for c in r.candidates:
+            comps = "  ".join(f"{list(lo) if lo else '-'}~{list(up) if up else '-'}" for lo, up in c.components)
+            print(f"  #{c.rank:<3} cost {c.cost:8.4f}  s={c.singularities}  {comps}")
+    return 0
+
+
 def _cmd_convert(args) -> int:
     stack = _load_input(args)
     stack.save(args.output)
@@ -275,6 +317,19 @@ def _build_parser() -> argparse.ArgumentParser:
     source(q)
     q.add_argument("--json", action="store_true", help="machine-readable output")
     q.set_defaults(func=_cmd_info)
+
+    q = sub.add_parser("enumerate", help="the best candidates of each interspace, ranked",
+                       description="Rank the candidates of every interspace (or one) by an objective "
+                       "and print the best, exactly. Without --singularities the objective chooses "
+                       "the number of singular points too.")
+    source(q)
+    q.add_argument("--interspace", type=int, metavar="I", help="only interspace I (between slices I and I+1)")
+    q.add_argument("--top", type=int, default=5, metavar="K", help="how many candidates per interspace (default 5)")
+    q.add_argument("--singularities", "-s", type=int, metavar="N", help="fix the number of singular points")
+    q.add_argument("--objective", default="overlap", choices=("overlap", "paper"),
+                   help="ranking objective (default overlap)")
+    q.add_argument("--json", action="store_true", help="machine-readable output")
+    q.set_defaults(func=_cmd_enumerate)
 
     q = sub.add_parser("convert", help="convert an input to toposlice JSON",
                        description="Read any supported input, validate it, and write toposlice JSON.")

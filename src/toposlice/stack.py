@@ -141,6 +141,46 @@ class Interspace:
 
         return minimum_singularities(self.lower_tree, self.upper_tree)
 
+    @property
+    def spacing(self) -> float:
+        """Distance between the two slices' planes."""
+        return self.upper.z - self.lower.z
+
+    def ranked(self, k: int = 20, *, singularities: int | None = None, objective: str = "overlap",
+               weights: dict | None = None):
+        """The ``k`` best candidates by a geometric objective, exactly.
+
+        Parameters
+        ----------
+        k : int, optional
+            How many (default 20).
+        singularities : int, optional
+            Fix the number of singular points (as the paper); ``None`` (default) lets the
+            objective choose across every feasible number.
+        objective : {"overlap", "paper"}, optional
+            See :mod:`toposlice.topology.ranking` for the formulas.
+        weights : dict, optional
+            Override weights: ``singular_point``, ``overlap``, ``distance``, ``join``, ``vanish``.
+
+        Returns
+        -------
+        Ranking
+            ``candidates`` best first, each with ``rank``, ``cost`` and ``components``;
+            ``exhaustive`` says whether the result is exact.
+
+        Examples
+        --------
+        >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+        >>> st = ContourStack.from_slices([(0.0, [sq(0, 4), sq(10, 4)]), (2.0, [sq(9, 5), sq(1, 3)])])
+        >>> best = st.interspace(0).ranked(3).best
+        >>> best.components, best.singularities
+        (((0,), (1,)), ((1,), (0,))), 0)
+        """
+        from .topology.ranking import rank_interspace
+
+        return rank_interspace(self.lower, self.upper, k=k, singularities=singularities,
+                               objective=objective, weights=weights)
+
     def candidates(self, *, singularities: int | None = None):
         """Lazy iterator over the candidates (see :func:`toposlice.enumerate_candidates`)."""
         from .topology import enumerate_candidates

@@ -11,6 +11,7 @@ use num_bigint::BigUint;
 use pyo3::prelude::*;
 use numpy::PyArrayMethods;
 use toposlice_core::geometry;
+use toposlice_core::rank as ranking;
 use toposlice_core::{
     count as core_count, CandidateStream, ContourTree, CoreError, Fate, Side, SingularPoint,
 };
@@ -291,6 +292,120 @@ fn split_self_touching<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_,
         .collect()
 }
 
+// ------------------------------------------------------------------------------------------
+// Ranking
+
+fn objective(py: Python<'_>, name: &str, weights: Option<Vec<(String, f64)>>) -> PyResult<ranking::Objective> {
+    let mut o = match name {
+        "overlap" => ranking::Objective::overlap(),
+        "paper" => ranking::Objective::paper(),
+        other => return Err(raise(py, "OutOfRangeError", format!("unknown objective {other:?}; allowed: 'overlap', 'paper'"))),
+    };
+    for (k, v) in weights.unwrap_or_default() {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(raise(py, "OutOfRangeError", format!("weight {k} must be a finite number >= 0, got {v}")));
+        }
+        match k.as_str() {
+            "singular_point" => o.w_sing = v,
+            "overlap" => o.w_overlap = v,
+            "join" => o.w_join = v,
+            "vanish" => o.w_vanish = v,
+            "distance" => o.w_dist = v,
+            other => return Err(raise(py, "OutOfRangeError", format!(
+                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'join', 'vanish', 'distance'"))),
+        }
+    }
+    Ok(o)
+}
+
+type RawRanked = (f64, usize, Vec<i64>, Vec<i64>, Vec<i64>, Vec<i64>, Vec<u32>, Vec<RawPoint>);
+
+fn ranked_to_raw(lt: &ContourTree, ut: &ContourTree, r: &ranking::Ranked) -> Result<RawRanked, CoreError> {
+    let c = r.parts.len();
+    let mut lb = vec![None; lt.len()];
+    let mut ub = vec![None; ut.len()];
+    for (p, (a, b)) in r.parts.iter().enumerate() {
+        for &i in a {
+            lb[i] = Some(p);
+        }
+        for &j in b {
+            ub[j] = Some(p);
+        }
+    }
+    let lpar = ranking::fold_check(lt, &lb, c).ok_or_else(|| CoreError::OutOfRange("internal: invalid lower partition".into()))?;
+    let upar = ranking::fold_check(ut, &ub, c).ok_or_else(|| CoreError::OutOfRange("internal: invalid upper partition".into()))?;
+    let to_fate = |v: &[Option<usize>]| -> Vec<Fate> { v.iter().map(|x| x.map_or(Fate::Vanish, |b| Fate::Block(b as u32))).collect() };
+    let to_bp = |v: &[Option<usize>]| -> Vec<Option<u32>> { v.iter().map(|x| x.map(|b| b as u32)).collect() };
+    let cand = toposlice_core::Candidate {
+        lower: toposlice_core::Transform { fate: to_fate(&lb), block_parent: to_bp(&lpar) },
+        upper: toposlice_core::Transform { fate: to_fate(&ub), block_parent: to_bp(&upar) },
+        matching: (0..c as u32).collect(),
+    };
+    let pts = cand.singular_points(lt, ut);
+    Ok((
+        r.cost,
+        r.singularities,
+        fate_list(&cand.lower.fate),
+        parents_list(&cand.lower.block_parent),
+        fate_list(&cand.upper.fate),
+        parents_list(&cand.upper.block_parent),
+        cand.matching,
+        raw_points(pts),
+    ))
+}
+
+/// rank(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents,
+///      spacing, objective, weights, k, singularities, node_limit, brute=False)
+///      -> (list of raw ranked candidates, exhaustive, nodes)
+///
+/// The k best candidates of an interspace under an objective (exact unless `exhaustive` is
+/// False). Each item is (cost, singularities, lower_fate, lower_block_parents, upper_fate,
+/// upper_block_parents, matching, singular_points). `brute=True` scores every candidate
+/// instead (for tests).
+#[pyfunction]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false))]
+#[allow(clippy::too_many_arguments)]
+fn rank(
+    py: Python<'_>,
+    lower_points: numpy::PyReadonlyArray2<'_, f64>,
+    lower_offsets: Vec<usize>,
+    lower_parents: Vec<i64>,
+    upper_points: numpy::PyReadonlyArray2<'_, f64>,
+    upper_offsets: Vec<usize>,
+    upper_parents: Vec<i64>,
+    spacing: f64,
+    objective_name: &str,
+    weights: Option<Vec<(String, f64)>>,
+    k: usize,
+    singularities: Option<i64>,
+    node_limit: u64,
+    brute: bool,
+) -> PyResult<(Vec<RawRanked>, bool, u64)> {
+    let s = self::singularities(py, singularities)?;
+    let obj = objective(py, objective_name, weights)?;
+    let lp = points_of(&lower_points)?;
+    let up = points_of(&upper_points)?;
+    let lc: Vec<Vec<geometry::Pt>> = split_contours(&lp, &lower_offsets)?.into_iter().map(|c| c.to_vec()).collect();
+    let uc: Vec<Vec<geometry::Pt>> = split_contours(&up, &upper_offsets)?.into_iter().map(|c| c.to_vec()).collect();
+    guarded(py, move || {
+        let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
+        if let Some(s) = s {
+            toposlice_core::count::blocks_for(&lt, &ut, Some(s))?;
+        }
+        let f = ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?;
+        let (best, exhaustive, nodes) = if brute {
+            let mut all = ranking::brute_force(&lt, &ut, &f, obj, s)?;
+            all.truncate(k);
+            (all, true, 0)
+        } else {
+            let out = ranking::top_k(&lt, &ut, &f, obj, k, s, node_limit);
+            (out.best, out.exhaustive, out.nodes)
+        };
+        let raw = best.iter().map(|r| ranked_to_raw(&lt, &ut, r)).collect::<Result<Vec<_>, _>>()?;
+        Ok((raw, exhaustive, nodes))
+    })
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -309,6 +424,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(slice_defects, m)?)?;
     m.add_function(wrap_pyfunction!(containment_parents, m)?)?;
     m.add_function(wrap_pyfunction!(split_self_touching, m)?)?;
+    m.add_function(wrap_pyfunction!(rank, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

@@ -76,9 +76,17 @@ class Candidate:
     singular_points : tuple of SingularPoint
         Lower side first: its e0 points by contour index, then its joins in canonical order;
         then the upper side likewise. Their height order is not part of a candidate.
+    rank : int or None
+        Position in a ranking (0 = best), for candidates that come from one.
+    cost : float or None
+        The objective's cost, for ranked candidates (lower is better).
+
+    Notes
+    -----
+    ``index`` is the position in enumeration order; it is ``None`` for ranked candidates.
     """
 
-    index: int
+    index: int | None
     lower_e0: Contours
     upper_e0: Contours
     lower_blocks: tuple[Contours, ...]
@@ -87,6 +95,8 @@ class Candidate:
     upper_tree: tuple[int, ...]
     matching: tuple[int, ...]
     singular_points: tuple[SingularPoint, ...]
+    rank: int | None = None
+    cost: float | None = None
 
     @property
     def singularities(self) -> int:
@@ -105,7 +115,7 @@ class Candidate:
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary of the candidate."""
-        return {
+        out = {
             "index": self.index,
             "singularities": self.singularities,
             "components": [[list(lo), list(up)] for lo, up in self.components],
@@ -120,6 +130,10 @@ class Candidate:
                 for p in self.singular_points
             ],
         }
+        if self.rank is not None:
+            out["rank"] = self.rank
+            out["cost"] = self.cost
+        return out
 
 
 def _singularities(value) -> int | None:
@@ -221,7 +235,7 @@ def _blocks(fate: list[int], nblocks: int) -> tuple[Contours, ...]:
     return tuple(tuple(b) for b in out)
 
 
-def _wrap(index: int, raw) -> Candidate:
+def _wrap(index: int | None, raw, rank: int | None = None, cost: float | None = None) -> Candidate:
     lf, lt, uf, ut, matching, points = raw
     return Candidate(
         index=index,
@@ -233,6 +247,8 @@ def _wrap(index: int, raw) -> Candidate:
         upper_tree=tuple(ut),
         matching=tuple(matching),
         singular_points=tuple(SingularPoint(k, s, (tuple(a), tuple(b))) for k, s, a, b in points),
+        rank=rank,
+        cost=cost,
     )
 
 

@@ -1,0 +1,113 @@
+"""Ranking the candidates of an interspace by a geometric objective (exact k best).
+
+Objectives (``objective=``), each a sum over the parts of a candidate — a matched part joins a
+lower block ``A`` with an upper block ``B``; a vanishing contour is a part alone. ``h`` is the
+slice spacing, distances are in the stack's units, every term is dimensionless:
+
+``"overlap"`` (default)
+    matched part: ``w_overlap (1 - IoU(A, B)) + w_distance gap(A, B) / h
+    + w_join MST(A ∪ B gaps) / h + w_singular_point (|A| + |B| - 2)``, where IoU is the overlap
+    of the regions the two blocks enclose projected on one plane (a block's region is its
+    outer contours minus its holes), ``gap`` the distance between those regions (0 when they
+    overlap), and MST the weight of the minimum spanning tree of the boundary gaps between the
+    contours of each block (the gaps its joins must bridge).
+    vanishing contour of area ``a``: ``w_singular_point + w_vanish r / h`` with
+    ``r = sqrt(a / pi)``: a large contour closing within one spacing is implausible.
+    Default weights: singular_point 0.3, overlap 1, distance 0.5, join 0.5, vanish 0.5.
+
+``"paper"``
+    The paper's: fewer singular points first (``w_singular_point`` = 1000), then shorter
+    distances between the contours that a candidate connects:
+    ``w_distance |centroid(A) - centroid(B)| / h + w_join MST / h`` per matched part
+    (area-weighted centroids). Default weights: distance 1, join 1.
+
+The search is a branch and bound whose bound is an admissible assignment relaxation, so the
+k best are exact; only a node limit can stop it early, and the result then says so
+(``exhaustive=False``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..errors import OutOfRangeError
+from .candidates import Candidate, _singularities, _wrap
+
+__all__ = ["OBJECTIVES", "Ranking", "rank_interspace"]
+
+OBJECTIVES = ("overlap", "paper")
+DEFAULT_OBJECTIVE = "overlap"
+NODE_LIMIT = 200_000_000
+
+
+@dataclass(frozen=True)
+class Ranking:
+    """The k best candidates of an interspace.
+
+    Attributes
+    ----------
+    candidates : tuple of Candidate
+        Best first; each has ``rank`` (0-based) and ``cost``. Ties are broken by the
+        candidates' parts, deterministically.
+    objective : str
+    singularities : int or None
+        The number asked for; ``None`` means it was chosen by the objective across every
+        feasible number.
+    exhaustive : bool
+        True when the k best are exact (always, unless the node limit stopped the search).
+    nodes : int
+        Search nodes visited.
+    """
+
+    candidates: tuple[Candidate, ...]
+    objective: str
+    singularities: int | None
+    exhaustive: bool
+    nodes: int
+
+    def __len__(self) -> int:
+        return len(self.candidates)
+
+    def __iter__(self):
+        return iter(self.candidates)
+
+    def __getitem__(self, i):
+        return self.candidates[i]
+
+    @property
+    def best(self) -> Candidate | None:
+        return self.candidates[0] if self.candidates else None
+
+
+def _pack(contours) -> tuple[np.ndarray, list[int]]:
+    offsets = [0]
+    for c in contours:
+        offsets.append(offsets[-1] + len(c))
+    pts = np.ascontiguousarray(np.vstack(contours) if len(contours) else np.zeros((0, 2)), dtype=np.float64)
+    return pts, offsets
+
+
+def check_objective(objective: str) -> str:
+    if objective not in OBJECTIVES:
+        raise OutOfRangeError(f"unknown objective {objective!r}; allowed: {', '.join(map(repr, OBJECTIVES))}")
+    return objective
+
+
+def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = None,
+                    objective: str = DEFAULT_OBJECTIVE, weights: dict | None = None,
+                    node_limit: int = NODE_LIMIT, _brute: bool = False) -> Ranking:
+    """Rank the candidates between two slices (see :meth:`toposlice.Interspace.ranked`)."""
+    check_objective(objective)
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+        raise OutOfRangeError(f"k must be a non-negative integer, got {k!r}")
+    s = _singularities(singularities)
+    lp, lo = _pack(lower.contours)
+    up, uo = _pack(upper.contours)
+    w = [(str(a), float(b)) for a, b in (weights or {}).items()]
+    raws, exhaustive, nodes = _core.rank(lp, lo, lower.contour_tree(), up, uo, upper.contour_tree(),
+                                         float(upper.z - lower.z), objective, w, int(k), s, int(node_limit), _brute)
+    cands = tuple(_wrap(None, raw[2:], rank=r, cost=raw[0]) for r, raw in enumerate(raws))
+    return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes)

@@ -1,0 +1,110 @@
+"""Ranking: exact k best (against scoring every candidate), API, objectives, CLI."""
+
+import json
+import math
+import random
+
+import pytest
+
+import toposlice
+from toposlice.cli import main
+from toposlice.errors import InfeasibleSingularitiesError, OutOfRangeError
+from toposlice.stack import ContourStack
+from toposlice.topology.ranking import rank_interspace
+
+
+def circle(cx, cy, r, n=20):
+    return [[cx + r * math.cos(2 * math.pi * k / n), cy + r * math.sin(2 * math.pi * k / n)] for k in range(n)]
+
+
+def random_slice(rng, cells=4, jitter=2.0):
+    cs = []
+    for c in range(cells):
+        if rng.random() < 0.25:
+            continue
+        cx, cy = (c % 3) * 10 + jitter * (rng.random() - 0.5), (c // 3) * 10 + jitter * (rng.random() - 0.5)
+        r = 3 + rng.random()
+        cs.append(circle(cx, cy, r))
+        if rng.random() < 0.3:
+            cs.append(circle(cx, cy, r * 0.5))
+            if rng.random() < 0.3:
+                cs.append(circle(cx, cy, r * 0.2))
+    return cs
+
+
+def random_interspace(seed):
+    rng = random.Random(seed)
+    st = ContourStack.from_slices([(0.0, random_slice(rng)), (2.0, random_slice(rng))])
+    return st.interspace(0)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_top_k_is_exact_against_brute_force(seed):
+    it = random_interspace(seed)
+    total = sum(it.census().values())
+    if total > 100_000:
+        pytest.skip("too many candidates to score them all")
+    for objective in ("overlap", "paper"):
+        for s in (None, it.minimum_singularities()):
+            k = 8
+            fast = it.ranked(k, singularities=s, objective=objective)
+            brute = rank_interspace(it.lower, it.upper, k=k, singularities=s, objective=objective, _brute=True)
+            assert fast.exhaustive
+            assert [c.components for c in fast] == [c.components for c in brute], (seed, objective, s)
+            assert [c.cost for c in fast] == pytest.approx([c.cost for c in brute], abs=1e-9)
+
+
+def test_ranking_result_object():
+    it = random_interspace(3)
+    r = it.ranked(5)
+    assert len(r) == min(5, sum(it.census().values()))
+    assert [c.rank for c in r] == list(range(len(r)))
+    costs = [c.cost for c in r]
+    assert costs == sorted(costs)
+    assert r.best is r[0] and r.objective == "overlap" and r.singularities is None
+    again = it.ranked(5)
+    assert [c.components for c in again] == [c.components for c in r]  # deterministic
+    assert r.best.to_dict()["rank"] == 0
+    assert len(it.ranked(0)) == 0
+
+
+def test_fixed_singularities_and_errors():
+    it = random_interspace(7)
+    s = it.minimum_singularities()
+    assert all(c.singularities == s for c in it.ranked(10, singularities=s))
+    with pytest.raises(InfeasibleSingularitiesError):
+        it.ranked(3, singularities=s + 1)
+    with pytest.raises(OutOfRangeError, match="unknown objective 'best'; allowed: 'overlap', 'paper'"):
+        it.ranked(3, objective="best")
+    with pytest.raises(OutOfRangeError, match="k must be"):
+        it.ranked(-1)
+    with pytest.raises(OutOfRangeError, match="unknown weight"):
+        it.ranked(3, weights={"foo": 1.0})
+
+
+def test_the_objective_prefers_the_overlapping_match():
+    sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]  # noqa: E731
+    st = ContourStack.from_slices([(0.0, [sq(0, 4), sq(10, 4)]), (2.0, [sq(9, 5), sq(1, 3)])])
+    for objective in ("overlap", "paper"):
+        best = st.interspace(0).ranked(1, objective=objective).best
+        assert best.components == (((0,), (1,)), ((1,), (0,)))
+
+
+def test_cli_enumerate(capsys, tmp_path):
+    rng = random.Random(11)
+    st = ContourStack.from_slices([(0.0, random_slice(rng, 6)), (2.0, random_slice(rng, 6)), (4.0, random_slice(rng, 6))])
+    p = tmp_path / "s.json"
+    st.save(p)
+    assert main(["enumerate", str(p), "--top", "3", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["interspaces"]) == 2
+    for entry, it in zip(doc["interspaces"], st.interspaces):
+        assert entry["count"] == it.count(singularities=entry["singularities"])
+        assert [c["rank"] for c in entry["candidates"]] == list(range(len(entry["candidates"])))
+        for c in entry["candidates"]:
+            lo = sorted(j for a, _ in c["components"] for j in a)
+            assert lo == list(range(entry["lower_contours"]))
+    assert main(["enumerate", str(p), "--interspace", "1", "--top", "2", "--objective", "paper"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("interspace 1") and "#1" in out
+    assert main(["enumerate", str(p), "--interspace", "5"]) == 2
