@@ -174,7 +174,7 @@ class Interspace:
         >>> st = ContourStack.from_slices([(0.0, [sq(0, 4), sq(10, 4)]), (2.0, [sq(9, 5), sq(1, 3)])])
         >>> best = st.interspace(0).ranked(3).best
         >>> best.components, best.singularities
-        (((0,), (1,)), ((1,), (0,))), 0)
+        ((((0,), (1,)), ((1,), (0,))), 0)
         """
         from .topology.ranking import rank_interspace
 
