@@ -42,14 +42,17 @@ pub struct Objective {
     /// Weight of the distance between matched blocks: between their centroids (Paper), or the
     /// gap between their projected regions, 0 where they overlap (Overlap); in slice spacings.
     pub w_dist: f64,
+    /// Weight of Σ over the part's contours of the fraction of each not covered by the other
+    /// side's block (Overlap): small contours count as much as large ones.
+    pub w_cover: f64,
 }
 
 impl Objective {
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0 }
     }
     pub fn overlap() -> Self {
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.3, w_overlap: 1.0, w_join: 0.5, w_vanish: 0.5, w_dist: 0.5 }
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 1.0, w_dist: 0.5, w_cover: 1.0 }
     }
 }
 
@@ -202,7 +205,18 @@ impl Model<'_> {
                         gap = gap.min(self.f.cross[i * self.f.n + j]);
                     }
                 }
-                self.obj.w_overlap * (1.0 - iou) + self.obj.w_dist * gap / self.f.h + joins + sing
+                let mut cover = 0.0;
+                if self.obj.w_cover > 0.0 {
+                    for (&i, si) in a.iter().zip(&sa) {
+                        let c: f64 = b.iter().zip(&sb).map(|(&j, sj)| si * sj * self.f.overlap[i * self.f.n + j]).sum();
+                        cover += 1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                    }
+                    for (&j, sj) in b.iter().zip(&sb) {
+                        let c: f64 = a.iter().zip(&sa).map(|(&i, si)| si * sj * self.f.overlap[i * self.f.n + j]).sum();
+                        cover += 1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                    }
+                }
+                self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing
             }
             ObjectiveKind::Paper => {
                 let cen = |side: usize, v: &[usize], s: &[f64]| -> Pt {

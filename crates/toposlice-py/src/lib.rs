@@ -311,8 +311,9 @@ fn objective(py: Python<'_>, name: &str, weights: Option<Vec<(String, f64)>>) ->
             "join" => o.w_join = v,
             "vanish" => o.w_vanish = v,
             "distance" => o.w_dist = v,
+            "cover" => o.w_cover = v,
             other => return Err(raise(py, "OutOfRangeError", format!(
-                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'join', 'vanish', 'distance'"))),
+                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'cover', 'join', 'vanish', 'distance'"))),
         }
     }
     Ok(o)
