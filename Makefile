@@ -32,6 +32,9 @@ test: test-rust test-python
 
 bench: build
 	$(PY) benchmarks/enumeration.py
+	$(PY) benchmarks/loading.py
+	$(PY) benchmarks/ranking.py
+	$(PY) benchmarks/topology_accuracy.py
 
 clean:
 	rm -rf target $(VENV) src/toposlice/*.so

@@ -419,6 +419,8 @@ struct Search<'a> {
     s_used: usize,
     pair: Vec<f64>,
     unpaired: [Vec<f64>; 2],
+    /// lower bound of each contour's own coverage term in any part
+    own: [Vec<f64>; 2],
     nn: [Vec<f64>; 2],
     best: Vec<Ranked>,
     descendants: [Vec<Vec<usize>>; 2],
@@ -486,7 +488,7 @@ impl<'a> Search<'a> {
                 c[r + b] = self.pair[i * fnn + j];
             }
             for k in 0..fr {
-                c[r + q + k] = 0.0;
+                c[r + q + k] = self.own[0][i];
             }
             for k in 0..xl {
                 c[r + q + fr + k] = self.unpaired[0][i];
@@ -494,8 +496,8 @@ impl<'a> Search<'a> {
         }
         for k in 0..fr {
             let r = (p + k) * n;
-            for b in 0..q {
-                c[r + b] = 0.0;
+            for (b, &j) in up.iter().enumerate() {
+                c[r + b] = self.own[1][j];
             }
             c[r + q + k] = 0.0;
         }
@@ -835,9 +837,25 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     let nn = [(0..m).map(|i| model.nn(0, i)).collect::<Vec<_>>(), (0..n).map(|j| model.nn(1, j)).collect::<Vec<_>>()];
     // An extra contour vanishes (its e0 cost) or joins another of its side in a part, whose
     // joins cost at least half the nearest-neighbour gap of each member of that side.
+    // every member of a part pays its own coverage term: at least 1 − (the most the other
+    // slice could cover of it)
+    let own: [Vec<f64>; 2] = if sobj.kind == ObjectiveKind::Overlap && sobj.w_cover > 0.0 {
+        [
+            (0..m).map(|i| {
+                let c: f64 = (0..n).map(|j| f.overlap[i * n + j]).sum();
+                sobj.w_cover * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
+            }).collect(),
+            (0..n).map(|j| {
+                let c: f64 = (0..m).map(|i| f.overlap[i * n + j]).sum();
+                sobj.w_cover * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
+            }).collect(),
+        ]
+    } else {
+        [vec![0.0; m], vec![0.0; n]]
+    };
     let unpaired = [
-        (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i])).collect(),
-        (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j])).collect(),
+        (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i] + own[0][i])).collect(),
+        (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j] + own[1][j])).collect(),
     ];
     let descendants = [lower, upper].map(|t| {
         (0..t.len()).map(|j| {
@@ -869,6 +887,7 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         s_used: 0,
         pair,
         unpaired,
+        own,
         nn,
         best,
         descendants,
