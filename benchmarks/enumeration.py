@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 import toposlice
+from _timing import best_of
 from toposlice import _core
 from toposlice.topology.paper import TABLES
 
@@ -32,13 +33,6 @@ N_STREAM = 670_320
 LOWER, UPPER, S = [-1] * 7, [-1] * 6, 3
 
 
-def best_of(repeat: int, fn) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def count_all_rows() -> None:

@@ -17,18 +17,12 @@ import pathlib
 import time
 
 import toposlice
+from _timing import best_of
 from toposlice.io import rtstruct
 
 DATA = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtstruct" / "dicompyler-breast-rtss.dcm"
 
 
-def best_of(repeat, fn):
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def all_once():

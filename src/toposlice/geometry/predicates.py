@@ -75,6 +75,7 @@ def signed_area(points: np.ndarray) -> float:
 
 
 def _pack(contours: Sequence[np.ndarray]) -> tuple[np.ndarray, list[int]]:
+    """Contours one after another as one (N, 2) float64 array, with offsets (the core's layout)."""
     offsets = [0]
     for c in contours:
         offsets.append(offsets[-1] + len(c))

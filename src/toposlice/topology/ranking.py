@@ -37,6 +37,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import OutOfRangeError
+from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
 __all__ = ["OBJECTIVES", "Ranking", "rank_interspace"]
@@ -83,14 +84,6 @@ class Ranking:
     @property
     def best(self) -> Candidate | None:
         return self.candidates[0] if self.candidates else None
-
-
-def _pack(contours) -> tuple[np.ndarray, list[int]]:
-    offsets = [0]
-    for c in contours:
-        offsets.append(offsets[-1] + len(c))
-    pts = np.ascontiguousarray(np.vstack(contours) if len(contours) else np.zeros((0, 2)), dtype=np.float64)
-    return pts, offsets
 
 
 def check_objective(objective: str) -> str:
