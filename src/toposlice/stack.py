@@ -346,6 +346,19 @@ class ContourStack:
         """The contour tree of every slice."""
         return [s.contour_tree() for s in self.slices]
 
+    def topologies(self, k: int = 5, *, objective: str = "overlap", weights: dict | None = None):
+        """The ``k`` best whole-stack topologies (one candidate per interspace), best first.
+
+        Each is a :class:`~toposlice.topology.stack_topology.StackTopology` with its total
+        ``cost``, the number of connected ``components`` of the surface and its ``genus``. The
+        number of singular points of each interspace is chosen by the objective. Exact: the k
+        best sums use at most the k best of each interspace.
+        """
+        from .topology.stack_topology import k_best_topologies
+
+        rankings = [it.ranked(k, objective=objective, weights=weights) for it in self.interspaces]
+        return k_best_topologies([len(s) for s in self.slices], rankings, k)
+
     def save(self, path) -> None:
         """Write the stack as toposlice JSON (SPEC §9); reading it back gives the same stack."""
         from .io.json_stack import save
