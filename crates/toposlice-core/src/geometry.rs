@@ -622,9 +622,7 @@ pub fn centroid(pts: &[Pt]) -> Pt {
 
 /// Smallest distance between the boundaries of two polygons (0 when they meet).
 pub fn boundary_distance(p: &[Pt], q: &[Pt]) -> f64 {
-    let (bp, bq) = (BBox::of(p), BBox::of(q));
     let mut best = f64::INFINITY;
-    let _ = (bp, bq);
     for (a, b) in [(p, q), (q, p)] {
         let m = b.len();
         for &v in a {

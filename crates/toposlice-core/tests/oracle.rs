@@ -128,7 +128,7 @@ fn key_of_fate(fate: &[Fate]) -> Key {
 fn tree_strategy(max: usize) -> impl Strategy<Value = Vec<i64>> {
     // parent of j is -1 or an earlier contour; then shuffle labels to avoid an ordered input
     (0..=max).prop_flat_map(|n| {
-        let parents = (0..n).map(|j| (-1i64..j as i64)).collect::<Vec<_>>();
+        let parents = (0..n).map(|j| -1i64..j as i64).collect::<Vec<_>>();
         (parents, Just(n)).prop_flat_map(|(p, n)| (Just(p), Just(n), Just((0..n).collect::<Vec<usize>>()).prop_shuffle()))
     })
     .prop_map(|(p, _n, perm)| {
