@@ -42,3 +42,83 @@ def test_best_topology_of_a_torus_stack():
     assert (best[0].components, best[0].genus) == (1, 1)
     truth = [t.components for t in ms.truths]
     assert [frozenset(c.components) for c in best[0].choices] == truth
+
+
+def torus_stack():
+    v, f = implicit_mesh(torus)
+    ms = slice_mesh(v, f, axis=0, planes=8)
+    return ms, ms.stack()
+
+
+def test_constrained_choice_is_exact_on_a_torus():
+    from toposlice.topology.stack_topology import _dp, k_best_topologies
+
+    ms, st = torus_stack()
+    free = st.best_topology()
+    one = st.best_topology(components=1, genus=1)
+    assert (one.topology.components, one.topology.genus) == (1, 1) and one.exact
+    assert [frozenset(c.components) for c in one.topology.choices] == [t.components for t in ms.truths]
+    assert one.topology.cost >= free.topology.cost - 1e-9
+    zero = st.best_topology(genus=0, components=1)
+    assert zero.topology.genus == 0 and zero.topology.cost > one.topology.cost
+    # brute force over every candidate of every interspace (small here): same optimum
+    full = [it.ranked(10**6) for it in st.interspaces]
+    sizes = [len(s) for s in st.slices]
+    const = sum(len(it.lower) + len(it.upper) for it in st.interspaces) - sizes[0] - sizes[-1]
+    for g in (0, 1, 2):
+        cost, _ = _dp(sizes, full, const, 1, g)
+        assert st.best_topology(components=1, genus=g).topology.cost == pytest.approx(cost)
+    assert k_best_topologies(sizes, full, 1)[0].cost == pytest.approx(free.topology.cost)
+
+
+def test_impossible_constraints_are_clear_errors():
+    from toposlice.errors import InfeasibleConstraintError
+
+    _, st = torus_stack()
+    with pytest.raises(InfeasibleConstraintError, match="genus 99"):
+        st.best_topology(genus=99)
+    with pytest.raises(InfeasibleConstraintError, match="components must be >= 1"):
+        st.best_topology(components=0)
+    with pytest.raises(InfeasibleConstraintError, match="has 12 contours in all"):
+        st.best_topology(components=20)
+    # within the quick bounds, proved impossible by the programme over every candidate
+    with pytest.raises(InfeasibleConstraintError, match="no topology of this stack has 1 component.* and genus 5"):
+        st.best_topology(components=1, genus=5)
+
+
+def test_cli_enumerate_with_constraints(tmp_path, capsys):
+    import json
+
+    from toposlice.cli import main
+
+    ms, st = torus_stack()
+    p = tmp_path / "torus.json"
+    st.save(p)
+    assert main(["enumerate", str(p), "--components", "1", "--genus", "1", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["topology"]["genus"] == 1 and doc["topology"]["components"] == 1
+    assert len(doc["interspaces"]) == len(ms.truths)
+    assert main(["enumerate", str(p), "--genus", "99"]) == 2
+
+
+def read_off(path):
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    assert lines[0].strip() == "OFF"
+    nv, nf = (int(x) for x in lines[1].split()[:2])
+    v = np.array([[float(x) for x in ln.split()[:3]] for ln in lines[2:2 + nv]])
+    f = np.array([[int(x) for x in ln.split()[1:4]] for ln in lines[2 + nv:2 + nv + nf]])
+    return v, f
+
+
+def test_fertility_genus_4_one_component():
+    from conftest import shared_file
+
+    v, f = read_off(shared_file("meshes", "fertility.off"))
+    ms = slice_mesh(v, f, axis=0, planes=30)
+    st = ms.stack()
+    res = st.best_topology(components=1, genus=4)
+    assert (res.topology.components, res.topology.genus) == (1, 4) and res.exact
+    free = st.best_topology().topology
+    assert free.genus != 4  # the constraint changes the answer
+    hits = sum(frozenset(c.components) == t.components for c, t in zip(res.topology.choices, ms.truths))
+    assert hits >= len(ms.truths) - 3

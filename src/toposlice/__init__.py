@@ -12,6 +12,7 @@ from ._core import __version__
 from .errors import (
     ContourError,
     FormatError,
+    InfeasibleConstraintError,
     MissingDependencyError,
     InfeasibleSingularitiesError,
     InternalError,
@@ -54,4 +55,5 @@ __all__ = [
     "ContourError",
     "FormatError",
     "MissingDependencyError",
+    "InfeasibleConstraintError",
 ]

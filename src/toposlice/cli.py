@@ -200,6 +200,8 @@ def _cmd_enumerate(args) -> int:
         chosen = [stack.interspace(args.interspace)]
     else:
         chosen = stack.interspaces
+    if args.components is not None or args.genus is not None:
+        return _enumerate_constrained(args, stack, chosen)
     out = []
     for it in chosen:
         r = it.ranked(args.top, singularities=args.singularities, objective=args.objective)
@@ -228,6 +230,32 @@ def _cmd_enumerate(args) -> int:
         for c in r.candidates:
             comps = "  ".join(f"{list(lo) if lo else '-'}~{list(up) if up else '-'}" for lo, up in c.components)
             print(f"  #{c.rank:<3} cost {c.cost:8.4f}  s={c.singularities}  {comps}")
+    return 0
+
+
+def _enumerate_constrained(args, stack, chosen) -> int:
+    res = stack.best_topology(components=args.components, genus=args.genus, objective=args.objective)
+    topo = res.topology
+    rows = [(it, topo.choices[it.index]) for it in chosen]
+    if args.json:
+        print(json.dumps({
+            "source": {k: v for k, v in stack.source.items() if isinstance(v, (str, int, float))},
+            "objective": args.objective,
+            "topology": {"components": topo.components, "genus": topo.genus, "cost": topo.cost, "exact": res.exact},
+            "interspaces": [{
+                "index": it.index, "lower_contours": len(it.lower), "upper_contours": len(it.upper),
+                "singularities": c.singularities, "count": _json_int(it.count(singularities=c.singularities)),
+                "candidates": [{"rank": c.rank, "cost": c.cost, "singularities": c.singularities,
+                                "components": [[list(a), list(b)] for a, b in c.components],
+                                "singular_points": [{"kind": p.kind, "side": p.side, "contours": list(p.contours)}
+                                                    for p in c.singular_points]}],
+            } for it, c in rows]}))
+        return 0
+    print(f"best topology with {topo.components} component(s) and genus {topo.genus}: total cost {topo.cost:.4f} "
+          f"(objective {args.objective}{', exact' if res.exact else ''})")
+    for it, c in rows:
+        comps = "  ".join(f"{list(lo) if lo else '-'}~{list(up) if up else '-'}" for lo, up in c.components)
+        print(f"  interspace {it.index:<4} rank {c.rank:<4} cost {c.cost:8.4f}  s={c.singularities}  {comps}")
     return 0
 
 
@@ -328,6 +356,9 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--singularities", "-s", type=int, metavar="N", help="fix the number of singular points")
     q.add_argument("--objective", default="overlap", choices=("overlap", "paper"),
                    help="ranking objective (default overlap)")
+    q.add_argument("--components", type=int, metavar="C",
+                   help="whole stack: the best topology whose surface has C connected components")
+    q.add_argument("--genus", type=int, metavar="G", help="whole stack: the best topology of total genus G")
     q.add_argument("--json", action="store_true", help="machine-readable output")
     q.set_defaults(func=_cmd_enumerate)
 

@@ -17,6 +17,7 @@ __all__ = [
     "ContourError",
     "FormatError",
     "MissingDependencyError",
+    "InfeasibleConstraintError",
 ]
 
 
@@ -80,3 +81,7 @@ class FormatError(ToposliceError, ValueError):
 
 class MissingDependencyError(ToposliceError, ImportError):
     """An optional package needed for this format is not installed."""
+
+
+class InfeasibleConstraintError(ToposliceError, ValueError):
+    """A global constraint (components, genus, singular points) that no topology meets."""

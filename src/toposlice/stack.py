@@ -359,6 +359,25 @@ class ContourStack:
         rankings = [it.ranked(k, objective=objective, weights=weights) for it in self.interspaces]
         return k_best_topologies([len(s) for s in self.slices], rankings, k)
 
+    def best_topology(self, *, components: int | None = None, genus: int | None = None,
+                      singularities=None, objective: str = "overlap", weights: dict | None = None):
+        """The cheapest whole-stack topology, optionally with the number of connected
+        ``components`` of the surface, its total ``genus``, and per-interspace singular points
+        (a list, or a dict ``{interspace: s}``) fixed. Exact (see
+        :func:`toposlice.topology.stack_topology.best_constrained`); returns a
+        ``ConstrainedChoice`` whose ``topology`` has ``choices``, ``cost``, ``components`` and
+        ``genus``.
+
+        Raises
+        ------
+        InfeasibleConstraintError
+            When no topology meets the constraints.
+        """
+        from .topology.stack_topology import best_constrained
+
+        return best_constrained(self, components=components, genus=genus, singularities=singularities,
+                                objective=objective, weights=weights)
+
     def save(self, path) -> None:
         """Write the stack as toposlice JSON (SPEC §9); reading it back gives the same stack."""
         from .io.json_stack import save

@@ -115,3 +115,168 @@ def k_best_topologies(slice_sizes, rankings, k: int) -> list[StackTopology]:
                     seen.add(nxt)
                     heapq.heappush(heap, (cost(nxt), nxt))
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Constrained choice: an exact dynamic programme over slices.
+
+def _transition(labels: tuple, comps, n_upper: int):
+    """Connectivity after an interspace: (upper labels, pieces closed, components added)."""
+    r = max(labels) + 1 if labels else 0
+    parent = list(range(r + n_upper))
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def union(a, b):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[rb] = ra
+
+    for lower, upper in comps:
+        nodes = [labels[j] for j in lower] + [r + j for j in upper]
+        for x in nodes[1:]:
+            union(nodes[0], x)
+    up_roots = {find(r + j) for j in range(n_upper)}
+    closed = len({find(c) for c in range(r)} - up_roots)
+    relabel: dict[int, int] = {}
+    new = tuple(relabel.setdefault(find(r + j), len(relabel)) for j in range(n_upper))
+    return new, closed, len(comps)
+
+
+@dataclass(frozen=True)
+class ConstrainedChoice:
+    """The best whole-stack topology under constraints.
+
+    Attributes
+    ----------
+    topology : StackTopology
+    exact : bool
+        True: no topology meeting the constraints costs less (proved by the bound below).
+    candidates_considered : tuple of int
+        How many ranked candidates of each interspace the proof needed.
+    """
+
+    topology: StackTopology
+    exact: bool
+    candidates_considered: tuple
+
+
+def best_constrained(stack, *, components: int | None = None, genus: int | None = None,
+                     singularities=None, objective: str = "overlap", weights: dict | None = None,
+                     start: int = 20, limit: int = 2_000) -> ConstrainedChoice:
+    """The cheapest whole-stack topology whose surface has ``components`` connected pieces and
+    total ``genus`` (either may be None), optionally with fixed singular points per interspace.
+
+    Exact: a dynamic programme over slices whose state is the connectivity of the current
+    slice's contours through the surface below (with the pieces closed so far and the
+    components so far), run on the best candidates of each interspace; the result is certified
+    when, for every interspace, any candidate beyond those used costs more (with the best of all
+    other interspaces) than the solution. Otherwise more candidates are ranked, up to
+    ``limit`` an interspace.
+
+    Raises
+    ------
+    InfeasibleConstraintError
+        When no topology meets the constraints (named in the message).
+    TooLargeError
+        When proving the optimum would need more than ``limit`` candidates of an interspace.
+    """
+    from ..errors import InfeasibleConstraintError, TooLargeError
+
+    its = stack.interspaces
+    sizes = [len(s) for s in stack.slices]
+    if not its:
+        raise InfeasibleConstraintError("a stack with fewer than two slices has no interspace to choose")
+    s_fixed = [None] * len(its)
+    if singularities is not None:
+        if isinstance(singularities, dict):
+            for i, s in singularities.items():
+                s_fixed[i] = s
+        else:
+            if len(singularities) != len(its):
+                raise InfeasibleConstraintError(f"singularities lists {len(singularities)} values for {len(its)} interspaces")
+            s_fixed = list(singularities)
+    const = sum(len(it.lower) + len(it.upper) for it in its) - sizes[0] - sizes[-1]
+    totals = [it.count(singularities=s) if s is not None else sum(it.census().values()) for it, s in zip(its, s_fixed)]
+    # quick necessary condition on genus: components per interspace lie between c_min and m + n
+    if genus is not None and genus < 0:
+        raise InfeasibleConstraintError(f"genus must be >= 0, got {genus}")
+    if components is not None and components < 1:
+        raise InfeasibleConstraintError(f"components must be >= 1, got {components}")
+    if components is not None and components > sum(sizes):
+        raise InfeasibleConstraintError(
+            f"no topology of this stack has {components} components: it has {sum(sizes)} contours in all")
+    if genus is not None:
+        # G = k - S + const / 2 with k <= all contours and S >= one component per interspace
+        g_max = sum(sizes) - len(its) + const // 2
+        if genus > g_max:
+            raise InfeasibleConstraintError(f"no topology of this stack has genus {genus}: at most {g_max} is possible")
+    ks = [min(start, t) for t in totals]
+    rankings = [None] * len(its)
+    while True:
+        for i, it in enumerate(its):
+            if rankings[i] is None or len(rankings[i]) < ks[i]:
+                rankings[i] = it.ranked(ks[i], singularities=s_fixed[i], objective=objective, weights=weights)
+        best = _dp(sizes, rankings, const, components, genus)
+        u = best[0] if best else float("inf")
+        floor = [r.candidates[0].cost for r in rankings]
+        need = []
+        for i, r in enumerate(rankings):
+            if len(r) >= totals[i]:
+                continue  # every candidate of this interspace is in
+            bound = r.candidates[-1].cost + sum(floor) - floor[i]
+            if bound < u - 1e-9:
+                need.append(i)
+        if not need:
+            break
+        for i in need:
+            if ks[i] >= limit:
+                raise TooLargeError(
+                    f"proving the best topology under the constraints needs more than {limit} candidates of "
+                    f"interspace {i}; raise limit= or relax the constraints")
+            ks[i] = min(limit, ks[i] * 4, totals[i])
+    if best is None:
+        what = " and ".join(x for x in (f"{components} component(s)" if components is not None else "",
+                                         f"genus {genus}" if genus is not None else "") if x) or "the constraints"
+        raise InfeasibleConstraintError(f"no topology of this stack has {what} (with the given singular points)")
+    cost, idx = best
+    choice = [rankings[i].candidates[j] for i, j in enumerate(idx)]
+    topo = StackTopology.of(sizes, choice)
+    return ConstrainedChoice(topology=topo, exact=True, candidates_considered=tuple(len(r) for r in rankings))
+
+
+def _dp(sizes, rankings, const, components, genus):
+    """Cheapest (cost, candidate indices) meeting the constraints over the ranked lists."""
+    start = (tuple(range(sizes[0])), 0, 0)
+    layer = {start: (0.0, ())}
+    for i, r in enumerate(rankings):
+        n_up = sizes[i + 1]
+        nxt: dict = {}
+        for (labels, closed, ncomp), (cost, path) in layer.items():
+            for j, cand in enumerate(r.candidates):
+                new, dclosed, dcomp = _transition(labels, cand.components, n_up)
+                c2 = closed + dclosed
+                if components is not None and c2 > components:
+                    continue
+                key = (new, c2, ncomp + dcomp)
+                val = cost + cand.cost
+                old = nxt.get(key)
+                if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
+                    nxt[key] = (val, path + (j,))
+        layer = nxt
+    best = None
+    for (labels, closed, ncomp), (cost, path) in layer.items():
+        k = closed + (max(labels) + 1 if labels else 0)
+        chi = 2 * ncomp - const
+        g = k - chi // 2
+        if components is not None and k != components:
+            continue
+        if genus is not None and g != genus:
+            continue
+        if best is None or cost < best[0] - 1e-12:
+            best = (cost, path)
+    return best
