@@ -160,7 +160,7 @@ class Interspace:
         objective : {"overlap", "paper"}, optional
             See :mod:`toposlice.topology.ranking` for the formulas.
         weights : dict, optional
-            Override weights: ``singular_point``, ``cover``, ``overlap``, ``distance``, ``join``, ``vanish``.
+            Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``.
 
         Returns
         -------

@@ -45,14 +45,17 @@ pub struct Objective {
     /// Weight of Σ over the part's contours of the fraction of each not covered by the other
     /// side's block (Overlap): small contours count as much as large ones.
     pub w_cover: f64,
+    /// With κ > 0, a contour's uncovered fraction counts times min(1, r / (κ h)), r its
+    /// equivalent radius: a contour small against the spacing may shift sideways (Overlap).
+    pub cover_radius: f64,
 }
 
 impl Objective {
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0 }
     }
     pub fn overlap() -> Self {
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 1.0, w_dist: 0.5, w_cover: 1.0 }
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 1.0, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0 }
     }
 }
 
@@ -172,6 +175,15 @@ impl Model<'_> {
         total
     }
 
+    /// Factor of a contour's uncovered fraction (see [`Objective::cover_radius`]).
+    pub fn cover_scale(&self, side: usize, x: usize) -> f64 {
+        if self.obj.cover_radius <= 0.0 {
+            return 1.0;
+        }
+        let r = (self.f.area[side][x] / std::f64::consts::PI).sqrt();
+        (r / (self.obj.cover_radius * self.f.h)).min(1.0)
+    }
+
     /// Nearest-neighbour join weight of a contour on its side (a lower bound of its MST edge).
     fn nn(&self, side: usize, x: usize) -> f64 {
         (0..self.f.len(side)).filter(|&y| y != x).map(|y| self.join_weight(self.f.gap(side, x, y))).fold(f64::INFINITY, f64::min)
@@ -209,11 +221,11 @@ impl Model<'_> {
                 if self.obj.w_cover > 0.0 {
                     for (&i, si) in a.iter().zip(&sa) {
                         let c: f64 = b.iter().zip(&sb).map(|(&j, sj)| si * sj * self.f.overlap[i * self.f.n + j]).sum();
-                        cover += 1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                        cover += self.cover_scale(0, i) * (1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
                     }
                     for (&j, sj) in b.iter().zip(&sb) {
                         let c: f64 = a.iter().zip(&sa).map(|(&i, si)| si * sj * self.f.overlap[i * self.f.n + j]).sum();
-                        cover += 1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                        cover += self.cover_scale(1, j) * (1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
                     }
                 }
                 self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing
@@ -843,11 +855,11 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         [
             (0..m).map(|i| {
                 let c: f64 = (0..n).map(|j| f.overlap[i * n + j]).sum();
-                sobj.w_cover * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
+                sobj.w_cover * model.cover_scale(0, i) * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
             }).collect(),
             (0..n).map(|j| {
                 let c: f64 = (0..m).map(|i| f.overlap[i * n + j]).sum();
-                sobj.w_cover * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
+                sobj.w_cover * model.cover_scale(1, j) * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
             }).collect(),
         ]
     } else {

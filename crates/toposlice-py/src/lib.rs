@@ -312,8 +312,9 @@ fn objective(py: Python<'_>, name: &str, weights: Option<Vec<(String, f64)>>) ->
             "vanish" => o.w_vanish = v,
             "distance" => o.w_dist = v,
             "cover" => o.w_cover = v,
+            "cover_radius" => o.cover_radius = v,
             other => return Err(raise(py, "OutOfRangeError", format!(
-                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'cover', 'join', 'vanish', 'distance'"))),
+                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'cover', 'cover_radius', 'join', 'vanish', 'distance'"))),
         }
     }
     Ok(o)

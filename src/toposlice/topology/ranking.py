@@ -5,18 +5,19 @@ lower block ``A`` with an upper block ``B``; a vanishing contour is a part alone
 slice spacing, distances are in the stack's units, every term is dimensionless:
 
 ``"overlap"`` (default)
-    matched part: ``w_cover Σ_x (1 - cover(x)) + w_overlap (1 - IoU(A, B))
+    matched part: ``w_cover Σ_x f(x) (1 - cover(x)) + w_overlap (1 - IoU(A, B))
     + w_distance gap(A, B) / h + w_join MST / h + w_singular_point (|A| + |B| - 2)``, where
     ``cover(x)`` is the fraction of contour ``x``'s region that the other side's block covers
     once both are projected on one plane (summed over every contour of the part, so that a
-    small contour counts as much as a large one), IoU the overlap of the two blocks' regions (a
+    small contour counts as much as a large one) and ``f(x) = min(1, r_x / (cover_radius h))``
+    lets a contour small against the spacing shift sideways within the interspace, IoU the overlap of the two blocks' regions (a
     block's region is its outer contours minus its holes), ``gap`` the distance between those
     regions (0 when they overlap), and MST the weight of the minimum spanning tree of the
     boundary gaps between the contours of each block (the gaps its joins must bridge).
     vanishing contour of area ``a``: ``w_singular_point + w_vanish r / h`` with
     ``r = sqrt(a / pi)``: a large contour closing within one spacing is implausible.
     Default weights (tuned on the shared meshes, ``benchmarks/topology_accuracy.py``):
-    singular_point 0.6, cover 1, overlap 0, distance 0.5, join 0.2, vanish 1.
+    singular_point 0.6, cover 1, cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 1.
 
 ``"paper"``
     The paper's: fewer singular points first (``w_singular_point`` = 1000), then shorter
