@@ -108,3 +108,13 @@ def test_cli_enumerate(capsys, tmp_path):
     out = capsys.readouterr().out
     assert out.startswith("interspace 1") and "#1" in out
     assert main(["enumerate", str(p), "--interspace", "5"]) == 2
+
+
+def test_node_limit_is_reported_not_hidden():
+    rng = random.Random(5)
+    st = ContourStack.from_slices([(0.0, random_slice(rng, 9)), (2.0, random_slice(rng, 9))])
+    it = st.interspace(0)
+    full = it.ranked(10)
+    assert full.exhaustive and full.left_out == 0 and full.total == sum(it.census().values())
+    cut = rank_interspace(it.lower, it.upper, k=10, node_limit=3)
+    assert not cut.exhaustive and 0 < cut.left_out <= cut.total

@@ -289,6 +289,8 @@ pub struct RankOutcome {
     /// True when the search finished (the k best are exact); false when the node limit stopped it.
     pub exhaustive: bool,
     pub nodes: u64,
+    /// Complete candidates the search evaluated.
+    pub leaves: u64,
 }
 
 /// The cost of a complete candidate, summed in a fixed order (so equal candidates get equal bits).
@@ -421,6 +423,7 @@ struct Search<'a> {
     s: usize,
     node_limit: u64,
     nodes: u64,
+    leaves: u64,
     stopped: bool,
     /// elements: (side, index); lower first, parents before children
     order: Vec<(usize, usize)>,
@@ -571,6 +574,7 @@ impl<'a> Search<'a> {
     fn leaf(&mut self) {
         // singular count
         let s = self.s_used;
+        self.leaves += 1;
         if s != self.s {
             return;
         }
@@ -812,6 +816,7 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
     };
     let mut best: Vec<Ranked> = Vec::new();
     let mut nodes = 0u64;
+    let mut leaves = 0u64;
     let mut exhaustive = true;
     for s in values {
         // every candidate at s costs at least w_sing * s: stop when that exceeds the k-th best
@@ -821,13 +826,14 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
         let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), best);
         best = out.best;
         nodes += out.nodes;
+        leaves += out.leaves;
         if !out.exhaustive {
             exhaustive = false;
             break;
         }
     }
     best.truncate(k);
-    RankOutcome { best, exhaustive, nodes }
+    RankOutcome { best, exhaustive, nodes, leaves }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -891,6 +897,7 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         s,
         node_limit,
         nodes: 0,
+        leaves: 0,
         stopped: false,
         order,
         state: [vec![None; m], vec![None; n]],
@@ -907,7 +914,7 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     if k > 0 {
         search.dfs(0);
     }
-    RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes }
+    RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves }
 }
 
 /// Every candidate ranked by brute force (for tests): enumerates all candidates at `s` (or at

@@ -401,7 +401,7 @@ fn rank(
             (all, true, 0)
         } else {
             let out = ranking::top_k(&lt, &ut, &f, obj, k, s, node_limit);
-            (out.best, out.exhaustive, out.nodes)
+            (out.best, out.exhaustive, if out.exhaustive { out.nodes } else { out.leaves })
         };
         let raw = best.iter().map(|r| ranked_to_raw(&lt, &ut, r)).collect::<Result<Vec<_>, _>>()?;
         Ok((raw, exhaustive, nodes))

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
-from ..errors import OutOfRangeError
+from ..errors import OutOfRangeError, TooLargeError
 from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
@@ -64,7 +64,13 @@ class Ranking:
     exhaustive : bool
         True when the k best are exact (always, unless the node limit stopped the search).
     nodes : int
-        Search nodes visited.
+        Search nodes visited (when exhaustive), or complete candidates evaluated (when not).
+    total : int or None
+        Exact number of candidates in scope (at ``singularities``, or over every number);
+        None where the interspace is beyond exact counting.
+    left_out : int or None
+        0 when exhaustive; otherwise how many candidates of ``total`` the search did not
+        evaluate (any of them might belong in the k best), None when ``total`` is unknown.
     """
 
     candidates: tuple[Candidate, ...]
@@ -72,6 +78,8 @@ class Ranking:
     singularities: int | None
     exhaustive: bool
     nodes: int
+    total: int | None = 0
+    left_out: int | None = 0
 
     def __len__(self) -> int:
         return len(self.candidates)
@@ -107,4 +115,11 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
     raws, exhaustive, nodes = _core.rank(lp, lo, lower.contour_tree(), up, uo, upper.contour_tree(),
                                          float(upper.z - lower.z), objective, w, int(k), s, int(node_limit), _brute)
     cands = tuple(_wrap(None, raw[2:], rank=r, cost=raw[0]) for r, raw in enumerate(raws))
-    return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes)
+    lo_t, up_t = lower.contour_tree(), upper.contour_tree()
+    try:
+        total = _core.count(lo_t, up_t, s) if s is not None else sum(c for _, c in _core.census(lo_t, up_t))
+    except TooLargeError:
+        total = None  # beyond exact counting (the ranking itself is unaffected)
+    left_out = 0 if exhaustive else (None if total is None else max(total - nodes, 0))
+    return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes,
+                   total=total, left_out=left_out)
