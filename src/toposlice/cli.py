@@ -214,7 +214,7 @@ def _cmd_enumerate(args) -> int:
                "interspaces": [{
                    "index": it.index, "lower_contours": len(it.lower), "upper_contours": len(it.upper),
                    "singularities": s, "count": _json_int(count) if count < 2**53 else str(count),
-                   "exhaustive": r.exhaustive,
+                   "exhaustive": r.exhaustive, "left_out": r.left_out,
                    "candidates": [{"rank": c.rank, "cost": c.cost, "singularities": c.singularities,
                                    "components": [[list(a), list(b)] for a, b in c.components],
                                    "singular_points": [{"kind": p.kind, "side": p.side, "contours": list(p.contours)}
