@@ -35,6 +35,7 @@ bench: build
 	$(PY) benchmarks/loading.py
 	$(PY) benchmarks/ranking.py
 	$(PY) benchmarks/topology_accuracy.py
+	cd benchmarks && ../$(PY) constraints.py && ../$(PY) tiling.py
 
 clean:
 	rm -rf target $(VENV) src/toposlice/*.so

@@ -14,6 +14,7 @@ pub mod error;
 pub mod geometry;
 pub mod rank;
 pub mod shape;
+pub mod tiling;
 pub mod transform;
 pub mod tree;
 

@@ -408,6 +408,22 @@ fn rank(
     })
 }
 
+/// tile(lower, z_lower, upper, z_upper) -> (area, faces as list of [a, b, c])
+///
+/// The minimal-area band of triangles between two contours (Fuchs, Kedem, Uselton), with
+/// vertex indices into [lower..., upper...].
+#[pyfunction]
+fn tile(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, z_lower: f64, upper: numpy::PyReadonlyArray2<'_, f64>, z_upper: f64) -> PyResult<(f64, Vec<[usize; 3]>)> {
+    let (p, q) = (points_of(&lower)?, points_of(&upper)?);
+    if p.len() < 3 || q.len() < 3 {
+        return Err(raise(py, "OutOfRangeError", "a contour to tile needs at least 3 points".into()));
+    }
+    guarded(py, move || {
+        let (cost, j, moves) = toposlice_core::tiling::optimal_tiling(&p, z_lower, &q, z_upper);
+        Ok((cost, toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves)))
+    })
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -427,6 +443,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(containment_parents, m)?)?;
     m.add_function(wrap_pyfunction!(split_self_touching, m)?)?;
     m.add_function(wrap_pyfunction!(rank, m)?)?;
+    m.add_function(wrap_pyfunction!(tile, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

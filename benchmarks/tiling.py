@@ -1,0 +1,43 @@
+"""Benchmark of the optimal band tiling (issue 5 groundwork): two contours of m and n points
+(noisy circles, offset), minimal-area band by the Rust core, best of --repeat.
+
+    .venv/bin/python benchmarks/tiling.py [--repeat N] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from _timing import best_of
+from toposlice.mesh import tile
+
+
+def contour(n, r, rng, shift=0.0):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    rr = r * (1 + 0.05 * rng.standard_normal(n))
+    return np.c_[shift + rr * np.cos(t), rr * np.sin(t)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    figures = {}
+    for m, n in ((100, 100), (500, 500), (500, 2000), (2000, 2000)):
+        p, q = contour(m, 50, rng), contour(n, 45, rng, 3.0)
+        figures[f"tile_{m}x{n}_s"] = best_of(args.repeat, lambda: tile(p, 0.0, q, 2.5))
+    if args.json:
+        print(json.dumps(figures))
+        return
+    for k, v in figures.items():
+        print(f"{k[5:-2]:>12s} points: {v * 1e3:8.2f} ms")
+    print("command: python benchmarks/tiling.py" + (f" --repeat {args.repeat}" if args.repeat != 5 else ""))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,213 @@
+//! Optimal tiling of the band between two contours (Fuchs, Kedem and Uselton 1977).
+//!
+//! A tiling of contours `P` (m vertices, at height `zp`) and `Q` (n vertices, at `zq`) is a
+//! closed strip of m + n triangles, each made of one contour edge and two *spans* (segments
+//! joining a vertex of P to a vertex of Q), every contour edge used once. It is a monotone
+//! path in the toroidal grid of spans: from span (P_i, Q_t) either P advances (triangle
+//! P_i P_{i+1} Q_t) or Q advances (triangle P_i Q_t Q_{t+1}). The cost of a tiling is the sum
+//! of the areas of its triangles in 3D (a minimal-area band); the optimum is found exactly:
+//! every tiling uses a span from P_0, optimal paths from different starts on Q never cross, so
+//! a divide and conquer over the start restricts each shortest-path search to the strip
+//! between two computed paths, in O(m n log n).
+
+use crate::geometry::Pt;
+
+fn tri_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let w = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()
+}
+
+struct Grid<'a> {
+    p: &'a [Pt],
+    q: &'a [Pt],
+    zp: f64,
+    zq: f64,
+}
+
+impl Grid<'_> {
+    fn pp(&self, i: usize) -> [f64; 3] {
+        let v = self.p[i % self.p.len()];
+        [v[0], v[1], self.zp]
+    }
+    fn qq(&self, t: usize) -> [f64; 3] {
+        let v = self.q[t % self.q.len()];
+        [v[0], v[1], self.zq]
+    }
+    /// Cost of advancing on P from span (i, t).
+    fn step_p(&self, i: usize, t: usize) -> f64 {
+        tri_area(self.pp(i), self.pp(i + 1), self.qq(t))
+    }
+    /// Cost of advancing on Q from span (i, t).
+    fn step_q(&self, i: usize, t: usize) -> f64 {
+        tri_area(self.pp(i), self.qq(t), self.qq(t + 1))
+    }
+
+    /// Shortest path from (0, j) to (m, j + n), within per-row column bounds [lo_i, hi_i]
+    /// (absolute columns). Returns (cost, per-row column intervals of the path, moves).
+    fn path(&self, j: usize, lo: &[usize], hi: &[usize]) -> (f64, Vec<(usize, usize)>, Vec<bool>) {
+        let (m, n) = (self.p.len(), self.q.len());
+        let inf = f64::INFINITY;
+        // dist[i][t - lo_i]
+        let mut dist: Vec<Vec<f64>> = (0..=m).map(|i| vec![inf; hi[i] + 1 - lo[i].min(hi[i] + 1)]).collect();
+        let mut from_p: Vec<Vec<bool>> = (0..=m).map(|i| vec![false; dist[i].len()]).collect();
+        let lo0 = lo[0];
+        if j < lo0 || j > hi[0] {
+            return (inf, Vec::new(), Vec::new());
+        }
+        dist[0][j - lo0] = 0.0;
+        for i in 0..=m {
+            let (a, b) = (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n));
+            if a > b {
+                continue;
+            }
+            for t in a..=b {
+                let k = t - lo[i];
+                // from the left (Q step in the same row)
+                if t > lo[i] && t - 1 >= a {
+                    let d = dist[i][k - 1] + self.step_q(i, t - 1);
+                    if d < dist[i][k] {
+                        dist[i][k] = d;
+                        from_p[i][k] = false;
+                    }
+                }
+                // from below (P step from the previous row)
+                if i > 0 && t >= lo[i - 1] && t <= hi[i - 1] {
+                    let d = dist[i - 1][t - lo[i - 1]] + self.step_p(i - 1, t);
+                    if d < dist[i][k] || (d == dist[i][k] && !from_p[i][k] && dist[i][k] == inf) {
+                        dist[i][k] = d;
+                        from_p[i][k] = true;
+                    }
+                }
+            }
+        }
+        let end = j + n;
+        if end < lo[m] || end > hi[m] || !dist[m][end - lo[m]].is_finite() {
+            return (inf, Vec::new(), Vec::new());
+        }
+        let cost = dist[m][end - lo[m]];
+        // trace back
+        let mut rows = vec![(usize::MAX, 0usize); m + 1];
+        let mut moves = Vec::with_capacity(m + n);
+        let (mut i, mut t) = (m, end);
+        loop {
+            let r = &mut rows[i];
+            r.0 = r.0.min(t);
+            r.1 = r.1.max(t);
+            if i == 0 && t == j {
+                break;
+            }
+            if from_p[i][t - lo[i]] {
+                moves.push(true);
+                i -= 1;
+            } else {
+                moves.push(false);
+                t -= 1;
+            }
+        }
+        moves.reverse();
+        (cost, rows, moves)
+    }
+}
+
+/// The optimal tiling: returns (cost, start column j on Q, moves) where `moves[k]` is true for
+/// a step on P. Both contours need at least 3 vertices.
+pub fn optimal_tiling(p: &[Pt], zp: f64, q: &[Pt], zq: f64) -> (f64, usize, Vec<bool>) {
+    let (m, n) = (p.len(), q.len());
+    let g = Grid { p, q, zp, zq };
+    let full_lo = vec![0usize; m + 1];
+    let full_hi = vec![2 * n; m + 1];
+    let (c0, r0, mv0) = g.path(0, &full_lo, &full_hi);
+    // path for start n is path 0 shifted by n columns
+    let rn: Vec<(usize, usize)> = r0.iter().map(|&(a, b)| (a + n, b + n)).collect();
+    let mut best = (c0, 0usize, mv0);
+    let mut stack = vec![(0usize, r0, n, rn)];
+    while let Some((ja, ra, jb, rb)) = stack.pop() {
+        if jb - ja < 2 {
+            continue;
+        }
+        let jm = (ja + jb) / 2;
+        let lo: Vec<usize> = ra.iter().map(|&(a, _)| a).collect();
+        let hi: Vec<usize> = rb.iter().map(|&(_, b)| b).collect();
+        let (c, rows, mv) = g.path(jm, &lo, &hi);
+        if rows.is_empty() {
+            continue;
+        }
+        if c < best.0 {
+            best = (c, jm, mv);
+        }
+        stack.push((ja, ra, jm, rows.clone()));
+        stack.push((jm, rows, jb, rb));
+    }
+    best
+}
+
+/// Triangles of a tiling as index triples into the vertices `[P..., Q...]` (P first), each
+/// oriented so that, with P counter-clockwise below Q counter-clockwise, normals point
+/// outward of the solid between them.
+pub fn tiling_faces(m: usize, n: usize, j: usize, moves: &[bool]) -> Vec<[usize; 3]> {
+    let (mut i, mut t) = (0usize, j);
+    let mut out = Vec::with_capacity(m + n);
+    for &step_p in moves {
+        let (pi, qt) = (i % m, m + t % n);
+        if step_p {
+            out.push([pi, (i + 1) % m, qt]);
+            i += 1;
+        } else {
+            out.push([pi, m + (t + 1) % n, qt]);
+            t += 1;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(p: &[Pt], zp: f64, q: &[Pt], zq: f64) -> f64 {
+        let (m, n) = (p.len(), q.len());
+        let g = Grid { p, q, zp, zq };
+        let lo = vec![0usize; m + 1];
+        let hi = vec![2 * n; m + 1];
+        (0..n).map(|j| g.path(j, &lo, &hi).0).fold(f64::INFINITY, f64::min)
+    }
+
+    fn poly(seed: u64, k: usize, r0: f64, shift: f64) -> Vec<Pt> {
+        let mut s = seed | 1;
+        (0..k).map(|a| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let r = r0 * (0.7 + 0.6 * ((s >> 11) as f64 / (1u64 << 53) as f64));
+            let t = a as f64 / k as f64 * std::f64::consts::TAU;
+            [shift + r * t.cos(), r * t.sin()]
+        }).collect()
+    }
+
+    #[test]
+    fn divide_and_conquer_equals_trying_every_start() {
+        for seed in 1..60u64 {
+            let (m, n) = (3 + (seed as usize % 9), 3 + (seed as usize * 7 % 13));
+            let p = poly(seed, m, 5.0, 0.0);
+            let q = poly(seed * 31, n, 4.0, 1.5);
+            let (c, j, moves) = optimal_tiling(&p, 0.0, &q, 2.0);
+            assert!((c - brute(&p, 0.0, &q, 2.0)).abs() < 1e-9, "seed {seed}");
+            assert_eq!(moves.len(), m + n);
+            assert_eq!(moves.iter().filter(|&&x| x).count(), m);
+            let faces = tiling_faces(m, n, j, &moves);
+            // every contour edge used exactly once
+            let mut pe = vec![0; m];
+            let mut qe = vec![0; n];
+            for f in &faces {
+                if f[1] < m {
+                    pe[f[0]] += 1;
+                } else {
+                    qe[(f[2] - m)] += 1;
+                }
+            }
+            assert!(pe.iter().all(|&x| x == 1) && qe.iter().all(|&x| x == 1));
+        }
+    }
+}
