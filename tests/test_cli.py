@@ -83,3 +83,12 @@ def test_candidates_listing(capsys):
     assert len(data) == 2 and data[0]["singularities"] == 1
     assert main(["candidates", "--lower", "3", "--upper", "4", "--limit", "2"]) == 0
     assert "(58 more" in capsys.readouterr().out
+
+
+def test_unwritable_output_is_one_line(tmp_path):
+    r = run("convert", str(tmp_path / "missing.json"), "-o", str(tmp_path / "x.json"))
+    assert r.returncode == 2 and "no such file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    src = tmp_path / "a.json"
+    src.write_text('{"format": "toposlice-contours", "version": 1, "slices": []}')
+    r = run("convert", str(src), "-o", str(tmp_path / "no" / "dir" / "x.json"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr

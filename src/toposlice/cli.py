@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -409,6 +410,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("toposlice: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # a file that cannot be read or written
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"toposlice: error: {where}{e.strerror or e}", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as e:  # a bug: one line for the user, the traceback on request
+        if os.environ.get("TOPOSLICE_DEBUG"):
+            raise
+        print(f"toposlice: internal error: {type(e).__name__}: {e} (please report it; "
+              "TOPOSLICE_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover
