@@ -1,0 +1,47 @@
+"""Mesh checks on the shared meshes and on broken ones."""
+
+import numpy as np
+import pytest
+
+from toposlice.mesh import check_mesh, mesh_area, mesh_volume
+from test_groundtruth import implicit_mesh, spheres, torus
+from test_stack_topology import read_off
+
+
+def test_shared_meshes_genus():
+    from conftest import shared_file
+
+    for name, g in (("fertility.off", 4), ("3holes.off", 3)):
+        v, f = read_off(shared_file("meshes", name))
+        r = check_mesh(v, f)
+        assert r.ok and r.components == 1 and r.genus == g, (name, r)
+
+
+def test_marching_cubes_shapes():
+    v, f = implicit_mesh(torus)
+    r = check_mesh(v, f)
+    assert r.closed and r.components == 1 and r.genus == 1
+    v, f = implicit_mesh(spheres)
+    r = check_mesh(v, f)
+    assert r.components == 2 and r.genus == 0
+    vol = abs(mesh_volume(v, f))
+    assert vol == pytest.approx(4 / 3 * np.pi * (0.5**3 + 0.6**3), rel=0.03)
+    assert mesh_area(v, f) == pytest.approx(4 * np.pi * (0.5**2 + 0.6**2), rel=0.03)
+
+
+def test_broken_meshes_are_reported():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    f = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    assert check_mesh(v, f).ok and mesh_volume(v, f) == pytest.approx(1 / 6)
+    open_ = check_mesh(v, f[:3])
+    assert not open_.closed and open_.boundary_edges == 3 and open_.genus is None
+    flipped = f.copy()
+    flipped[0] = flipped[0][::-1]
+    assert not check_mesh(v, flipped).oriented
+    # two tetrahedra sharing one vertex: closed and oriented but not vertex-manifold
+    v2 = np.vstack([v, [[-1, 0, 0], [0, -1, 0], [0, 0, -1]]])
+    f2 = np.vstack([f, np.array([[0, 5, 4], [0, 4, 6], [4, 5, 6], [0, 6, 5]])])
+    r = check_mesh(v2, f2)
+    assert r.closed and not r.vertex_manifold and not r.ok
+    with pytest.raises(ValueError):
+        check_mesh(v, [[0, 1, 9]])
