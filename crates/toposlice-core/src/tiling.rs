@@ -20,20 +20,16 @@ fn tri_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 }
 
 struct Grid<'a> {
-    p: &'a [Pt],
-    q: &'a [Pt],
-    zp: f64,
-    zq: f64,
+    p: &'a [[f64; 3]],
+    q: &'a [[f64; 3]],
 }
 
 impl Grid<'_> {
     fn pp(&self, i: usize) -> [f64; 3] {
-        let v = self.p[i % self.p.len()];
-        [v[0], v[1], self.zp]
+        self.p[i % self.p.len()]
     }
     fn qq(&self, t: usize) -> [f64; 3] {
-        let v = self.q[t % self.q.len()];
-        [v[0], v[1], self.zq]
+        self.q[t % self.q.len()]
     }
     /// Cost of advancing on P from span (i, t).
     fn step_p(&self, i: usize, t: usize) -> f64 {
@@ -111,11 +107,134 @@ impl Grid<'_> {
     }
 }
 
+/// A path is a valid tiling unless all its Q steps lie in one row or all its P steps in one
+/// column: those paths use a span twice (a fan of one vertex around the whole other contour),
+/// which makes an edge of the surface shared by four triangles.
+pub fn is_valid_path(moves: &[bool]) -> bool {
+    let (mut rows_q, mut cols_p) = (std::collections::BTreeSet::new(), std::collections::BTreeSet::new());
+    let (mut i, mut t) = (0usize, 0usize);
+    for &p in moves {
+        if p {
+            cols_p.insert(t);
+            i += 1;
+        } else {
+            rows_q.insert(i);
+            t += 1;
+        }
+    }
+    rows_q.len() >= 2 && cols_p.len() >= 2
+}
+
+/// The best valid path from (0, j): a dynamic programme whose state also records in how many
+/// rows Q steps and in how many columns P steps have been taken (none, only the current one,
+/// only one earlier one, several), so that the degenerate fans are excluded exactly.
+fn best_valid_from(g: &Grid, j: usize) -> (f64, Vec<bool>) {
+    let (m, n) = (g.p.len(), g.q.len());
+    // state index: i, k (column offset 0..=n), q in 0..4, p in 0..4
+    const NONE: u8 = 0;
+    const CUR: u8 = 1;
+    const EARLIER: u8 = 2;
+    const MANY: u8 = 3;
+    let idx = |i: usize, k: usize, q: u8, p: u8| ((i * (n + 1) + k) * 4 + q as usize) * 4 + p as usize;
+    let size = (m + 1) * (n + 1) * 16;
+    let mut dist = vec![f64::INFINITY; size];
+    let mut back: Vec<u32> = vec![u32::MAX; size];
+    dist[idx(0, 0, NONE, NONE)] = 0.0;
+    for i in 0..=m {
+        for k in 0..=n {
+            for q in 0..4u8 {
+                for p in 0..4u8 {
+                    let here = idx(i, k, q, p);
+                    let d = dist[here];
+                    if !d.is_finite() {
+                        continue;
+                    }
+                    // P step: a P step in the current column; Q steps of this row become "earlier"
+                    if i < m {
+                        let nq = match q { CUR => EARLIER, x => x };
+                        let np = match p { NONE => CUR, CUR => CUR, EARLIER => MANY, x => x };
+                        let to = idx(i + 1, k, nq, np);
+                        let c = d + g.step_p(i, j + k);
+                        if c < dist[to] {
+                            dist[to] = c;
+                            back[to] = here as u32;
+                        }
+                    }
+                    // Q step: a Q step in the current row; P steps of this column become "earlier"
+                    if k < n {
+                        let nq = match q { NONE => CUR, CUR => CUR, EARLIER => MANY, x => x };
+                        let np = match p { CUR => EARLIER, x => x };
+                        let to = idx(i, k + 1, nq, np);
+                        let c = d + g.step_q(i, j + k);
+                        if c < dist[to] {
+                            dist[to] = c;
+                            back[to] = here as u32;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // valid end states: Q steps in two or more rows and P steps in two or more columns
+    let mut best = (f64::INFINITY, usize::MAX);
+    let e = idx(m, n, MANY, MANY);
+    if dist[e] < best.0 {
+        best = (dist[e], e);
+    }
+    if best.1 == usize::MAX {
+        return (f64::INFINITY, Vec::new());
+    }
+    let mut moves = Vec::with_capacity(m + n);
+    let mut cur = best.1;
+    while back[cur] != u32::MAX {
+        let prev = back[cur] as usize;
+        // a P step changes i (the slowest index), a Q step changes k
+        let (ci, pi) = (cur / ((n + 1) * 16), prev / ((n + 1) * 16));
+        moves.push(ci != pi);
+        cur = prev;
+    }
+    moves.reverse();
+    (best.0, moves)
+}
+
 /// The optimal tiling: returns (cost, start column j on Q, moves) where `moves[k]` is true for
 /// a step on P. Both contours need at least 3 vertices.
 pub fn optimal_tiling(p: &[Pt], zp: f64, q: &[Pt], zq: f64) -> (f64, usize, Vec<bool>) {
+    let p3: Vec<[f64; 3]> = p.iter().map(|v| [v[0], v[1], zp]).collect();
+    let q3: Vec<[f64; 3]> = q.iter().map(|v| [v[0], v[1], zq]).collect();
+    optimal_tiling_3d(&p3, &q3)
+}
+
+/// As [`optimal_tiling`] for two closed polylines in 3D (composite contours whose bridge
+/// points lie above their slice).
+pub fn optimal_tiling_3d(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<bool>) {
+    let fast = optimal_tiling_unchecked(p, q);
+    if is_valid_path(&fast.2) {
+        return fast;
+    }
+    // The unconstrained optimum is a degenerate fan: the exact valid optimum over every start
+    // (O(m n^2)); for very large pairs only the starts near the fan's are searched.
+    let g = Grid { p, q };
     let (m, n) = (p.len(), q.len());
-    let g = Grid { p, q, zp, zq };
+    let starts: Vec<usize> = if (m * n * n) as f64 <= 2.5e7 {
+        (0..n).collect()
+    } else {
+        (0..17).map(|d| (fast.1 + n + d - 8) % n).collect()
+    };
+    let mut best = (f64::INFINITY, 0usize, Vec::new());
+    for j in starts {
+        let (c, mv) = best_valid_from(&g, j);
+        if c < best.0 {
+            best = (c, j, mv);
+        }
+    }
+    best
+}
+
+/// The minimal-area path over every start, degenerate fans included (see [`is_valid_path`]).
+fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<bool>) {
+    let (m, n) = (p.len(), q.len());
+    let g = Grid { p, q };
     let full_lo = vec![0usize; m + 1];
     let full_hi = vec![2 * n; m + 1];
     let (c0, r0, mv0) = g.path(0, &full_lo, &full_hi);
@@ -166,9 +285,58 @@ pub fn tiling_faces(m: usize, n: usize, j: usize, moves: &[bool]) -> Vec<[usize;
 mod tests {
     use super::*;
 
+    /// Every valid path of every start (all monotone paths enumerated), for small sizes.
+    fn brute_valid(p: &[Pt], zp: f64, q: &[Pt], zq: f64) -> f64 {
+        let (m, n) = (p.len(), q.len());
+        let p3: Vec<[f64; 3]> = p.iter().map(|v| [v[0], v[1], zp]).collect();
+        let q3: Vec<[f64; 3]> = q.iter().map(|v| [v[0], v[1], zq]).collect();
+        let g = Grid { p: &p3, q: &q3 };
+        let mut best = f64::INFINITY;
+        for j in 0..n {
+            // all subsets of m positions among m + n steps
+            let total = m + n;
+            let mut stack = vec![(0usize, 0usize, 0.0f64, Vec::new())];
+            while let Some((i, k, c, mv)) = stack.pop() {
+                if i == m && k == n {
+                    if is_valid_path(&mv) && c < best {
+                        best = c;
+                    }
+                    continue;
+                }
+                let _ = total;
+                if i < m {
+                    let mut v2 = mv.clone();
+                    v2.push(true);
+                    stack.push((i + 1, k, c + g.step_p(i, j + k), v2));
+                }
+                if k < n {
+                    let mut v2 = mv.clone();
+                    v2.push(false);
+                    stack.push((i, k + 1, c + g.step_q(i, j + k), v2));
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn fans_are_excluded_exactly() {
+        // a tiny contour far to the side of a large one invites a fan
+        for seed in 1..25u64 {
+            let (m, n) = (3 + (seed as usize % 4), 3 + (seed as usize * 5 % 4));
+            let p = poly(seed, m, 5.0, 0.0);
+            let q = poly(seed * 17, n, 0.3, 9.0 + (seed % 3) as f64);
+            let (c, _, moves) = optimal_tiling(&p, 0.0, &q, 0.5);
+            assert!(is_valid_path(&moves), "seed {seed}");
+            assert!((c - brute_valid(&p, 0.0, &q, 0.5)).abs() < 1e-9, "seed {seed}: {c}");
+        }
+    }
+
     fn brute(p: &[Pt], zp: f64, q: &[Pt], zq: f64) -> f64 {
         let (m, n) = (p.len(), q.len());
-        let g = Grid { p, q, zp, zq };
+        let p3: Vec<[f64; 3]> = p.iter().map(|v| [v[0], v[1], zp]).collect();
+        let q3: Vec<[f64; 3]> = q.iter().map(|v| [v[0], v[1], zq]).collect();
+        let g = Grid { p: &p3, q: &q3 };
         let lo = vec![0usize; m + 1];
         let hi = vec![2 * n; m + 1];
         (0..n).map(|j| g.path(j, &lo, &hi).0).fold(f64::INFINITY, f64::min)
@@ -193,7 +361,8 @@ mod tests {
             let p = poly(seed, m, 5.0, 0.0);
             let q = poly(seed * 31, n, 4.0, 1.5);
             let (c, j, moves) = optimal_tiling(&p, 0.0, &q, 2.0);
-            assert!((c - brute(&p, 0.0, &q, 2.0)).abs() < 1e-9, "seed {seed}");
+            assert!(is_valid_path(&moves));
+            assert!(c >= brute(&p, 0.0, &q, 2.0) - 1e-9, "seed {seed}");
             assert_eq!(moves.len(), m + n);
             assert_eq!(moves.iter().filter(|&&x| x).count(), m);
             let faces = tiling_faces(m, n, j, &moves);
@@ -204,7 +373,7 @@ mod tests {
                 if f[1] < m {
                     pe[f[0]] += 1;
                 } else {
-                    qe[(f[2] - m)] += 1;
+                    qe[f[2] - m] += 1;
                 }
             }
             assert!(pe.iter().all(|&x| x == 1) && qe.iter().all(|&x| x == 1));

@@ -424,6 +424,26 @@ fn tile(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, z_lower: f64, u
     })
 }
 
+/// tile3(lower, upper) -> (area, faces): as `tile` for closed 3D polylines ((m, 3), (n, 3)).
+#[pyfunction]
+fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<(f64, Vec<[usize; 3]>)> {
+    let pts3 = |a: &numpy::PyReadonlyArray2<'_, f64>| -> PyResult<Vec<[f64; 3]>> {
+        let v = a.as_array();
+        if v.ncols() != 3 {
+            return Err(pyo3::exceptions::PyValueError::new_err("points must have shape (n, 3)"));
+        }
+        Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+    };
+    let (p, q) = (pts3(&lower)?, pts3(&upper)?);
+    if p.len() < 3 || q.len() < 3 {
+        return Err(raise(py, "OutOfRangeError", "a contour to tile needs at least 3 points".into()));
+    }
+    guarded(py, move || {
+        let (cost, j, moves) = toposlice_core::tiling::optimal_tiling_3d(&p, &q);
+        Ok((cost, toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves)))
+    })
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -444,6 +464,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(split_self_touching, m)?)?;
     m.add_function(wrap_pyfunction!(rank, m)?)?;
     m.add_function(wrap_pyfunction!(tile, m)?)?;
+    m.add_function(wrap_pyfunction!(tile3, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

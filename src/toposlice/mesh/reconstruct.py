@@ -1,0 +1,191 @@
+"""From a stack and a chosen topology to a closed triangle mesh (SPEC §7), first version.
+
+- Every input contour's points are mesh vertices; contours run counter-clockwise around
+  material (holes, at even depth, are reversed), so that all faces point out of the solid.
+- A matched part (lower block A, upper block B) is one band. When a block has joins, its
+  contours are merged in the candidate's join order into one *composite* contour: the two
+  contours are bridged at their closest points through a new vertex, the e1 singular point,
+  placed at the midpoint of that pair and lifted into the interspace (the side's joins spaced
+  evenly between the slice and the middle). The composite of A is tiled against the composite
+  of B by the minimal-area band (Fuchs, Kedem, Uselton).
+- A vanishing contour (e0) is closed by a cone to its centroid, lifted toward the middle of
+  the interspace (its descendants less far, so that nested cones stay nested).
+- ``end_caps="smooth"`` closes the first and the last slice the same way, over half the
+  neighbouring spacing; ``"none"`` leaves them open.
+
+Not yet: intermediate contours shaped like their neighbours, flat end caps, smoothing, and a
+self-intersection check (issue 5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..errors import OutOfRangeError
+from .check import MeshReport, check_mesh, mesh_area, mesh_volume
+
+__all__ = ["Reconstruction", "reconstruct", "END_CAPS"]
+
+END_CAPS = ("smooth", "none")
+
+
+@dataclass(frozen=True)
+class Reconstruction:
+    """A reconstructed surface.
+
+    Attributes
+    ----------
+    vertices : (V, 3) float64
+    faces : (F, 3) int64
+        Outward oriented (for ``end_caps="smooth"``, a closed surface).
+    choices : tuple of Candidate
+        The candidate used for every interspace.
+    report : MeshReport
+        Closed, oriented, manifold, components and genus of the mesh.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    choices: tuple
+    report: MeshReport
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume (units³) of a closed mesh."""
+        return mesh_volume(self.vertices, self.faces)
+
+    @property
+    def area(self) -> float:
+        return mesh_area(self.vertices, self.faces)
+
+
+class _Builder:
+    def __init__(self):
+        self.verts: list = []
+        self.faces: list = []
+
+    def add(self, pts3) -> list[int]:
+        start = len(self.verts)
+        self.verts.extend(map(tuple, np.asarray(pts3, dtype=np.float64)))
+        return list(range(start, start + len(pts3)))
+
+    def xyz(self, ids) -> np.ndarray:
+        return np.array([self.verts[i] for i in ids], dtype=np.float64)
+
+
+def _bridge(b: _Builder, lx: list, ly: list, z: float) -> list:
+    """Merge two loops at their closest points through a new vertex at height z."""
+    px, py = b.xyz(lx)[:, :2], b.xyz(ly)[:, :2]
+    d = ((px[:, None, :] - py[None, :, :]) ** 2).sum(-1)
+    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    mid = 0.5 * (px[i] + py[j])
+    (s,) = b.add([[mid[0], mid[1], z]])
+    return lx[i:] + lx[:i] + [lx[i], s] + ly[j:] + ly[:j] + [ly[j], s]
+
+
+def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
+    pts = b.xyz(loop)
+    c = pts[:, :2].mean(axis=0)
+    (apex,) = b.add([[c[0], c[1], z_apex]])
+    n = len(loop)
+    for k in range(n):
+        a, c2 = loop[k], loop[(k + 1) % n]
+        b.faces.append((a, c2, apex) if upward else (apex, c2, a))
+
+
+def _depths(tree: list[int]) -> list[int]:
+    out = []
+    for j in range(len(tree)):
+        d, p = 1, tree[j]
+        while p >= 0:
+            d, p = d + 1, tree[p]
+        out.append(d)
+    return out
+
+
+def reconstruct(stack, choices=None, *, objective: str = "overlap", end_caps: str = "smooth",
+                components: int | None = None, genus: int | None = None) -> Reconstruction:
+    """Build the surface of a stack for a topology.
+
+    Parameters
+    ----------
+    stack : ContourStack
+    choices : sequence of Candidate, optional
+        One candidate per interspace; default: the best topology by ``objective`` (under the
+        ``components``/``genus`` constraints when given).
+    end_caps : {"smooth", "none"}
+    """
+    if end_caps not in END_CAPS:
+        raise OutOfRangeError(f"unknown end_caps {end_caps!r}; allowed: {', '.join(map(repr, END_CAPS))}")
+    its = stack.interspaces
+    if choices is None:
+        if components is not None or genus is not None:
+            choices = stack.best_topology(components=components, genus=genus, objective=objective).topology.choices
+        else:
+            choices = [it.ranked(1, objective=objective).best for it in its]
+    choices = tuple(choices)
+    if len(choices) != len(its):
+        raise OutOfRangeError(f"{len(choices)} choices for {len(its)} interspaces")
+    b = _Builder()
+    loops = []  # per slice: per contour, vertex ids in material orientation
+    depths = []
+    for s in stack.slices:
+        d = _depths(s.contour_tree())
+        depths.append(d)
+        row = []
+        for c, dep in zip(s.contours, d):
+            ids = b.add(np.c_[c, np.full(len(c), s.z)])
+            row.append(ids if dep % 2 == 1 else ids[::-1])
+        loops.append(row)
+    for it, cand in zip(its, choices):
+        i, h = it.index, it.spacing
+        zl, zu = it.lower.z, it.upper.z
+        comps = {"lower": {j: [j] for j in range(len(it.lower))}, "upper": {j: [j] for j in range(len(it.upper))}}
+        loop_of = {"lower": {j: list(loops[i][j]) for j in range(len(it.lower))},
+                   "upper": {j: list(loops[i + 1][j]) for j in range(len(it.upper))}}
+        joins = {"lower": [p for p in cand.singular_points if p.side == "lower" and p.kind != "e0"],
+                 "upper": [p for p in cand.singular_points if p.side == "upper" and p.kind != "e0"]}
+        # per matched part: merge its joins in order
+        for lower, upper in cand.components:
+            if not lower or not upper:
+                continue
+            for side, members, z0, sign in (("lower", lower, zl, 1.0), ("upper", upper, zu, -1.0)):
+                mine = [p for p in joins[side] if p.joined[0][0] in members]
+                key = {j: j for j in members}  # contour -> representative
+                for k, p in enumerate(mine, start=1):
+                    ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
+                    z = z0 + sign * 0.5 * h * k / (len(mine) + 1)
+                    loop_of[side][ra] = _bridge(b, loop_of[side][ra], loop_of[side][rb], z)
+                    for j, r in key.items():
+                        if r == rb:
+                            key[j] = ra
+                comps[side][members[0]] = key[members[0]]
+            lo = loop_of["lower"][comps["lower"][lower[0]]]
+            up = loop_of["upper"][comps["upper"][upper[0]]]
+            _, faces = _core.tile3(b.xyz(lo), b.xyz(up))
+            ids = lo + up
+            b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+        # vanishing contours
+        for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
+                                        ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
+            if not e0:
+                continue
+            top = min(dep[j] for j in e0)
+            for j in e0:
+                f = 1.0 / (1 + dep[j] - top)
+                _cone(b, loop_of[side][j], z0 + sgn * 0.5 * h * f, upward=(sgn > 0))
+    if end_caps == "smooth" and stack.slices:
+        first_h = its[0].spacing if its else 1.0
+        last_h = its[-1].spacing if its else 1.0
+        for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
+            s = stack.slices[idx]
+            for j, dep in enumerate(depths[idx]):
+                _cone(b, loops[idx][j], s.z + sgn * 0.5 * hh / dep, upward=(sgn > 0))
+            if len(stack.slices) == 1:
+                break
+    v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
+    f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
+    return Reconstruction(vertices=v, faces=f, choices=choices, report=check_mesh(v, f))

@@ -1,0 +1,51 @@
+"""Reconstruction (issue 5, first version): closed manifold surfaces, volumes, genus."""
+
+import numpy as np
+import pytest
+
+import toposlice
+from conftest import shared_file
+from toposlice.errors import OutOfRangeError
+from toposlice.evaluation import slice_mesh
+from toposlice.mesh.reconstruct import reconstruct
+from toposlice.stack import ContourStack
+from test_groundtruth import implicit_mesh, spheres, torus, y_tube
+
+
+def sphere_stack(planes=20, points=64):
+    zs = np.linspace(-0.95, 0.95, planes)
+    t = np.linspace(0, 2 * np.pi, points, endpoint=False)
+    return ContourStack.from_slices([(z, [np.sqrt(1 - z * z) * np.c_[np.cos(t), np.sin(t)]]) for z in zs])
+
+
+def test_sphere_volume_and_area_within_2_percent():
+    r = reconstruct(sphere_stack())
+    assert r.report.ok and r.report.components == 1 and r.report.genus == 0
+    assert r.volume == pytest.approx(4 / 3 * np.pi, rel=0.02)
+    assert r.area == pytest.approx(4 * np.pi, rel=0.02)
+
+
+@pytest.mark.parametrize("shape, axis, planes, components, genus", [
+    (torus, 0, 8, 1, 1), (y_tube, 2, 10, 1, 0), (spheres, 0, 12, 2, 0),
+])
+def test_analytic_shapes_with_the_true_topology(shape, axis, planes, components, genus):
+    v, f = implicit_mesh(shape)
+    ms = slice_mesh(v, f, axis=axis, planes=planes)
+    st = ms.stack()
+    r = reconstruct(st, components=components, genus=genus)
+    assert r.report.ok, r.report
+    assert (r.report.components, r.report.genus) == (components, genus)
+
+
+def test_heart_is_closed_and_close_to_the_planning_volume():
+    st = toposlice.load(shared_file("rtstruct", "dicompyler-breast-rtss.dcm"), structure="Heart")
+    r = reconstruct(st)
+    assert r.report.ok and r.report.components == 1
+    assert r.volume / 1000 == pytest.approx(437.46, rel=0.03)
+
+
+def test_open_ends_and_options():
+    r = reconstruct(sphere_stack(), end_caps="none")
+    assert not r.report.closed and r.report.boundary_edges == 2 * 64
+    with pytest.raises(OutOfRangeError, match="allowed: 'smooth', 'none'"):
+        reconstruct(sphere_stack(), end_caps="flat")
