@@ -49,3 +49,22 @@ def test_open_ends_and_options():
     assert not r.report.closed and r.report.boundary_edges == 2 * 64
     with pytest.raises(OutOfRangeError, match="allowed: 'smooth', 'none'"):
         reconstruct(sphere_stack(), end_caps="flat")
+
+
+def test_lt_lung_closed_manifold_and_volume():
+    st = toposlice.load(shared_file("rtstruct", "dicompyler-breast-rtss.dcm"), structure="Lt Lung")
+    r = reconstruct(st)
+    assert r.report.ok  # closed, oriented, vertex-manifold, with every join bridged
+    assert r.volume / 1000 == pytest.approx(2008.95, rel=0.03)
+
+
+def test_fertility_with_its_true_genus():
+    from test_stack_topology import read_off
+
+    v, f = read_off(shared_file("meshes", "fertility.off"))
+    ms = slice_mesh(v, f, axis=0, planes=30)
+    r = reconstruct(ms.stack(), components=1, genus=4)
+    assert r.report.ok and (r.report.components, r.report.genus) == (1, 4)
+    from toposlice.mesh import mesh_volume
+
+    assert r.volume == pytest.approx(mesh_volume(v, f), rel=0.03)

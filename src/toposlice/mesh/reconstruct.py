@@ -4,10 +4,10 @@
   material (holes, at even depth, are reversed), so that all faces point out of the solid.
 - A matched part (lower block A, upper block B) is one band. When a block has joins, its
   contours are merged in the candidate's join order into one *composite* contour: the two
-  contours are bridged at their closest points through a new vertex, the e1 singular point,
-  placed at the midpoint of that pair and lifted into the interspace (the side's joins spaced
-  evenly between the slice and the middle). The composite of A is tiled against the composite
-  of B by the minimal-area band (Fuchs, Kedem, Uselton).
+  contours are bridged at their closest points through two new vertices over the bridge (the
+  e1 singular point, lifted into the interspace, the side's joins spaced evenly between the
+  slice and the middle) and a four-triangle saddle patch. The composite of A is tiled against
+  the composite of B by the minimal-area band (Fuchs, Kedem, Uselton).
 - A vanishing contour (e0) is closed by a cone to its centroid, lifted toward the middle of
   the interspace (its descendants less far, so that nested cones stay nested).
 - ``end_caps="smooth"`` closes the first and the last slice the same way, over half the
@@ -76,14 +76,27 @@ class _Builder:
         return np.array([self.verts[i] for i in ids], dtype=np.float64)
 
 
-def _bridge(b: _Builder, lx: list, ly: list, z: float) -> list:
-    """Merge two loops at their closest points through a new vertex at height z."""
+def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool) -> list:
+    """Merge two loops at their closest points into one composite loop, with a small saddle
+    patch: the loops' edges (x_i, x_i+1) and (y_j, y_j+1) are replaced by the bridge
+    x_i → S → y_j+1 ... y_j → S' → x_i+1, where S and S' are new vertices over the bridge
+    (the e1 singular point), and four triangles close the gap between the old and new edges.
+    No vertex appears twice in the composite, so its band is a manifold."""
     px, py = b.xyz(lx)[:, :2], b.xyz(ly)[:, :2]
     d = ((px[:, None, :] - py[None, :, :]) ** 2).sum(-1)
     i, j = np.unravel_index(int(np.argmin(d)), d.shape)
-    mid = 0.5 * (px[i] + py[j])
-    (s,) = b.add([[mid[0], mid[1], z]])
-    return lx[i:] + lx[:i] + [lx[i], s] + ly[j:] + ly[:j] + [ly[j], s]
+    nx, ny = len(lx), len(ly)
+    xi, xi1 = lx[i], lx[(i + 1) % nx]
+    yj, yj1 = ly[j], ly[(j + 1) % ny]
+    pa, pb = b.xyz([xi, yj1])[:, :2], b.xyz([yj, xi1])[:, :2]
+    s, s2 = b.add([[*(0.5 * (pa[0] + pa[1])), z], [*(0.5 * (pb[0] + pb[1])), z]])
+    patch = [(xi, xi1, s2), (xi, s2, s), (yj, yj1, s), (yj, s, s2)]
+    if upper_side:  # the band uses the upper composite's edges the other way round
+        patch = [(a, c, b_) for a, b_, c in patch]
+    b.faces.extend(patch)
+    x_run = [lx[(i + 1 + k) % nx] for k in range(nx)]  # x_i+1 ... x_i
+    y_run = [ly[(j + 1 + k) % ny] for k in range(ny)]  # y_j+1 ... y_j
+    return x_run + [s] + y_run + [s2]
 
 
 def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
@@ -158,7 +171,7 @@ def reconstruct(stack, choices=None, *, objective: str = "overlap", end_caps: st
                 for k, p in enumerate(mine, start=1):
                     ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
                     z = z0 + sign * 0.5 * h * k / (len(mine) + 1)
-                    loop_of[side][ra] = _bridge(b, loop_of[side][ra], loop_of[side][rb], z)
+                    loop_of[side][ra] = _bridge(b, loop_of[side][ra], loop_of[side][rb], z, side == "upper")
                     for j, r in key.items():
                         if r == rb:
                             key[j] = ra
