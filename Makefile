@@ -20,6 +20,7 @@ build: $(VENV)/.deps
 
 demo: build
 	$(VENV)/bin/toposlice tables
+	$(VENV)/bin/toposlice demo --output demo-output
 
 test-rust:
 	cargo test --workspace --locked

@@ -45,7 +45,7 @@ def test_heart_is_closed_and_close_to_the_planning_volume():
 
 
 def test_open_ends_and_options():
-    r = reconstruct(sphere_stack(), end_caps="none")
+    r = reconstruct(sphere_stack(), end_caps="none", smoothing="none")
     assert not r.report.closed and r.report.boundary_edges == 2 * 64
     with pytest.raises(OutOfRangeError, match="allowed: 'smooth', 'none'"):
         reconstruct(sphere_stack(), end_caps="flat")
@@ -68,3 +68,63 @@ def test_fertility_with_its_true_genus():
     from toposlice.mesh import mesh_volume
 
     assert r.volume == pytest.approx(mesh_volume(v, f), rel=0.03)
+
+
+def test_mesh_files_read_back(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    from toposlice.io.mesh_files import write_mesh
+
+    r = reconstruct(sphere_stack(), smoothing="none")
+    for ext in (".stl", ".obj", ".ply"):
+        p = tmp_path / f"s{ext}"
+        write_mesh(p, r.vertices, r.faces)
+        m = trimesh.load(p, force="mesh", process=ext == ".stl")
+        assert m.is_watertight and abs(m.volume - r.volume) < 1e-4 * abs(r.volume)
+
+
+def test_topology_file_round_trip_and_errors(tmp_path):
+    from toposlice.errors import FormatError
+    from toposlice.topology.topology_file import load_topology, save_topology
+    from toposlice.demo import sample_stacks
+
+    st = sample_stacks()["branch"]
+    r = reconstruct(st)
+    p = tmp_path / "t.json"
+    save_topology(p, r.choices)
+    again = load_topology(p, st)
+    assert [c.components for c in again] == [c.components for c in r.choices]
+    r2 = reconstruct(st, p)
+    assert np.array_equal(r2.faces, r.faces)
+    doc = p.read_text().replace("[[0], [0, 1]]", "[[0], [0]]", 1)
+    p.write_text(doc)
+    with pytest.raises(FormatError, match="interspace 6: contour 1 of the upper slice is in no component"):
+        load_topology(p, st)
+
+
+def test_smoothing_keeps_contours_and_topology():
+    st = sphere_stack()
+    raw = reconstruct(st, smoothing="none")
+    smooth = reconstruct(st)  # interpolating by default
+    assert smooth.report.ok and smooth.report.genus == 0
+    n = sum(len(c) for s in st for c in s.contours)
+    assert np.array_equal(smooth.vertices[:n], raw.vertices[:n])  # every input point stays
+    assert smooth.volume == pytest.approx(4 / 3 * np.pi, rel=0.02)
+    with pytest.raises(OutOfRangeError, match="allowed: 'interpolating', 'loop', 'none'"):
+        reconstruct(st, smoothing="butterfly")
+
+
+def test_cli_reconstruct_and_demo(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "demo"
+    r = subprocess.run([sys.executable, "-m", "toposlice", "demo", "--output", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("closed manifold") == 3 and "genus 1" in r.stdout
+    mesh, topo = tmp_path / "b.ply", tmp_path / "b-topology.json"
+    r = subprocess.run([sys.executable, "-m", "toposlice", "reconstruct", str(out / "branch.json"), "-o", str(mesh),
+                        "--save-topology", str(topo)], capture_output=True, text=True)
+    assert r.returncode == 0 and "closed, oriented, manifold" in r.stdout and mesh.exists() and topo.exists()
+    r = subprocess.run([sys.executable, "-m", "toposlice", "reconstruct", str(out / "branch.json"), "-o", str(mesh),
+                        "--topology", str(out / "branch.json")], capture_output=True, text=True)
+    assert r.returncode == 2 and "format" in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -22,6 +22,7 @@ from .errors import (
     TooLargeError,
 )
 from .io import list_structures, load, save
+from .mesh.reconstruct import Reconstruction, reconstruct
 from .stack import ContourStack, Interspace, Slice
 from .topology import (
     Candidate,
@@ -38,6 +39,8 @@ __all__ = [
     "save",
     "list_structures",
     "ContourStack",
+    "reconstruct",
+    "Reconstruction",
     "Slice",
     "Interspace",
     "Candidate",

@@ -260,6 +260,48 @@ def _enumerate_constrained(args, stack, chosen) -> int:
     return 0
 
 
+def _cmd_reconstruct(args) -> int:
+    from .io.mesh_files import MESH_FORMATS, write_mesh
+    from .mesh.reconstruct import reconstruct
+    from .topology.topology_file import save_topology
+
+    if os.path.splitext(args.output)[1].lower() not in MESH_FORMATS:
+        raise ToposliceError(f"{args.output}: the output must end in {', '.join(MESH_FORMATS)}")
+    stack = _load_input(args)
+    r = reconstruct(stack, args.topology or "auto", objective=args.objective, smoothing=args.smoothing,
+                    end_caps=args.end_caps, components=args.components, genus=args.genus)
+    write_mesh(args.output, r.vertices, r.faces)
+    if args.save_topology:
+        save_topology(args.save_topology, r.choices)
+    rep = r.report
+    state = "closed, oriented, manifold" if rep.ok else (
+        f"NOT a closed manifold (closed={rep.closed}, oriented={rep.oriented}, vertex-manifold={rep.vertex_manifold})")
+    print(f"wrote {args.output}: {len(r.vertices)} vertices, {len(r.faces)} faces; {state}; "
+          f"{rep.components} component(s), genus {rep.genus}; volume {r.volume:.6g} {stack.units}^3"
+          + (f" ({r.volume / 1000:.2f} cc)" if stack.units == "mm" else ""))
+    return 0 if rep.ok or args.end_caps == "none" else 1
+
+
+def _cmd_demo(args) -> int:
+    from .demo import sample_stacks
+    from .io.mesh_files import write_mesh
+    from .mesh.reconstruct import reconstruct
+
+    os.makedirs(args.output, exist_ok=True)
+    bad = 0
+    for name, st in sample_stacks().items():
+        r = reconstruct(st)
+        out = os.path.join(args.output, f"{name}.stl")
+        write_mesh(out, r.vertices, r.faces)
+        st.save(os.path.join(args.output, f"{name}.json"))
+        rep = r.report
+        bad += not rep.ok
+        print(f"{name:7s} {len(st)} slices -> {out}: {len(r.faces)} faces, "
+              f"{'closed manifold' if rep.ok else 'NOT closed/manifold'}, {rep.components} component(s), "
+              f"genus {rep.genus}, volume {r.volume:.1f} mm^3")
+    return 1 if bad else 0
+
+
 def _cmd_convert(args) -> int:
     stack = _load_input(args)
     stack.save(args.output)
@@ -362,6 +404,27 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--genus", type=int, metavar="G", help="whole stack: the best topology of total genus G")
     q.add_argument("--json", action="store_true", help="machine-readable output")
     q.set_defaults(func=_cmd_enumerate)
+
+    q = sub.add_parser("reconstruct", help="build the closed surface and write STL/OBJ/PLY",
+                       description="Choose the topology (automatically, under constraints, or from a "
+                       "file written by --save-topology) and build the closed surface.")
+    source(q)
+    q.add_argument("-o", "--output", required=True, metavar="OUT.{stl,obj,ply}", help="mesh file to write")
+    q.add_argument("--topology", metavar="FILE", help="replay the per-interspace choices of a topology file")
+    q.add_argument("--save-topology", metavar="FILE", help="write the choices used, to replay them later")
+    q.add_argument("--objective", default="overlap", choices=("overlap", "paper"))
+    q.add_argument("--smoothing", default="interpolating", choices=("interpolating", "loop", "none"),
+                   help="interpolating (default) keeps the surface on the input contours")
+    q.add_argument("--end-caps", default="smooth", choices=("smooth", "none"), dest="end_caps")
+    q.add_argument("--components", type=int, metavar="C", help="ask for C connected components")
+    q.add_argument("--genus", type=int, metavar="G", help="ask for total genus G")
+    q.set_defaults(func=_cmd_reconstruct)
+
+    q = sub.add_parser("demo", help="reconstruct the embedded samples (no download)",
+                       description="Reconstruct the samples the project generates itself (a branching "
+                       "tube, a ring, a hollow cup) and write their meshes and stacks.")
+    q.add_argument("--output", default="demo-output", metavar="DIR", help="directory to write (default demo-output)")
+    q.set_defaults(func=_cmd_demo)
 
     q = sub.add_parser("convert", help="convert an input to toposlice JSON",
                        description="Read any supported input, validate it, and write toposlice JSON.")

@@ -444,6 +444,70 @@ fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::
     })
 }
 
+/// candidate_from_components(lower_parents, upper_parents, components) -> raw candidate
+///
+/// The candidate whose components are `components` (a list of (lower contours, upper
+/// contours)), validated: every contour once, vanishing sets closed under descendants, valid
+/// joins on both sides and matched blocks whose reduced trees correspond.
+#[pyfunction]
+fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_parents: Vec<i64>, components: Vec<(Vec<usize>, Vec<usize>)>) -> PyResult<RawRanked> {
+    guarded(py, move || {
+        let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
+        let bad = |m: String| CoreError::OutOfRange(m);
+        let mut seen = [vec![false; lt.len()], vec![false; ut.len()]];
+        let mut parts = Vec::new();
+        let mut e0 = [Vec::new(), Vec::new()];
+        for (a, b) in &components {
+            for (side, v) in [(0, a), (1, b)] {
+                for &x in v {
+                    let n = seen[side].len();
+                    if x >= n {
+                        return Err(bad(format!("contour {x} does not exist on the {} slice ({n} contours)", if side == 0 { "lower" } else { "upper" })));
+                    }
+                    if seen[side][x] {
+                        return Err(bad(format!("contour {x} of the {} slice is in two components", if side == 0 { "lower" } else { "upper" })));
+                    }
+                    seen[side][x] = true;
+                }
+            }
+            match (a.len(), b.len()) {
+                (0, 0) => return Err(bad("an empty component".into())),
+                (1, 0) => e0[0].push(a[0]),
+                (0, 1) => e0[1].push(b[0]),
+                (_, 0) | (0, _) => return Err(bad("a component with several contours on one side only is outside the model".into())),
+                _ => {
+                    let (mut a, mut b) = (a.clone(), b.clone());
+                    a.sort_unstable();
+                    b.sort_unstable();
+                    parts.push((a, b));
+                }
+            }
+        }
+        for side in 0..2 {
+            if let Some(x) = seen[side].iter().position(|v| !v) {
+                return Err(bad(format!("contour {x} of the {} slice is in no component", if side == 0 { "lower" } else { "upper" })));
+            }
+        }
+        parts.sort();
+        let s = lt.len() + ut.len() - 2 * parts.len();
+        let r = ranking::Ranked { cost: 0.0, singularities: s, parts, e0 };
+        // validity: folds on both sides, then corresponding parents
+        let c = r.parts.len();
+        let mut lb = vec![None; lt.len()];
+        let mut ub = vec![None; ut.len()];
+        for (p, (a, b)) in r.parts.iter().enumerate() {
+            for &i in a { lb[i] = Some(p); }
+            for &j in b { ub[j] = Some(p); }
+        }
+        let lp = ranking::fold_check(&lt, &lb, c).ok_or_else(|| bad("the lower blocks cannot be joined (or a vanishing contour's descendant survives)".into()))?;
+        let up = ranking::fold_check(&ut, &ub, c).ok_or_else(|| bad("the upper blocks cannot be joined (or a vanishing contour's descendant survives)".into()))?;
+        if lp != up {
+            return Err(bad("the matched blocks' reduced trees do not correspond (not an isomorphism)".into()));
+        }
+        ranked_to_raw(&lt, &ut, &r)
+    })
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -465,6 +529,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rank, m)?)?;
     m.add_function(wrap_pyfunction!(tile, m)?)?;
     m.add_function(wrap_pyfunction!(tile3, m)?)?;
+    m.add_function(wrap_pyfunction!(candidate_from_components, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

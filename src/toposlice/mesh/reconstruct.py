@@ -51,6 +51,7 @@ class Reconstruction:
     faces: np.ndarray
     choices: tuple
     report: MeshReport
+    smoothing: str = "none"
 
     @property
     def volume(self) -> float:
@@ -119,18 +120,46 @@ def _depths(tree: list[int]) -> list[int]:
     return out
 
 
-def reconstruct(stack, choices=None, *, objective: str = "overlap", end_caps: str = "smooth",
-                components: int | None = None, genus: int | None = None) -> Reconstruction:
-    """Build the surface of a stack for a topology.
+def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
+                smoothing: str = "interpolating", components: int | None = None,
+                genus: int | None = None) -> Reconstruction:
+    """Build the closed surface of a stack for a topology.
 
     Parameters
     ----------
     stack : ContourStack
-    choices : sequence of Candidate, optional
-        One candidate per interspace; default: the best topology by ``objective`` (under the
-        ``components``/``genus`` constraints when given).
+    topology : "auto", sequence of Candidate, or path
+        ``"auto"``: the best topology by ``objective`` (under the ``components``/``genus``
+        constraints when given); a sequence: one candidate per interspace; a path: a topology
+        file written by ``--save-topology`` / :func:`toposlice.topology.topology_file.save_topology`.
+    objective : {"overlap", "paper"}
     end_caps : {"smooth", "none"}
+        ``"none"`` leaves the first and last slices open (the surface is then not closed).
+    smoothing : {"interpolating", "loop", "none"}
+        See :mod:`toposlice.mesh.smoothing`; the default still passes through every contour.
+
+    Returns
+    -------
+    Reconstruction
+        ``vertices (V, 3) float64``, ``faces (F, 3) int64`` (outward), the ``choices`` used,
+        a ``report`` (closed, oriented, manifold, components, genus) and ``volume``.
+
+    Examples
+    --------
+    >>> from toposlice.demo import sample_stacks
+    >>> r = reconstruct(sample_stacks()["ring"])
+    >>> r.report.ok, r.report.components, r.report.genus
+    (True, 1, 1)
     """
+    choices = None if isinstance(topology, str) and topology == "auto" else topology
+    if isinstance(choices, (str, bytes)) or hasattr(choices, "__fspath__"):
+        from ..topology.topology_file import load_topology
+
+        choices = load_topology(choices, stack)
+    from .smoothing import SMOOTHING
+
+    if smoothing not in SMOOTHING:
+        raise OutOfRangeError(f"unknown smoothing {smoothing!r}; allowed: {', '.join(map(repr, SMOOTHING))}")
     if end_caps not in END_CAPS:
         raise OutOfRangeError(f"unknown end_caps {end_caps!r}; allowed: {', '.join(map(repr, END_CAPS))}")
     its = stack.interspaces
@@ -153,6 +182,7 @@ def reconstruct(stack, choices=None, *, objective: str = "overlap", end_caps: st
             ids = b.add(np.c_[c, np.full(len(c), s.z)])
             row.append(ids if dep % 2 == 1 else ids[::-1])
         loops.append(row)
+    n_contour_vertices = len(b.verts)  # the input contours' points come first
     for it, cand in zip(its, choices):
         i, h = it.index, it.spacing
         zl, zu = it.lower.z, it.upper.z
@@ -201,4 +231,10 @@ def reconstruct(stack, choices=None, *, objective: str = "overlap", end_caps: st
                 break
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
     f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
-    return Reconstruction(vertices=v, faces=f, choices=choices, report=check_mesh(v, f))
+    if smoothing != "none":
+        from .smoothing import smooth
+
+        fixed = np.zeros(len(v), dtype=bool)
+        fixed[:n_contour_vertices] = True
+        v, f = smooth(v, f, fixed, smoothing)
+    return Reconstruction(vertices=v, faces=f, choices=choices, report=check_mesh(v, f), smoothing=smoothing)

@@ -1,0 +1,66 @@
+"""Smoothing of reconstructed meshes.
+
+- ``"interpolating"``: every triangle is split in four (new vertices at edge midpoints), then
+  Taubin's λ|μ smoothing (non-shrinking) moves every vertex except the input contours' points,
+  which stay fixed: the smooth surface still passes through every input contour.
+- ``"loop"``: Loop subdivision (the paper's; through trimesh), approximating: the surface no
+  longer passes through the input contours.
+- ``"none"``: the initial mesh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import OutOfRangeError
+from ..io._common import require
+
+__all__ = ["SMOOTHING", "smooth"]
+
+SMOOTHING = ("interpolating", "loop", "none")
+
+
+def _subdivide_midpoint(v, f, fixed):
+    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    uniq, inv = np.unique(edges, axis=0, return_inverse=True)
+    mids = 0.5 * (v[uniq[:, 0]] + v[uniq[:, 1]])
+    base = len(v)
+    m = base + inv.reshape(3, -1).T  # midpoint ids of edges (01, 12, 20) per face
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    ab, bc, ca = m[:, 0], m[:, 1], m[:, 2]
+    nf = np.concatenate([np.c_[a, ab, ca], np.c_[ab, b, bc], np.c_[ca, bc, c], np.c_[ab, bc, ca]])
+    return np.vstack([v, mids]), nf, np.concatenate([fixed, np.zeros(len(uniq), bool)])
+
+
+def _taubin(v, f, fixed, iterations=10, lam=0.5, mu=-0.53):
+    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    edges = np.unique(np.sort(edges, axis=1), axis=0)
+    i, j = edges[:, 0], edges[:, 1]
+    deg = np.bincount(np.concatenate([i, j]), minlength=len(v)).astype(float)
+    deg[deg == 0] = 1
+    free = ~fixed
+    x = v.copy()
+    for _ in range(iterations):
+        for w in (lam, mu):
+            acc = np.zeros_like(x)
+            np.add.at(acc, i, x[j])
+            np.add.at(acc, j, x[i])
+            lap = acc / deg[:, None] - x
+            x[free] += w * lap[free]
+    return x
+
+
+def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations: int = 10):
+    """Smooth a mesh; ``fixed`` marks the vertices that must not move (input contour points)."""
+    if method not in SMOOTHING:
+        raise OutOfRangeError(f"unknown smoothing {method!r}; allowed: {', '.join(map(repr, SMOOTHING))}")
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    if method == "none" or len(f) == 0:
+        return v, f
+    if method == "loop":
+        remesh = require("trimesh.remesh", purpose="Loop subdivision", extra="mesh")
+        nv, nf = remesh.subdivide_loop(v, f, iterations=1)
+        return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64)
+    v2, f2, fixed2 = _subdivide_midpoint(v, f, np.asarray(fixed, dtype=bool))
+    return _taubin(v2, f2, fixed2, iterations=iterations), f2
