@@ -71,62 +71,68 @@ def check_mesh(vertices, faces) -> MeshReport:
     if f.ndim != 2 or f.shape[1] != 3 or (len(f) and (f.min() < 0 or f.max() >= nv)):
         raise ValueError("faces must be (F, 3) indices into the vertices")
     directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    undirected = np.sort(directed, axis=1)
-    und, und_inv, und_count = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
-    _, dir_count = np.unique(directed, axis=0, return_counts=True)
+    nv64 = np.int64(max(nv, 1))
+    dkey = directed[:, 0] * nv64 + directed[:, 1]
+    ukey = np.minimum(directed[:, 0], directed[:, 1]) * nv64 + np.maximum(directed[:, 0], directed[:, 1])
+    und, und_inv, und_count = np.unique(ukey, return_inverse=True, return_counts=True)
+    dir_count = np.unique(dkey, return_counts=True)[1]
     closed = bool(len(und) and np.all(und_count == 2))
     oriented = bool(np.all(dir_count == 1))
     boundary = int(np.sum(und_count == 1))
-    # components through shared edges (union-find over faces)
-    parent = np.arange(len(f))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    face_of = np.tile(np.arange(len(f)), 3)
-    order = np.argsort(und_inv, kind="stable")
-    inv_sorted = und_inv.ravel()[order]
-    for k in range(1, len(order)):
-        if inv_sorted[k] == inv_sorted[k - 1]:
-            a, b = find(face_of[order[k]]), find(face_of[order[k - 1]])
-            if a != b:
-                parent[b] = a
-    components = len({find(i) for i in range(len(f))})
     used = np.unique(f)
     chi = int(len(used) - len(und) + len(f))
-    # vertex manifold: the faces around each vertex form one fan (edges of the link connected)
-    vm = True
-    link: dict[int, list[tuple[int, int]]] = {}
-    for a, b, c in f.tolist():
-        link.setdefault(a, []).append((b, c))
-        link.setdefault(b, []).append((c, a))
-        link.setdefault(c, []).append((a, b))
-    for v, edges in link.items():
-        nxt = {}
-        for x, y in edges:
-            if x in nxt:
-                vm = False
-                break
-            nxt[x] = y
-        if not vm:
-            break
-        start = edges[0][0]
-        seen, x = 0, start
-        while x in nxt and seen <= len(edges):
-            x = nxt[x]
-            seen += 1
-            if x == start:
-                break
-        if seen != len(edges):
-            vm = False
-            break
+    nf = len(f)
+    face_of = np.tile(np.arange(nf), 3)
+    # faces joined through shared edges; corners (face, vertex) joined around each vertex
+    order = np.argsort(und_inv, kind="stable")
+    same = und_inv[order][1:] == und_inv[order][:-1]
+    fa, fb = face_of[order][1:][same], face_of[order][:-1][same]
+    components = _count_components(nf, fa, fb)
+    # corner k of face t is 3 * t + k; the directed edge (a -> b) of face t leaves corner a and
+    # enters corner b; across a shared edge, corner a of one face meets corner a of the other
+    corner_of = np.concatenate([np.c_[3 * np.arange(nf), 3 * np.arange(nf) + 1],
+                                np.c_[3 * np.arange(nf) + 1, 3 * np.arange(nf) + 2],
+                                np.c_[3 * np.arange(nf) + 2, 3 * np.arange(nf)]])
+    ea = corner_of[order][1:][same]
+    eb = corner_of[order][:-1][same]
+    da = directed[order][1:][same]
+    db = directed[order][:-1][same]
+    # pair the corners at equal vertices: (a0 with b0 or b1) and (a1 with the other)
+    match = da[:, 0] == db[:, 0]
+    u = np.concatenate([ea[:, 0], ea[:, 1]])
+    w = np.concatenate([np.where(match, eb[:, 0], eb[:, 1]), np.where(match, eb[:, 1], eb[:, 0])])
+    fans = _count_components(3 * nf, u, w)
+    vm = fans == len(used)
     genus = None
     if closed and oriented and vm and (2 * components - chi) % 2 == 0:
         genus = components - chi // 2
     return MeshReport(closed, oriented, vm, components, chi, genus, boundary)
+
+
+def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
+    """Connected components of a graph on n nodes with edges (a[k], b[k])."""
+    if n == 0:
+        return 0
+    try:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        g = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+        return int(connected_components(g, directed=False)[0])
+    except ImportError:
+        parent = np.arange(n)
+
+        def find(x):
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        for x, y in zip(a.tolist(), b.tolist()):
+            rx, ry = find(x), find(y)
+            if rx != ry:
+                parent[ry] = rx
+        return len({find(x) for x in range(n)})
 
 
 def mesh_volume(vertices, faces) -> float:

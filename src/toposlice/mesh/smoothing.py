@@ -22,7 +22,9 @@ SMOOTHING = ("interpolating", "loop", "none")
 
 def _subdivide_midpoint(v, f, fixed):
     edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    uniq, inv = np.unique(edges, axis=0, return_inverse=True)
+    key = edges[:, 0] * np.int64(len(v)) + edges[:, 1]
+    ukey, inv = np.unique(key, return_inverse=True)
+    uniq = np.c_[ukey // len(v), ukey % len(v)]
     mids = 0.5 * (v[uniq[:, 0]] + v[uniq[:, 1]])
     base = len(v)
     m = base + inv.reshape(3, -1).T  # midpoint ids of edges (01, 12, 20) per face
@@ -33,18 +35,17 @@ def _subdivide_midpoint(v, f, fixed):
 
 
 def _taubin(v, f, fixed, iterations=10, lam=0.5, mu=-0.53):
-    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    edges = np.unique(np.sort(edges, axis=1), axis=0)
-    i, j = edges[:, 0], edges[:, 1]
+    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    key = np.unique(edges[:, 0] * np.int64(len(v)) + edges[:, 1])
+    i, j = key // len(v), key % len(v)
     deg = np.bincount(np.concatenate([i, j]), minlength=len(v)).astype(float)
     deg[deg == 0] = 1
     free = ~fixed
     x = v.copy()
     for _ in range(iterations):
         for w in (lam, mu):
-            acc = np.zeros_like(x)
-            np.add.at(acc, i, x[j])
-            np.add.at(acc, j, x[i])
+            acc = np.stack([np.bincount(i, weights=x[j, k], minlength=len(x))
+                            + np.bincount(j, weights=x[i, k], minlength=len(x)) for k in range(3)], axis=1)
             lap = acc / deg[:, None] - x
             x[free] += w * lap[free]
     return x
