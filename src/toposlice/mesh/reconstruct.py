@@ -100,9 +100,21 @@ def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool) -> list
     return x_run + [s] + y_run + [s2]
 
 
+def _centroid(xy: np.ndarray) -> np.ndarray:
+    """Area centroid of a polygon (the e0 singular point's position, SPEC §7)."""
+    q = xy - xy[0]
+    x, y = q[:, 0], q[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    w = x * y1 - x1 * y
+    a = w.sum()
+    if abs(a) < 1e-300:
+        return xy.mean(axis=0)
+    return xy[0] + np.array([((x + x1) * w).sum(), ((y + y1) * w).sum()]) / (3 * a)
+
+
 def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
     pts = b.xyz(loop)
-    c = pts[:, :2].mean(axis=0)
+    c = _centroid(pts[:, :2])
     (apex,) = b.add([[c[0], c[1], z_apex]])
     n = len(loop)
     for k in range(n):
@@ -231,10 +243,24 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 break
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
     f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
+    rep = check_mesh(v, f)
+    if end_caps == "smooth" and its:
+        # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
+        from ..errors import InternalError
+        from ..topology.stack_topology import surface_summary
+
+        k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices])
+        if not rep.ok or (rep.components, rep.genus) != (k, g):
+            raise InternalError(
+                f"the reconstructed mesh is not the predicted surface (closed={rep.closed}, oriented="
+                f"{rep.oriented}, manifold={rep.vertex_manifold}, components {rep.components} vs {k}, "
+                f"genus {rep.genus} vs {g}); please report this input")
     if smoothing != "none":
         from .smoothing import smooth
 
         fixed = np.zeros(len(v), dtype=bool)
         fixed[:n_contour_vertices] = True
         v, f = smooth(v, f, fixed, smoothing)
-    return Reconstruction(vertices=v, faces=f, choices=choices, report=check_mesh(v, f), smoothing=smoothing)
+        if end_caps == "none":  # subdivision keeps the topology; only an open mesh's boundary grows
+            rep = check_mesh(v, f)
+    return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing)

@@ -1,0 +1,49 @@
+"""Random stacks reconstruct to a closed manifold with the predicted topology, or a documented
+error (hypothesis)."""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from toposlice.errors import InternalError, ToposliceError
+from toposlice.mesh.reconstruct import reconstruct
+from toposlice.stack import ContourStack
+from toposlice.topology.stack_topology import surface_summary
+
+
+def circle(cx, cy, r, n):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.c_[cx + r * np.cos(t), cy + r * np.sin(t)]
+
+
+@st.composite
+def stacks(draw):
+    n_slices = draw(st.integers(2, 6))
+    slices = []
+    for k in range(n_slices):
+        contours = []
+        for cell in range(draw(st.integers(1, 3))):
+            cx = 12.0 * cell + draw(st.floats(-1.5, 1.5))
+            cy = draw(st.floats(-1.5, 1.5))
+            r = draw(st.floats(2.0, 4.5))
+            contours.append(circle(cx, cy, r, draw(st.integers(6, 30))))
+            if draw(st.booleans()) and draw(st.booleans()):
+                contours.append(circle(cx, cy, r * draw(st.floats(0.2, 0.6)), draw(st.integers(5, 20))))
+        slices.append((2.0 * k, contours))
+    return slices
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stacks(), st.sampled_from(["none", "interpolating"]))
+def test_random_stacks_reconstruct(raw, smoothing):
+    stack = ContourStack.from_slices(raw)
+    try:
+        r = reconstruct(stack, smoothing=smoothing)
+    except InternalError:
+        raise
+    except ToposliceError:
+        return
+    assert r.report.ok
+    k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in r.choices])
+    assert (r.report.components, r.report.genus) == (k, g)
+    assert r.volume > 0
