@@ -1,0 +1,131 @@
+"""Surface accuracy (issue 5): toposlice's reconstruction with the true topology against
+shape-based interpolation (per-slice signed distance, linearly interpolated between slices,
+marching cubes at a comparable resolution), both measured against the original mesh.
+
+For each mesh and number of planes (along z): symmetric mean surface distance and Hausdorff
+distance (from area-weighted point samples, nearest-neighbour distances to dense samples of
+the other surface), volume error, and whether the genus is right.
+
+    .venv/bin/python benchmarks/surface_accuracy.py [--planes 10,20,30] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+from skimage import draw, measure
+
+from toposlice import _core
+from toposlice.errors import ToposliceError
+from toposlice.evaluation import slice_mesh
+from toposlice.mesh import check_mesh, mesh_volume
+from toposlice.mesh.reconstruct import reconstruct
+from toposlice.topology.candidates import _wrap
+from topology_accuracy import load_meshes
+
+
+def samples(v, f, n, rng):
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    k = rng.choice(len(f), size=n, p=area / area.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    return (1 - s)[:, None] * a[k] + (s * (1 - r2))[:, None] * b[k] + (s * r2)[:, None] * c[k]
+
+
+def distances(v1, f1, v2, f2, rng, n=60000):
+    p1, p2 = samples(v1, f1, n, rng), samples(v2, f2, n, rng)
+    d12 = cKDTree(p2).query(p1)[0]
+    d21 = cKDTree(p1).query(p2)[0]
+    return 0.5 * (d12.mean() + d21.mean()), max(d12.max(), d21.max())
+
+
+def shape_based(stack, axis_res: int = 160):
+    """Per-slice signed distance on a grid, linear in z, marching cubes at 0 (flat ends)."""
+    pts = np.vstack([c for s in stack.slices for c in s.contours])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * (hi - lo).max()
+    lo, hi = lo - pad, hi + pad
+    step = (hi - lo).max() / axis_res
+    nx, ny = int(np.ceil((hi[0] - lo[0]) / step)) + 1, int(np.ceil((hi[1] - lo[1]) / step)) + 1
+    sdfs = []
+    for s in stack.slices:
+        mask = np.zeros((nx, ny), dtype=bool)
+        for c, d in zip(s.contours, s.depths()):
+            rr, cc = draw.polygon((c[:, 0] - lo[0]) / step, (c[:, 1] - lo[1]) / step, shape=(nx, ny))
+            m = np.zeros_like(mask)
+            m[rr, cc] = True
+            mask ^= m  # depth parity: holes and islands alternate
+        sdf = (ndimage.distance_transform_edt(mask) - ndimage.distance_transform_edt(~mask)) * step
+        sdfs.append(sdf)
+    zs = stack.z
+    h0, h1 = zs[1] - zs[0], zs[-1] - zs[-2]
+    zgrid = np.arange(zs[0] - 0.5 * h0, zs[-1] + 0.5 * h1 + step, step)
+    vol = np.full((nx, ny, len(zgrid)), -1.0)
+    for k, z in enumerate(zgrid):
+        if z < zs[0] or z > zs[-1]:
+            continue
+        j = min(np.searchsorted(zs, z, side="right") - 1, len(zs) - 2)
+        t = (z - zs[j]) / (zs[j + 1] - zs[j])
+        vol[:, :, k] = (1 - t) * sdfs[j] + t * sdfs[j + 1]
+    v, f, _, _ = measure.marching_cubes(vol, 0.0, spacing=(step, step, step))
+    v = v + [lo[0], lo[1], zgrid[0]]
+    return v, f[:, ::-1]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--planes", default="10,20,30")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    rows = []
+    for name, (v, f) in load_meshes().items():
+        if name.endswith(".mha"):
+            continue
+        true_genus = check_mesh(v, f).genus
+        for n in [int(x) for x in args.planes.split(",")]:
+            ms = slice_mesh(v, f, axis=2, planes=n)
+            if not all(t.in_model for t in ms.truths):
+                continue
+            st = ms.stack()
+            try:
+                choices = [_wrap(None, _core.candidate_from_components(it.lower_tree, it.upper_tree,
+                                 [(list(a), list(b)) for a, b in t.components])[2:])
+                           for it, t in zip(st.interspaces, ms.truths)]
+                ours = reconstruct(st, choices)
+            except ToposliceError as e:
+                rows.append({"mesh": name, "planes": n, "error": str(e)})
+                continue
+            sv, sf = shape_based(st)
+            vol = abs(mesh_volume(v, f))
+            row = {"mesh": name, "planes": n, "true_genus": true_genus}
+            for label, (mv, mf) in (("toposlice", (ours.vertices, ours.faces)), ("shape_based", (sv, sf))):
+                mean, haus = distances(mv, mf, v, f, rng)
+                rep = check_mesh(mv, mf)
+                row[label] = {"mean": mean, "hausdorff": haus, "volume_error_pct": 100 * (abs(mesh_volume(mv, mf)) / vol - 1),
+                              "genus": rep.genus, "stack_genus_truth": None}
+            row["ratio_mean"] = row["toposlice"]["mean"] / row["shape_based"]["mean"]
+            rows.append(row)
+    if args.json:
+        print(json.dumps(rows))
+        return
+    print(f"{'mesh':24s} {'planes':>6s} {'method':12s} {'mean':>8s} {'hausdorff':>9s} {'vol err':>8s} {'genus':>5s}")
+    for r in rows:
+        if "error" in r:
+            print(f"{r['mesh']:24s} {r['planes']:6d} error: {r['error']}")
+            continue
+        for label in ("toposlice", "shape_based"):
+            x = r[label]
+            print(f"{r['mesh']:24s} {r['planes']:6d} {label:12s} {x['mean']:8.4g} {x['hausdorff']:9.4g} "
+                  f"{x['volume_error_pct']:+7.2f}% {str(x['genus']):>5s}")
+        print(f"{'':24s} {'':6s} ratio of mean distances (toposlice / shape-based): {r['ratio_mean']:.3f}")
+    print("command: python benchmarks/surface_accuracy.py" + (f" --planes {args.planes}" if args.planes != "10,20,30" else ""))
+
+
+if __name__ == "__main__":
+    main()
