@@ -20,7 +20,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use num_bigint::{BigInt, BigUint};
 use num_integer::Integer;
-use num_traits::{One, ToPrimitive, Zero};
+use num_traits::{One, Zero};
 
 use crate::error::{CoreError, Result};
 use crate::shape::{all_shapes, level_seq_to_parents, Canon, LevelSeq};
@@ -500,10 +500,6 @@ pub fn count(lower: &ContourTree, upper: &ContourTree, s: Option<usize>) -> Resu
     count_with_blocks(lower, upper, c)
 }
 
-/// Convenience for callers that only need a machine integer.
-pub fn count_u64(lower: &ContourTree, upper: &ContourTree, s: Option<usize>) -> Result<Option<u64>> {
-    Ok(count(lower, upper, s)?.to_u64())
-}
 
 #[cfg(test)]
 mod tests {

@@ -1011,10 +1011,6 @@ mod tests {
         let got = top_k(&lt, &ut, &f, obj, k, s, u64::MAX);
         assert!(got.exhaustive);
         if got.best.len() != k {
-            for kk in [1, 3] {
-                let g1 = top_k(&lt, &ut, &f, obj, kk, s, u64::MAX);
-                eprintln!("k={kk} -> {:?} nodes {}", g1.best.iter().map(|b| (b.cost * 1e4).round() / 1e4).collect::<Vec<_>>(), g1.nodes);
-            }
             eprintln!("obj {:?} s {:?} lp {:?} up {:?}", obj.kind, s, lp, up);
             for b in brute.iter().take(k) { eprintln!("brute {:.4} {:?} {:?}", b.cost, b.parts, b.e0); }
             for b in got.best.iter() { eprintln!("got   {:.4} {:?} {:?}", b.cost, b.parts, b.e0); }
