@@ -47,8 +47,8 @@ def test_heart_is_closed_and_close_to_the_planning_volume():
 def test_open_ends_and_options():
     r = reconstruct(sphere_stack(), end_caps="none", smoothing="none")
     assert not r.report.closed and r.report.boundary_edges == 2 * 64
-    with pytest.raises(OutOfRangeError, match="allowed: 'smooth', 'none'"):
-        reconstruct(sphere_stack(), end_caps="flat")
+    with pytest.raises(OutOfRangeError, match="allowed: 'smooth', 'flat', 'none'"):
+        reconstruct(sphere_stack(), end_caps="dome")
 
 
 def test_lt_lung_closed_manifold_and_volume():
@@ -128,3 +128,14 @@ def test_cli_reconstruct_and_demo(tmp_path):
     r = subprocess.run([sys.executable, "-m", "toposlice", "reconstruct", str(out / "branch.json"), "-o", str(mesh),
                         "--topology", str(out / "branch.json")], capture_output=True, text=True)
     assert r.returncode == 2 and "format" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_flat_end_caps_keep_a_ring_a_ring():
+    pytest.importorskip("mapbox_earcut")
+    v, f = implicit_mesh(torus)
+    st = slice_mesh(v, f, axis=2, planes=5).stack()  # every slice a ring
+    assert (reconstruct(st).report.components, reconstruct(st).report.genus) == (2, 0)  # domes per contour
+    r = reconstruct(st, end_caps="flat")
+    assert r.report.ok and (r.report.components, r.report.genus) == (1, 1)
+    r = reconstruct(sphere_stack(), end_caps="flat", smoothing="none")
+    assert r.report.ok and r.volume == pytest.approx(4 / 3 * np.pi, rel=0.02)

@@ -415,7 +415,9 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--objective", default="overlap", choices=("overlap", "paper"))
     q.add_argument("--smoothing", default="interpolating", choices=("interpolating", "loop", "none"),
                    help="interpolating (default) keeps the surface on the input contours")
-    q.add_argument("--end-caps", default="smooth", choices=("smooth", "none"), dest="end_caps")
+    q.add_argument("--end-caps", default="smooth", choices=("smooth", "flat", "none"), dest="end_caps",
+                   help="smooth: each end contour closed by a dome; flat: each end region closed in its "
+                   "plane (a ring stays a ring); none: open")
     q.add_argument("--components", type=int, metavar="C", help="ask for C connected components")
     q.add_argument("--genus", type=int, metavar="G", help="ask for total genus G")
     q.set_defaults(func=_cmd_reconstruct)

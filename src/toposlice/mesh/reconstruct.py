@@ -11,10 +11,12 @@
 - A vanishing contour (e0) is closed by a cone to its centroid, lifted toward the middle of
   the interspace (its descendants less far, so that nested cones stay nested).
 - ``end_caps="smooth"`` closes the first and the last slice the same way, over half the
-  neighbouring spacing; ``"none"`` leaves them open.
+  neighbouring spacing, contour by contour (SPEC §7); ``"flat"`` closes each material region
+  of those slices (an outer contour minus its holes) in its plane, by ear clipping
+  (mapbox-earcut), so that a ring stays a ring; ``"none"`` leaves them open.
 
-Not yet: intermediate contours shaped like their neighbours, flat end caps, smoothing, and a
-self-intersection check (issue 5).
+Not yet: intermediate contours shaped like their neighbours, and a self-intersection check
+(issue 5).
 """
 
 from __future__ import annotations
@@ -25,11 +27,12 @@ import numpy as np
 
 from .. import _core
 from ..errors import OutOfRangeError
+from ..io._common import require
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 
 __all__ = ["Reconstruction", "reconstruct", "END_CAPS"]
 
-END_CAPS = ("smooth", "none")
+END_CAPS = ("smooth", "flat", "none")
 
 
 @dataclass(frozen=True)
@@ -122,6 +125,66 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
         b.faces.append((a, c2, apex) if upward else (apex, c2, a))
 
 
+def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
+    """Material regions of a slice: each odd-depth contour with its direct children (holes)."""
+    return [[j] + [k for k, p in enumerate(tree) if p == j] for j in range(len(tree)) if depths[j] % 2 == 1]
+
+
+def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool) -> None:
+    earcut = require("mapbox_earcut", purpose="flat end caps", extra="mesh")
+    tree = slice_.contour_tree()
+    for region in _regions(tree, depths):
+        pts = np.vstack([slice_.contours[j] for j in region])
+        ends = np.cumsum([len(slice_.contours[j]) for j in region]).astype(np.uint32)
+        ids = np.concatenate([np.asarray(loops_row[j] if depths[j] % 2 == 1 else loops_row[j][::-1]) for j in region])
+        # loops_row holds material orientation (holes reversed): undo it so ids follow pts
+        tri = np.asarray(earcut.triangulate_float64(pts, ends), dtype=np.int64).reshape(-1, 3)
+        tri = _restore_skipped(tri, ends)
+        for t in tri:
+            a, c, d = pts[t[0]], pts[t[1]], pts[t[2]]
+            up = (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]) > 0
+            face = tuple(int(ids[k]) for k in t)
+            b.faces.append(face if up == top else face[::-1])
+
+
+def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Earcut drops collinear ring vertices; fan them back into the triangle whose edge skips
+    them, so that every ring edge of the cap is an edge of the mesh."""
+    n = int(ends[-1])
+    starts = np.concatenate([[0], ends[:-1]]).astype(np.int64)
+    nxt = np.empty(n, dtype=np.int64)
+    for a, e in zip(starts, ends):
+        idx = np.arange(a, e)
+        nxt[idx] = np.roll(idx, -1)
+    prv = np.empty(n, dtype=np.int64)
+    prv[nxt] = np.arange(n)
+    used = np.zeros(n, dtype=bool)
+    used[tri.ravel()] = True
+    if used.all():
+        return tri
+    out = []
+    for t in tri.tolist():
+        done = False
+        for k in range(3):
+            u, w, x = t[k], t[(k + 1) % 3], t[(k + 2) % 3]
+            for step in (nxt, prv):
+                path, v = [], int(step[u])
+                while v != w and not used[v] and len(path) < n:
+                    path.append(v)
+                    v = int(step[v])
+                if path and v == w:
+                    chain = [u] + path + [w]
+                    out.extend([chain[q], chain[q + 1], x] for q in range(len(chain) - 1))
+                    used[path] = True
+                    done = True
+                    break
+            if done:
+                break
+        if not done:
+            out.append(t)
+    return np.asarray(out, dtype=np.int64)
+
+
 def _depths(tree: list[int]) -> list[int]:
     out = []
     for j in range(len(tree)):
@@ -145,8 +208,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         constraints when given); a sequence: one candidate per interspace; a path: a topology
         file written by ``--save-topology`` / :func:`toposlice.topology.topology_file.save_topology`.
     objective : {"overlap", "paper"}
-    end_caps : {"smooth", "none"}
-        ``"none"`` leaves the first and last slices open (the surface is then not closed).
+    end_caps : {"smooth", "flat", "none"}
+        ``"smooth"``: each end contour closed by a dome (SPEC §7); ``"flat"``: each end region
+        (an outer contour minus its holes) closed in its plane; ``"none"`` leaves the first
+        and last slices open (the surface is then not closed).
     smoothing : {"interpolating", "loop", "none"}
         See :mod:`toposlice.mesh.smoothing`; the default still passes through every contour.
 
@@ -232,6 +297,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             for j in e0:
                 f = 1.0 / (1 + dep[j] - top)
                 _cone(b, loop_of[side][j], z0 + sgn * 0.5 * h * f, upward=(sgn > 0))
+    if end_caps == "flat" and stack.slices:
+        _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
+        if len(stack.slices) > 1:
+            _flat_cap(b, stack.slices[-1], loops[-1], depths[-1], top=True)
     if end_caps == "smooth" and stack.slices:
         first_h = its[0].spacing if its else 1.0
         last_h = its[-1].spacing if its else 1.0
@@ -244,12 +313,16 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
     f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
     rep = check_mesh(v, f)
-    if end_caps == "smooth" and its:
+    if end_caps != "none" and its:
         # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
         from ..errors import InternalError
         from ..topology.stack_topology import surface_summary
 
-        k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices])
+        regions = None
+        if end_caps == "flat":
+            regions = (_regions(stack.slices[0].contour_tree(), depths[0]),
+                       _regions(stack.slices[-1].contour_tree(), depths[-1]))
+        k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)
         if not rep.ok or (rep.components, rep.genus) != (k, g):
             raise InternalError(
                 f"the reconstructed mesh is not the predicted surface (closed={rep.closed}, oriented="

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 __all__ = ["StackTopology", "k_best_topologies", "surface_summary"]
 
 
-def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Sequence) -> tuple[int, int, int]:
+def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Sequence,
+                    end_regions: Sequence | None = None) -> tuple[int, int, int]:
     """(connected pieces, Euler characteristic, total genus) of a whole-stack topology.
 
     Parameters
@@ -30,6 +31,10 @@ def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Seque
     components_per_interspace : sequence of iterables of (lower contours, upper contours)
         For interspace ``i``, its components (SPEC §5): lower indices in slice ``i``, upper in
         slice ``i + 1``.
+    end_regions : (first, last), optional
+        With flat end caps: for the first and the last slice, the contours of each capped
+        region (an outer contour with its holes, a disc with holes: χ = 1 − holes). Default:
+        every end contour capped alone (SPEC §7).
 
     Examples
     --------
@@ -58,8 +63,18 @@ def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Seque
                 ra, rb = find(nodes[0]), find(x)
                 if ra != rb:
                     parent[rb] = ra
-    if slice_sizes:
+    if slice_sizes and end_regions is None:
         chi += slice_sizes[0] + (slice_sizes[-1] if len(slice_sizes) > 1 else 0)
+    elif slice_sizes:
+        ends = [(0, end_regions[0])] + ([(len(slice_sizes) - 1, end_regions[1])] if len(slice_sizes) > 1 else [])
+        for s_idx, regions in ends:
+            for region in regions:
+                chi += 2 - len(region)
+                nodes = [offset[s_idx] + j for j in region]
+                for x in nodes[1:]:
+                    ra, rb = find(nodes[0]), find(x)
+                    if ra != rb:
+                        parent[rb] = ra
     pieces = len({find(x) for x in range(offset[-1])})
     genus = pieces - chi // 2
     return pieces, chi, genus
