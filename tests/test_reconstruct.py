@@ -139,3 +139,23 @@ def test_flat_end_caps_keep_a_ring_a_ring():
     assert r.report.ok and (r.report.components, r.report.genus) == (1, 1)
     r = reconstruct(sphere_stack(), end_caps="flat", smoothing="none")
     assert r.report.ok and r.volume == pytest.approx(4 / 3 * np.pi, rel=0.02)
+
+
+def test_voxel_mask_volume(tmp_path):
+    pytest.importorskip("nibabel")
+    from toposlice.mesh.voxelize import write_mask
+
+    r = reconstruct(sphere_stack(planes=30), smoothing="none")
+    m, origin = r.mask(0.05)
+    assert m.sum() * 0.05**3 == pytest.approx(r.volume, rel=0.03)
+    p = tmp_path / "m.nii.gz"
+    write_mask(p, m, origin, 0.05)
+    back = toposlice.load(p)  # the mask reads back as a label volume
+    assert len(back) > 20
+    # a ring cut flat keeps its hole empty
+    from toposlice.mesh.voxelize import voxel_mask
+
+    v2, f2 = implicit_mesh(torus)
+    mm, o = voxel_mask(v2, f2, 0.05)
+    centre = np.round((np.array([0.0, 0.0, 0.0]) - o) / 0.05).astype(int)
+    assert not mm[tuple(centre)] and mm.sum() > 0

@@ -273,6 +273,13 @@ def _cmd_reconstruct(args) -> int:
     write_mesh(args.output, r.vertices, r.faces)
     if args.save_topology:
         save_topology(args.save_topology, r.choices)
+    if args.mask:
+        from .mesh.voxelize import write_mask
+
+        m, origin = r.mask(args.voxel)
+        write_mask(args.mask, m, origin, args.voxel)
+        print(f"wrote {args.mask}: {m.shape[0]}x{m.shape[1]}x{m.shape[2]} voxels of {args.voxel} {stack.units}, "
+              f"{int(m.sum())} inside ({m.sum() * args.voxel ** 3:.6g} {stack.units}^3)")
     rep = r.report
     state = "closed, oriented, manifold" if rep.ok else (
         f"NOT a closed manifold (closed={rep.closed}, oriented={rep.oriented}, vertex-manifold={rep.vertex_manifold})")
@@ -420,6 +427,8 @@ def _build_parser() -> argparse.ArgumentParser:
                    "plane (a ring stays a ring); none: open")
     q.add_argument("--components", type=int, metavar="C", help="ask for C connected components")
     q.add_argument("--genus", type=int, metavar="G", help="ask for total genus G")
+    q.add_argument("--mask", metavar="OUT.nii.gz", help="also write a voxel mask of the surface (NIfTI)")
+    q.add_argument("--voxel", type=float, default=1.0, metavar="SIZE", help="voxel size of --mask (default 1)")
     q.set_defaults(func=_cmd_reconstruct)
 
     q = sub.add_parser("demo", help="reconstruct the embedded samples (no download)",

@@ -65,6 +65,13 @@ class Reconstruction:
     def area(self) -> float:
         return mesh_area(self.vertices, self.faces)
 
+    def mask(self, spacing, origin=None, shape=None):
+        """Voxel mask of the surface: ``(mask (I, J, K) bool, origin (3,))`` (see
+        :func:`toposlice.mesh.voxelize.voxel_mask`)."""
+        from .voxelize import voxel_mask
+
+        return voxel_mask(self.vertices, self.faces, spacing, origin, shape)
+
 
 class _Builder:
     def __init__(self):
