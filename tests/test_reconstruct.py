@@ -159,3 +159,13 @@ def test_voxel_mask_volume(tmp_path):
     mm, o = voxel_mask(v2, f2, 0.05)
     centre = np.round((np.array([0.0, 0.0, 0.0]) - o) / 0.05).astype(int)
     assert not mm[tuple(centre)] and mm.sum() > 0
+
+
+def test_no_self_intersections_on_the_samples_and_the_heart():
+    from toposlice.demo import sample_stacks
+
+    for name, st in sample_stacks().items():
+        r = reconstruct(st)
+        assert r.report.ok and r.report.self_intersections == 0, name
+    st = toposlice.load(shared_file("rtstruct", "dicompyler-breast-rtss.dcm"), structure="Heart")
+    assert reconstruct(st).report.self_intersections == 0

@@ -281,7 +281,8 @@ def _cmd_reconstruct(args) -> int:
         print(f"wrote {args.mask}: {m.shape[0]}x{m.shape[1]}x{m.shape[2]} voxels of {args.voxel} {stack.units}, "
               f"{int(m.sum())} inside ({m.sum() * args.voxel ** 3:.6g} {stack.units}^3)")
     rep = r.report
-    state = "closed, oriented, manifold" if rep.ok else (
+    state = ("closed, oriented, manifold" + (f", {rep.self_intersections} crossing face pairs" if rep.self_intersections
+             else ", no self-intersection")) if rep.ok else (
         f"NOT a closed manifold (closed={rep.closed}, oriented={rep.oriented}, vertex-manifold={rep.vertex_manifold})")
     print(f"wrote {args.output}: {len(r.vertices)} vertices, {len(r.faces)} faces; {state}; "
           f"{rep.components} component(s), genus {rep.genus}; volume {r.volume:.6g} {stack.units}^3"

@@ -12,6 +12,7 @@ pub mod count;
 pub mod enumerate;
 pub mod error;
 pub mod geometry;
+pub mod meshcheck;
 pub mod rank;
 pub mod shape;
 pub mod tiling;

@@ -508,6 +508,27 @@ fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_pare
     })
 }
 
+/// self_intersections(vertices (V, 3), faces (F, 3), limit) -> list of (i, j) face pairs
+/// that share no vertex and intersect.
+#[pyfunction]
+fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize) -> PyResult<Vec<(usize, usize)>> {
+    let v = vertices.as_array();
+    let f = faces.as_array();
+    if v.ncols() != 3 || f.ncols() != 3 {
+        return Err(pyo3::exceptions::PyValueError::new_err("vertices and faces must have 3 columns"));
+    }
+    let nv = v.nrows();
+    let verts: Vec<[f64; 3]> = v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    let mut fs = Vec::with_capacity(f.nrows());
+    for r in f.rows() {
+        if r.iter().any(|&x| x < 0 || x as usize >= nv) {
+            return Err(pyo3::exceptions::PyValueError::new_err("a face refers to a vertex that does not exist"));
+        }
+        fs.push([r[0] as usize, r[1] as usize, r[2] as usize]);
+    }
+    guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections(&verts, &fs, limit)))
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -530,6 +551,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tile, m)?)?;
     m.add_function(wrap_pyfunction!(tile3, m)?)?;
     m.add_function(wrap_pyfunction!(candidate_from_components, m)?)?;
+    m.add_function(wrap_pyfunction!(self_intersections, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

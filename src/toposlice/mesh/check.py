@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MeshReport", "check_mesh", "mesh_volume", "mesh_area"]
+__all__ = ["MeshReport", "check_mesh", "mesh_volume", "mesh_area", "self_intersections"]
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,8 @@ class MeshReport:
         Total genus, for a closed oriented manifold (``components - χ / 2``), else None.
     boundary_edges : int
         Edges used by one face only.
+    self_intersections : int
+        Pairs of faces that share no vertex and cross each other (at most 1000 counted).
     """
 
     closed: bool
@@ -43,6 +45,7 @@ class MeshReport:
     euler_characteristic: int
     genus: int | None
     boundary_edges: int
+    self_intersections: int = 0
 
     @property
     def ok(self) -> bool:
@@ -106,7 +109,8 @@ def check_mesh(vertices, faces) -> MeshReport:
     genus = None
     if closed and oriented and vm and (2 * components - chi) % 2 == 0:
         genus = components - chi // 2
-    return MeshReport(closed, oriented, vm, components, chi, genus, boundary)
+    crossings = len(self_intersections(vertices, f, limit=1000)) if len(f) else 0
+    return MeshReport(closed, oriented, vm, components, chi, genus, boundary, crossings)
 
 
 def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
@@ -133,6 +137,16 @@ def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
             if rx != ry:
                 parent[ry] = rx
         return len({find(x) for x in range(n)})
+
+
+def self_intersections(vertices, faces, limit: int = 1000) -> list[tuple[int, int]]:
+    """Pairs of faces that share no vertex and intersect (an edge of one crosses the other's
+    interior), at most ``limit`` of them (Rust core, uniform grid)."""
+    from .. import _core
+
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    return [tuple(p) for p in _core.self_intersections(v, f, int(limit))]
 
 
 def mesh_volume(vertices, faces) -> float:

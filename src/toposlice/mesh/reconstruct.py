@@ -343,4 +343,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         v, f = smooth(v, f, fixed, smoothing)
         if end_caps == "none":  # subdivision keeps the topology; only an open mesh's boundary grows
             rep = check_mesh(v, f)
+        else:  # the topology is kept; the crossings are counted anew
+            from dataclasses import replace
+
+            from .check import self_intersections
+
+            rep = replace(rep, self_intersections=len(self_intersections(v, f, limit=1000)))
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing)

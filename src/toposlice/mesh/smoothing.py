@@ -64,4 +64,27 @@ def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations:
         nv, nf = remesh.subdivide_loop(v, f, iterations=1)
         return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64)
     v2, f2, fixed2 = _subdivide_midpoint(v, f, np.asarray(fixed, dtype=bool))
-    return _taubin(v2, f2, fixed2, iterations=iterations), f2
+    x = _taubin(v2, f2, fixed2, iterations=iterations)
+    return _untangle(x, v2, f2), f2
+
+
+def _untangle(x, base, f, rounds: int = 8):
+    """Where smoothing made the surface cross itself, move the vertices of the crossing faces
+    (and their neighbours) back to the unsmoothed surface, which does not cross itself."""
+    from .check import self_intersections
+
+    x = x.copy()
+    reverted = np.zeros(len(x), dtype=bool)
+    for _ in range(rounds):
+        pairs = self_intersections(x, f, limit=100000)
+        if not pairs:
+            return x
+        bad = np.unique(f[np.array(pairs).ravel()].ravel())
+        ring = np.isin(f, bad).any(axis=1)
+        idx = np.unique(f[ring].ravel())
+        idx = idx[~reverted[idx]]
+        if len(idx) == 0:
+            return x  # what is left crosses in the unsmoothed surface too
+        x[idx] = base[idx]
+        reverted[idx] = True
+    return x

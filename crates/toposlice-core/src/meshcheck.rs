@@ -1,0 +1,140 @@
+//! Self-intersection of triangle meshes: pairs of triangles that share no vertex and whose
+//! interiors meet (an edge of one passes through the other), found with a uniform grid.
+
+type V3 = [f64; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: V3, b: V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Does segment pq cross the interior of triangle abc (strictly, within a relative epsilon)?
+fn segment_hits_triangle(p: V3, q: V3, a: V3, b: V3, c: V3) -> bool {
+    let eps = 1e-9;
+    let d = sub(q, p);
+    let (e1, e2) = (sub(b, a), sub(c, a));
+    let h = cross(d, e2);
+    let det = dot(e1, h);
+    let scale = (dot(e1, e1) * dot(d, d)).sqrt().max(f64::MIN_POSITIVE);
+    if det.abs() <= 1e-12 * scale * (dot(e2, e2)).sqrt() {
+        return false; // parallel or coplanar: not counted
+    }
+    let inv = 1.0 / det;
+    let s = sub(p, a);
+    let u = inv * dot(s, h);
+    if u <= eps || u >= 1.0 - eps {
+        return false;
+    }
+    let qv = cross(s, e1);
+    let v = inv * dot(d, qv);
+    if v <= eps || u + v >= 1.0 - eps {
+        return false;
+    }
+    let t = inv * dot(e2, qv);
+    t > eps && t < 1.0 - eps
+}
+
+fn tri_intersect(t1: [V3; 3], t2: [V3; 3]) -> bool {
+    for k in 0..3 {
+        if segment_hits_triangle(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2]) {
+            return true;
+        }
+        if segment_hits_triangle(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2]) {
+            return true;
+        }
+    }
+    false
+}
+
+/// Pairs of faces (i < j, sharing no vertex) that intersect, up to `limit` of them.
+pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> Vec<(usize, usize)> {
+    let nf = faces.len();
+    if nf == 0 {
+        return Vec::new();
+    }
+    let tri = |f: &[usize; 3]| [vertices[f[0]], vertices[f[1]], vertices[f[2]]];
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut mean_size = 0.0;
+    let boxes: Vec<(V3, V3)> = faces.iter().map(|f| {
+        let t = tri(f);
+        let mut a = [f64::INFINITY; 3];
+        let mut b = [f64::NEG_INFINITY; 3];
+        for p in t {
+            for k in 0..3 {
+                a[k] = a[k].min(p[k]);
+                b[k] = b[k].max(p[k]);
+            }
+        }
+        for k in 0..3 {
+            lo[k] = lo[k].min(a[k]);
+            hi[k] = hi[k].max(b[k]);
+        }
+        mean_size += (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max);
+        (a, b)
+    }).collect();
+    mean_size /= nf as f64;
+    let cell = (mean_size * 1.5).max(1e-12);
+    let dims: Vec<usize> = (0..3).map(|k| (((hi[k] - lo[k]) / cell).ceil() as usize).clamp(1, 512)).collect();
+    let cellk: Vec<f64> = (0..3).map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12)).collect();
+    let idx = |p: V3, k: usize| (((p[k] - lo[k]) / cellk[k]).floor().max(0.0) as usize).min(dims[k] - 1);
+    let mut grid: std::collections::HashMap<(usize, usize, usize), Vec<u32>> = std::collections::HashMap::new();
+    for (i, (a, b)) in boxes.iter().enumerate() {
+        for x in idx(*a, 0)..=idx(*b, 0) {
+            for y in idx(*a, 1)..=idx(*b, 1) {
+                for z in idx(*a, 2)..=idx(*b, 2) {
+                    grid.entry((x, y, z)).or_default().push(i as u32);
+                }
+            }
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    for list in grid.values() {
+        for (a, &i) in list.iter().enumerate() {
+            for &j in &list[a + 1..] {
+                let (i, j) = (i.min(j) as usize, i.max(j) as usize);
+                let (fi, fj) = (faces[i], faces[j]);
+                if fi.iter().any(|v| fj.contains(v)) {
+                    continue;
+                }
+                let (bi, bj) = (boxes[i], boxes[j]);
+                if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
+                    continue;
+                }
+                if out.contains(&(i, j)) {
+                    continue;
+                }
+                if tri_intersect(tri(&fi), tri(&fj)) {
+                    out.insert((i, j));
+                    if out.len() >= limit {
+                        return out.into_iter().collect();
+                    }
+                }
+            }
+        }
+    }
+    out.into_iter().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_crossing_triangles() {
+        let v = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.5, -1.0], [0.5, 0.5, 1.0], [3.0, 3.0, 0.0]];
+        let f = vec![[0, 1, 2], [3, 4, 5]];
+        assert_eq!(self_intersections(&v, &f, 10), vec![(0, 1)]);
+        let f2 = vec![[0, 1, 2], [0, 4, 5]]; // sharing a vertex: not counted
+        assert!(self_intersections(&v, &f2, 10).is_empty());
+        let far = vec![[0.0, 0.0, 5.0], [1.0, 0.0, 5.0], [0.0, 1.0, 5.0]];
+        let mut v3 = v.clone();
+        v3.extend(far);
+        assert!(self_intersections(&v3, &[[0, 1, 2], [6, 7, 8]], 10).is_empty());
+    }
+}
