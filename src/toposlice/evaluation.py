@@ -168,10 +168,10 @@ def _slab(k, z, f, edges, face_edges, a, b, loops_a, loops_b) -> SlabTruth:
     cross_b = (ez[:, 0] - b) * (ez[:, 1] - b) < 0
     fz = z[f]
     touches = (fz.max(axis=1) > a) & (fz.min(axis=1) < b)
-    chi_v = np.zeros(nv + 2 * ne, dtype=np.int64)  # marks of points that exist
-    chi_v[:nv][inside] = 1
-    chi_v[nv:nv + ne][cross_a] = 1
-    chi_v[nv + ne:][cross_b] = 1
+    exists = np.zeros(nv + 2 * ne, dtype=bool)  # which points of the clipped surface exist
+    exists[:nv][inside] = True
+    exists[nv:nv + ne][cross_a] = True
+    exists[nv + ne:][cross_b] = True
     for fi in np.nonzero(touches)[0]:
         pts = [int(x) for x in f[fi] if inside[x]]
         for e in face_edges[fi]:
@@ -186,7 +186,7 @@ def _slab(k, z, f, edges, face_edges, a, b, loops_a, loops_b) -> SlabTruth:
         r = uf.find(p)
         return roots.setdefault(r, len(roots))
     # Euler characteristic per piece: V - E + F of the clipped surface
-    existing = np.nonzero(chi_v)[0]
+    existing = np.nonzero(exists)[0]
     V = {}
     for p in existing:
         c = comp(int(p))
@@ -207,7 +207,7 @@ def _slab(k, z, f, edges, face_edges, a, b, loops_a, loops_b) -> SlabTruth:
             rep = nv + e0 if cross_a[e0] else nv + ne + e0
         c = comp(rep)
         F[c] = F.get(c, 0) + 1
-        for plane_cross, off in ((cross_a, nv), (cross_b, nv + ne)):
+        for plane_cross in (cross_a, cross_b):
             if plane_cross[fe].sum() == 2:  # a section segment bounds this face
                 E[c] = E.get(c, 0) + 1
     # contours on each side of each piece

@@ -139,6 +139,19 @@ fn parents_list(p: &[Option<u32>]) -> Vec<i64> {
 type RawPoint = (&'static str, &'static str, Vec<usize>, Vec<usize>);
 type RawCandidate = (Vec<i64>, Vec<i64>, Vec<i64>, Vec<i64>, Vec<u32>, Vec<RawPoint>);
 
+/// A candidate as the raw tuple the Python side wraps.
+fn raw_candidate(cand: toposlice_core::Candidate, lt: &ContourTree, ut: &ContourTree) -> RawCandidate {
+    let pts = cand.singular_points(lt, ut);
+    (
+        fate_list(&cand.lower.fate),
+        parents_list(&cand.lower.block_parent),
+        fate_list(&cand.upper.fate),
+        parents_list(&cand.upper.block_parent),
+        cand.matching,
+        raw_points(pts),
+    )
+}
+
 fn raw_points(points: Vec<SingularPoint>) -> Vec<RawPoint> {
     points.into_iter().map(|p| (p.kind.name(), p.side.name(), p.joined.0, p.joined.1)).collect()
 }
@@ -193,16 +206,7 @@ impl CandidateIterator {
         guarded(py, move || {
             let mut out = Vec::with_capacity(n.min(4096));
             while out.len() < n && stream.advance() {
-                let cand = stream.current();
-                let pts = cand.singular_points(stream.lower_tree(), stream.upper_tree());
-                out.push((
-                    fate_list(&cand.lower.fate),
-                    parents_list(&cand.lower.block_parent),
-                    fate_list(&cand.upper.fate),
-                    parents_list(&cand.upper.block_parent),
-                    cand.matching,
-                    raw_points(pts),
-                ));
+                out.push(raw_candidate(stream.current(), stream.lower_tree(), stream.upper_tree()));
             }
             Ok(out)
         })
@@ -220,15 +224,17 @@ fn points_of(arr: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<geometry::P
     Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
 }
 
-fn split_contours<'a>(pts: &'a [geometry::Pt], offsets: &[usize]) -> PyResult<Vec<&'a [geometry::Pt]>> {
-    let mut out = Vec::with_capacity(offsets.len().saturating_sub(1));
-    for w in offsets.windows(2) {
-        if w[0] > w[1] || w[1] > pts.len() {
-            return Err(pyo3::exceptions::PyValueError::new_err("offsets must be ascending and within the points"));
-        }
-        out.push(&pts[w[0]..w[1]]);
+/// Checks that `offsets` cut `npts` points into contours (ascending, within the points).
+fn check_offsets(npts: usize, offsets: &[usize]) -> PyResult<()> {
+    if offsets.windows(2).any(|w| w[0] > w[1]) || offsets.last().is_some_and(|&e| e > npts) {
+        return Err(pyo3::exceptions::PyValueError::new_err("offsets must be ascending and within the points"));
     }
-    Ok(out)
+    Ok(())
+}
+
+/// Contour k is `pts[offsets[k]..offsets[k + 1]]` (offsets already checked).
+fn contour_slices<'a>(pts: &'a [geometry::Pt], offsets: &[usize]) -> Vec<&'a [geometry::Pt]> {
+    offsets.windows(2).map(|w| &pts[w[0]..w[1]]).collect()
 }
 
 type RawDefect = (&'static str, &'static str, usize, usize, usize, usize, f64, f64);
@@ -250,10 +256,9 @@ fn raw_defect(d: &geometry::Defect) -> RawDefect {
 #[pyfunction]
 fn slice_defects(py: Python<'_>, points: numpy::PyReadonlyArray2<'_, f64>, offsets: Vec<usize>, tol: f64) -> PyResult<Vec<RawDefect>> {
     let pts = points_of(&points)?;
-    let cs = split_contours(&pts, &offsets)?;
-    let cs: Vec<Vec<geometry::Pt>> = cs.into_iter().map(|c| c.to_vec()).collect();
+    check_offsets(pts.len(), &offsets)?;
     guarded(py, move || {
-        let refs: Vec<&[geometry::Pt]> = cs.iter().map(|c| c.as_slice()).collect();
+        let refs = contour_slices(&pts, &offsets);
         Ok(geometry::find_defects(&refs, geometry::Tolerance { dist: tol }).iter().map(raw_defect).collect())
     })
 }
@@ -265,10 +270,9 @@ fn slice_defects(py: Python<'_>, points: numpy::PyReadonlyArray2<'_, f64>, offse
 #[pyfunction]
 fn containment_parents(py: Python<'_>, points: numpy::PyReadonlyArray2<'_, f64>, offsets: Vec<usize>, tol: f64) -> PyResult<(Vec<i64>, Option<RawDefect>)> {
     let pts = points_of(&points)?;
-    let cs = split_contours(&pts, &offsets)?;
-    let cs: Vec<Vec<geometry::Pt>> = cs.into_iter().map(|c| c.to_vec()).collect();
+    check_offsets(pts.len(), &offsets)?;
     guarded(py, move || {
-        let refs: Vec<&[geometry::Pt]> = cs.iter().map(|c| c.as_slice()).collect();
+        let refs = contour_slices(&pts, &offsets);
         Ok(match geometry::containment_parents(&refs, geometry::Tolerance { dist: tol }) {
             Ok(p) => (p, None),
             Err(d) => (Vec::new(), Some(raw_defect(&d))),
@@ -343,17 +347,8 @@ fn ranked_to_raw(lt: &ContourTree, ut: &ContourTree, r: &ranking::Ranked) -> Res
         upper: toposlice_core::Transform { fate: to_fate(&ub), block_parent: to_bp(&upar) },
         matching: (0..c as u32).collect(),
     };
-    let pts = cand.singular_points(lt, ut);
-    Ok((
-        r.cost,
-        r.singularities,
-        fate_list(&cand.lower.fate),
-        parents_list(&cand.lower.block_parent),
-        fate_list(&cand.upper.fate),
-        parents_list(&cand.upper.block_parent),
-        cand.matching,
-        raw_points(pts),
-    ))
+    let (lf, lp, uf, up, matching, pts) = raw_candidate(cand, lt, ut);
+    Ok((r.cost, r.singularities, lf, lp, uf, up, matching, pts))
 }
 
 /// rank(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents,
@@ -387,8 +382,10 @@ fn rank(
     let obj = objective(py, objective_name, weights)?;
     let lp = points_of(&lower_points)?;
     let up = points_of(&upper_points)?;
-    let lc: Vec<Vec<geometry::Pt>> = split_contours(&lp, &lower_offsets)?.into_iter().map(|c| c.to_vec()).collect();
-    let uc: Vec<Vec<geometry::Pt>> = split_contours(&up, &upper_offsets)?.into_iter().map(|c| c.to_vec()).collect();
+    check_offsets(lp.len(), &lower_offsets)?;
+    check_offsets(up.len(), &upper_offsets)?;
+    let lc: Vec<Vec<geometry::Pt>> = contour_slices(&lp, &lower_offsets).into_iter().map(|c| c.to_vec()).collect();
+    let uc: Vec<Vec<geometry::Pt>> = contour_slices(&up, &upper_offsets).into_iter().map(|c| c.to_vec()).collect();
     guarded(py, move || {
         let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
         if let Some(s) = s {

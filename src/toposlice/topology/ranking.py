@@ -32,7 +32,8 @@ k best are exact; only a node limit can stop it early, and the result then says 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -67,7 +68,7 @@ class Ranking:
         Search nodes visited (when exhaustive), or complete candidates evaluated (when not).
     total : int or None
         Exact number of candidates in scope (at ``singularities``, or over every number);
-        None where the interspace is beyond exact counting.
+        None where the interspace is beyond exact counting. Counted when first asked for.
     left_out : int or None
         0 when exhaustive; otherwise how many candidates of ``total`` the search did not
         evaluate (any of them might belong in the k best), None when ``total`` is unknown.
@@ -78,8 +79,22 @@ class Ranking:
     singularities: int | None
     exhaustive: bool
     nodes: int
-    total: int | None = 0
-    left_out: int | None = 0
+    trees: tuple = field(default=((), ()), repr=False)
+
+    @cached_property
+    def total(self) -> int | None:
+        lo_t, up_t = (list(t) for t in self.trees)
+        s = self.singularities
+        try:
+            return _core.count(lo_t, up_t, s) if s is not None else sum(c for _, c in _core.census(lo_t, up_t))
+        except TooLargeError:
+            return None  # beyond exact counting (the ranking itself is unaffected)
+
+    @property
+    def left_out(self) -> int | None:
+        if self.exhaustive:
+            return 0
+        return None if self.total is None else max(self.total - self.nodes, 0)
 
     def __len__(self) -> int:
         return len(self.candidates)
@@ -115,11 +130,5 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
     raws, exhaustive, nodes = _core.rank(lp, lo, lower.contour_tree(), up, uo, upper.contour_tree(),
                                          float(upper.z - lower.z), objective, w, int(k), s, int(node_limit), _brute)
     cands = tuple(_wrap(None, raw[2:], rank=r, cost=raw[0]) for r, raw in enumerate(raws))
-    lo_t, up_t = lower.contour_tree(), upper.contour_tree()
-    try:
-        total = _core.count(lo_t, up_t, s) if s is not None else sum(c for _, c in _core.census(lo_t, up_t))
-    except TooLargeError:
-        total = None  # beyond exact counting (the ranking itself is unaffected)
-    left_out = 0 if exhaustive else (None if total is None else max(total - nodes, 0))
     return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes,
-                   total=total, left_out=left_out)
+                   trees=(tuple(lower.contour_tree()), tuple(upper.contour_tree())))
