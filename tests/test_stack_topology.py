@@ -114,11 +114,11 @@ def test_fertility_genus_4_one_component():
     from conftest import shared_file
 
     v, f = read_off(shared_file("meshes", "fertility.off"))
-    ms = slice_mesh(v, f, axis=0, planes=30)
+    ms = slice_mesh(v, f, axis=0, planes=20)
     st = ms.stack()
     res = st.best_topology(components=1, genus=4)
     assert (res.topology.components, res.topology.genus) == (1, 4) and res.exact
     free = st.best_topology().topology
     assert free.genus != 4  # the constraint changes the answer
     hits = sum(frozenset(c.components) == t.components for c, t in zip(res.topology.choices, ms.truths))
-    assert hits >= len(ms.truths) - 3
+    assert hits >= len(ms.truths) - 1

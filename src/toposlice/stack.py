@@ -160,7 +160,8 @@ class Interspace:
         objective : {"overlap", "paper"}, optional
             See :mod:`toposlice.topology.ranking` for the formulas.
         weights : dict, optional
-            Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``.
+            Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``,
+            ``buried``.
 
         Returns
         -------

@@ -35,9 +35,10 @@ pub struct Objective {
     pub w_sing: f64,
     /// Weight of (1 − IoU) of a matched part (Overlap).
     pub w_overlap: f64,
-    /// Weight of the join gaps, each as g / (g + h) (Overlap) or g / h (Paper).
+    /// Weight of the join gaps (the minimum spanning tree of each block's boundary gaps), in slice
+    /// spacings.
     pub w_join: f64,
-    /// Weight of a vanishing contour's r / (r + h), r its equivalent radius (Overlap).
+    /// Weight of a vanishing contour's r / h, r its equivalent radius (Overlap).
     pub w_vanish: f64,
     /// Weight of the distance between matched blocks: between their centroids (Paper), or the
     /// gap between their projected regions, 0 where they overlap (Overlap); in slice spacings.
@@ -48,14 +49,18 @@ pub struct Objective {
     /// With κ > 0, a contour's uncovered fraction counts times min(1, r / (κ h)), r its
     /// equivalent radius: a contour small against the spacing may shift sideways (Overlap).
     pub cover_radius: f64,
+    /// Weight of a vanishing contour's *buried* fraction: how much of its interior the other
+    /// slice covers with the same kind of region (material over a vanishing outer contour,
+    /// void over a vanishing hole), so that its cap would run into the other slice's region.
+    pub w_buried: f64,
 }
 
 impl Objective {
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0 }
     }
     pub fn overlap() -> Self {
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 1.0, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0 }
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0 }
     }
 }
 
@@ -248,12 +253,29 @@ impl Model<'_> {
         }
     }
 
+    /// Fraction of contour `x`'s interior that the other slice covers with the same kind of
+    /// region as `x` encloses (material for an odd depth, void for an even one). The other
+    /// slice's material indicator is Σ_j (−1)^(depth_j − 1) [inside j] over its nested tree.
+    pub fn buried(&self, side: usize, x: usize) -> f64 {
+        let (m, n) = (self.f.m, self.f.n);
+        let other = 1 - side;
+        let len = if other == 0 { m } else { n };
+        let mut mat = 0.0;
+        for j in 0..len {
+            let o = if side == 0 { self.f.overlap[x * n + j] } else { self.f.overlap[j * n + x] };
+            mat += if self.f.depth[other][j] % 2 == 1 { o } else { -o };
+        }
+        let frac = (mat / self.f.area[side][x].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+        if self.f.depth[side][x] % 2 == 1 { frac } else { 1.0 - frac }
+    }
+
     /// Cost of a contour vanishing (one e0 singular point).
     pub fn e0_cost(&self, side: usize, x: usize) -> f64 {
         match self.obj.kind {
             ObjectiveKind::Overlap => {
                 let r = (self.f.area[side][x] / std::f64::consts::PI).sqrt();
-                self.obj.w_sing + self.obj.w_vanish * r / self.f.h
+                let buried = if self.obj.w_buried != 0.0 { self.obj.w_buried * self.buried(side, x) } else { 0.0 };
+                self.obj.w_sing + self.obj.w_vanish * r / self.f.h + buried
             }
             ObjectiveKind::Paper => self.obj.w_sing,
         }

@@ -317,8 +317,9 @@ fn objective(py: Python<'_>, name: &str, weights: Option<Vec<(String, f64)>>) ->
             "distance" => o.w_dist = v,
             "cover" => o.w_cover = v,
             "cover_radius" => o.cover_radius = v,
+            "buried" => o.w_buried = v,
             other => return Err(raise(py, "OutOfRangeError", format!(
-                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'cover', 'cover_radius', 'join', 'vanish', 'distance'"))),
+                "unknown weight {other:?}; allowed: 'singular_point', 'overlap', 'cover', 'cover_radius', 'buried', 'join', 'vanish', 'distance'"))),
         }
     }
     Ok(o)

@@ -14,10 +14,15 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     block's region is its outer contours minus its holes), ``gap`` the distance between those
     regions (0 when they overlap), and MST the weight of the minimum spanning tree of the
     boundary gaps between the contours of each block (the gaps its joins must bridge).
-    vanishing contour of area ``a``: ``w_singular_point + w_vanish r / h`` with
-    ``r = sqrt(a / pi)``: a large contour closing within one spacing is implausible.
+    vanishing contour ``x`` of area ``a``: ``w_singular_point + w_vanish r / h
+    + w_buried buried(x)`` with ``r = sqrt(a / pi)`` (a large contour closing within one
+    spacing is implausible) and ``buried(x)`` the fraction of ``x``'s interior that the other
+    slice covers with the same kind of region (material over a vanishing outer contour, void
+    over a vanishing hole): a contour whose cap would run into the other slice's region is
+    more likely joined than closed.
     Default weights (tuned on the shared meshes, ``benchmarks/topology_accuracy.py``):
-    singular_point 0.6, cover 1, cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 1.
+    singular_point 0.6, cover 1, cover_radius 1, overlap 0, distance 0.5, join 0.2,
+    vanish 0.5, buried 3.
 
 ``"paper"``
     The paper's: fewer singular points first (``w_singular_point`` = 1000), then shorter
