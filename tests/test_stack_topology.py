@@ -66,7 +66,7 @@ def test_constrained_choice_is_exact_on_a_torus():
     sizes = [len(s) for s in st.slices]
     const = sum(len(it.lower) + len(it.upper) for it in st.interspaces) - sizes[0] - sizes[-1]
     for g in (0, 1, 2):
-        cost, _ = _dp(sizes, full, const, 1, g)
+        (cost, _), _ = _dp(sizes, full, const, 1, g)
         assert st.best_topology(components=1, genus=g).topology.cost == pytest.approx(cost)
     assert k_best_topologies(sizes, full, 1)[0].cost == pytest.approx(free.topology.cost)
 
@@ -122,3 +122,29 @@ def test_fertility_genus_4_one_component():
     assert free.genus != 4  # the constraint changes the answer
     hits = sum(frozenset(c.components) == t.components for c, t in zip(res.topology.choices, ms.truths))
     assert hits >= len(ms.truths) - 1
+
+
+@pytest.mark.parametrize("components,genus", [(1, None), (None, 1), (2, None), (None, 0), (1, 0), (2, 1)])
+@pytest.mark.parametrize("start", [1, 3, 20])
+def test_constrained_choice_matches_the_programme_over_every_candidate(components, genus, start):
+    """The certificate (wildcard relaxation) must make the listed optimum the true one, even
+    when the lists start with a single candidate each."""
+    from toposlice.errors import InfeasibleConstraintError
+    from toposlice.topology.stack_topology import _dp, best_constrained
+
+    _, st = torus_stack()
+    full = [it.ranked(10**6) for it in st.interspaces]
+    sizes = [len(s) for s in st.slices]
+    const = sum(len(it.lower) + len(it.upper) for it in st.interspaces) - sizes[0] - sizes[-1]
+    truth, relaxed = _dp(sizes, full, const, components, genus)
+    assert relaxed is None  # no wildcards without incomplete lists
+    if truth is None:
+        with pytest.raises(InfeasibleConstraintError):
+            best_constrained(st, components=components, genus=genus, start=start)
+        return
+    res = best_constrained(st, components=components, genus=genus, start=start)
+    assert res.exact and res.topology.cost == pytest.approx(truth[0])
+    if components is not None:
+        assert res.topology.components == components
+    if genus is not None:
+        assert res.topology.genus == genus

@@ -188,10 +188,14 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 
     Exact: a dynamic programme over slices whose state is the connectivity of the current
     slice's contours through the surface below (with the pieces closed so far and the
-    components so far), run on the best candidates of each interspace; the result is certified
-    when, for every interspace, any candidate beyond those used costs more (with the best of all
-    other interspaces) than the solution. Otherwise more candidates are ranked, up to
-    ``limit`` an interspace.
+    components so far), run on the best candidates of each interspace (ranked lists). The
+    result is certified by a bound on every topology that uses candidates beyond the lists:
+    the same programme also lets each incomplete interspace take a *wildcard* that costs as
+    much as its last listed candidate (no unlisted candidate costs less), joins all of its
+    upper contours and closes nothing (no real candidate leaves fewer pieces), after which the
+    genus is not checked and the component count only from above. When the cheapest such
+    relaxed topology could beat the solution, the lists of the interspaces whose wildcards it
+    uses grow (up to ``limit`` candidates) and the programme runs again.
 
     Raises
     ------
@@ -216,8 +220,6 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
                 raise InfeasibleConstraintError(f"singularities lists {len(singularities)} values for {len(its)} interspaces")
             s_fixed = list(singularities)
     const = sum(len(it.lower) + len(it.upper) for it in its) - sizes[0] - sizes[-1]
-    totals = [it.count(singularities=s) if s is not None else sum(it.census().values()) for it, s in zip(its, s_fixed)]
-    # quick necessary condition on genus: components per interspace lie between c_min and m + n
     if genus is not None and genus < 0:
         raise InfeasibleConstraintError(f"genus must be >= 0, got {genus}")
     if components is not None and components < 1:
@@ -230,25 +232,33 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
         g_max = sum(sizes) - len(its) + const // 2
         if genus > g_max:
             raise InfeasibleConstraintError(f"no topology of this stack has genus {genus}: at most {g_max} is possible")
+    if components is None and genus is None:  # nothing couples the interspaces
+        choice = []
+        for it, s in zip(its, s_fixed):
+            r = it.ranked(1, singularities=s, objective=objective, weights=weights)
+            if r.best is None:
+                raise InfeasibleConstraintError(f"interspace {it.index} has no candidate with {s} singular points")
+            choice.append(r.best)
+        return ConstrainedChoice(topology=StackTopology.of(sizes, choice), exact=True,
+                                 candidates_considered=(1,) * len(its))
+    totals = [it.count(singularities=s) if s is not None else sum(it.census().values()) for it, s in zip(its, s_fixed)]
     ks = [min(start, t) for t in totals]
     rankings = [None] * len(its)
+    L = len(its)
     while True:
         for i, it in enumerate(its):
             if rankings[i] is None or len(rankings[i]) < ks[i]:
                 rankings[i] = it.ranked(ks[i], singularities=s_fixed[i], objective=objective, weights=weights)
-        best = _dp(sizes, rankings, const, components, genus)
+        lists = [[(c.cost, c.components) for c in r.candidates] for r in rankings]
+        wild = {i: lists[i][-1][0] for i in range(len(its)) if len(rankings[i]) < totals[i]}
+        best, relaxed = _dp(sizes, lists, const, components, genus, wild=wild)
         u = best[0] if best else float("inf")
-        floor = [r.candidates[0].cost for r in rankings]
-        need = []
-        for i, r in enumerate(rankings):
-            if len(r) >= totals[i]:
-                continue  # every candidate of this interspace is in
-            bound = r.candidates[-1].cost + sum(floor) - floor[i]
-            if bound < u - 1e-9:
-                need.append(i)
+        need = set()
+        if relaxed is not None and relaxed[0] < u - 1e-9:
+            need = {i for i, j in enumerate(relaxed[1]) if j < 0}
         if not need:
             break
-        for i in need:
+        for i in sorted(need):
             if ks[i] >= limit:
                 raise TooLargeError(
                     f"proving the best topology under the constraints needs more than {limit} candidates of "
@@ -264,34 +274,64 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     return ConstrainedChoice(topology=topo, exact=True, candidates_considered=tuple(len(r) for r in rankings))
 
 
-def _dp(sizes, rankings, const, components, genus):
-    """Cheapest (cost, candidate indices) meeting the constraints over the ranked lists."""
-    start = (tuple(range(sizes[0])), 0, 0)
-    layer = {start: (0.0, ())}
-    for i, r in enumerate(rankings):
+def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None):
+    """Cheapest (cost, candidate indices) meeting the constraints over ranked lists.
+
+    ``lists[i]``: (cost, components) of interspace ``i``'s listed candidates, best first (or
+    Rankings). The state keeps only what the constraints need: the connectivity labels of
+    the current slice, pieces closed (when ``components`` is given), and pieces closed minus
+    components (when ``genus`` is given). ``wild`` maps interspaces to the cost of a wildcard
+    transition (see :func:`best_constrained`). Returns ``(best, relaxed)``: the best path
+    meeting the constraints (None if none), and the best path that uses at least one wildcard
+    (index -1 there) and meets the relaxed constraints (None without ``wild``).
+    """
+    lists = [[(c.cost, c.components) for c in r.candidates] if hasattr(r, "candidates") else r for r in lists]
+    wild = wild or {}
+    track_closed = components is not None
+    track_genus = genus is not None
+    FREE = None  # the genus term after a wildcard
+    layer = {(tuple(range(sizes[0])), 0, 0, False): (0.0, ())}  # labels, closed, genus term, relaxed
+    cache: dict = {}
+
+    def put(nxt, key, val, path):
+        old = nxt.get(key)
+        if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path < old[1]):
+            nxt[key] = (val, path)
+
+    for i, lst in enumerate(lists):
         n_up = sizes[i + 1]
         nxt: dict = {}
-        for (labels, closed, ncomp), (cost, path) in layer.items():
-            for j, cand in enumerate(r.candidates):
-                new, dclosed, dcomp = _transition(labels, cand.components, n_up)
+        for (labels, closed, d, rel), (cost, path) in layer.items():
+            for j, (c, comps) in enumerate(lst):
+                key_t = (labels, j)
+                t = cache.get(key_t)
+                if t is None:
+                    t = cache[key_t] = _transition(labels, comps, n_up)
+                new, dclosed, dcomp = t
                 c2 = closed + dclosed
-                if components is not None and c2 > components:
+                if track_closed and c2 > components:
                     continue
-                key = (new, c2, ncomp + dcomp)
-                val = cost + cand.cost
-                old = nxt.get(key)
-                if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
-                    nxt[key] = (val, path + (j,))
+                d2 = 0 if not track_genus else (FREE if d is FREE else d + dclosed - dcomp)
+                put(nxt, (new, c2 if track_closed else 0, d2, rel), cost + c, path + (j,))
+            if i in wild:
+                put(nxt, ((0,) * n_up, closed, FREE if track_genus else 0, True), cost + wild[i], path + (-1,))
         layer = nxt
-    best = None
-    for (labels, closed, ncomp), (cost, path) in layer.items():
-        k = closed + (max(labels) + 1 if labels else 0)
-        chi = 2 * ncomp - const
-        g = k - chi // 2
-        if components is not None and k != components:
+        cache.clear()
+    best = relaxed = None
+    for (labels, closed, d, rel), (cost, path) in layer.items():
+        open_pieces = max(labels) + 1 if labels else 0
+        if rel:
+            if components is not None and closed + open_pieces > components:
+                continue
+            if relaxed is None or cost < relaxed[0] - 1e-12:
+                relaxed = (cost, path)
             continue
-        if genus is not None and g != genus:
+        if components is not None and closed + open_pieces != components:
             continue
+        if genus is not None:
+            # G = k - chi/2, chi = 2 ncomp - const, k = closed + open: G = d + open + const/2
+            if d + open_pieces + const // 2 != genus:
+                continue
         if best is None or cost < best[0] - 1e-12:
             best = (cost, path)
-    return best
+    return best, relaxed
