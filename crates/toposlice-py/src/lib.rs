@@ -527,6 +527,28 @@ fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>
     guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections(&verts, &fs, limit)))
 }
 
+/// signed_distance_grid(points (N, 2), offsets, xs (nx,), ys (ny,)) -> (nx, ny) float64
+///
+/// Signed distance (positive inside, even-odd) to the region bounded by the contours, at
+/// grid points (xs[i], ys[j]); xs and ys increasing.
+#[pyfunction]
+fn signed_distance_grid<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, offsets: Vec<usize>, xs: Vec<f64>,
+                             ys: Vec<f64>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let pts = points_of(&points)?;
+    check_offsets(pts.len(), &offsets)?;
+    let increasing = |v: &[f64]| v.iter().all(|x| x.is_finite()) && v.windows(2).all(|w| w[0] < w[1]);
+    if !increasing(&xs) || !increasing(&ys) || xs.len().saturating_mul(ys.len()) > 100_000_000 {
+        return Err(raise(py, "OutOfRangeError", format!("grid axes must be finite and increasing, at most 1e8 points ({} x {})", xs.len(), ys.len())));
+    }
+    let (nx, ny) = (xs.len(), ys.len());
+    let g = guarded(py, move || {
+        let refs = contour_slices(&pts, &offsets);
+        Ok(geometry::signed_distance_grid(&refs, &xs, &ys))
+    })?;
+    let arr = numpy::PyArray1::from_vec(py, g);
+    Ok(arr.reshape([nx, ny])?)
+}
+
 /// _panic_for_test() -> None: panics inside the core guard (tests that no panic escapes).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -550,6 +572,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tile3, m)?)?;
     m.add_function(wrap_pyfunction!(candidate_from_components, m)?)?;
     m.add_function(wrap_pyfunction!(self_intersections, m)?)?;
+    m.add_function(wrap_pyfunction!(signed_distance_grid, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

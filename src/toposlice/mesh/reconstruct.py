@@ -30,9 +30,10 @@ from ..errors import OutOfRangeError
 from ..io._common import require
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 
-__all__ = ["Reconstruction", "reconstruct", "END_CAPS"]
+__all__ = ["Reconstruction", "reconstruct", "END_CAPS", "JOINS"]
 
 END_CAPS = ("smooth", "flat", "none")
+JOINS = ("morph", "bridge")
 
 
 @dataclass(frozen=True)
@@ -132,6 +133,51 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
         b.faces.append((a, c2, apex) if upward else (apex, c2, a))
 
 
+def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
+    """``loop`` turned to run the same way round as the contour ``ref_ids``."""
+    a = _signed_area_xy(b.xyz(loop)[:, :2])
+    r = _signed_area_xy(b.xyz(ref_ids)[:, :2])
+    return loop if (a > 0) == (r > 0) else loop[::-1]
+
+
+def _signed_area_xy(xy: np.ndarray) -> float:
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
+
+
+def _band(b: _Builder, lo: list, up: list) -> None:
+    """Minimal-area band between two loops that run round the material the same way."""
+    _, faces = _core.tile3(b.xyz(lo), b.xyz(up))
+    ids = lo + up
+    b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+
+
+def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
+           void: bool = False) -> bool:
+    """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
+    (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
+    not material); False (nothing added) when the morph does not have the asked topology."""
+    from .morph import morph_part
+
+    lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
+    up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
+    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome)
+    if res is None:
+        return False
+    v, f, lb, ub = res
+    if void:  # the morph's outside is the material
+        f = f[:, ::-1]
+    ids = np.asarray(b.add(v))
+    b.faces.extend(map(tuple, ids[f].tolist()))
+    down = z1 < z0  # the part lies below the contours it starts from
+    for lp, contour in zip(lb, lower_loops):
+        mt = _oriented_like(b, ids[lp].tolist(), contour)
+        _band(b, mt, contour) if down else _band(b, contour, mt)
+    for lp, contour in zip(ub, upper_loops):
+        _band(b, _oriented_like(b, ids[lp].tolist(), contour), contour)
+    return True
+
+
 def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
     """Material regions of a slice: each odd-depth contour with its direct children (holes)."""
     return [[j] + [k for k, p in enumerate(tree) if p == j] for j in range(len(tree)) if depths[j] % 2 == 1]
@@ -203,7 +249,7 @@ def _depths(tree: list[int]) -> list[int]:
 
 
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
-                smoothing: str = "interpolating", components: int | None = None,
+                smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None) -> Reconstruction:
     """Build the closed surface of a stack for a topology.
 
@@ -221,6 +267,13 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         and last slices open (the surface is then not closed).
     smoothing : {"interpolating", "loop", "none"}
         See :mod:`toposlice.mesh.smoothing`; the default still passes through every contour.
+    joins : {"morph", "bridge"}
+        How a component that is not a one-to-one band (joins, a vanishing contour, a smooth
+        end cap) is built. ``"morph"``: the zero set of a morph of the component's own signed
+        distances (:mod:`toposlice.mesh.morph`), stitched to the contours, wherever it has the
+        topology the candidate asks for (else ``"bridge"`` for that component); ``"bridge"``:
+        SPEC §7 literally, contours bridged at their closest points with the singular points at
+        evenly spaced heights, and cones to the centroids of vanishing contours.
 
     Returns
     -------
@@ -246,6 +299,8 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         raise OutOfRangeError(f"unknown smoothing {smoothing!r}; allowed: {', '.join(map(repr, SMOOTHING))}")
     if end_caps not in END_CAPS:
         raise OutOfRangeError(f"unknown end_caps {end_caps!r}; allowed: {', '.join(map(repr, END_CAPS))}")
+    if joins not in JOINS:
+        raise OutOfRangeError(f"unknown joins {joins!r}; allowed: {', '.join(map(repr, JOINS))}")
     its = stack.interspaces
     if choices is None:
         if components is not None or genus is not None:
@@ -273,14 +328,18 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         comps = {"lower": {j: [j] for j in range(len(it.lower))}, "upper": {j: [j] for j in range(len(it.upper))}}
         loop_of = {"lower": {j: list(loops[i][j]) for j in range(len(it.lower))},
                    "upper": {j: list(loops[i + 1][j]) for j in range(len(it.upper))}}
-        joins = {"lower": [p for p in cand.singular_points if p.side == "lower" and p.kind != "e0"],
+        join_pts = {"lower": [p for p in cand.singular_points if p.side == "lower" and p.kind != "e0"],
                  "upper": [p for p in cand.singular_points if p.side == "upper" and p.kind != "e0"]}
         # per matched part: merge its joins in order
         for lower, upper in cand.components:
             if not lower or not upper:
                 continue
+            if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
+                void = min(depths[i][j] for j in lower) % 2 == 0
+                if _morph(b, [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper], zl, zu, void=void):
+                    continue
             for side, members, z0, sign in (("lower", lower, zl, 1.0), ("upper", upper, zu, -1.0)):
-                mine = [p for p in joins[side] if p.joined[0][0] in members]
+                mine = [p for p in join_pts[side] if p.joined[0][0] in members]
                 key = {j: j for j in members}  # contour -> representative
                 for k, p in enumerate(mine, start=1):
                     ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
@@ -303,7 +362,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             top = min(dep[j] for j in e0)
             for j in e0:
                 f = 1.0 / (1 + dep[j] - top)
-                _cone(b, loop_of[side][j], z0 + sgn * 0.5 * h * f, upward=(sgn > 0))
+                z_apex = z0 + sgn * 0.5 * h * f
+                if joins == "morph" and _morph(b, [loop_of[side][j]], [], z0, z_apex, dome=True, void=dep[j] % 2 == 0):
+                    continue
+                _cone(b, loop_of[side][j], z_apex, upward=(sgn > 0))
     if end_caps == "flat" and stack.slices:
         _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
         if len(stack.slices) > 1:
@@ -314,7 +376,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
             s = stack.slices[idx]
             for j, dep in enumerate(depths[idx]):
-                _cone(b, loops[idx][j], s.z + sgn * 0.5 * hh / dep, upward=(sgn > 0))
+                z_apex = s.z + sgn * 0.5 * hh / dep
+                if joins == "morph" and _morph(b, [loops[idx][j]], [], s.z, z_apex, dome=True, void=dep % 2 == 0):
+                    continue
+                _cone(b, loops[idx][j], z_apex, upward=(sgn > 0))
             if len(stack.slices) == 1:
                 break
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)

@@ -1,8 +1,12 @@
 """Smoothing of reconstructed meshes.
 
-- ``"interpolating"``: every triangle is split in four (new vertices at edge midpoints), then
-  Taubin's λ|μ smoothing (non-shrinking) moves every vertex except the input contours' points,
-  which stay fixed: the smooth surface still passes through every input contour.
+- ``"interpolating"``: every band triangle between two slices (two points of one contour, one
+  of the next) is split in three through the midpoints of its two slanted edges, placed on the
+  cubic Hermite curve between the edge's ends whose tangents (dx/dz, dy/dz) come from the
+  neighbouring slices (Catmull–Rom across the stack): the surface keeps every input point and
+  every contour edge, and bends between slices as the stack does instead of running straight.
+  Parts built by the morph (:mod:`toposlice.mesh.morph`) are smooth already and stay as they
+  are. Where the bent surface would cross itself, the midpoints go back to the straight band.
 - ``"loop"``: Loop subdivision (the paper's; through trimesh), approximating: the surface no
   longer passes through the input contours.
 - ``"none"``: the initial mesh.
@@ -51,6 +55,66 @@ def _taubin(v, f, fixed, iterations=10, lam=0.5, mu=-0.53):
     return x
 
 
+def _hermite_bands(v, f, fixed):
+    """Split band triangles through Hermite midpoints of their slanted edges (see above)."""
+    fz = v[:, 2]
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    allfix = fixed[a] & fixed[b] & fixed[c]
+    # per face: which corner is alone on its slice
+    same_ab, same_bc, same_ca = fz[a] == fz[b], fz[b] == fz[c], fz[c] == fz[a]
+    band = allfix & ((same_ab & ~same_bc) | (same_bc & ~same_ca) | (same_ca & ~same_ab))
+    if not band.any():
+        return v, f
+    # vertical tangents of contour points from their neighbours above and below
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = np.concatenate([e, e[:, ::-1]])
+    src, dst = e[:, 0], e[:, 1]
+    dz = fz[dst] - fz[src]
+    n = len(v)
+    T = np.zeros((n, 3))
+    up_sum = np.zeros((n, 3)); up_n = np.zeros(n)
+    dn_sum = np.zeros((n, 3)); dn_n = np.zeros(n)
+    m_up, m_dn = dz > 0, dz < 0
+    for k in range(3):
+        up_sum[:, k] = np.bincount(src[m_up], weights=v[dst[m_up], k], minlength=n)
+        dn_sum[:, k] = np.bincount(src[m_dn], weights=v[dst[m_dn], k], minlength=n)
+    up_n = np.bincount(src[m_up], minlength=n).astype(float)
+    dn_n = np.bincount(src[m_dn], minlength=n).astype(float)
+    U = np.where(up_n[:, None] > 0, up_sum / np.maximum(up_n, 1)[:, None], v)
+    D = np.where(dn_n[:, None] > 0, dn_sum / np.maximum(dn_n, 1)[:, None], v)
+    span = U[:, 2] - D[:, 2]
+    ok = span > 0
+    T[ok] = (U[ok] - D[ok]) / span[ok, None]
+    T[:, 2] = 1.0
+    fb = f[band]
+    # rotate each band face so that its lone corner is last: (p, q, r), pq on one slice
+    za, zb, zc = fz[fb[:, 0]], fz[fb[:, 1]], fz[fb[:, 2]]
+    rot = np.where(za == zb, 0, np.where(zb == zc, 1, 2))
+    idx = (np.arange(3)[None, :] + rot[:, None]) % 3
+    fb = np.take_along_axis(fb, idx, axis=1)
+    p, q, r = fb[:, 0], fb[:, 1], fb[:, 2]
+    ek = np.concatenate([np.sort(np.c_[p, r], axis=1), np.sort(np.c_[q, r], axis=1)])
+    uk, inv = np.unique(ek, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    x0, x1 = v[uk[:, 0]], v[uk[:, 1]]
+    dzu = (x1[:, 2] - x0[:, 2])[:, None]
+    lin = 0.5 * (x0 + x1)
+    off = dzu / 8.0 * (T[uk[:, 0]] - T[uk[:, 1]])
+    off[:, 2] = 0.0
+    L = np.linalg.norm(x1 - x0, axis=1, keepdims=True)
+    mag = np.linalg.norm(off, axis=1, keepdims=True)
+    off *= np.minimum(1.0, 0.25 * L / np.maximum(mag, 1e-300))
+    base = len(v)
+    mid = base + inv
+    m1, m2 = mid[: len(fb)], mid[len(fb):]
+    new_faces = np.concatenate([np.c_[p, q, m2], np.c_[p, m2, m1], np.c_[m1, m2, r]])
+    v_lin = np.vstack([v, lin])
+    v_new = np.vstack([v, lin + off])
+    f_new = np.concatenate([f[~band], new_faces])
+    return _untangle(v_new, v_lin, f_new), f_new
+
+
 def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations: int = 10):
     """Smooth a mesh; ``fixed`` marks the vertices that must not move (input contour points)."""
     if method not in SMOOTHING:
@@ -63,9 +127,7 @@ def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations:
         remesh = require("trimesh.remesh", purpose="Loop subdivision", extra="mesh")
         nv, nf = remesh.subdivide_loop(v, f, iterations=1)
         return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64)
-    v2, f2, fixed2 = _subdivide_midpoint(v, f, np.asarray(fixed, dtype=bool))
-    x = _taubin(v2, f2, fixed2, iterations=iterations)
-    return _untangle(x, v2, f2), f2
+    return _hermite_bands(v, f, np.asarray(fixed, dtype=bool))
 
 
 def _untangle(x, base, f, rounds: int = 8):

@@ -1,0 +1,308 @@
+"""Junctions and domes by an implicit morph, stitched to the input contours.
+
+Where a component of an interspace is not a plain one-to-one band (its contours join, or a
+contour vanishes, or an end slice is closed), its surface between the slices is the zero set of
+a morph of signed distances, restricted to that component's contours only (so the chosen
+topology decides what connects, not the geometry):
+
+- a junction (lower block ``A``, upper block ``B``): ``φ(x, y, t) = (1 - t) d_A(x, y) + t d_B(x, y)``,
+  ``t = (z - z_lower) / h``, where ``d_A`` is the signed distance to the region of ``A`` (its
+  outer contours minus its holes, positive inside);
+- a dome over a contour (or a region) ``A`` that closes within height ``H``:
+  ``φ = d_A - r t²`` with ``r = max d_A`` (the inradius), so that the dome rises steeply at the rim
+  and closes at ``t = 1`` over the region's deepest point.
+
+The zero set is extracted by marching tetrahedra (six tetrahedra a cube, the same split in
+every cube, so that the surface is a closed 2-manifold inside the grid) between the levels
+``t = (k + 1/2) / K``; its boundary loops at the first and last level are then tiled to the
+input contours by the minimal-area band, so the surface still passes through every input
+point. The part is used only when it has the topology the candidate asks for (one boundary
+loop per contour, each matched to its own contour, Euler characteristic ``2 - loops``, one
+piece); otherwise the caller falls back to the bridged bands (SPEC §7).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _core
+from ..geometry.predicates import _pack
+
+__all__ = ["morph_part"]
+
+# Freudenthal split of the unit cube: 6 tetrahedra along the main diagonal (corner bits x, y, z)
+_PERMS = ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0))
+
+
+def _tets() -> np.ndarray:
+    out = []
+    for p in _PERMS:
+        c = [0, 0, 0]
+        t = [tuple(c)]
+        for ax in p:
+            c[ax] = 1
+            t.append(tuple(c))
+        out.append(t)
+    return np.array(out)  # (6, 4, 3)
+
+
+_TETS = _tets()
+
+
+def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
+    """Zero set of ``phi (nx, ny, nz)`` (positive inside), sampled at ``(xs[i], ys[j], zs[k])``,
+    as ``(vertices (V, 3), faces (F, 3), edge_keys (V,))``, faces oriented from positive to
+    negative (outward)."""
+    xs, ys, zs = (np.asarray(a, dtype=np.float64) for a in (xs, ys, zs))
+    nx, ny, nz = phi.shape
+    scale = max(float(np.abs(phi).max()), 1e-300)
+    phi = np.where(np.abs(phi) < 1e-9 * scale, -1e-9 * scale, phi)  # no vertex exactly on the set
+    N = nx * ny * nz
+    ii, jj, kk = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), np.arange(nz - 1), indexing="ij")
+    base = np.stack([ii.ravel(), jj.ravel(), kk.ravel()], axis=1)  # (C, 3)
+    flat = phi.ravel()
+    inside_node = flat > 0
+    # keep only cubes with a sign change
+    corner = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+    cidx = ((base[:, None, 0] + corner[None, :, 0]) * ny + base[:, None, 1] + corner[None, :, 1]) * nz + base[:, None, 2] + corner[None, :, 2]
+    ins = inside_node[cidx]
+    mixed = ins.any(axis=1) & ~ins.all(axis=1)
+    base = base[mixed]
+    if len(base) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int64)
+    tv = base[:, None, None, :] + _TETS[None, :, :, :]  # (C, 6, 4, 3)
+    tv = tv.reshape(-1, 4, 3)
+    nid = (tv[..., 0] * ny + tv[..., 1]) * nz + tv[..., 2]  # (T, 4)
+    val = flat[nid]
+    inside = val > 0
+    cnt = inside.sum(axis=1)
+    tris = []  # (T', 3, 2) node pairs per triangle vertex, plus the reference direction
+    refs = []
+    pos = np.stack([xs[tv[..., 0]], ys[tv[..., 1]], zs[tv[..., 2]]], axis=-1)  # (T, 4, 3)
+    # one vertex apart (1 or 3 inside)
+    for c in (1, 3):
+        m = cnt == c
+        if not m.any():
+            continue
+        odd = np.argmax(inside[m] if c == 1 else ~inside[m], axis=1)
+        others = np.array([[k for k in range(4) if k != o] for o in range(4)])[odd]  # (n, 3)
+        n_ = nid[m]
+        a = n_[np.arange(len(odd)), odd]
+        e = np.stack([np.stack([a, n_[np.arange(len(odd)), others[:, q]]], axis=1) for q in range(3)], axis=1)
+        tris.append(e)
+        ins_c = np.where(inside[m][..., None], pos[m], 0).sum(1) / c
+        out_c = np.where(~inside[m][..., None], pos[m], 0).sum(1) / (4 - c)
+        refs.append(out_c - ins_c)
+    m = cnt == 2
+    if m.any():
+        order = np.argsort(~inside[m], axis=1, kind="stable")  # inside first
+        n_ = nid[m][np.arange(m.sum())[:, None], order]
+        a, b, c_, d = n_[:, 0], n_[:, 1], n_[:, 2], n_[:, 3]
+        ac, ad, bd, bc = (np.stack(x, axis=1) for x in ((a, c_), (a, d), (b, d), (b, c_)))
+        ins_c = np.where(inside[m][..., None], pos[m], 0).sum(1) / 2
+        out_c = np.where(~inside[m][..., None], pos[m], 0).sum(1) / 2
+        r = out_c - ins_c
+        tris.append(np.stack([ac, ad, bd], axis=1))
+        refs.append(r)
+        tris.append(np.stack([ac, bd, bc], axis=1))
+        refs.append(r)
+    E = np.concatenate(tris)  # (F, 3, 2) node pairs
+    R = np.concatenate(refs)
+    lo = np.minimum(E[..., 0], E[..., 1])
+    hi = np.maximum(E[..., 0], E[..., 1])
+    key = lo.astype(np.int64) * N + hi
+    ukey, inv = np.unique(key.ravel(), return_inverse=True)
+    p, q = ukey // N, ukey % N
+    fp, fq = flat[p], flat[q]
+    t = fp / (fp - fq)
+
+    def xyz(n):
+        i = n // (ny * nz)
+        j = (n // nz) % ny
+        k = n % nz
+        return np.stack([xs[i], ys[j], zs[k]], axis=1)
+
+    verts = xyz(p) + t[:, None] * (xyz(q) - xyz(p))
+    faces = inv.reshape(-1, 3).astype(np.int64)
+    a, b, c = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
+    nrm = np.cross(b - a, c - a)
+    flip = (nrm * R).sum(axis=1) < 0
+    faces[flip] = faces[flip][:, ::-1]
+    # drop degenerate faces (two corners on one vertex cannot happen; zero area can, keep them)
+    return verts, faces, ukey
+
+
+def _boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
+    """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    key = {(int(a), int(b)) for a, b in e}
+    nxt: dict[int, int] = {}
+    for a, b in key:
+        if (b, a) not in key:
+            if a in nxt:
+                return None  # a vertex on the boundary twice: not a simple boundary
+            nxt[a] = b
+    loops, seen = [], set()
+    for s in nxt:
+        if s in seen:
+            continue
+        loop, v = [], s
+        while v not in seen:
+            seen.add(v)
+            loop.append(v)
+            v = nxt.get(v)
+            if v is None:
+                return None
+        if v != s:
+            return None
+        loops.append(loop)
+    return loops
+
+
+def _euler(faces: np.ndarray) -> tuple[int, int]:
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    ne = len(np.unique(e[:, 0].astype(np.int64) * (faces.max() + 1) + e[:, 1]))
+    nv = len(np.unique(faces))
+    return nv - ne + len(faces), nv
+
+
+def _pieces(faces: np.ndarray) -> int:
+    n = int(faces.max()) + 1
+    parent = np.arange(n)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for a, b, c in faces:
+        ra, rb, rc = find(a), find(b), find(c)
+        parent[rb] = ra
+        parent[find(rc)] = ra
+    return len({find(x) for x in np.unique(faces)})
+
+
+def _signed_area(xy: np.ndarray) -> float:
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
+
+
+def _dist_to(xy: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    ab = b - a
+    L = (ab ** 2).sum(1)
+    L[L == 0] = 1e-300
+    ap = xy[:, None, :] - a[None]
+    t = np.clip((ap * ab[None]).sum(-1) / L[None], 0, 1)
+    d = ap - t[..., None] * ab[None]
+    return np.sqrt((d ** 2).sum(-1)).min(1)
+
+
+def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False,
+               resolution: int = 100, max_levels: int = 12, max_nodes: int = 2_000_000):
+    """Surface of one non-trivial component between heights ``z0`` and ``z1``.
+
+    Parameters
+    ----------
+    lower : list of (n, 2) float64
+        The component's contours on the slice at ``z0`` (for a dome: the contours it closes).
+    upper : list of (n, 2) float64 or None
+        The component's contours on the slice at ``z1`` (None for a dome).
+    dome : bool
+        Close ``lower`` within ``[z0, z1]`` (``z1`` may be below ``z0``).
+
+    Returns
+    -------
+    None when the morph does not have the asked topology, else
+    ``(vertices (V, 3), faces (F, 3), lower_loops, upper_loops)``: the loops are vertex index
+    lists (in the faces' edge direction), ``lower_loops[k]`` next to ``lower[k]``.
+    """
+    lower = [np.asarray(c, dtype=np.float64) for c in lower]
+    upper = [np.asarray(c, dtype=np.float64) for c in (upper or [])]
+    allc = lower + upper
+    pts = np.vstack(allc)
+    lo, hi = pts.min(0), pts.max(0)
+    extent = float((hi - lo).max())
+    if not np.isfinite(extent) or extent <= 0:
+        return None
+    edges = np.concatenate([np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1) for c in allc])
+    step = max(extent / resolution, float(np.median(edges)))
+    pad = 3 * step
+    lo, hi = lo - pad, hi + pad
+    axes = []
+    for d in range(2):
+        ax = [np.arange(lo[d], hi[d] + step, step)]
+        # a contour too small for the grid gets its own finer lines (at least 4 across it)
+        for c in allc:
+            c_lo, c_hi = c[:, d].min(), c[:, d].max()
+            w = c_hi - c_lo
+            if w < 4 * step:
+                ax.append(np.linspace(c_lo - 0.5 * w, c_hi + 0.5 * w, 9))
+        ax = np.unique(np.concatenate(ax))
+        keep = np.concatenate([[True], np.diff(ax) > 1e-9 * extent])
+        axes.append(ax[keep])
+    xs, ys = axes
+    nx, ny = len(xs), len(ys)
+    if nx * ny > max_nodes:
+        return None
+
+    def field(cs):
+        p, o = _pack(cs)
+        return _core.signed_distance_grid(p, o, xs.tolist(), ys.tolist())
+
+    dA = field(lower)
+    H = abs(z1 - z0)
+    K = int(np.clip(np.ceil(H / step), 3, max_levels))
+    ts = (np.arange(K) + 0.5) / K
+    if dome:
+        r = float(dA.max())
+        if r <= 0:
+            return None
+        levels = [dA - r * t * t for t in ts]
+        levels.append(np.minimum(dA - r, -1e-6 * r))  # closes at t = 1
+        ts = np.append(ts, 1.0)
+    else:
+        dB = field(upper)
+        levels = [(1 - t) * dA + t * dB for t in ts]
+    phi = np.stack(levels, axis=2)
+    zs = z0 + ts * (z1 - z0)
+    # marching tetrahedra in t (increasing), then t mapped to z
+    v, f, _ = marching_tetrahedra(phi, xs, ys, ts)
+    if len(f) == 0:
+        return None
+    v[:, 2] = z0 + v[:, 2] * (z1 - z0)
+    if z1 < z0:  # levels run downward: the map reversed the orientation
+        f = f[:, ::-1]
+    loops = _boundary_loops(f)
+    want = len(lower) + len(upper)
+    if loops is None or len(loops) != want or _pieces(f) != 1:
+        return None
+    chi, _ = _euler(f)
+    if chi != 2 - want:
+        return None
+    # match loops to contours: bottom loops to `lower`, top loops to `upper`
+    zb, zt = zs[0], zs[-1]
+    tol = 1e-9 * max(1.0, abs(zb), abs(zt))
+    bottom = [lp for lp in loops if abs(v[lp[0], 2] - zb) <= tol]
+    top = [lp for lp in loops if abs(v[lp[0], 2] - zt) <= tol] if not dome else []
+    if len(bottom) != len(lower) or len(top) != len(upper):
+        return None
+
+    def assign(lps, cs):
+        out = [None] * len(cs)
+        for lp in lps:
+            xy = v[lp, :2]
+            sample = xy[:: max(1, len(xy) // 16)]
+            d = [float(_dist_to(sample, c).mean()) for c in cs]
+            j = int(np.argmin(d))
+            if out[j] is not None:
+                return None
+            out[j] = lp
+        return out
+
+    lb, ub = assign(bottom, lower), assign(top, upper)
+    if lb is None or ub is None:
+        return None
+    return v, f, lb, ub
