@@ -37,10 +37,13 @@ def samples(v, f, n, rng):
     return (1 - s)[:, None] * a[k] + (s * (1 - r2))[:, None] * b[k] + (s * r2)[:, None] * c[k]
 
 
-def distances(v1, f1, v2, f2, rng, n=60000):
+def distances(v1, f1, v2, f2, rng, n=60000, dense=1_000_000):
+    """Symmetric mean and Hausdorff distance: ``n`` area-weighted samples of each surface
+    against ``dense`` samples of the other (so the sampling floor is ~4x below the distances
+    measured with equal sample counts)."""
     p1, p2 = samples(v1, f1, n, rng), samples(v2, f2, n, rng)
-    d12 = cKDTree(p2).query(p1)[0]
-    d21 = cKDTree(p1).query(p2)[0]
+    d12 = cKDTree(samples(v2, f2, dense, rng)).query(p1)[0]
+    d21 = cKDTree(samples(v1, f1, dense, rng)).query(p2)[0]
     return 0.5 * (d12.mean() + d21.mean()), max(d12.max(), d21.max())
 
 

@@ -347,27 +347,33 @@ class ContourStack:
         """The contour tree of every slice."""
         return [s.contour_tree() for s in self.slices]
 
-    def topologies(self, k: int = 5, *, objective: str = "overlap", weights: dict | None = None):
+    def topologies(self, k: int = 5, *, objective: str = "overlap", weights: dict | None = None,
+                   caps: str = "regions"):
         """The ``k`` best whole-stack topologies (one candidate per interspace), best first.
 
         Each is a :class:`~toposlice.topology.stack_topology.StackTopology` with its total
-        ``cost``, the number of connected ``components`` of the surface and its ``genus``. The
-        number of singular points of each interspace is chosen by the objective. Exact: the k
-        best sums use at most the k best of each interspace.
+        ``cost``, the number of connected ``components`` of the surface and its ``genus``
+        (the ends capped as ``caps`` says: ``"regions"``, as the reconstruction's smooth and
+        flat end caps do, or ``"contours"``). The number of singular points of each
+        interspace is chosen by the objective. Exact: the k best sums use at most the k best
+        of each interspace.
         """
-        from .topology.stack_topology import k_best_topologies
+        from .topology.stack_topology import end_regions, k_best_topologies
 
+        regions = end_regions(self, caps)
         rankings = [it.ranked(k, objective=objective, weights=weights) for it in self.interspaces]
-        return k_best_topologies([len(s) for s in self.slices], rankings, k)
+        return k_best_topologies([len(s) for s in self.slices], rankings, k, regions)
 
     def best_topology(self, *, components: int | None = None, genus: int | None = None,
-                      singularities=None, objective: str = "overlap", weights: dict | None = None):
+                      singularities=None, objective: str = "overlap", weights: dict | None = None,
+                      caps: str = "regions"):
         """The cheapest whole-stack topology, optionally with the number of connected
         ``components`` of the surface, its total ``genus``, and per-interspace singular points
         (a list, or a dict ``{interspace: s}``) fixed. Exact (see
         :func:`toposlice.topology.stack_topology.best_constrained`); returns a
         ``ConstrainedChoice`` whose ``topology`` has ``choices``, ``cost``, ``components`` and
-        ``genus``.
+        ``genus``. ``caps``: how the end slices are closed for the count, ``"regions"`` (one
+        cap per material region, as the reconstruction's end caps) or ``"contours"``.
 
         Raises
         ------
@@ -377,7 +383,7 @@ class ContourStack:
         from .topology.stack_topology import best_constrained
 
         return best_constrained(self, components=components, genus=genus, singularities=singularities,
-                                objective=objective, weights=weights)
+                                objective=objective, weights=weights, caps=caps)
 
     def save(self, path) -> None:
         """Write the stack as toposlice JSON (SPEC §9); reading it back gives the same stack."""

@@ -14,7 +14,8 @@ topology decides what connects, not the geometry):
 
 The zero set is extracted by marching tetrahedra (six tetrahedra a cube, the same split in
 every cube, so that the surface is a closed 2-manifold inside the grid) between the levels
-``t = (k + 1/2) / K``; its boundary loops at the first and last level are then tiled to the
+``t = (k + 1/2) / K`` and two levels close to the slices, ``t = 0.2 / K`` and
+``1 - 0.2 / K``; its boundary loops at the first and last level are then tiled to the
 input contours by the minimal-area band, so the surface still passes through every input
 point. The part is used only when it has the topology the candidate asks for (one boundary
 loop per contour, each matched to its own contour, Euler characteristic ``2 - loops``, one
@@ -234,12 +235,15 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     axes = []
     for d in range(2):
         ax = [np.arange(lo[d], hi[d] + step, step)]
-        # a contour too small for the grid gets its own finer lines (at least 4 across it)
+        # a contour too thin for the grid (mean width 2 area / perimeter) gets its own finer
+        # lines across its box, three to its width (at most 200)
         for c in allc:
-            c_lo, c_hi = c[:, d].min(), c[:, d].max()
-            w = c_hi - c_lo
-            if w < 4 * step:
-                ax.append(np.linspace(c_lo - 0.5 * w, c_hi + 0.5 * w, 9))
+            per = float(np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1).sum())
+            width = 2 * abs(_signed_area(c)) / max(per, 1e-300)
+            if width < 3 * step:
+                c_lo, c_hi = c[:, d].min(), c[:, d].max()
+                n_l = int(min(200, np.ceil((c_hi - c_lo) / max(width / 3, 1e-12 * extent)) + 1))
+                ax.append(np.linspace(c_lo, c_hi, max(n_l, 5)))
         ax = np.unique(np.concatenate(ax))
         keep = np.concatenate([[True], np.diff(ax) > 1e-9 * extent])
         axes.append(ax[keep])
@@ -255,16 +259,26 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     dA = field(lower)
     H = abs(z1 - z0)
     K = int(np.clip(np.ceil(H / step), 3, max_levels))
-    ts = (np.arange(K) + 0.5) / K
+    # levels: the first and the last close to the slices (thin stitching bands, and what the
+    # morph joins or splits happens between levels, not before the first); close enough that
+    # the smallest contour of each side keeps its shape there against the other side's field
+    def r_min(cs):
+        return min(0.5 * np.sqrt(abs(_signed_area(c)) / np.pi) for c in cs)
+
+    mid = (np.arange(K) + 0.5) / K
     if dome:
         r = float(dA.max())
         if r <= 0:
             return None
+        ts = np.concatenate([[0.2 / K], mid])
         levels = [dA - r * t * t for t in ts]
         levels.append(np.minimum(dA - r, -1e-6 * r))  # closes at t = 1
         ts = np.append(ts, 1.0)
     else:
         dB = field(upper)
+        e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
+        e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
+        ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
         levels = [(1 - t) * dA + t * dB for t in ts]
     phi = np.stack(levels, axis=2)
     zs = z0 + ts * (z1 - z0)
@@ -276,33 +290,50 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     if z1 < z0:  # levels run downward: the map reversed the orientation
         f = f[:, ::-1]
     loops = _boundary_loops(f)
-    want = len(lower) + len(upper)
-    if loops is None or len(loops) != want or _pieces(f) != 1:
-        return None
-    chi, _ = _euler(f)
-    if chi != 2 - want:
+    if loops is None or _pieces(f) != 1:
         return None
     # match loops to contours: bottom loops to `lower`, top loops to `upper`
     zb, zt = zs[0], zs[-1]
     tol = 1e-9 * max(1.0, abs(zb), abs(zt))
     bottom = [lp for lp in loops if abs(v[lp[0], 2] - zb) <= tol]
     top = [lp for lp in loops if abs(v[lp[0], 2] - zt) <= tol] if not dome else []
-    if len(bottom) != len(lower) or len(top) != len(upper):
+    if len(bottom) + len(top) != len(loops):
         return None
 
     def assign(lps, cs):
-        out = [None] * len(cs)
+        """One loop per contour (the longest near it); the other loops near a contour are
+        slivers of a thin tip that the grid cut apart: they are capped (a disc each keeps the
+        surface a sphere with one hole per kept loop)."""
+        near: list = [[] for _ in cs]
         for lp in lps:
             xy = v[lp, :2]
             sample = xy[:: max(1, len(xy) // 16)]
             d = [float(_dist_to(sample, c).mean()) for c in cs]
-            j = int(np.argmin(d))
-            if out[j] is not None:
-                return None
-            out[j] = lp
-        return out
+            near[int(np.argmin(d))].append(lp)
+        if any(not x for x in near):
+            return None, []
+        keep, extra = [], []
+        for group in near:
+            group = sorted(group, key=len, reverse=True)
+            keep.append(group[0])
+            extra.extend(group[1:])
+        return keep, extra
 
-    lb, ub = assign(bottom, lower), assign(top, upper)
+    lb, xb = assign(bottom, lower)
+    ub, xt = assign(top, upper) if upper else ([], [])
     if lb is None or ub is None:
+        return None
+    extra = xb + xt
+    if extra:
+        # a fan to the loop's centroid, using the loop's edges the other way round
+        cap_v, cap_f = [], []
+        for lp in extra:
+            c = len(v) + len(cap_v)
+            cap_v.append(v[lp].mean(axis=0))
+            cap_f.extend((lp[(k + 1) % len(lp)], lp[k], c) for k in range(len(lp)))
+        v = np.vstack([v, np.array(cap_v)])
+        f = np.vstack([f, np.array(cap_f, dtype=np.int64)])
+    chi, _ = _euler(f)
+    if chi != 2 - (len(lower) + len(upper)):
         return None
     return v, f, lb, ub

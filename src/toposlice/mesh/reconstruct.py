@@ -183,10 +183,11 @@ def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
     return [[j] + [k for k, p in enumerate(tree) if p == j] for j in range(len(tree)) if depths[j] % 2 == 1]
 
 
-def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool) -> None:
+def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:
+    """Close each material region of an end slice (or only the region ``only``) in its plane."""
     earcut = require("mapbox_earcut", purpose="flat end caps", extra="mesh")
     tree = slice_.contour_tree()
-    for region in _regions(tree, depths):
+    for region in ([only] if only is not None else _regions(tree, depths)):
         pts = np.vstack([slice_.contours[j] for j in region])
         ends = np.cumsum([len(slice_.contours[j]) for j in region]).astype(np.uint32)
         ids = np.concatenate([np.asarray(loops_row[j] if depths[j] % 2 == 1 else loops_row[j][::-1]) for j in region])
@@ -304,7 +305,9 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     its = stack.interspaces
     if choices is None:
         if components is not None or genus is not None:
-            choices = stack.best_topology(components=components, genus=genus, objective=objective).topology.choices
+            caps = "contours" if (end_caps == "smooth" and joins == "bridge") else "regions"
+            choices = stack.best_topology(components=components, genus=genus, objective=objective,
+                                          caps=caps).topology.choices
         else:
             choices = [it.ranked(1, objective=objective).best for it in its]
     choices = tuple(choices)
@@ -370,16 +373,24 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
         if len(stack.slices) > 1:
             _flat_cap(b, stack.slices[-1], loops[-1], depths[-1], top=True)
-    if end_caps == "smooth" and stack.slices:
+    if end_caps == "smooth" and stack.slices and joins == "morph":
+        # a dome over each material region, half a spacing high (flat where the dome fails)
+        first_h = its[0].spacing if its else 1.0
+        last_h = its[-1].spacing if its else 1.0
+        for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
+            s = stack.slices[idx]
+            for region in _regions(s.contour_tree(), depths[idx]):
+                if not _morph(b, [loops[idx][j] for j in region], [], s.z, s.z + sgn * 0.5 * hh, dome=True):
+                    _flat_cap(b, s, loops[idx], depths[idx], top=sgn > 0, only=region)
+            if len(stack.slices) == 1:
+                break
+    elif end_caps == "smooth" and stack.slices:
         first_h = its[0].spacing if its else 1.0
         last_h = its[-1].spacing if its else 1.0
         for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
             s = stack.slices[idx]
             for j, dep in enumerate(depths[idx]):
-                z_apex = s.z + sgn * 0.5 * hh / dep
-                if joins == "morph" and _morph(b, [loops[idx][j]], [], s.z, z_apex, dome=True, void=dep % 2 == 0):
-                    continue
-                _cone(b, loops[idx][j], z_apex, upward=(sgn > 0))
+                _cone(b, loops[idx][j], s.z + sgn * 0.5 * hh / dep, upward=(sgn > 0))
             if len(stack.slices) == 1:
                 break
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
@@ -391,7 +402,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         from ..topology.stack_topology import surface_summary
 
         regions = None
-        if end_caps == "flat":
+        if end_caps == "flat" or joins == "morph":
             regions = (_regions(stack.slices[0].contour_tree(), depths[0]),
                        _regions(stack.slices[-1].contour_tree(), depths[-1]))
         k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)

@@ -1,8 +1,12 @@
 """Whole-stack topologies: one candidate per interspace, its surface's components and genus.
 
 The surface of a stack is made of one piece per component of every interspace (a sphere with
-one hole per contour it joins: Euler characteristic ``2 - b``) and a cap (a disc) on every
-contour of the first and of the last slice. So
+one hole per contour it joins: Euler characteristic ``2 - b``) and the caps of the first and
+the last slice. By default (``caps="regions"``, what ``end_caps="smooth"`` and ``"flat"``
+build) each material region of an end slice (an outer contour minus its holes, a disc with
+holes: ``χ = 2 - contours``) is capped as one piece, so a hole reaching the end of the stack
+opens there; with ``caps="contours"`` (SPEC §7 read contour by contour) every end contour gets
+its own disc. So, with contour caps,
 
     χ = Σ_components (2 − b) + (contours of the first slice) + (contours of the last slice),
 
@@ -17,7 +21,33 @@ import heapq
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ["StackTopology", "k_best_topologies", "surface_summary"]
+__all__ = ["CAPS", "StackTopology", "end_regions", "k_best_topologies", "surface_summary"]
+
+CAPS = ("regions", "contours")
+
+
+def end_regions(stack, caps: str = "regions"):
+    """The capped groups of the first and the last slice (``surface_summary``'s
+    ``end_regions``): each material region's contours (``caps="regions"``), or None
+    (``"contours"``: every end contour alone)."""
+    from ..errors import OutOfRangeError
+
+    if caps not in CAPS:
+        raise OutOfRangeError(f"unknown caps {caps!r}; allowed: {', '.join(map(repr, CAPS))}")
+    if caps == "contours" or not stack.slices:
+        return None
+
+    def regions(s):
+        tree = s.contour_tree()
+        depth = []
+        for j in range(len(tree)):
+            d, p = 1, tree[j]
+            while p >= 0:
+                d, p = d + 1, tree[p]
+            depth.append(d)
+        return [[j] + [k for k, p in enumerate(tree) if p == j] for j in range(len(tree)) if depth[j] % 2 == 1]
+
+    return regions(stack.slices[0]), regions(stack.slices[-1])
 
 
 def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Sequence,
@@ -104,12 +134,12 @@ class StackTopology:
     genus: int
 
     @classmethod
-    def of(cls, slice_sizes, choices) -> "StackTopology":
-        k, chi, g = surface_summary(slice_sizes, [c.components for c in choices])
+    def of(cls, slice_sizes, choices, regions=None) -> "StackTopology":
+        k, chi, g = surface_summary(slice_sizes, [c.components for c in choices], regions)
         return cls(tuple(choices), float(sum(c.cost or 0.0 for c in choices)), k, chi, g)
 
 
-def k_best_topologies(slice_sizes, rankings, k: int) -> list[StackTopology]:
+def k_best_topologies(slice_sizes, rankings, k: int, regions=None) -> list[StackTopology]:
     """The ``k`` best whole-stack topologies from per-interspace rankings (exact when every
     ranking holds at least ``k`` candidates or all of its interspace's)."""
     lists = [list(r.candidates) for r in rankings]
@@ -122,7 +152,7 @@ def k_best_topologies(slice_sizes, rankings, k: int) -> list[StackTopology]:
     out = []
     while heap and len(out) < k:
         c, idx = heapq.heappop(heap)
-        out.append(StackTopology.of(slice_sizes, [lists[i][j] for i, j in enumerate(idx)]))
+        out.append(StackTopology.of(slice_sizes, [lists[i][j] for i, j in enumerate(idx)], regions))
         for i in range(len(idx)):
             if idx[i] + 1 < len(lists[i]):
                 nxt = idx[:i] + (idx[i] + 1,) + idx[i + 1:]
@@ -182,7 +212,7 @@ class ConstrainedChoice:
 
 def best_constrained(stack, *, components: int | None = None, genus: int | None = None,
                      singularities=None, objective: str = "overlap", weights: dict | None = None,
-                     start: int = 20, limit: int = 2_000) -> ConstrainedChoice:
+                     caps: str = "regions", start: int = 20, limit: int = 2_000) -> ConstrainedChoice:
     """The cheapest whole-stack topology whose surface has ``components`` connected pieces and
     total ``genus`` (either may be None), optionally with fixed singular points per interspace.
 
@@ -219,7 +249,10 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
             if len(singularities) != len(its):
                 raise InfeasibleConstraintError(f"singularities lists {len(singularities)} values for {len(its)} interspaces")
             s_fixed = list(singularities)
+    regions = end_regions(stack, caps)
     const = sum(len(it.lower) + len(it.upper) for it in its) - sizes[0] - sizes[-1]
+    if regions is not None:  # a region of c contours is one disc with c - 1 holes: χ = 2 - c
+        const += 2 * (sizes[0] + sizes[-1]) - 2 * (len(regions[0]) + len(regions[1]))
     if genus is not None and genus < 0:
         raise InfeasibleConstraintError(f"genus must be >= 0, got {genus}")
     if components is not None and components < 1:
@@ -239,7 +272,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
             if r.best is None:
                 raise InfeasibleConstraintError(f"interspace {it.index} has no candidate with {s} singular points")
             choice.append(r.best)
-        return ConstrainedChoice(topology=StackTopology.of(sizes, choice), exact=True,
+        return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=True,
                                  candidates_considered=(1,) * len(its))
     totals = [it.count(singularities=s) if s is not None else sum(it.census().values()) for it, s in zip(its, s_fixed)]
     ks = [min(start, t) for t in totals]
@@ -251,7 +284,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
                 rankings[i] = it.ranked(ks[i], singularities=s_fixed[i], objective=objective, weights=weights)
         lists = [[(c.cost, c.components) for c in r.candidates] for r in rankings]
         wild = {i: lists[i][-1][0] for i in range(len(its)) if len(rankings[i]) < totals[i]}
-        best, relaxed = _dp(sizes, lists, const, components, genus, wild=wild)
+        best, relaxed = _dp(sizes, lists, const, components, genus, wild=wild, regions=regions)
         u = best[0] if best else float("inf")
         need = set()
         if relaxed is not None and relaxed[0] < u - 1e-9:
@@ -270,11 +303,11 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
         raise InfeasibleConstraintError(f"no topology of this stack has {what} (with the given singular points)")
     cost, idx = best
     choice = [rankings[i].candidates[j] for i, j in enumerate(idx)]
-    topo = StackTopology.of(sizes, choice)
+    topo = StackTopology.of(sizes, choice, regions)
     return ConstrainedChoice(topology=topo, exact=True, candidates_considered=tuple(len(r) for r in rankings))
 
 
-def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None):
+def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, regions=None):
     """Cheapest (cost, candidate indices) meeting the constraints over ranked lists.
 
     ``lists[i]``: (cost, components) of interspace ``i``'s listed candidates, best first (or
@@ -283,14 +316,29 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None):
     components (when ``genus`` is given). ``wild`` maps interspaces to the cost of a wildcard
     transition (see :func:`best_constrained`). Returns ``(best, relaxed)``: the best path
     meeting the constraints (None if none), and the best path that uses at least one wildcard
-    (index -1 there) and meets the relaxed constraints (None without ``wild``).
+    (index -1 there) and meets the relaxed constraints (None without ``wild``). With
+    ``regions`` (see :func:`end_regions`), the contours of one end region start (first
+    slice) or end (last slice) in one piece; ``const`` must count those caps.
     """
     lists = [[(c.cost, c.components) for c in r.candidates] if hasattr(r, "candidates") else r for r in lists]
     wild = wild or {}
     track_closed = components is not None
     track_genus = genus is not None
     FREE = None  # the genus term after a wildcard
-    layer = {(tuple(range(sizes[0])), 0, 0, False): (0.0, ())}  # labels, closed, genus term, relaxed
+    start = list(range(sizes[0]))
+    if regions is not None:
+        for r_id, region in enumerate(regions[0]):
+            for j in region:
+                start[j] = r_id
+        relabel: dict = {}
+        start = [relabel.setdefault(x, len(relabel)) for x in start]
+    last_group = None
+    if regions is not None:
+        last_group = [0] * sizes[-1]
+        for r_id, region in enumerate(regions[1]):
+            for j in region:
+                last_group[j] = r_id
+    layer = {(tuple(start), 0, 0, False): (0.0, ())}  # labels, closed, genus term, relaxed
     cache: dict = {}
 
     def put(nxt, key, val, path):
@@ -319,7 +367,10 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None):
         cache.clear()
     best = relaxed = None
     for (labels, closed, d, rel), (cost, path) in layer.items():
-        open_pieces = max(labels) + 1 if labels else 0
+        if last_group is None:
+            open_pieces = max(labels) + 1 if labels else 0
+        else:  # the last slice's caps join the pieces of each region's contours
+            open_pieces = _merged_count(labels, last_group)
         if rel:
             if components is not None and closed + open_pieces > components:
                 continue
@@ -335,3 +386,24 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None):
         if best is None or cost < best[0] - 1e-12:
             best = (cost, path)
     return best, relaxed
+
+
+def _merged_count(labels, groups) -> int:
+    """Distinct pieces once the contours of each group (end region) are joined."""
+    parent = {x: x for x in labels}
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    first: dict = {}
+    for lab, g in zip(labels, groups):
+        if g in first:
+            ra, rb = find(first[g]), find(lab)
+            if ra != rb:
+                parent[rb] = ra
+        else:
+            first[g] = lab
+    return len({find(x) for x in labels})
