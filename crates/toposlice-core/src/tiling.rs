@@ -262,6 +262,55 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
     best
 }
 
+/// A fast tiling for two loops that run close to each other (a stitch between a contour and a
+/// level set traced next to it): start at the point of Q closest to P[0], then advance on the
+/// side whose next point comes first by arc length (each loop's length normalised to 1).
+/// O(m + n); returns `(j, moves)` as [`optimal_tiling_3d`] does.
+pub fn parametric_tiling_3d(p: &[[f64; 3]], q: &[[f64; 3]]) -> (usize, Vec<bool>) {
+    let (m, n) = (p.len(), q.len());
+    let d = |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let mut j = 0;
+    let mut best = f64::INFINITY;
+    for (t, &x) in q.iter().enumerate() {
+        let e = d(p[0], x);
+        if e < best {
+            best = e;
+            j = t;
+        }
+    }
+    let cum = |v: &[[f64; 3]], start: usize| -> Vec<f64> {
+        let k = v.len();
+        let mut c = Vec::with_capacity(k + 1);
+        c.push(0.0);
+        for s in 0..k {
+            let a = v[(start + s) % k];
+            let b = v[(start + s + 1) % k];
+            c.push(c[s] + d(a, b));
+        }
+        let total = c[k].max(f64::MIN_POSITIVE);
+        c.iter().map(|x| x / total).collect()
+    };
+    let (cp, cq) = (cum(p, 0), cum(q, j));
+    let (mut i, mut t) = (0usize, 0usize);
+    let mut moves = Vec::with_capacity(m + n);
+    while i < m || t < n {
+        let step_p = if i == m {
+            false
+        } else if t == n {
+            true
+        } else {
+            cp[i + 1] <= cq[t + 1]
+        };
+        moves.push(step_p);
+        if step_p {
+            i += 1;
+        } else {
+            t += 1;
+        }
+    }
+    (j, moves)
+}
+
 /// Triangles of a tiling as index triples into the vertices `[P..., Q...]` (P first), each
 /// oriented so that, with P counter-clockwise below Q counter-clockwise, normals point
 /// outward of the solid between them.
@@ -284,6 +333,19 @@ pub fn tiling_faces(m: usize, n: usize, j: usize, moves: &[bool]) -> Vec<[usize;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn parametric_tiling_is_a_valid_band() {
+        let circle = |n: usize, r: f64, z: f64, ph: f64| -> Vec<[f64; 3]> {
+            (0..n).map(|k| { let a = ph + k as f64 * std::f64::consts::TAU / n as f64; [r * a.cos(), r * a.sin(), z] }).collect()
+        };
+        let (p, q) = (circle(37, 1.0, 0.0, 0.0), circle(211, 1.01, 0.01, 0.3));
+        let (j, moves) = parametric_tiling_3d(&p, &q);
+        assert!(is_valid_path(&moves));
+        assert_eq!(moves.iter().filter(|&&x| x).count(), 37);
+        let faces = tiling_faces(p.len(), q.len(), j, &moves);
+        assert_eq!(faces.len(), 37 + 211);
+    }
 
     /// Every valid path of every start (all monotone paths enumerated), for small sizes.
     fn brute_valid(p: &[Pt], zp: f64, q: &[Pt], zq: f64) -> f64 {

@@ -442,6 +442,27 @@ fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::
     })
 }
 
+/// stitch3(lower, upper) -> faces: a fast band between two loops that run close to each other
+/// (arc-length parametric tiling), faces as `tile3` gives them.
+#[pyfunction]
+fn stitch3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[usize; 3]>> {
+    let pts3 = |a: &numpy::PyReadonlyArray2<'_, f64>| -> PyResult<Vec<[f64; 3]>> {
+        let v = a.as_array();
+        if v.ncols() != 3 {
+            return Err(pyo3::exceptions::PyValueError::new_err("points must have shape (n, 3)"));
+        }
+        Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+    };
+    let (p, q) = (pts3(&lower)?, pts3(&upper)?);
+    if p.len() < 3 || q.len() < 3 {
+        return Err(raise(py, "OutOfRangeError", "a contour to tile needs at least 3 points".into()));
+    }
+    guarded(py, move || {
+        let (j, moves) = toposlice_core::tiling::parametric_tiling_3d(&p, &q);
+        Ok(toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves))
+    })
+}
+
 /// candidate_from_components(lower_parents, upper_parents, components) -> raw candidate
 ///
 /// The candidate whose components are `components` (a list of (lower contours, upper
@@ -570,6 +591,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rank, m)?)?;
     m.add_function(wrap_pyfunction!(tile, m)?)?;
     m.add_function(wrap_pyfunction!(tile3, m)?)?;
+    m.add_function(wrap_pyfunction!(stitch3, m)?)?;
     m.add_function(wrap_pyfunction!(candidate_from_components, m)?)?;
     m.add_function(wrap_pyfunction!(self_intersections, m)?)?;
     m.add_function(wrap_pyfunction!(signed_distance_grid, m)?)?;

@@ -53,13 +53,15 @@ class MeshReport:
         return self.closed and self.oriented and self.vertex_manifold
 
 
-def check_mesh(vertices, faces) -> MeshReport:
+def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     """Check a triangle mesh.
 
     Parameters
     ----------
     vertices : (V, 3) float64
     faces : (F, 3) int
+    crossings : int, optional
+        The number of crossing face pairs when the caller counted them already.
 
     Examples
     --------
@@ -109,7 +111,8 @@ def check_mesh(vertices, faces) -> MeshReport:
     genus = None
     if closed and oriented and vm and (2 * components - chi) % 2 == 0:
         genus = components - chi // 2
-    crossings = len(self_intersections(vertices, f, limit=1000)) if len(f) else 0
+    if crossings is None:
+        crossings = len(self_intersections(vertices, f, limit=1000)) if len(f) else 0
     return MeshReport(closed, oriented, vm, components, chi, genus, boundary, crossings)
 
 

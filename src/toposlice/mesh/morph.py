@@ -201,8 +201,8 @@ def _dist_to(xy: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return np.sqrt((d ** 2).sum(-1)).min(1)
 
 
-def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False,
-               resolution: int = 100, max_levels: int = 12, max_nodes: int = 2_000_000):
+def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
+               resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000):
     """Surface of one non-trivial component between heights ``z0`` and ``z1``.
 
     Parameters
@@ -213,6 +213,10 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         The component's contours on the slice at ``z1`` (None for a dome).
     dome : bool
         Close ``lower`` within ``[z0, z1]`` (``z1`` may be below ``z0``).
+    align : bool
+        Move the two sides' regions toward each other as ``t`` grows (their area centroids
+        meet), ``φ = (1 - t) d_A(x - t δ) + t d_B(x + (1 - t) δ)``: a tube between two contours
+        that are shifted against each other.
 
     Returns
     -------
@@ -236,13 +240,13 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     for d in range(2):
         ax = [np.arange(lo[d], hi[d] + step, step)]
         # a contour too thin for the grid (mean width 2 area / perimeter) gets its own finer
-        # lines across its box, three to its width (at most 200)
+        # lines across its box, three to its width (at most 48)
         for c in allc:
             per = float(np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1).sum())
             width = 2 * abs(_signed_area(c)) / max(per, 1e-300)
             if width < 3 * step:
                 c_lo, c_hi = c[:, d].min(), c[:, d].max()
-                n_l = int(min(200, np.ceil((c_hi - c_lo) / max(width / 3, 1e-12 * extent)) + 1))
+                n_l = int(min(48, np.ceil((c_hi - c_lo) / max(width / 3, 1e-12 * extent)) + 1))
                 ax.append(np.linspace(c_lo, c_hi, max(n_l, 5)))
         ax = np.unique(np.concatenate(ax))
         keep = np.concatenate([[True], np.diff(ax) > 1e-9 * extent])
@@ -252,9 +256,9 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     if nx * ny > max_nodes:
         return None
 
-    def field(cs):
+    def field(cs, shift=(0.0, 0.0)):
         p, o = _pack(cs)
-        return _core.signed_distance_grid(p, o, xs.tolist(), ys.tolist())
+        return _core.signed_distance_grid(p, o, (xs - shift[0]).tolist(), (ys - shift[1]).tolist())
 
     dA = field(lower)
     H = abs(z1 - z0)
@@ -279,16 +283,60 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
         e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
         ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
-        levels = [(1 - t) * dA + t * dB for t in ts]
+        if align:
+            def cen(cs):
+                w = np.array([_signed_area(c) for c in cs])
+                cc = np.array([c.mean(axis=0) for c in cs])
+                return (w[:, None] * cc).sum(0) / w.sum() if abs(w.sum()) > 0 else cc.mean(0)
+
+            delta = cen(upper) - cen(lower)
+            levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
+        else:
+            levels = [(1 - t) * dA + t * dB for t in ts]
     phi = np.stack(levels, axis=2)
     zs = z0 + ts * (z1 - z0)
-    # marching tetrahedra in t (increasing), then t mapped to z
-    v, f, _ = marching_tetrahedra(phi, xs, ys, ts)
-    if len(f) == 0:
+    for extract in (_marching_cubes, marching_tetrahedra):
+        got = extract(phi, xs, ys, ts)
+        if got is None or len(got[1]) == 0:
+            continue
+        v, f = got[0], got[1]
+        v[:, 2] = z0 + v[:, 2] * (z1 - z0)  # levels were in t
+        if z1 < z0:  # levels run downward: the map reversed the orientation
+            f = f[:, ::-1]
+        res = _checked(v, f, zs, lower, upper, dome)
+        if res is not None:
+            return res
+    return None
+
+
+def _marching_cubes(phi, xs, ys, ts):
+    """scikit-image's marching cubes (Lewiner) in index space, mapped onto the axes; fewer
+    triangles than marching tetrahedra. None when scikit-image is not installed."""
+    try:
+        from skimage.measure import marching_cubes
+    except ImportError:
         return None
-    v[:, 2] = z0 + v[:, 2] * (z1 - z0)
-    if z1 < z0:  # levels run downward: the map reversed the orientation
+    try:
+        v, f, normals, _ = marching_cubes(phi, 0.0, allow_degenerate=False, method="lewiner")
+    except (ValueError, RuntimeError):
+        return None
+    f = np.asarray(f, dtype=np.int64)
+    out = np.empty_like(v, dtype=np.float64)
+    for d, ax in enumerate((xs, ys, ts)):
+        out[:, d] = np.interp(v[:, d], np.arange(len(ax)), ax)
+    # orient outward: skimage's vertex normals point down the gradient (out of phi > 0)
+    a, b, c = out[f[:, 0]], out[f[:, 1]], out[f[:, 2]]
+    nrm = np.cross(b - a, c - a)
+    ref = normals[f].sum(axis=1)
+    scale = np.array([np.ptp(xs) or 1.0, np.ptp(ys) or 1.0, np.ptp(ts) or 1.0]) / np.array(phi.shape)
+    if ((nrm * (ref / scale)).sum(axis=1) < 0).mean() > 0.5:
         f = f[:, ::-1]
+    return out, f
+
+
+def _checked(v, f, zs, lower, upper, dome):
+    """The part with its loops matched to the contours, or None when its topology is not the
+    one asked (see the module's notes)."""
     loops = _boundary_loops(f)
     if loops is None or _pieces(f) != 1:
         return None

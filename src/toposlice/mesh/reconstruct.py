@@ -78,6 +78,12 @@ class _Builder:
     def __init__(self):
         self.verts: list = []
         self.faces: list = []
+        # parts that can be built another way when they cross the surface: (first face,
+        # end face, rebuild); a rebuild appends the part anew and returns True
+        self.parts: list = []
+
+    def part(self, start: int, rebuild) -> None:
+        self.parts.append((start, len(self.faces), rebuild))
 
     def add(self, pts3) -> list[int]:
         start = len(self.verts)
@@ -145,15 +151,20 @@ def _signed_area_xy(xy: np.ndarray) -> float:
     return 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
 
 
-def _band(b: _Builder, lo: list, up: list) -> None:
-    """Minimal-area band between two loops that run round the material the same way."""
-    _, faces = _core.tile3(b.xyz(lo), b.xyz(up))
+def _band(b: _Builder, lo: list, up: list, stitch: bool = False) -> None:
+    """Minimal-area band between two loops that run round the material the same way (or,
+    with ``stitch``, the fast arc-length band for two loops close to each other, which is
+    tiled the minimal-area way instead when it crosses the surface)."""
+    start = len(b.faces)
+    faces = _core.stitch3(b.xyz(lo), b.xyz(up)) if stitch else _core.tile3(b.xyz(lo), b.xyz(up))[1]
     ids = lo + up
     b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+    if stitch:
+        b.part(start, lambda: (_band(b, lo, up), True)[1])
 
 
 def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
-           void: bool = False) -> bool:
+           void: bool = False, align: bool = False) -> bool:
     """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
     (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
     not material); False (nothing added) when the morph does not have the asked topology."""
@@ -161,7 +172,7 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
 
     lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
     up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
-    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome)
+    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align)
     if res is None:
         return False
     v, f, lb, ub = res
@@ -172,10 +183,53 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     down = z1 < z0  # the part lies below the contours it starts from
     for lp, contour in zip(lb, lower_loops):
         mt = _oriented_like(b, ids[lp].tolist(), contour)
-        _band(b, mt, contour) if down else _band(b, contour, mt)
+        _band(b, mt, contour, True) if down else _band(b, contour, mt, True)
     for lp, contour in zip(ub, upper_loops):
-        _band(b, _oriented_like(b, ids[lp].tolist(), contour), contour)
+        _band(b, _oriented_like(b, ids[lp].tolist(), contour), contour, True)
     return True
+
+
+def _repair(b: _Builder, pairs, rounds: int = 2):
+    """Rebuild the parts whose faces cross the surface another way (a stitch tiled by minimal
+    area, a one-to-one band by the morph), keeping the new part only when it crosses less."""
+    from .check import self_intersections
+
+    removed = np.zeros(len(b.faces), dtype=bool)
+    for _ in range(rounds):
+        bad = np.zeros(len(b.faces), dtype=bool)
+        bad[np.asarray(pairs, dtype=np.int64).ravel()] = True
+        todo = [(k, p) for k, p in enumerate(b.parts) if p is not None and p[2] is not None
+                and bad[p[0]:p[1]].any() and not removed[p[0]:p[1]].any()]
+        if not todo:
+            break
+        for k, (s0, s1, rebuild) in todo:
+            start = len(b.faces)
+            n_parts = len(b.parts)
+            if rebuild():
+                removed = np.concatenate([removed, np.zeros(len(b.faces) - len(removed), dtype=bool)])
+                removed[s0:s1] = True
+                b.parts[k] = None
+            else:
+                del b.faces[start:]
+                del b.parts[n_parts:]
+        removed = np.concatenate([removed, np.zeros(len(b.faces) - len(removed), dtype=bool)])
+        keep = ~removed
+        v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
+        f_all = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
+        new_index = np.cumsum(keep) - 1
+        f = f_all[keep]
+        sub = self_intersections(v, f, limit=100000)
+        # back to indices of b.faces
+        kept_ids = np.flatnonzero(keep)
+        pairs = [(int(kept_ids[x]), int(kept_ids[y])) for x, y in sub]
+        if not pairs:
+            break
+    keep = ~removed
+    v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
+    f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)[keep]
+    kept_ids = np.flatnonzero(keep)
+    pos = {int(x): k for k, x in enumerate(kept_ids)}
+    return v, f, [(pos[x], pos[y]) for x, y in pairs if x in pos and y in pos]
 
 
 def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
@@ -354,9 +408,13 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 comps[side][members[0]] = key[members[0]]
             lo = loop_of["lower"][comps["lower"][lower[0]]]
             up = loop_of["upper"][comps["upper"][upper[0]]]
+            start = len(b.faces)
             _, faces = _core.tile3(b.xyz(lo), b.xyz(up))
             ids = lo + up
             b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+            if joins == "morph" and len(lower) == 1 and len(upper) == 1:
+                void = depths[i][lower[0]] % 2 == 0
+                b.part(start, lambda lo=lo, up=up, zl=zl, zu=zu, void=void: _morph(b, [lo], [up], zl, zu, void=void, align=True))
         # vanishing contours
         for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
                                         ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
@@ -395,7 +453,12 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 break
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
     f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
-    rep = check_mesh(v, f)
+    from .check import self_intersections
+
+    pairs = self_intersections(v, f, limit=100000) if len(f) else []
+    if pairs and b.parts:
+        v, f, pairs = _repair(b, pairs)
+    rep = check_mesh(v, f, crossings=min(len(pairs), 1000))
     if end_caps != "none" and its:
         # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
         from ..errors import InternalError
@@ -417,12 +480,11 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         fixed = np.zeros(len(v), dtype=bool)
         fixed[:n_contour_vertices] = True
         v, f = smooth(v, f, fixed, smoothing)
+        crossings = len(self_intersections(v, f, limit=1000))
         if end_caps == "none":  # subdivision keeps the topology; only an open mesh's boundary grows
-            rep = check_mesh(v, f)
+            rep = check_mesh(v, f, crossings=crossings)
         else:  # the topology is kept; the crossings are counted anew
             from dataclasses import replace
 
-            from .check import self_intersections
-
-            rep = replace(rep, self_intersections=len(self_intersections(v, f, limit=1000)))
+            rep = replace(rep, self_intersections=crossings)
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing)

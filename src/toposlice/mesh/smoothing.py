@@ -105,14 +105,53 @@ def _hermite_bands(v, f, fixed):
     L = np.linalg.norm(x1 - x0, axis=1, keepdims=True)
     mag = np.linalg.norm(off, axis=1, keepdims=True)
     off *= np.minimum(1.0, 0.25 * L / np.maximum(mag, 1e-300))
-    base = len(v)
-    mid = base + inv
-    m1, m2 = mid[: len(fb)], mid[len(fb):]
-    new_faces = np.concatenate([np.c_[p, q, m2], np.c_[p, m2, m1], np.c_[m1, m2, r]])
     v_lin = np.vstack([v, lin])
     v_new = np.vstack([v, lin + off])
-    f_new = np.concatenate([f[~band], new_faces])
-    return _untangle(v_new, v_lin, f_new), f_new
+    n_e = len(uk)
+    split = np.ones(n_e, dtype=bool)  # edges kept whole where splitting exposes a crossing
+    from .check import self_intersections
+
+    for _ in range(8):
+        f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
+        pairs = self_intersections(v_lin, f_new, limit=100000)
+        if not pairs:
+            break
+        bad = np.unique(parent[np.asarray(pairs).ravel()])
+        bad = bad[bad >= 0]  # indices into fb
+        e_bad = np.unique(np.concatenate([inv[bad], inv[len(fb) + bad]]))
+        if not split[e_bad].any():
+            break
+        split[e_bad] = False
+    v_out = _untangle(v_new, v_lin, f_new)
+    # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
+    keep = np.ones(len(v_out), dtype=bool)
+    keep[len(v):] = np.isin(np.arange(len(v), len(v_out)), f_new)
+    remap = np.cumsum(keep) - 1
+    return v_out[keep], remap[f_new]
+
+
+def _split_faces(f, band, fb, inv, split, base):
+    """Band faces split through the midpoints of their split slanted edges (1, 2 or 3 faces
+    each); ``parent`` gives the band face (index into ``fb``) of each new face, -1 others."""
+    p, q, r = fb[:, 0], fb[:, 1], fb[:, 2]
+    e1, e2 = inv[: len(fb)], inv[len(fb):]
+    s1, s2 = split[e1], split[e2]
+    m1, m2 = base + e1, base + e2
+    idx = np.arange(len(fb))
+    parts = [f[~band]]
+    parent = [np.full(int((~band).sum()), -1)]
+    both, only1, only2, none = s1 & s2, s1 & ~s2, ~s1 & s2, ~s1 & ~s2
+    for mask, faces in (
+        (both, lambda k: [np.c_[p[k], q[k], m2[k]], np.c_[p[k], m2[k], m1[k]], np.c_[m1[k], m2[k], r[k]]]),
+        (only1, lambda k: [np.c_[p[k], q[k], m1[k]], np.c_[m1[k], q[k], r[k]]]),
+        (only2, lambda k: [np.c_[p[k], q[k], m2[k]], np.c_[p[k], m2[k], r[k]]]),
+        (none, lambda k: [np.c_[p[k], q[k], r[k]]]),
+    ):
+        if mask.any():
+            for arr in faces(mask):
+                parts.append(arr)
+                parent.append(idx[mask])
+    return np.concatenate(parts).astype(np.int64), np.concatenate(parent)
 
 
 def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations: int = 10):
