@@ -134,7 +134,12 @@ def test_flat_end_caps_keep_a_ring_a_ring():
     pytest.importorskip("mapbox_earcut")
     v, f = implicit_mesh(torus)
     st = slice_mesh(v, f, axis=2, planes=5).stack()  # every slice a ring
-    assert (reconstruct(st).report.components, reconstruct(st).report.genus) == (2, 0)  # domes per contour
+    # smooth end caps dome each material region: the ring stays a ring
+    r = reconstruct(st)
+    assert r.report.ok and (r.report.components, r.report.genus) == (1, 1)
+    # SPEC §7 contour by contour (joins="bridge"): a dome over each contour, two nested spheres
+    r = reconstruct(st, joins="bridge")
+    assert r.report.ok and (r.report.components, r.report.genus) == (2, 0)
     r = reconstruct(st, end_caps="flat")
     assert r.report.ok and (r.report.components, r.report.genus) == (1, 1)
     r = reconstruct(sphere_stack(), end_caps="flat", smoothing="none")

@@ -34,16 +34,23 @@ def stacks(draw):
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(stacks(), st.sampled_from(["none", "interpolating"]))
-def test_random_stacks_reconstruct(raw, smoothing):
+@given(stacks(), st.sampled_from(["none", "interpolating"]), st.sampled_from(["morph", "bridge"]))
+def test_random_stacks_reconstruct(raw, smoothing, joins):
+    from toposlice.mesh.check import check_mesh
+    from toposlice.topology.stack_topology import end_regions
+
     stack = ContourStack.from_slices(raw)
     try:
-        r = reconstruct(stack, smoothing=smoothing)
+        r = reconstruct(stack, smoothing=smoothing, joins=joins)
     except InternalError:
         raise
     except ToposliceError:
         return
     assert r.report.ok
-    k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in r.choices])
+    regions = end_regions(stack, "regions" if joins == "morph" else "contours")
+    k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in r.choices], regions)
     assert (r.report.components, r.report.genus) == (k, g)
+    full = check_mesh(r.vertices, r.faces)  # the final mesh itself, checked from scratch
+    assert full.ok and (full.components, full.genus) == (k, g)
+    assert full.self_intersections == r.report.self_intersections
     assert r.volume > 0

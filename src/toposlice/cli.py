@@ -260,6 +260,28 @@ def _enumerate_constrained(args, stack, chosen) -> int:
     return 0
 
 
+def _progress_bar(mode: str):
+    """A progress callback ``(done, total, what)`` drawing one line on standard error, or None
+    (``mode``: "auto" draws it only on a terminal, "on" always, "off" never)."""
+    if mode == "off" or (mode == "auto" and not sys.stderr.isatty()):
+        return None
+    state = {"shown": False}
+
+    def bar(done, total, what=""):
+        if done is None:
+            if state["shown"]:
+                sys.stderr.write("\n")
+                sys.stderr.flush()
+            return
+        width = 30
+        k = int(width * done / max(total, 1))
+        sys.stderr.write(f"\r[{'#' * k}{'.' * (width - k)}] {done}/{total} {what:<24s}")
+        sys.stderr.flush()
+        state["shown"] = True
+
+    return bar
+
+
 def _cmd_reconstruct(args) -> int:
     from .io.mesh_files import MESH_FORMATS, write_mesh
     from .mesh.reconstruct import reconstruct
@@ -268,8 +290,14 @@ def _cmd_reconstruct(args) -> int:
     if os.path.splitext(args.output)[1].lower() not in MESH_FORMATS:
         raise ToposliceError(f"{args.output}: the output must end in {', '.join(MESH_FORMATS)}")
     stack = _load_input(args)
-    r = reconstruct(stack, args.topology or "auto", objective=args.objective, smoothing=args.smoothing,
-                    end_caps=args.end_caps, components=args.components, genus=args.genus)
+    bar = _progress_bar(args.progress)
+    try:
+        r = reconstruct(stack, args.topology or "auto", objective=args.objective, smoothing=args.smoothing,
+                        end_caps=args.end_caps, joins=args.joins, components=args.components, genus=args.genus,
+                        progress=bar)
+    finally:
+        if bar is not None:
+            bar(None, None)
     write_mesh(args.output, r.vertices, r.faces)
     if args.save_topology:
         save_topology(args.save_topology, r.choices)
@@ -424,8 +452,13 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--smoothing", default="interpolating", choices=("interpolating", "loop", "none"),
                    help="interpolating (default) keeps the surface on the input contours")
     q.add_argument("--end-caps", default="smooth", choices=("smooth", "flat", "none"), dest="end_caps",
-                   help="smooth: each end contour closed by a dome; flat: each end region closed in its "
-                   "plane (a ring stays a ring); none: open")
+                   help="smooth: a dome over each end region; flat: each end region closed in its "
+                   "plane (a ring stays a ring either way); none: open")
+    q.add_argument("--joins", default="morph", choices=("morph", "bridge"),
+                   help="morph (default): joins, vanishing contours and domes follow a morph of the "
+                   "component's signed distances; bridge: SPEC section 7 literally (closest-point bridges)")
+    q.add_argument("--progress", default="auto", choices=("auto", "on", "off"),
+                   help="a progress bar on standard error (auto: when it is a terminal)")
     q.add_argument("--components", type=int, metavar="C", help="ask for C connected components")
     q.add_argument("--genus", type=int, metavar="G", help="ask for total genus G")
     q.add_argument("--mask", metavar="OUT.nii.gz", help="also write a voxel mask of the surface (NIfTI)")

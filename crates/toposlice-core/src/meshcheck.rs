@@ -83,42 +83,53 @@ pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -
     let dims: Vec<usize> = (0..3).map(|k| (((hi[k] - lo[k]) / cell).ceil() as usize).clamp(1, 512)).collect();
     let cellk: Vec<f64> = (0..3).map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12)).collect();
     let idx = |p: V3, k: usize| (((p[k] - lo[k]) / cellk[k]).floor().max(0.0) as usize).min(dims[k] - 1);
-    let mut grid: std::collections::HashMap<(usize, usize, usize), Vec<u32>> = std::collections::HashMap::new();
+    let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
+    let mut entries: Vec<(u64, u32)> = Vec::new();
     for (i, (a, b)) in boxes.iter().enumerate() {
         for x in idx(*a, 0)..=idx(*b, 0) {
             for y in idx(*a, 1)..=idx(*b, 1) {
                 for z in idx(*a, 2)..=idx(*b, 2) {
-                    grid.entry((x, y, z)).or_default().push(i as u32);
+                    entries.push((cell_id(x, y, z), i as u32));
                 }
             }
         }
     }
-    let mut out = std::collections::BTreeSet::new();
-    for list in grid.values() {
-        for (a, &i) in list.iter().enumerate() {
-            for &j in &list[a + 1..] {
+    entries.sort_unstable();
+    let mut out = Vec::new();
+    let mut s0 = 0;
+    while s0 < entries.len() {
+        let c = entries[s0].0;
+        let mut s1 = s0;
+        while s1 < entries.len() && entries[s1].0 == c {
+            s1 += 1;
+        }
+        let list = &entries[s0..s1];
+        for (a, &(_, i)) in list.iter().enumerate() {
+            for &(_, j) in &list[a + 1..] {
                 let (i, j) = (i.min(j) as usize, i.max(j) as usize);
-                let (fi, fj) = (faces[i], faces[j]);
-                if fi.iter().any(|v| fj.contains(v)) {
-                    continue;
-                }
                 let (bi, bj) = (boxes[i], boxes[j]);
                 if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
                     continue;
                 }
-                if out.contains(&(i, j)) {
+                // test each pair once: in the cell of the lower corner of the boxes' overlap
+                let corner = [bi.0[0].max(bj.0[0]), bi.0[1].max(bj.0[1]), bi.0[2].max(bj.0[2])];
+                if cell_id(idx(corner, 0), idx(corner, 1), idx(corner, 2)) != c {
+                    continue;
+                }
+                let (fi, fj) = (faces[i], faces[j]);
+                if fi.iter().any(|v| fj.contains(v)) {
                     continue;
                 }
                 if tri_intersect(tri(&fi), tri(&fj)) {
-                    out.insert((i, j));
-                    if out.len() >= limit {
-                        return out.into_iter().collect();
-                    }
+                    out.push((i, j));
                 }
             }
         }
+        s0 = s1;
     }
-    out.into_iter().collect()
+    out.sort_unstable();
+    out.truncate(limit);
+    out
 }
 
 #[cfg(test)]

@@ -305,7 +305,7 @@ def _depths(tree: list[int]) -> list[int]:
 
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
-                genus: int | None = None) -> Reconstruction:
+                genus: int | None = None, progress=None) -> Reconstruction:
     """Build the closed surface of a stack for a topology.
 
     Parameters
@@ -329,6 +329,9 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         topology the candidate asks for (else ``"bridge"`` for that component); ``"bridge"``:
         SPEC §7 literally, contours bridged at their closest points with the singular points at
         evenly spaced heights, and cones to the centroids of vanishing contours.
+    progress : callable, optional
+        Called as ``progress(done, total, what)`` as the interspaces are built and the mesh is
+        checked and smoothed (the CLI draws a bar with it).
 
     Returns
     -------
@@ -379,7 +382,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             row.append(ids if dep % 2 == 1 else ids[::-1])
         loops.append(row)
     n_contour_vertices = len(b.verts)  # the input contours' points come first
+    total = len(its) + 2
     for it, cand in zip(its, choices):
+        if progress is not None:
+            progress(it.index, total, "interspaces")
         i, h = it.index, it.spacing
         zl, zu = it.lower.z, it.upper.z
         comps = {"lower": {j: [j] for j in range(len(it.lower))}, "upper": {j: [j] for j in range(len(it.upper))}}
@@ -451,6 +457,8 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 _cone(b, loops[idx][j], s.z + sgn * 0.5 * hh / dep, upward=(sgn > 0))
             if len(stack.slices) == 1:
                 break
+    if progress is not None:
+        progress(len(its), total, "checking")
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
     f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
     from .check import self_intersections
@@ -475,16 +483,22 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 f"{rep.oriented}, manifold={rep.vertex_manifold}, components {rep.components} vs {k}, "
                 f"genus {rep.genus} vs {g}); please report this input")
     if smoothing != "none":
-        from .smoothing import smooth
+        from .smoothing import _smooth
 
+        if progress is not None:
+            progress(len(its) + 1, total, "smoothing")
         fixed = np.zeros(len(v), dtype=bool)
         fixed[:n_contour_vertices] = True
-        v, f = smooth(v, f, fixed, smoothing)
-        crossings = len(self_intersections(v, f, limit=1000))
+        v, f, crossings = _smooth(v, f, fixed, smoothing)
+        if crossings is None:
+            crossings = len(self_intersections(v, f, limit=1000))
+        crossings = min(crossings, 1000)
         if end_caps == "none":  # subdivision keeps the topology; only an open mesh's boundary grows
             rep = check_mesh(v, f, crossings=crossings)
         else:  # the topology is kept; the crossings are counted anew
             from dataclasses import replace
 
             rep = replace(rep, self_intersections=crossings)
+    if progress is not None:
+        progress(total, total, "done")
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing)

@@ -64,7 +64,7 @@ def _hermite_bands(v, f, fixed):
     same_ab, same_bc, same_ca = fz[a] == fz[b], fz[b] == fz[c], fz[c] == fz[a]
     band = allfix & ((same_ab & ~same_bc) | (same_bc & ~same_ca) | (same_ca & ~same_ab))
     if not band.any():
-        return v, f
+        return v, f, None
     # vertical tangents of contour points from their neighbours above and below
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     e = np.unique(np.sort(e, axis=1), axis=0)
@@ -109,6 +109,13 @@ def _hermite_bands(v, f, fixed):
     v_new = np.vstack([v, lin + off])
     n_e = len(uk)
     split = np.ones(n_e, dtype=bool)  # edges kept whole where splitting exposes a crossing
+    # an edge is split only when every face on it is a band face (no T-junction)
+    all_e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    key_all = all_e[:, 0].astype(np.int64) * len(v) + all_e[:, 1]
+    key_u = uk[:, 0].astype(np.int64) * len(v) + uk[:, 1]
+    n_all = np.searchsorted(np.sort(key_all), key_u, side="right") - np.searchsorted(np.sort(key_all), key_u, side="left")
+    n_band = np.bincount(inv, minlength=n_e)
+    split &= n_all == n_band
     from .check import self_intersections
 
     for _ in range(8):
@@ -122,12 +129,12 @@ def _hermite_bands(v, f, fixed):
         if not split[e_bad].any():
             break
         split[e_bad] = False
-    v_out = _untangle(v_new, v_lin, f_new)
+    v_out, crossings = _untangle(v_new, v_lin, f_new)
     # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
     keep = np.ones(len(v_out), dtype=bool)
     keep[len(v):] = np.isin(np.arange(len(v), len(v_out)), f_new)
     remap = np.cumsum(keep) - 1
-    return v_out[keep], remap[f_new]
+    return v_out[keep], remap[f_new], crossings
 
 
 def _split_faces(f, band, fb, inv, split, base):
@@ -160,12 +167,18 @@ def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations:
         raise OutOfRangeError(f"unknown smoothing {method!r}; allowed: {', '.join(map(repr, SMOOTHING))}")
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
+    return _smooth(v, f, fixed, method)[:2]
+
+
+def _smooth(v, f, fixed, method):
+    """``(vertices, faces, crossings)``: crossings is the number of crossing face pairs when
+    the method counted them (interpolating), else None."""
     if method == "none" or len(f) == 0:
-        return v, f
+        return v, f, None
     if method == "loop":
         remesh = require("trimesh.remesh", purpose="Loop subdivision", extra="mesh")
         nv, nf = remesh.subdivide_loop(v, f, iterations=1)
-        return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64)
+        return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64), None
     return _hermite_bands(v, f, np.asarray(fixed, dtype=bool))
 
 
@@ -176,16 +189,17 @@ def _untangle(x, base, f, rounds: int = 8):
 
     x = x.copy()
     reverted = np.zeros(len(x), dtype=bool)
+    pairs = self_intersections(x, f, limit=100000)
     for _ in range(rounds):
-        pairs = self_intersections(x, f, limit=100000)
         if not pairs:
-            return x
+            return x, 0
         bad = np.unique(f[np.array(pairs).ravel()].ravel())
         ring = np.isin(f, bad).any(axis=1)
         idx = np.unique(f[ring].ravel())
         idx = idx[~reverted[idx]]
         if len(idx) == 0:
-            return x  # what is left crosses in the unsmoothed surface too
+            break  # what is left crosses in the unsmoothed surface too
         x[idx] = base[idx]
         reverted[idx] = True
-    return x
+        pairs = self_intersections(x, f, limit=100000)
+    return x, len(pairs)

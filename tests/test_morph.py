@@ -1,0 +1,134 @@
+"""The morph parts (joins, vanishing contours, end domes), the signed distance grid, the
+Hermite refinement and the region-capped topology count."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from toposlice import ContourStack, _core
+from toposlice.errors import OutOfRangeError
+from toposlice.geometry.predicates import _pack
+from toposlice.mesh.check import check_mesh
+from toposlice.mesh.morph import _euler, morph_part
+from toposlice.mesh.reconstruct import reconstruct
+from toposlice.topology.stack_topology import _dp, end_regions, surface_summary
+
+TH = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+
+
+def circle(x, y, r, n=48):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.c_[x + r * np.cos(t), y + r * np.sin(t)]
+
+
+def test_signed_distance_grid_matches_brute_force():
+    outer, hole = circle(0, 0, 3, 40), circle(0.5, 0, 1, 17)[::-1]
+    xs = np.sort(np.r_[np.linspace(-4, 4, 23), [0.51, 0.52]])
+    ys = np.linspace(-4, 4, 19)
+    p, o = _pack([outer, hole])
+    g = _core.signed_distance_grid(p, o, xs.tolist(), ys.tolist())
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            d = min(np.min(np.linalg.norm(_seg_closest(c, np.array([x, y])) - [x, y], axis=1)) for c in (outer, hole))
+            inside = _inside(outer, x, y) != _inside(hole, x, y)
+            assert g[i, j] == pytest.approx(d if inside else -d, abs=1e-9)
+    with pytest.raises(OutOfRangeError):
+        _core.signed_distance_grid(p, o, [1.0, 0.0], [0.0, 1.0])
+
+
+def _inside(c, x, y):
+    a, b = c, np.roll(c, -1, axis=0)
+    cross = (a[:, 1] > y) != (b[:, 1] > y)
+    xi = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / np.where(cross, b[:, 1] - a[:, 1], 1)
+    return bool(np.sum(cross & (x < xi)) % 2)
+
+
+def _seg_closest(c, q):
+    a, b = c, np.roll(c, -1, axis=0)
+    ab = b - a
+    t = np.clip(((q - a) * ab).sum(1) / (ab * ab).sum(1), 0, 1)
+    return a + t[:, None] * ab
+
+
+@pytest.mark.parametrize("lower,upper,loops", [
+    ([circle(-1.2, 0, 1), circle(1.2, 0, 1)], [np.c_[2.3 * np.cos(TH), 1.1 * np.sin(TH)]], 3),  # a join
+    ([circle(0, 0, 2)], [circle(-1, 0, 0.8), circle(1, 0, 0.8), circle(0, 1.3, 0.5)], 4),  # a split in three
+])
+def test_morph_join_is_a_sphere_with_one_hole_per_contour(lower, upper, loops):
+    v, f, lb, ub = morph_part(lower, upper, 0.0, 1.0)
+    assert len(lb) == len(lower) and len(ub) == len(upper)
+    assert _euler(f)[0] == 2 - loops
+    # each loop lies next to its own contour, on the first or last level
+    for lp, c in zip(lb, lower):
+        assert np.abs(v[lp, 2]).max() < 0.2 and np.linalg.norm(v[lp, :2].mean(0) - c.mean(0)) < 0.3
+    for lp, c in zip(ub, upper):
+        assert np.abs(v[lp, 2] - 1).max() < 0.2 and np.linalg.norm(v[lp, :2].mean(0) - c.mean(0)) < 0.3
+
+
+def test_morph_refuses_what_it_cannot_build():
+    # a hole opening to its outer contour: the morph closes the hole instead (two pieces)
+    assert morph_part([circle(0, 0, 2), circle(0, 0, 1)[::-1]], [circle(0, 0, 2)], 0.0, 1.0) is None
+
+
+def test_dome_is_a_disc_of_the_asked_height():
+    v, f, lb, ub = morph_part([circle(0, 0, 1)], None, 0.0, 0.5, dome=True)
+    assert _euler(f)[0] == 1 and len(lb) == 1 and ub == []
+    assert v[:, 2].max() == pytest.approx(0.5, abs=0.05)
+    v, f, lb, _ = morph_part([circle(0, 0, 1)], None, 0.0, -0.5, dome=True)  # downward
+    assert v[:, 2].min() == pytest.approx(-0.5, abs=0.05)
+
+
+def test_branch_reconstruction_passes_through_every_input_point():
+    raw = [(0.0, [circle(0, 0, 2)]), (2.0, [circle(0, 0, 2)]), (4.0, [circle(-1.5, 0, 1), circle(1.5, 0, 1)]),
+           (6.0, [circle(-1.8, 0, 1), circle(1.8, 0, 1)])]
+    st = ContourStack.from_slices(raw)
+    for joins in ("morph", "bridge"):
+        for smoothing in ("interpolating", "none"):
+            r = reconstruct(st, joins=joins, smoothing=smoothing)
+            rep = check_mesh(r.vertices, r.faces)
+            assert rep.ok and (rep.components, rep.genus) == (1, 0) and rep.self_intersections == 0
+            pts = np.vstack([np.c_[c, np.full(len(c), z)] for z, cs in raw for c in cs])
+            assert np.allclose(r.vertices[: len(pts)], pts)  # the input points come first, unmoved
+    with pytest.raises(OutOfRangeError, match="joins"):
+        reconstruct(st, joins="glue")
+
+
+def test_hermite_refinement_bends_toward_the_true_surface():
+    # a sphere cut by 8 planes: the refined mesh lies closer to the sphere than the bands
+    zs = np.linspace(-0.85, 0.85, 8)
+    st = ContourStack.from_slices([(z, [circle(0, 0, np.sqrt(1 - z * z), 64)]) for z in zs])
+    err = {}
+    for sm in ("none", "interpolating"):
+        r = reconstruct(st, smoothing=sm, end_caps="flat")
+        tri = r.vertices[r.faces]
+        c = tri.mean(axis=1)
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        m = (c[:, 2] > zs[0]) & (c[:, 2] < zs[-1])  # between the slices, not the caps
+        err[sm] = (np.abs(np.linalg.norm(c[m], axis=1) - 1) * area[m]).sum() / area[m].sum()
+    assert err["interpolating"] < 0.5 * err["none"]
+
+
+def ring_stack(n):
+    return ContourStack.from_slices([(float(k), [circle(0, 0, 3), circle(0, 0, 1.5)[::-1]]) for k in range(n)])
+
+
+def test_region_caps_count_a_ring_as_a_torus_and_the_programme_agrees():
+    st = ring_stack(3)
+    regions = end_regions(st)
+    assert regions == ([[0, 1]], [[0, 1]]) and end_regions(st, "contours") is None
+    sizes = [len(s) for s in st.slices]
+    full = [it.ranked(10**6) for it in st.interspaces]
+    seen = {}
+    for combo in itertools.product(*[r.candidates for r in full]):
+        k, _, g = surface_summary(sizes, [c.components for c in combo], regions)
+        cost = sum(c.cost for c in combo)
+        seen[(k, g)] = min(seen.get((k, g), np.inf), cost)
+    const = sum(len(it.lower) + len(it.upper) for it in st.interspaces) - sizes[0] - sizes[-1]
+    const += 2 * (sizes[0] + sizes[-1]) - 2 * (len(regions[0]) + len(regions[1]))
+    for (k, g), cost in seen.items():
+        (best, _), _ = _dp(sizes, full, const, k, g, regions=regions)
+        assert best == pytest.approx(cost)
+    free = st.best_topology().topology
+    assert (free.components, free.genus) == (1, 1)  # the ring, as a torus
+    assert st.best_topology(caps="contours").topology.components == 2  # two nested spheres
