@@ -167,21 +167,30 @@ def _euler(faces: np.ndarray) -> tuple[int, int]:
     return nv - ne + len(faces), nv
 
 
-def _pieces(faces: np.ndarray) -> int:
+def _vertex_labels(faces: np.ndarray) -> np.ndarray:
+    """Connected-component label of every vertex (min-label propagation with pointer jumping)."""
     n = int(faces.max()) + 1
-    parent = np.arange(n)
+    lab = np.arange(n)
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    a, b = e[:, 0], e[:, 1]
+    while True:
+        m = np.minimum(lab[a], lab[b])
+        new = lab.copy()
+        np.minimum.at(new, a, m)
+        np.minimum.at(new, b, m)
+        new = new[new]
+        while True:
+            nn = new[new]
+            if np.array_equal(nn, new):
+                break
+            new = nn
+        if np.array_equal(new, lab):
+            return lab
+        lab = new
 
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
 
-    for a, b, c in faces:
-        ra, rb, rc = find(a), find(b), find(c)
-        parent[rb] = ra
-        parent[find(rc)] = ra
-    return len({find(x) for x in np.unique(faces)})
+def _pieces(faces: np.ndarray) -> int:
+    return len(np.unique(_vertex_labels(faces)[np.unique(faces)]))
 
 
 def _signed_area(xy: np.ndarray) -> float:
@@ -337,8 +346,20 @@ def _marching_cubes(phi, xs, ys, ts):
 def _checked(v, f, zs, lower, upper, dome):
     """The part with its loops matched to the contours, or None when its topology is not the
     one asked (see the module's notes)."""
+    # the grid may cut a thin tip off as a separate small piece: keep the largest piece when
+    # the others are small (the final checks still decide)
+    lab = _vertex_labels(f)[f[:, 0]]
+    ids, counts = np.unique(lab, return_counts=True)
+    if len(ids) > 1:
+        if counts.max() < 0.9 * len(f):
+            return None
+        f = f[lab == ids[np.argmax(counts)]]
+        used = np.unique(f)
+        remap = np.full(len(v), -1, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        v, f = v[used], remap[f]
     loops = _boundary_loops(f)
-    if loops is None or _pieces(f) != 1:
+    if loops is None:
         return None
     # match loops to contours: bottom loops to `lower`, top loops to `upper`
     zb, zt = zs[0], zs[-1]
