@@ -37,12 +37,13 @@ def main():
         rep = r.report
         rows[name] = {"seconds": best, "volume_cc": r.volume / 1000, "planning_cc": ref,
                       "error_pct": 100 * (r.volume / 1000 / ref - 1), "closed_manifold": rep.ok,
-                      "components": rep.components, "genus": rep.genus, "faces": len(r.faces)}
+                      "components": rep.components, "genus": rep.genus, "faces": len(r.faces),
+                      "self_intersections": rep.self_intersections}
     zs = np.linspace(-0.95, 0.95, 20)
     t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
     sphere = ContourStack.from_slices([(z, [np.sqrt(1 - z * z) * np.c_[np.cos(t), np.sin(t)]]) for z in zs])
     for sm in ("none", "interpolating", "loop"):
-        r = toposlice.reconstruct(sphere, smoothing=sm)
+        r = toposlice.reconstruct(sphere, smoothing=sm)  # smooth end caps: domes
         rows[f"sphere_{sm}"] = {"volume_error_pct": 100 * (r.volume / (4 / 3 * np.pi) - 1),
                                 "area_error_pct": 100 * (r.area / (4 * np.pi) - 1), "closed_manifold": r.report.ok}
     if args.json:
@@ -52,7 +53,7 @@ def main():
         x = rows[name]
         print(f"{name:8s} end to end {x['seconds'] * 1e3:7.0f} ms; volume {x['volume_cc']:8.2f} cc vs {x['planning_cc']} "
               f"({x['error_pct']:+.2f}%); closed manifold {x['closed_manifold']}, {x['components']} component(s), "
-              f"genus {x['genus']}, {x['faces']} faces")
+              f"genus {x['genus']}, {x['faces']} faces, {x['self_intersections']} crossing face pairs")
     for sm in ("none", "interpolating", "loop"):
         x = rows[f"sphere_{sm}"]
         print(f"sphere, 20 planes, smoothing {sm:13s}: volume {x['volume_error_pct']:+.2f}%, area {x['area_error_pct']:+.2f}%, "

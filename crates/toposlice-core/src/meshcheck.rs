@@ -53,6 +53,12 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3]) -> bool {
 
 /// Pairs of faces (i < j, sharing no vertex) that intersect, up to `limit` of them.
 pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> Vec<(usize, usize)> {
+    self_intersections_among(vertices, faces, None, limit)
+}
+
+/// As [`self_intersections`], testing only pairs with at least one face marked in `active`
+/// (all pairs when None): after a change to some faces, the pairs that can have changed.
+pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: Option<&[bool]>, limit: usize) -> Vec<(usize, usize)> {
     let nf = faces.len();
     if nf == 0 {
         return Vec::new();
@@ -95,38 +101,55 @@ pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -
         }
     }
     entries.sort_unstable();
-    let mut out = Vec::new();
+    // the groups of faces sharing a cell, tested in parallel
+    let mut groups: Vec<(usize, usize)> = Vec::new();
     let mut s0 = 0;
     while s0 < entries.len() {
-        let c = entries[s0].0;
         let mut s1 = s0;
-        while s1 < entries.len() && entries[s1].0 == c {
+        while s1 < entries.len() && entries[s1].0 == entries[s0].0 {
             s1 += 1;
         }
-        let list = &entries[s0..s1];
-        for (a, &(_, i)) in list.iter().enumerate() {
-            for &(_, j) in &list[a + 1..] {
-                let (i, j) = (i.min(j) as usize, i.max(j) as usize);
-                let (bi, bj) = (boxes[i], boxes[j]);
-                if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
-                    continue;
-                }
-                // test each pair once: in the cell of the lower corner of the boxes' overlap
-                let corner = [bi.0[0].max(bj.0[0]), bi.0[1].max(bj.0[1]), bi.0[2].max(bj.0[2])];
-                if cell_id(idx(corner, 0), idx(corner, 1), idx(corner, 2)) != c {
-                    continue;
-                }
-                let (fi, fj) = (faces[i], faces[j]);
-                if fi.iter().any(|v| fj.contains(v)) {
-                    continue;
-                }
-                if tri_intersect(tri(&fi), tri(&fj)) {
-                    out.push((i, j));
-                }
-            }
+        if s1 - s0 > 1 {
+            groups.push((s0, s1));
         }
         s0 = s1;
     }
+    use rayon::prelude::*;
+    let mut out: Vec<(usize, usize)> = groups
+        .par_iter()
+        .flat_map_iter(|&(s0, s1)| {
+            let c = entries[s0].0;
+            let list = &entries[s0..s1];
+            let mut found = Vec::new();
+            for (a, &(_, i)) in list.iter().enumerate() {
+                for &(_, j) in &list[a + 1..] {
+                    let (i, j) = (i.min(j) as usize, i.max(j) as usize);
+                    if let Some(act) = active {
+                        if !act[i] && !act[j] {
+                            continue;
+                        }
+                    }
+                    let (bi, bj) = (boxes[i], boxes[j]);
+                    if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
+                        continue;
+                    }
+                    // test each pair once: in the cell of the lower corner of the boxes' overlap
+                    let corner = [bi.0[0].max(bj.0[0]), bi.0[1].max(bj.0[1]), bi.0[2].max(bj.0[2])];
+                    if cell_id(idx(corner, 0), idx(corner, 1), idx(corner, 2)) != c {
+                        continue;
+                    }
+                    let (fi, fj) = (faces[i], faces[j]);
+                    if fi.iter().any(|v| fj.contains(v)) {
+                        continue;
+                    }
+                    if tri_intersect(tri(&fi), tri(&fj)) {
+                        found.push((i, j));
+                    }
+                }
+            }
+            found
+        })
+        .collect();
     out.sort_unstable();
     out.truncate(limit);
     out

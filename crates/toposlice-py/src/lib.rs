@@ -527,10 +527,12 @@ fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_pare
     })
 }
 
-/// self_intersections(vertices (V, 3), faces (F, 3), limit) -> list of (i, j) face pairs
-/// that share no vertex and intersect.
+/// self_intersections(vertices (V, 3), faces (F, 3), limit, active=None) -> list of (i, j)
+/// face pairs that share no vertex and intersect (only pairs with an `active` face, if given).
 #[pyfunction]
-fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize) -> PyResult<Vec<(usize, usize)>> {
+#[pyo3(signature = (vertices, faces, limit, active=None))]
+fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize,
+                      active: Option<Vec<bool>>) -> PyResult<Vec<(usize, usize)>> {
     let v = vertices.as_array();
     let f = faces.as_array();
     if v.ncols() != 3 || f.ncols() != 3 {
@@ -545,7 +547,12 @@ fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>
         }
         fs.push([r[0] as usize, r[1] as usize, r[2] as usize]);
     }
-    guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections(&verts, &fs, limit)))
+    if let Some(a) = &active {
+        if a.len() != fs.len() {
+            return Err(pyo3::exceptions::PyValueError::new_err("active must have one flag per face"));
+        }
+    }
+    guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections_among(&verts, &fs, active.as_deref(), limit)))
 }
 
 /// signed_distance_grid(points (N, 2), offsets, xs (nx,), ys (ny,)) -> (nx, ny) float64

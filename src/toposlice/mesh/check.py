@@ -142,14 +142,16 @@ def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
         return len({find(x) for x in range(n)})
 
 
-def self_intersections(vertices, faces, limit: int = 1000) -> list[tuple[int, int]]:
+def self_intersections(vertices, faces, limit: int = 1000, active=None) -> list[tuple[int, int]]:
     """Pairs of faces that share no vertex and intersect (an edge of one crosses the other's
-    interior), at most ``limit`` of them (Rust core, uniform grid)."""
+    interior), at most ``limit`` of them (Rust core, uniform grid). ``active`` (F,) bool:
+    test only the pairs with at least one active face (the faces a change touched)."""
     from .. import _core
 
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int64)
-    return [tuple(p) for p in _core.self_intersections(v, f, int(limit))]
+    act = None if active is None else np.asarray(active, dtype=bool).tolist()
+    return [tuple(p) for p in _core.self_intersections(v, f, int(limit), act)]
 
 
 def mesh_volume(vertices, faces) -> float:

@@ -135,14 +135,19 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
 
 def _boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
     """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    key = {(int(a), int(b)) for a, b in e}
-    nxt: dict[int, int] = {}
-    for a, b in key:
-        if (b, a) not in key:
-            if a in nxt:
-                return None  # a vertex on the boundary twice: not a simple boundary
-            nxt[a] = b
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    n = np.int64(faces.max()) + 1
+    fwd = e[:, 0] * n + e[:, 1]
+    rev = e[:, 1] * n + e[:, 0]
+    srt = np.sort(fwd)
+    pos = np.searchsorted(srt, rev)
+    has_twin = (pos < len(srt)) & (srt[np.minimum(pos, len(srt) - 1)] == rev)
+    bnd = e[~has_twin]
+    if len(bnd) == 0:
+        return []
+    if len(np.unique(bnd[:, 0])) != len(bnd):
+        return None  # a vertex on the boundary twice: not a simple boundary
+    nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist()))
     loops, seen = [], set()
     for s in nxt:
         if s in seen:

@@ -189,6 +189,29 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     return True
 
 
+def _tile_bands(b: _Builder, jobs) -> None:
+    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, rebuild)`` jobs; the core
+    releases the interpreter, so the bands are tiled on every core."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    def tile(job):
+        return _core.tile3(job[2], job[3])[1]
+
+    workers = min(len(jobs), os.cpu_count() or 1)
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as ex:
+            results = list(ex.map(tile, jobs))
+    else:
+        results = [tile(j) for j in jobs]
+    for (lo, up, _, _, rebuild), faces in zip(jobs, results):
+        start = len(b.faces)
+        ids = lo + up
+        b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+        if rebuild is not None:
+            b.part(start, rebuild)
+
+
 def _repair(b: _Builder, pairs, rounds: int = 2):
     """Rebuild the parts whose faces cross the surface another way (a stitch tiled by minimal
     area, a one-to-one band by the morph), keeping the new part only when it crosses less."""
@@ -202,6 +225,7 @@ def _repair(b: _Builder, pairs, rounds: int = 2):
                 and bad[p[0]:p[1]].any() and not removed[p[0]:p[1]].any()]
         if not todo:
             break
+        n_before = len(b.faces)
         for k, (s0, s1, rebuild) in todo:
             start = len(b.faces)
             n_parts = len(b.parts)
@@ -216,12 +240,13 @@ def _repair(b: _Builder, pairs, rounds: int = 2):
         keep = ~removed
         v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
         f_all = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
-        new_index = np.cumsum(keep) - 1
         f = f_all[keep]
-        sub = self_intersections(v, f, limit=100000)
-        # back to indices of b.faces
-        kept_ids = np.flatnonzero(keep)
-        pairs = [(int(kept_ids[x]), int(kept_ids[y])) for x, y in sub]
+        act = np.zeros(len(f_all), dtype=bool)
+        act[n_before:] = True  # the rebuilt parts: only pairs with one of their faces are new
+        sub = self_intersections(v, f, limit=100000, active=act[keep])
+        kept_ids = np.flatnonzero(keep)  # back to indices of b.faces
+        old = [(x, y) for x, y in pairs if keep[x] and keep[y]]
+        pairs = sorted(set(old) | {(int(kept_ids[x]), int(kept_ids[y])) for x, y in sub})
         if not pairs:
             break
     keep = ~removed
@@ -383,6 +408,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         loops.append(row)
     n_contour_vertices = len(b.verts)  # the input contours' points come first
     total = len(its) + 2
+    band_jobs: list = []  # the minimal-area bands, tiled together at the end (in threads)
     for it, cand in zip(its, choices):
         if progress is not None:
             progress(it.index, total, "interspaces")
@@ -414,13 +440,12 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 comps[side][members[0]] = key[members[0]]
             lo = loop_of["lower"][comps["lower"][lower[0]]]
             up = loop_of["upper"][comps["upper"][upper[0]]]
-            start = len(b.faces)
-            _, faces = _core.tile3(b.xyz(lo), b.xyz(up))
-            ids = lo + up
-            b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+            rebuild = None
             if joins == "morph" and len(lower) == 1 and len(upper) == 1:
                 void = depths[i][lower[0]] % 2 == 0
-                b.part(start, lambda lo=lo, up=up, zl=zl, zu=zu, void=void: _morph(b, [lo], [up], zl, zu, void=void, align=True))
+                rebuild = (lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
+                           _morph(b, [lo], [up], zl, zu, void=void, align=True))
+            band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), rebuild))
         # vanishing contours
         for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
                                         ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
@@ -433,6 +458,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 if joins == "morph" and _morph(b, [loop_of[side][j]], [], z0, z_apex, dome=True, void=dep[j] % 2 == 0):
                     continue
                 _cone(b, loop_of[side][j], z_apex, upward=(sgn > 0))
+    _tile_bands(b, band_jobs)
     if end_caps == "flat" and stack.slices:
         _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
         if len(stack.slices) > 1:
@@ -489,7 +515,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             progress(len(its) + 1, total, "smoothing")
         fixed = np.zeros(len(v), dtype=bool)
         fixed[:n_contour_vertices] = True
-        v, f, crossings = _smooth(v, f, fixed, smoothing)
+        v, f, crossings = _smooth(v, f, fixed, smoothing, base_crossings=len(pairs))
         if crossings is None:
             crossings = len(self_intersections(v, f, limit=1000))
         crossings = min(crossings, 1000)

@@ -24,38 +24,7 @@ __all__ = ["SMOOTHING", "smooth"]
 SMOOTHING = ("interpolating", "loop", "none")
 
 
-def _subdivide_midpoint(v, f, fixed):
-    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    key = edges[:, 0] * np.int64(len(v)) + edges[:, 1]
-    ukey, inv = np.unique(key, return_inverse=True)
-    uniq = np.c_[ukey // len(v), ukey % len(v)]
-    mids = 0.5 * (v[uniq[:, 0]] + v[uniq[:, 1]])
-    base = len(v)
-    m = base + inv.reshape(3, -1).T  # midpoint ids of edges (01, 12, 20) per face
-    a, b, c = f[:, 0], f[:, 1], f[:, 2]
-    ab, bc, ca = m[:, 0], m[:, 1], m[:, 2]
-    nf = np.concatenate([np.c_[a, ab, ca], np.c_[ab, b, bc], np.c_[ca, bc, c], np.c_[ab, bc, ca]])
-    return np.vstack([v, mids]), nf, np.concatenate([fixed, np.zeros(len(uniq), bool)])
-
-
-def _taubin(v, f, fixed, iterations=10, lam=0.5, mu=-0.53):
-    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    key = np.unique(edges[:, 0] * np.int64(len(v)) + edges[:, 1])
-    i, j = key // len(v), key % len(v)
-    deg = np.bincount(np.concatenate([i, j]), minlength=len(v)).astype(float)
-    deg[deg == 0] = 1
-    free = ~fixed
-    x = v.copy()
-    for _ in range(iterations):
-        for w in (lam, mu):
-            acc = np.stack([np.bincount(i, weights=x[j, k], minlength=len(x))
-                            + np.bincount(j, weights=x[i, k], minlength=len(x)) for k in range(3)], axis=1)
-            lap = acc / deg[:, None] - x
-            x[free] += w * lap[free]
-    return x
-
-
-def _hermite_bands(v, f, fixed):
+def _hermite_bands(v, f, fixed, base_crossings=None):
     """Split band triangles through Hermite midpoints of their slanted edges (see above)."""
     fz = v[:, 2]
     a, b, c = f[:, 0], f[:, 1], f[:, 2]
@@ -67,7 +36,10 @@ def _hermite_bands(v, f, fixed):
         return v, f, None
     # vertical tangents of contour points from their neighbours above and below
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = np.sort(e, axis=1)
+    n_v = np.int64(len(v))
+    ek1 = np.unique(e[:, 0].astype(np.int64) * n_v + e[:, 1])
+    e = np.c_[ek1 // n_v, ek1 % n_v]
     e = np.concatenate([e, e[:, ::-1]])
     src, dst = e[:, 0], e[:, 1]
     dz = fz[dst] - fz[src]
@@ -95,7 +67,8 @@ def _hermite_bands(v, f, fixed):
     fb = np.take_along_axis(fb, idx, axis=1)
     p, q, r = fb[:, 0], fb[:, 1], fb[:, 2]
     ek = np.concatenate([np.sort(np.c_[p, r], axis=1), np.sort(np.c_[q, r], axis=1)])
-    uk, inv = np.unique(ek, axis=0, return_inverse=True)
+    k1, inv = np.unique(ek[:, 0].astype(np.int64) * n_v + ek[:, 1], return_inverse=True)
+    uk = np.c_[k1 // n_v, k1 % n_v]
     inv = inv.ravel()
     x0, x1 = v[uk[:, 0]], v[uk[:, 1]]
     dzu = (x1[:, 2] - x0[:, 2])[:, None]
@@ -118,18 +91,35 @@ def _hermite_bands(v, f, fixed):
     split &= n_all == n_band
     from .check import self_intersections
 
-    for _ in range(8):
-        f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
-        pairs = self_intersections(v_lin, f_new, limit=100000)
+    # bend, then undo where it crosses: first the moved midpoints (back to the straight band),
+    # then, where a straight split still crosses (two faces folded at a shared vertex), the
+    # split itself
+    f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
+    x = v_new.copy()
+    reverted = np.zeros(len(x), dtype=bool)
+    reverted[: len(v)] = True
+    for _ in range(12):
+        active = parent >= 0  # only pairs with a refined face can have changed
+        pairs = self_intersections(x, f_new, limit=100000, active=active)
         if not pairs:
             break
-        bad = np.unique(parent[np.asarray(pairs).ravel()])
-        bad = bad[bad >= 0]  # indices into fb
+        faces_bad = np.unique(np.asarray(pairs).ravel())
+        verts_bad = np.unique(f_new[faces_bad].ravel())
+        ring = np.unique(f_new[np.isin(f_new, verts_bad).any(axis=1)].ravel())
+        movable = ring[~reverted[ring]]
+        if len(movable):
+            x[movable] = v_lin[movable]
+            reverted[movable] = True
+            continue
+        bad = np.unique(parent[faces_bad])
+        bad = bad[bad >= 0]
         e_bad = np.unique(np.concatenate([inv[bad], inv[len(fb) + bad]]))
         if not split[e_bad].any():
-            break
+            break  # what is left crosses in the unrefined surface too
         split[e_bad] = False
-    v_out, crossings = _untangle(v_new, v_lin, f_new)
+        f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
+    v_out = x
+    crossings = 0 if (base_crossings == 0 and not pairs) else len(self_intersections(v_out, f_new, limit=1000))
     # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
     keep = np.ones(len(v_out), dtype=bool)
     keep[len(v):] = np.isin(np.arange(len(v), len(v_out)), f_new)
@@ -170,7 +160,7 @@ def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations:
     return _smooth(v, f, fixed, method)[:2]
 
 
-def _smooth(v, f, fixed, method):
+def _smooth(v, f, fixed, method, base_crossings=None):
     """``(vertices, faces, crossings)``: crossings is the number of crossing face pairs when
     the method counted them (interpolating), else None."""
     if method == "none" or len(f) == 0:
@@ -179,27 +169,4 @@ def _smooth(v, f, fixed, method):
         remesh = require("trimesh.remesh", purpose="Loop subdivision", extra="mesh")
         nv, nf = remesh.subdivide_loop(v, f, iterations=1)
         return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64), None
-    return _hermite_bands(v, f, np.asarray(fixed, dtype=bool))
-
-
-def _untangle(x, base, f, rounds: int = 8):
-    """Where smoothing made the surface cross itself, move the vertices of the crossing faces
-    (and their neighbours) back to the unsmoothed surface, which does not cross itself."""
-    from .check import self_intersections
-
-    x = x.copy()
-    reverted = np.zeros(len(x), dtype=bool)
-    pairs = self_intersections(x, f, limit=100000)
-    for _ in range(rounds):
-        if not pairs:
-            return x, 0
-        bad = np.unique(f[np.array(pairs).ravel()].ravel())
-        ring = np.isin(f, bad).any(axis=1)
-        idx = np.unique(f[ring].ravel())
-        idx = idx[~reverted[idx]]
-        if len(idx) == 0:
-            break  # what is left crosses in the unsmoothed surface too
-        x[idx] = base[idx]
-        reverted[idx] = True
-        pairs = self_intersections(x, f, limit=100000)
-    return x, len(pairs)
+    return _hermite_bands(v, f, np.asarray(fixed, dtype=bool), base_crossings)
