@@ -3,8 +3,10 @@ shape-based interpolation (per-slice signed distance, linearly interpolated betw
 marching cubes at a comparable resolution), both measured against the original mesh.
 
 For each mesh and number of planes (along z): symmetric mean surface distance and Hausdorff
-distance (from area-weighted point samples, nearest-neighbour distances to dense samples of
-the other surface), volume error, and whether the genus is right.
+distance (60,000 area-weighted point samples of each surface against 1,000,000 of the other),
+volume error, genus, components, closed manifold, crossing face pairs. toposlice runs with
+its defaults (morph joins, smooth region domes, interpolating Hermite refinement) on the true
+candidates.
 
     .venv/bin/python benchmarks/surface_accuracy.py [--planes 10,20,30] [--json]
 """
@@ -90,7 +92,8 @@ def main():
     for name, (v, f) in load_meshes().items():
         if name.endswith(".mha"):
             continue
-        true_genus = check_mesh(v, f).genus
+        true_rep = check_mesh(v, f)
+        true_genus, true_components = true_rep.genus, true_rep.components
         for n in [int(x) for x in args.planes.split(",")]:
             ms = slice_mesh(v, f, axis=2, planes=n)
             if not all(t.in_model for t in ms.truths):
@@ -106,18 +109,20 @@ def main():
                 continue
             sv, sf = shape_based(st)
             vol = abs(mesh_volume(v, f))
-            row = {"mesh": name, "planes": n, "true_genus": true_genus}
+            row = {"mesh": name, "planes": n, "true_genus": true_genus, "true_components": true_components}
             for label, (mv, mf) in (("toposlice", (ours.vertices, ours.faces)), ("shape_based", (sv, sf))):
                 mean, haus = distances(mv, mf, v, f, rng)
                 rep = check_mesh(mv, mf)
                 row[label] = {"mean": mean, "hausdorff": haus, "volume_error_pct": 100 * (abs(mesh_volume(mv, mf)) / vol - 1),
-                              "genus": rep.genus, "stack_genus_truth": None}
+                              "genus": rep.genus, "components": rep.components, "closed_manifold": rep.ok,
+                              "self_intersections": rep.self_intersections}
             row["ratio_mean"] = row["toposlice"]["mean"] / row["shape_based"]["mean"]
             rows.append(row)
     if args.json:
         print(json.dumps(rows))
         return
-    print(f"{'mesh':24s} {'planes':>6s} {'method':12s} {'mean':>8s} {'hausdorff':>9s} {'vol err':>8s} {'genus':>5s}")
+    print(f"{'mesh':24s} {'planes':>6s} {'method':12s} {'mean':>8s} {'hausdorff':>9s} {'vol err':>8s} "
+          f"{'genus':>5s} {'comp':>4s} {'manifold':>8s} {'crossings':>9s}")
     for r in rows:
         if "error" in r:
             print(f"{r['mesh']:24s} {r['planes']:6d} error: {r['error']}")
@@ -125,8 +130,10 @@ def main():
         for label in ("toposlice", "shape_based"):
             x = r[label]
             print(f"{r['mesh']:24s} {r['planes']:6d} {label:12s} {x['mean']:8.4g} {x['hausdorff']:9.4g} "
-                  f"{x['volume_error_pct']:+7.2f}% {str(x['genus']):>5s}")
-        print(f"{'':24s} {'':6s} ratio of mean distances (toposlice / shape-based): {r['ratio_mean']:.3f}")
+                  f"{x['volume_error_pct']:+7.2f}% {str(x['genus']):>5s} {x['components']:4d} {str(x['closed_manifold']):>8s} "
+                  f"{x['self_intersections']:9d}")
+        print(f"{'':24s} {'':6s} true genus {r['true_genus']}, components {r['true_components']}; "
+              f"ratio of mean distances (toposlice / shape-based): {r['ratio_mean']:.3f}")
     print("command: python benchmarks/surface_accuracy.py" + (f" --planes {args.planes}" if args.planes != "10,20,30" else ""))
 
 

@@ -45,3 +45,19 @@ def test_broken_meshes_are_reported():
     assert r.closed and not r.vertex_manifold and not r.ok
     with pytest.raises(ValueError):
         check_mesh(v, [[0, 1, 9]])
+
+
+def test_self_intersections_limited_to_active_faces_are_the_full_ones_that_touch_them():
+    from toposlice.mesh.check import self_intersections
+
+    rng = np.random.default_rng(3)
+    # a soup of random triangles in a box: many crossings
+    v = rng.random((600, 3))
+    f = rng.integers(0, 600, size=(400, 3))
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+    full = set(self_intersections(v, f, limit=10**6))
+    assert full  # the soup crosses itself
+    for frac in (0.0, 0.05, 0.3, 1.0):
+        act = rng.random(len(f)) < frac
+        sub = set(self_intersections(v, f, limit=10**6, active=act))
+        assert sub == {p for p in full if act[p[0]] or act[p[1]]}

@@ -90,12 +90,32 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     let cellk: Vec<f64> = (0..3).map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12)).collect();
     let idx = |p: V3, k: usize| (((p[k] - lo[k]) / cellk[k]).floor().max(0.0) as usize).min(dims[k] - 1);
     let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
+    // with `active`, only the cells an active face touches matter
+    let marked: Option<std::collections::HashSet<u64>> = active.map(|act| {
+        let mut m = std::collections::HashSet::new();
+        for (i, (a, b)) in boxes.iter().enumerate() {
+            if !act[i] {
+                continue;
+            }
+            for x in idx(*a, 0)..=idx(*b, 0) {
+                for y in idx(*a, 1)..=idx(*b, 1) {
+                    for z in idx(*a, 2)..=idx(*b, 2) {
+                        m.insert(cell_id(x, y, z));
+                    }
+                }
+            }
+        }
+        m
+    });
     let mut entries: Vec<(u64, u32)> = Vec::new();
     for (i, (a, b)) in boxes.iter().enumerate() {
         for x in idx(*a, 0)..=idx(*b, 0) {
             for y in idx(*a, 1)..=idx(*b, 1) {
                 for z in idx(*a, 2)..=idx(*b, 2) {
-                    entries.push((cell_id(x, y, z), i as u32));
+                    let c = cell_id(x, y, z);
+                    if marked.as_ref().is_none_or(|m| m.contains(&c)) {
+                        entries.push((c, i as u32));
+                    }
                 }
             }
         }

@@ -98,8 +98,8 @@ def _hermite_bands(v, f, fixed, base_crossings=None):
     x = v_new.copy()
     reverted = np.zeros(len(x), dtype=bool)
     reverted[: len(v)] = True
+    active = parent >= 0  # only pairs with a refined face can have changed
     for _ in range(12):
-        active = parent >= 0  # only pairs with a refined face can have changed
         pairs = self_intersections(x, f_new, limit=100000, active=active)
         if not pairs:
             break
@@ -110,6 +110,9 @@ def _hermite_bands(v, f, fixed, base_crossings=None):
         if len(movable):
             x[movable] = v_lin[movable]
             reverted[movable] = True
+            # next round: only the faces that moved, and those still crossing
+            active = np.isin(f_new, movable).any(axis=1)
+            active[faces_bad] = True
             continue
         bad = np.unique(parent[faces_bad])
         bad = bad[bad >= 0]
@@ -118,6 +121,7 @@ def _hermite_bands(v, f, fixed, base_crossings=None):
             break  # what is left crosses in the unrefined surface too
         split[e_bad] = False
         f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
+        active = parent >= 0
     v_out = x
     crossings = 0 if (base_crossings == 0 and not pairs) else len(self_intersections(v_out, f_new, limit=1000))
     # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
