@@ -85,6 +85,7 @@ def shape_based(stack, axis_res: int = 160):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--planes", default="10,20,30")
+    ap.add_argument("--axes", default="z", help="cutting axes, e.g. xyz")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
@@ -94,9 +95,10 @@ def main():
             continue
         true_rep = check_mesh(v, f)
         true_genus, true_components = true_rep.genus, true_rep.components
-        for n in [int(x) for x in args.planes.split(",")]:
-            ms = slice_mesh(v, f, axis=2, planes=n)
+        for axis, n in [(a, int(x)) for a in args.axes for x in args.planes.split(",")]:
+            ms = slice_mesh(v, f, axis="xyz".index(axis), planes=n)
             if not all(t.in_model for t in ms.truths):
+                rows.append({"mesh": name, "planes": n, "axis": axis, "error": "an interspace outside the model"})
                 continue
             st = ms.stack()
             try:
@@ -105,11 +107,11 @@ def main():
                            for it, t in zip(st.interspaces, ms.truths)]
                 ours = reconstruct(st, choices)
             except ToposliceError as e:
-                rows.append({"mesh": name, "planes": n, "error": str(e)})
+                rows.append({"mesh": name, "planes": n, "axis": axis, "error": str(e)})
                 continue
             sv, sf = shape_based(st)
             vol = abs(mesh_volume(v, f))
-            row = {"mesh": name, "planes": n, "true_genus": true_genus, "true_components": true_components}
+            row = {"mesh": name, "planes": n, "axis": axis, "true_genus": true_genus, "true_components": true_components}
             for label, (mv, mf) in (("toposlice", (ours.vertices, ours.faces)), ("shape_based", (sv, sf))):
                 mean, haus = distances(mv, mf, v, f, rng)
                 rep = check_mesh(mv, mf)
@@ -121,20 +123,21 @@ def main():
     if args.json:
         print(json.dumps(rows))
         return
-    print(f"{'mesh':24s} {'planes':>6s} {'method':12s} {'mean':>8s} {'hausdorff':>9s} {'vol err':>8s} "
+    print(f"{'mesh':22s} {'axis':>1s} {'planes':>6s} {'method':12s} {'mean':>8s} {'hausdorff':>9s} {'vol err':>8s} "
           f"{'genus':>5s} {'comp':>4s} {'manifold':>8s} {'crossings':>9s}")
     for r in rows:
         if "error" in r:
-            print(f"{r['mesh']:24s} {r['planes']:6d} error: {r['error']}")
+            print(f"{r['mesh']:22s} {r['axis']} {r['planes']:6d} error: {r['error']}")
             continue
         for label in ("toposlice", "shape_based"):
             x = r[label]
-            print(f"{r['mesh']:24s} {r['planes']:6d} {label:12s} {x['mean']:8.4g} {x['hausdorff']:9.4g} "
+            print(f"{r['mesh']:22s} {r['axis']} {r['planes']:6d} {label:12s} {x['mean']:8.4g} {x['hausdorff']:9.4g} "
                   f"{x['volume_error_pct']:+7.2f}% {str(x['genus']):>5s} {x['components']:4d} {str(x['closed_manifold']):>8s} "
                   f"{x['self_intersections']:9d}")
-        print(f"{'':24s} {'':6s} true genus {r['true_genus']}, components {r['true_components']}; "
+        print(f"{'':22s} {'':1s} {'':6s} true genus {r['true_genus']}, components {r['true_components']}; "
               f"ratio of mean distances (toposlice / shape-based): {r['ratio_mean']:.3f}")
-    print("command: python benchmarks/surface_accuracy.py" + (f" --planes {args.planes}" if args.planes != "10,20,30" else ""))
+    print("command: python benchmarks/surface_accuracy.py" + (f" --planes {args.planes}" if args.planes != "10,20,30" else "")
+          + (f" --axes {args.axes}" if args.axes != "z" else ""))
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
-//! Self-intersection of triangle meshes: pairs of triangles that share no vertex and whose
-//! interiors meet (an edge of one passes through the other), found with a uniform grid.
+//! Self-intersection of triangle meshes: pairs of triangles that share no edge and whose
+//! interiors meet (an edge of one passes through the other's interior; touching at a shared
+//! vertex does not count, nor do coplanar overlaps), found with a uniform grid.
 
 type V3 = [f64; 3];
 
@@ -13,8 +14,9 @@ fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Does segment pq cross the interior of triangle abc (strictly, within a relative epsilon)?
-fn segment_hits_triangle(p: V3, q: V3, a: V3, b: V3, c: V3) -> bool {
+/// Where segment pq crosses the interior of triangle abc (strictly, within a relative
+/// epsilon), if it does.
+fn segment_hit_point(p: V3, q: V3, a: V3, b: V3, c: V3) -> Option<V3> {
     let eps = 1e-9;
     let d = sub(q, p);
     let (e1, e2) = (sub(b, a), sub(c, a));
@@ -22,36 +24,49 @@ fn segment_hits_triangle(p: V3, q: V3, a: V3, b: V3, c: V3) -> bool {
     let det = dot(e1, h);
     let scale = (dot(e1, e1) * dot(d, d)).sqrt().max(f64::MIN_POSITIVE);
     if det.abs() <= 1e-12 * scale * (dot(e2, e2)).sqrt() {
-        return false; // parallel or coplanar: not counted
+        return None; // parallel or coplanar: not counted
     }
     let inv = 1.0 / det;
     let s = sub(p, a);
     let u = inv * dot(s, h);
     if u <= eps || u >= 1.0 - eps {
-        return false;
+        return None;
     }
     let qv = cross(s, e1);
     let v = inv * dot(d, qv);
     if v <= eps || u + v >= 1.0 - eps {
-        return false;
+        return None;
     }
     let t = inv * dot(e2, qv);
-    t > eps && t < 1.0 - eps
+    if t > eps && t < 1.0 - eps {
+        Some([p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]])
+    } else {
+        None
+    }
 }
 
-fn tri_intersect(t1: [V3; 3], t2: [V3; 3]) -> bool {
+/// Do the triangles cross? With a `shared` vertex, a crossing within a millionth of the
+/// triangles' size from it is their contact there, not a crossing.
+fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
+    let size = |t: &[V3; 3]| (0..3).map(|k| dot(sub(t[k], t[(k + 1) % 3]), sub(t[k], t[(k + 1) % 3]))).fold(0.0, f64::max).sqrt();
+    let tol = 1e-6 * size(&t1).max(size(&t2));
+    let counts = |x: Option<V3>| match (x, shared) {
+        (Some(pt), Some(sv)) => dot(sub(pt, sv), sub(pt, sv)).sqrt() > tol,
+        (Some(_), None) => true,
+        (None, _) => false,
+    };
     for k in 0..3 {
-        if segment_hits_triangle(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2]) {
+        if counts(segment_hit_point(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2])) {
             return true;
         }
-        if segment_hits_triangle(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2]) {
+        if counts(segment_hit_point(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2])) {
             return true;
         }
     }
     false
 }
 
-/// Pairs of faces (i < j, sharing no vertex) that intersect, up to `limit` of them.
+/// Pairs of faces (i < j, sharing no edge) that intersect, up to `limit` of them.
 pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> Vec<(usize, usize)> {
     self_intersections_among(vertices, faces, None, limit)
 }
@@ -159,10 +174,13 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                         continue;
                     }
                     let (fi, fj) = (faces[i], faces[j]);
-                    if fi.iter().any(|v| fj.contains(v)) {
+                    // neighbours across an edge cannot cross; faces that share one vertex can
+                    // (a fold at the vertex): their contact at the vertex itself is not counted
+                    let common: Vec<usize> = fi.iter().copied().filter(|v| fj.contains(v)).collect();
+                    if common.len() >= 2 {
                         continue;
                     }
-                    if tri_intersect(tri(&fi), tri(&fj)) {
+                    if tri_intersect(tri(&fi), tri(&fj), common.first().map(|&c| vertices[c])) {
                         found.push((i, j));
                     }
                 }
@@ -184,8 +202,13 @@ mod tests {
         let v = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.5, -1.0], [0.5, 0.5, 1.0], [3.0, 3.0, 0.0]];
         let f = vec![[0, 1, 2], [3, 4, 5]];
         assert_eq!(self_intersections(&v, &f, 10), vec![(0, 1)]);
-        let f2 = vec![[0, 1, 2], [0, 4, 5]]; // sharing a vertex: not counted
+        let f2 = vec![[0, 1, 2], [0, 4, 5]]; // sharing a vertex, touching only there
         assert!(self_intersections(&v, &f2, 10).is_empty());
+        // sharing a vertex and folded through each other: counted
+        let fold = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [1.0, 0.5, -1.0], [0.6, 0.8, 1.0]];
+        assert_eq!(self_intersections(&fold, &[[0, 1, 2], [0, 3, 4]], 10), vec![(0, 1)]);
+        // neighbours across an edge: never
+        assert!(self_intersections(&fold, &[[0, 1, 2], [0, 1, 4]], 10).is_empty());
         let far = vec![[0.0, 0.0, 5.0], [1.0, 0.0, 5.0], [0.0, 1.0, 5.0]];
         let mut v3 = v.clone();
         v3.extend(far);

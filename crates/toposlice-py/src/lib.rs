@@ -528,7 +528,7 @@ fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_pare
 }
 
 /// self_intersections(vertices (V, 3), faces (F, 3), limit, active=None) -> list of (i, j)
-/// face pairs that share no vertex and intersect (only pairs with an `active` face, if given).
+/// face pairs that share no edge and intersect (only pairs with an `active` face, if given).
 #[pyfunction]
 #[pyo3(signature = (vertices, faces, limit, active=None))]
 fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize,

@@ -35,7 +35,8 @@ class MeshReport:
     boundary_edges : int
         Edges used by one face only.
     self_intersections : int
-        Pairs of faces that share no vertex and cross each other (at most 1000 counted).
+        Pairs of faces that share no edge and cross each other (at most 1000 counted;
+        touching at a shared vertex and coplanar overlaps are not crossings).
     """
 
     closed: bool
@@ -143,7 +144,7 @@ def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
 
 
 def self_intersections(vertices, faces, limit: int = 1000, active=None) -> list[tuple[int, int]]:
-    """Pairs of faces that share no vertex and intersect (an edge of one crosses the other's
+    """Pairs of faces that share no edge and intersect (an edge of one crosses the other's
     interior), at most ``limit`` of them (Rust core, uniform grid). ``active`` (F,) bool:
     test only the pairs with at least one active face (the faces a change touched)."""
     from .. import _core

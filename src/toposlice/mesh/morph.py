@@ -48,6 +48,8 @@ def _tets() -> np.ndarray:
 
 
 _TETS = _tets()
+DELTA_SCALE = 1.0
+MC_METHOD = "lewiner"
 
 
 def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
@@ -216,6 +218,7 @@ def _dist_to(xy: np.ndarray, poly: np.ndarray) -> np.ndarray:
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
+               extractor: str = "auto",
                resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000):
     """Surface of one non-trivial component between heights ``z0`` and ``z1``.
 
@@ -227,6 +230,8 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         The component's contours on the slice at ``z1`` (None for a dome).
     dome : bool
         Close ``lower`` within ``[z0, z1]`` (``z1`` may be below ``z0``).
+    extractor : {"auto", "tetrahedra"}
+        ``"auto"``: marching cubes (scikit-image) when installed, else marching tetrahedra.
     align : bool
         Move the two sides' regions toward each other as ``t`` grows (their area centroids
         meet), ``φ = (1 - t) d_A(x - t δ) + t d_B(x + (1 - t) δ)``: a tube between two contours
@@ -308,8 +313,14 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         else:
             levels = [(1 - t) * dA + t * dB for t in ts]
     phi = np.stack(levels, axis=2)
+    # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
+    # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
+    widths = [2 * abs(_signed_area(c)) / max(float(np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1).sum()), 1e-300)
+              for c in allc]
+    delta = min(0.02 * step, 0.02 * min(widths)) * DELTA_SCALE
+    phi = np.where(np.abs(phi) < delta, -delta, phi)
     zs = z0 + ts * (z1 - z0)
-    for extract in (_marching_cubes, marching_tetrahedra):
+    for extract in (EXTRACTORS if extractor == "auto" else (marching_tetrahedra,)):
         got = extract(phi, xs, ys, ts)
         if got is None or len(got[1]) == 0:
             continue
@@ -331,7 +342,7 @@ def _marching_cubes(phi, xs, ys, ts):
     except ImportError:
         return None
     try:
-        v, f, normals, _ = marching_cubes(phi, 0.0, allow_degenerate=False, method="lewiner")
+        v, f, normals, _ = marching_cubes(phi, 0.0, allow_degenerate=False, method=MC_METHOD)
     except (ValueError, RuntimeError):
         return None
     f = np.asarray(f, dtype=np.int64)
@@ -346,6 +357,9 @@ def _marching_cubes(phi, xs, ys, ts):
     if ((nrm * (ref / scale)).sum(axis=1) < 0).mean() > 0.5:
         f = f[:, ::-1]
     return out, f
+
+
+EXTRACTORS = (_marching_cubes, marching_tetrahedra)
 
 
 def _checked(v, f, zs, lower, upper, dome):

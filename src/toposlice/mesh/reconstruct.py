@@ -164,7 +164,7 @@ def _band(b: _Builder, lo: list, up: list, stitch: bool = False) -> None:
 
 
 def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
-           void: bool = False, align: bool = False) -> bool:
+           void: bool = False, align: bool = False, extractor: str = "auto") -> bool:
     """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
     (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
     not material); False (nothing added) when the morph does not have the asked topology."""
@@ -172,12 +172,17 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
 
     lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
     up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
-    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align)
+    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, extractor=extractor)
     if res is None:
         return False
     v, f, lb, ub = res
     if void:  # the morph's outside is the material
         f = f[:, ::-1]
+    # the loops traced next to the contours move onto them (seen from above): the stitches
+    # are then upright ribbons, which cannot fold over
+    for lps, xys in ((lb, lo_xy), (ub, up_xy)):
+        for lp, xy in zip(lps, xys):
+            v[lp, :2] = _nearest_on(v[lp, :2], xy)
     ids = np.asarray(b.add(v))
     b.faces.extend(map(tuple, ids[f].tolist()))
     down = z1 < z0  # the part lies below the contours it starts from
@@ -255,6 +260,21 @@ def _repair(b: _Builder, pairs, rounds: int = 2):
     kept_ids = np.flatnonzero(keep)
     pos = {int(x): k for k, x in enumerate(kept_ids)}
     return v, f, [(pos[x], pos[y]) for x, y in pairs if x in pos and y in pos]
+
+
+def _nearest_on(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """The nearest point of the closed polygon ``poly (n, 2)`` to each of ``pts (m, 2)``."""
+    a = poly
+    ab = np.roll(poly, -1, axis=0) - a
+    L = np.maximum((ab ** 2).sum(1), 1e-300)
+    out = np.empty_like(pts)
+    for s0 in range(0, len(pts), 256):
+        q = pts[s0:s0 + 256]
+        t = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / L[None], 0, 1)
+        c = a[None] + t[..., None] * ab[None]
+        k = ((c - q[:, None, :]) ** 2).sum(-1).argmin(1)
+        out[s0:s0 + 256] = c[np.arange(len(q)), k]
+    return out
 
 
 def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
