@@ -48,6 +48,37 @@ fn segment_hit_point(p: V3, q: V3, a: V3, b: V3, c: V3) -> Option<V3> {
 /// Do the triangles cross? With a `shared` vertex, a crossing within a millionth of the
 /// triangles' size from it is their contact there, not a crossing.
 fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
+    // quick rejection: one triangle strictly on one side of the other's plane (its vertices
+    // other than a shared one)
+    let side_apart = |a: &[V3; 3], b: &[V3; 3]| -> bool {
+        let n = cross(sub(a[1], a[0]), sub(a[2], a[0]));
+        let nn = dot(n, n).sqrt();
+        if nn == 0.0 {
+            return false;
+        }
+        let mut pos = false;
+        let mut neg = false;
+        for p in b {
+            if let Some(sv) = shared {
+                if *p == sv {
+                    continue;
+                }
+            }
+            let d = dot(n, sub(*p, a[0])) / nn;
+            let tol = 1e-12 * (1.0 + dot(sub(*p, a[0]), sub(*p, a[0])).sqrt());
+            if d > tol {
+                pos = true;
+            } else if d < -tol {
+                neg = true;
+            } else {
+                return false; // on the plane: test fully
+            }
+        }
+        !(pos && neg)
+    };
+    if side_apart(&t1, &t2) || side_apart(&t2, &t1) {
+        return false;
+    }
     let size = |t: &[V3; 3]| (0..3).map(|k| dot(sub(t[k], t[(k + 1) % 3]), sub(t[k], t[(k + 1) % 3]))).fold(0.0, f64::max).sqrt();
     let tol = 1e-6 * size(&t1).max(size(&t2));
     let counts = |x: Option<V3>| match (x, shared) {
