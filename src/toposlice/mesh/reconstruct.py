@@ -176,6 +176,7 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     if res is None:
         return False
     v, f, lb, ub = res
+    v = v.copy()
     if void:  # the morph's outside is the material
         f = f[:, ::-1]
     # the loops traced next to the contours move onto them (seen from above): the stitches
@@ -535,7 +536,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             progress(len(its) + 1, total, "smoothing")
         fixed = np.zeros(len(v), dtype=bool)
         fixed[:n_contour_vertices] = True
-        v, f, crossings = _smooth(v, f, fixed, smoothing, base_crossings=len(pairs))
+        v, f, crossings = _smooth(v, f, fixed, smoothing, base_pairs=pairs)
         if crossings is None:
             crossings = len(self_intersections(v, f, limit=1000))
         crossings = min(crossings, 1000)

@@ -24,7 +24,7 @@ __all__ = ["SMOOTHING", "smooth"]
 SMOOTHING = ("interpolating", "loop", "none")
 
 
-def _hermite_bands(v, f, fixed, base_crossings=None):
+def _hermite_bands(v, f, fixed, base_pairs=None):
     """Split band triangles through Hermite midpoints of their slanted edges (see above)."""
     fz = v[:, 2]
     a, b, c = f[:, 0], f[:, 1], f[:, 2]
@@ -95,12 +95,23 @@ def _hermite_bands(v, f, fixed, base_crossings=None):
     # then, where a straight split still crosses (two faces folded at a shared vertex), the
     # split itself
     f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
+    # crossings the unrefined mesh had already are inherited, not caused here: ignored
+    inherited = {(min(a, b), max(a, b)) for a, b in (base_pairs or [])}
+    band_ids, other_ids = np.flatnonzero(band), np.flatnonzero(~band)
+
+    def new_pairs(pairs):
+        if not inherited or not pairs:
+            return pairs
+        orig = np.where(parent >= 0, band_ids[np.maximum(parent, 0)], -1)
+        orig[parent < 0] = other_ids
+        return [(a, b) for a, b in pairs if (min(orig[a], orig[b]), max(orig[a], orig[b])) not in inherited]
+
     x = v_new.copy()
     reverted = np.zeros(len(x), dtype=bool)
     reverted[: len(v)] = True
     active = parent >= 0  # only pairs with a refined face can have changed
     for _ in range(12):
-        pairs = self_intersections(x, f_new, limit=100000, active=active)
+        pairs = new_pairs(self_intersections(x, f_new, limit=100000, active=active))
         if not pairs:
             break
         faces_bad = np.unique(np.asarray(pairs).ravel())
@@ -123,7 +134,7 @@ def _hermite_bands(v, f, fixed, base_crossings=None):
         f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
         active = parent >= 0
     v_out = x
-    crossings = 0 if (base_crossings == 0 and not pairs) else len(self_intersections(v_out, f_new, limit=1000))
+    crossings = 0 if (not base_pairs and not pairs) else len(self_intersections(v_out, f_new, limit=1000))
     # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
     keep = np.ones(len(v_out), dtype=bool)
     keep[len(v):] = np.isin(np.arange(len(v), len(v_out)), f_new)
@@ -164,7 +175,7 @@ def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations:
     return _smooth(v, f, fixed, method)[:2]
 
 
-def _smooth(v, f, fixed, method, base_crossings=None):
+def _smooth(v, f, fixed, method, base_pairs=None):
     """``(vertices, faces, crossings)``: crossings is the number of crossing face pairs when
     the method counted them (interpolating), else None."""
     if method == "none" or len(f) == 0:
@@ -173,4 +184,4 @@ def _smooth(v, f, fixed, method, base_crossings=None):
         remesh = require("trimesh.remesh", purpose="Loop subdivision", extra="mesh")
         nv, nf = remesh.subdivide_loop(v, f, iterations=1)
         return np.asarray(nv, dtype=np.float64), np.asarray(nf, dtype=np.int64), None
-    return _hermite_bands(v, f, np.asarray(fixed, dtype=bool), base_crossings)
+    return _hermite_bands(v, f, np.asarray(fixed, dtype=bool), base_pairs)
