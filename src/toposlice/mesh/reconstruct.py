@@ -1,22 +1,28 @@
-"""From a stack and a chosen topology to a closed triangle mesh (SPEC §7), first version.
+"""From a stack and a chosen topology to a closed triangle mesh (SPEC §7).
 
-- Every input contour's points are mesh vertices; contours run counter-clockwise around
-  material (holes, at even depth, are reversed), so that all faces point out of the solid.
-- A matched part (lower block A, upper block B) is one band. When a block has joins, its
-  contours are merged in the candidate's join order into one *composite* contour: the two
-  contours are bridged at their closest points through two new vertices over the bridge (the
-  e1 singular point, lifted into the interspace, the side's joins spaced evenly between the
-  slice and the middle) and a four-triangle saddle patch. The composite of A is tiled against
-  the composite of B by the minimal-area band (Fuchs, Kedem, Uselton).
-- A vanishing contour (e0) is closed by a cone to its centroid, lifted toward the middle of
-  the interspace (its descendants less far, so that nested cones stay nested).
-- ``end_caps="smooth"`` closes the first and the last slice the same way, over half the
-  neighbouring spacing, contour by contour (SPEC §7); ``"flat"`` closes each material region
-  of those slices (an outer contour minus its holes) in its plane, by ear clipping
-  (mapbox-earcut), so that a ring stays a ring; ``"none"`` leaves them open.
-
-Not yet: intermediate contours shaped like their neighbours, and a self-intersection check
-(issue 5).
+- Every input contour's points are mesh vertices (they come first, in stack order, and
+  never move); contours run counter-clockwise around material (holes, at even depth, are
+  reversed), so that all faces point out of the solid.
+- A one-to-one part (one lower contour, one upper contour) is a minimal-area band (Fuchs,
+  Kedem, Uselton; the Rust core, tiled on every core).
+- ``joins="morph"`` (default): a part that joins contours, a vanishing contour (a dome to half
+  the spacing, nested ones lower) and, with ``end_caps="smooth"``, each material region of
+  the end slices (a dome over it) are the zero set of a morph of the part's own signed
+  distances (:mod:`toposlice.mesh.morph`), stitched to the exact contours. The intermediate
+  contours are its level sets, shaped by both sides; where the morph does not have the
+  topology the candidate asks for, that part is built as with ``"bridge"``.
+- ``joins="bridge"``: SPEC §7 literally. The contours of a block are merged in the candidate's
+  join order into one composite contour, bridged at their closest points through two new
+  vertices over the bridge (the e1 singular point, lifted into the interspace, the side's
+  joins spaced evenly between the slice and the middle) and a four-triangle saddle patch; a
+  vanishing contour is closed by a cone to its centroid; smooth end caps are cones contour by
+  contour.
+- ``end_caps="flat"`` closes each material region of the end slices in its plane (ear
+  clipping, mapbox-earcut), so that a ring stays a ring; ``"none"`` leaves them open.
+- Parts whose faces cross the rest are rebuilt another way (a stitch by minimal area, a
+  one-to-one band by a morph whose two sides move toward each other); then the mesh is
+  checked (closed, oriented, manifold, crossings) and its components and genus must be the
+  chosen Reeb graph's, else ``InternalError``.
 """
 
 from __future__ import annotations
@@ -363,9 +369,10 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         file written by ``--save-topology`` / :func:`toposlice.topology.topology_file.save_topology`.
     objective : {"overlap", "paper"}
     end_caps : {"smooth", "flat", "none"}
-        ``"smooth"``: each end contour closed by a dome (SPEC §7); ``"flat"``: each end region
-        (an outer contour minus its holes) closed in its plane; ``"none"`` leaves the first
-        and last slices open (the surface is then not closed).
+        ``"smooth"``: a dome over each end region (an outer contour minus its holes; with
+        ``joins="bridge"``, a cone over each end contour, SPEC §7 contour by contour);
+        ``"flat"``: each end region closed in its plane; ``"none"`` leaves the first and last
+        slices open (the surface is then not closed).
     smoothing : {"interpolating", "loop", "none"}
         See :mod:`toposlice.mesh.smoothing`; the default still passes through every contour.
     joins : {"morph", "bridge"}
