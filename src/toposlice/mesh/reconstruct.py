@@ -224,7 +224,7 @@ def _tile_bands(b: _Builder, jobs) -> None:
             b.part(start, rebuild)
 
 
-def _repair(b: _Builder, pairs, rounds: int = 2):
+def _repair(b: _Builder, pairs, rounds: int = 1):
     """Rebuild the parts whose faces cross the surface another way (a stitch tiled by minimal
     area, a one-to-one band by the morph), keeping the new part only when it crosses less."""
     from .check import self_intersections

@@ -134,7 +134,16 @@ def _hermite_bands(v, f, fixed, base_pairs=None):
         f_new, parent = _split_faces(f, band, fb, inv, split, len(v))
         active = parent >= 0
     v_out = x
-    crossings = 0 if (not base_pairs and not pairs) else len(self_intersections(v_out, f_new, limit=1000))
+    if not base_pairs and not pairs:
+        crossings = 0
+    elif pairs:  # something new still crosses: count everything
+        crossings = len(self_intersections(v_out, f_new, limit=1000))
+    else:  # only the inherited crossings are left, among the faces they involved
+        orig = np.where(parent >= 0, band_ids[np.maximum(parent, 0)], -1)
+        orig[parent < 0] = other_ids
+        involved = np.zeros(len(f), dtype=bool)
+        involved[np.asarray(list(inherited), dtype=np.int64).ravel()] = True
+        crossings = len(self_intersections(v_out, f_new, limit=1000, active=involved[orig]))
     # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
     keep = np.ones(len(v_out), dtype=bool)
     keep[len(v):] = np.isin(np.arange(len(v), len(v_out)), f_new)
