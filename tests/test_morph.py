@@ -132,3 +132,21 @@ def test_region_caps_count_a_ring_as_a_torus_and_the_programme_agrees():
     free = st.best_topology().topology
     assert (free.components, free.genus) == (1, 1)  # the ring, as a torus
     assert st.best_topology(caps="contours").topology.components == 2  # two nested spheres
+
+
+def test_marching_tetrahedra_gives_closed_manifolds_of_the_right_genus():
+    from toposlice.mesh.morph import marching_tetrahedra
+
+    x = np.linspace(-1.5, 1.5, 24)
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    sphere = 1 - np.sqrt(X ** 2 + Y ** 2 + Z ** 2)
+    torus = 0.35 - np.sqrt((np.sqrt(X ** 2 + Y ** 2) - 0.9) ** 2 + Z ** 2)
+    for phi, genus in ((sphere, 0), (torus, 1)):
+        v, f = marching_tetrahedra(phi, x, x, x)
+        rep = check_mesh(v, f)
+        assert rep.ok and rep.genus == genus and rep.components == 1 and rep.self_intersections == 0
+        assert (v.sum(axis=0) ** 2).sum() ** 0.5 / len(v) < 1e-6 + 0.05  # centred
+    # the fallback extractor builds the same join topology
+    v, f, lb, ub = morph_part([circle(-1.2, 0, 1), circle(1.2, 0, 1)], [np.c_[2.3 * np.cos(TH), 1.1 * np.sin(TH)]],
+                              0.0, 1.0, extractor="tetrahedra")
+    assert _euler(f)[0] == -1 and len(lb) == 2 and len(ub) == 1

@@ -74,6 +74,35 @@ def signed_area(points: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
+def perimeter(points: np.ndarray) -> float:
+    """Length of a closed polygon ``(n, 2)`` (the closing edge included)."""
+    p = np.asarray(points, dtype=np.float64)
+    return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+
+
+def mean_width(points: np.ndarray) -> float:
+    """Mean width of a closed polygon, ``2 |area| / perimeter`` (the radius of a circle; half
+    the width of a long thin strip)."""
+    return 2.0 * abs(signed_area(points)) / max(perimeter(points), 1e-300)
+
+
+def nearest_on_polygon(pts: np.ndarray, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest point of the closed polygon ``poly (n, 2)`` to each of ``pts (m, 2)``, and
+    the distances: ``((m, 2), (m,))``."""
+    q_all = np.asarray(pts, dtype=np.float64)
+    a = np.asarray(poly, dtype=np.float64)
+    ab = np.roll(a, -1, axis=0) - a
+    L = np.maximum((ab ** 2).sum(1), 1e-300)
+    out = np.empty_like(q_all)
+    for s0 in range(0, len(q_all), 256):
+        q = q_all[s0:s0 + 256]
+        t = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / L[None], 0, 1)
+        c = a[None] + t[..., None] * ab[None]
+        k = ((c - q[:, None, :]) ** 2).sum(-1).argmin(1)
+        out[s0:s0 + 256] = c[np.arange(len(q)), k]
+    return out, np.linalg.norm(out - q_all, axis=1)
+
+
 def _pack(contours: Sequence[np.ndarray]) -> tuple[np.ndarray, list[int]]:
     """Contours one after another as one (N, 2) float64 array, with offsets (the core's layout)."""
     offsets = [0]

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import _pack
+from ..geometry.predicates import _pack, mean_width, nearest_on_polygon, signed_area
 
 __all__ = ["morph_part"]
 
@@ -48,14 +48,12 @@ def _tets() -> np.ndarray:
 
 
 _TETS = _tets()
-DELTA_SCALE = 1.0
-MC_METHOD = "lewiner"
 
 
 def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
     """Zero set of ``phi (nx, ny, nz)`` (positive inside), sampled at ``(xs[i], ys[j], zs[k])``,
-    as ``(vertices (V, 3), faces (F, 3), edge_keys (V,))``, faces oriented from positive to
-    negative (outward)."""
+    as ``(vertices (V, 3), faces (F, 3))``, faces oriented from positive to negative
+    (outward)."""
     xs, ys, zs = (np.asarray(a, dtype=np.float64) for a in (xs, ys, zs))
     nx, ny, nz = phi.shape
     scale = max(float(np.abs(phi).max()), 1e-300)
@@ -72,7 +70,7 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
     mixed = ins.any(axis=1) & ~ins.all(axis=1)
     base = base[mixed]
     if len(base) == 0:
-        return np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int64)
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
     tv = base[:, None, None, :] + _TETS[None, :, :, :]  # (C, 6, 4, 3)
     tv = tv.reshape(-1, 4, 3)
     nid = (tv[..., 0] * ny + tv[..., 1]) * nz + tv[..., 2]  # (T, 4)
@@ -131,8 +129,7 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
     nrm = np.cross(b - a, c - a)
     flip = (nrm * R).sum(axis=1) < 0
     faces[flip] = faces[flip][:, ::-1]
-    # drop degenerate faces (two corners on one vertex cannot happen; zero area can, keep them)
-    return verts, faces, ukey
+    return verts, faces
 
 
 def _boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
@@ -196,27 +193,6 @@ def _vertex_labels(faces: np.ndarray) -> np.ndarray:
         lab = new
 
 
-def _pieces(faces: np.ndarray) -> int:
-    return len(np.unique(_vertex_labels(faces)[np.unique(faces)]))
-
-
-def _signed_area(xy: np.ndarray) -> float:
-    x, y = xy[:, 0], xy[:, 1]
-    return 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
-
-
-def _dist_to(xy: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    a = poly
-    b = np.roll(poly, -1, axis=0)
-    ab = b - a
-    L = (ab ** 2).sum(1)
-    L[L == 0] = 1e-300
-    ap = xy[:, None, :] - a[None]
-    t = np.clip((ap * ab[None]).sum(-1) / L[None], 0, 1)
-    d = ap - t[..., None] * ab[None]
-    return np.sqrt((d ** 2).sum(-1)).min(1)
-
-
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
                extractor: str = "auto",
                resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000):
@@ -261,8 +237,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         # a contour too thin for the grid (mean width 2 area / perimeter) gets its own finer
         # lines across its box, three to its width (at most 48)
         for c in allc:
-            per = float(np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1).sum())
-            width = 2 * abs(_signed_area(c)) / max(per, 1e-300)
+            width = mean_width(c)
             if width < 3 * step:
                 c_lo, c_hi = c[:, d].min(), c[:, d].max()
                 n_l = int(min(48, np.ceil((c_hi - c_lo) / max(width / 3, 1e-12 * extent)) + 1))
@@ -286,7 +261,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     # morph joins or splits happens between levels, not before the first); close enough that
     # the smallest contour of each side keeps its shape there against the other side's field
     def r_min(cs):
-        return min(0.5 * np.sqrt(abs(_signed_area(c)) / np.pi) for c in cs)
+        return min(0.5 * np.sqrt(abs(signed_area(c)) / np.pi) for c in cs)
 
     mid = (np.arange(K) + 0.5) / K
     if dome:
@@ -304,7 +279,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
         if align:
             def cen(cs):
-                w = np.array([_signed_area(c) for c in cs])
+                w = np.array([signed_area(c) for c in cs])
                 cc = np.array([c.mean(axis=0) for c in cs])
                 return (w[:, None] * cc).sum(0) / w.sum() if abs(w.sum()) > 0 else cc.mean(0)
 
@@ -315,9 +290,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     phi = np.stack(levels, axis=2)
     # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
     # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
-    widths = [2 * abs(_signed_area(c)) / max(float(np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1).sum()), 1e-300)
-              for c in allc]
-    delta = min(0.02 * step, 0.02 * min(widths)) * DELTA_SCALE
+    delta = min(0.02 * step, 0.02 * min(mean_width(c) for c in allc))
     phi = np.where(np.abs(phi) < delta, -delta, phi)
     zs = z0 + ts * (z1 - z0)
     for extract in (EXTRACTORS if extractor == "auto" else (marching_tetrahedra,)):
@@ -342,7 +315,7 @@ def _marching_cubes(phi, xs, ys, ts):
     except ImportError:
         return None
     try:
-        v, f, normals, _ = marching_cubes(phi, 0.0, allow_degenerate=False, method=MC_METHOD)
+        v, f, normals, _ = marching_cubes(phi, 0.0, allow_degenerate=False, method="lewiner")
     except (ValueError, RuntimeError):
         return None
     f = np.asarray(f, dtype=np.int64)
@@ -396,7 +369,7 @@ def _checked(v, f, zs, lower, upper, dome):
         for lp in lps:
             xy = v[lp, :2]
             sample = xy[:: max(1, len(xy) // 16)]
-            d = [float(_dist_to(sample, c).mean()) for c in cs]
+            d = [float(nearest_on_polygon(sample, c)[1].mean()) for c in cs]
             near[int(np.argmin(d))].append(lp)
         if any(not x for x in near):
             return None, []

@@ -33,6 +33,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import OutOfRangeError
+from ..geometry.predicates import nearest_on_polygon, signed_area
 from ..io._common import require
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 
@@ -147,14 +148,9 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
 
 def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
     """``loop`` turned to run the same way round as the contour ``ref_ids``."""
-    a = _signed_area_xy(b.xyz(loop)[:, :2])
-    r = _signed_area_xy(b.xyz(ref_ids)[:, :2])
+    a = signed_area(b.xyz(loop)[:, :2])
+    r = signed_area(b.xyz(ref_ids)[:, :2])
     return loop if (a > 0) == (r > 0) else loop[::-1]
-
-
-def _signed_area_xy(xy: np.ndarray) -> float:
-    x, y = xy[:, 0], xy[:, 1]
-    return 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
 
 
 def _band(b: _Builder, lo: list, up: list, stitch: bool = False) -> None:
@@ -189,7 +185,7 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     # are then upright ribbons, which cannot fold over
     for lps, xys in ((lb, lo_xy), (ub, up_xy)):
         for lp, xy in zip(lps, xys):
-            v[lp, :2] = _nearest_on(v[lp, :2], xy)
+            v[lp, :2] = nearest_on_polygon(v[lp, :2], xy)[0]
     ids = np.asarray(b.add(v))
     b.faces.extend(map(tuple, ids[f].tolist()))
     down = z1 < z0  # the part lies below the contours it starts from
@@ -267,21 +263,6 @@ def _repair(b: _Builder, pairs, rounds: int = 1):
     kept_ids = np.flatnonzero(keep)
     pos = {int(x): k for k, x in enumerate(kept_ids)}
     return v, f, [(pos[x], pos[y]) for x, y in pairs if x in pos and y in pos]
-
-
-def _nearest_on(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """The nearest point of the closed polygon ``poly (n, 2)`` to each of ``pts (m, 2)``."""
-    a = poly
-    ab = np.roll(poly, -1, axis=0) - a
-    L = np.maximum((ab ** 2).sum(1), 1e-300)
-    out = np.empty_like(pts)
-    for s0 in range(0, len(pts), 256):
-        q = pts[s0:s0 + 256]
-        t = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / L[None], 0, 1)
-        c = a[None] + t[..., None] * ab[None]
-        k = ((c - q[:, None, :]) ** 2).sum(-1).argmin(1)
-        out[s0:s0 + 256] = c[np.arange(len(q)), k]
-    return out
 
 
 def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
