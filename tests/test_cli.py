@@ -92,3 +92,19 @@ def test_unwritable_output_is_one_line(tmp_path):
     src.write_text('{"format": "toposlice-contours", "version": 1, "slices": []}')
     r = run("convert", str(src), "-o", str(tmp_path / "no" / "dir" / "x.json"))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_reconstruct_joins_and_progress(tmp_path):
+    from toposlice.demo import sample_stacks
+
+    src = tmp_path / "branch.json"
+    sample_stacks()["branch"].save(src)
+    out = tmp_path / "b.stl"
+    r = run("reconstruct", str(src), "-o", str(out), "--joins", "bridge", "--progress", "on")
+    assert r.returncode == 0, r.stderr
+    assert "interspaces" in r.stderr and "done" in r.stderr  # the bar, on standard error
+    assert "closed, oriented, manifold" in r.stdout and out.exists()
+    r = run("reconstruct", str(src), "-o", str(out), "--progress", "off")
+    assert r.returncode == 0 and r.stderr == ""
+    r = run("reconstruct", str(src), "-o", str(out), "--joins", "glue")
+    assert r.returncode == 2 and "morph" in r.stderr and "Traceback" not in r.stderr
