@@ -14,64 +14,59 @@ fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Where segment pq crosses the interior of triangle abc (strictly, within a relative
-/// epsilon), if it does.
-fn segment_hit_point(p: V3, q: V3, a: V3, b: V3, c: V3) -> Option<V3> {
+/// Where segment pq crosses the interior of triangle abc, if it does: its ends lie on opposite
+/// sides of the triangle's plane, farther than `tol` from it (an end within `tol` touches the
+/// plane; a segment within `tol` of it is coplanar, neither counts), and the crossing point
+/// lies inside the triangle by a relative margin.
+fn segment_hit_point(p: V3, q: V3, a: V3, b: V3, c: V3, tol: f64) -> Option<V3> {
+    let n = cross(sub(b, a), sub(c, a));
+    let nn = dot(n, n).sqrt();
+    if nn == 0.0 {
+        return None; // a degenerate triangle has no interior
+    }
+    let dp = dot(n, sub(p, a)) / nn;
+    let dq = dot(n, sub(q, a)) / nn;
+    if dp.abs() <= tol || dq.abs() <= tol || (dp > 0.0) == (dq > 0.0) {
+        return None;
+    }
+    let t = dp / (dp - dq);
+    let x = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]), p[2] + t * (q[2] - p[2])];
+    // barycentric coordinates of x (signed sub-areas over the whole)
     let eps = 1e-9;
-    let d = sub(q, p);
-    let (e1, e2) = (sub(b, a), sub(c, a));
-    let h = cross(d, e2);
-    let det = dot(e1, h);
-    let scale = (dot(e1, e1) * dot(d, d)).sqrt().max(f64::MIN_POSITIVE);
-    if det.abs() <= 1e-12 * scale * (dot(e2, e2)).sqrt() {
-        return None; // parallel or coplanar: not counted
+    let nn2 = nn * nn;
+    for (u, v) in [(a, b), (b, c), (c, a)] {
+        let w = dot(cross(sub(v, u), sub(x, u)), n) / nn2;
+        if w <= eps {
+            return None;
+        }
     }
-    let inv = 1.0 / det;
-    let s = sub(p, a);
-    let u = inv * dot(s, h);
-    if u <= eps || u >= 1.0 - eps {
-        return None;
-    }
-    let qv = cross(s, e1);
-    let v = inv * dot(d, qv);
-    if v <= eps || u + v >= 1.0 - eps {
-        return None;
-    }
-    let t = inv * dot(e2, qv);
-    if t > eps && t < 1.0 - eps {
-        Some([p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]])
-    } else {
-        None
-    }
+    Some(x)
 }
 
-/// Do the triangles cross? With a `shared` vertex, a crossing within a millionth of the
-/// triangles' size from it is their contact there, not a crossing.
+fn size(t: &[V3; 3]) -> f64 {
+    (0..3).map(|k| dot(sub(t[k], t[(k + 1) % 3]), sub(t[k], t[(k + 1) % 3]))).fold(0.0, f64::max).sqrt()
+}
+
+/// Do the triangles cross? Distances below a billionth of their size count as contact; with a
+/// `shared` vertex, a crossing within a millionth of their size from it is their contact
+/// there, not a crossing.
 fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
-    // quick rejection: one triangle strictly on one side of the other's plane (its vertices
-    // other than a shared one)
+    let scale = size(&t1).max(size(&t2));
+    let tol = 1e-9 * scale;
+    // quick rejection: one triangle strictly on one side of the other's plane
     let side_apart = |a: &[V3; 3], b: &[V3; 3]| -> bool {
         let n = cross(sub(a[1], a[0]), sub(a[2], a[0]));
         let nn = dot(n, n).sqrt();
         if nn == 0.0 {
-            return false;
+            return true; // degenerate: no interior to cross
         }
-        let mut pos = false;
-        let mut neg = false;
+        let (mut pos, mut neg) = (false, false);
         for p in b {
-            if let Some(sv) = shared {
-                if *p == sv {
-                    continue;
-                }
-            }
             let d = dot(n, sub(*p, a[0])) / nn;
-            let tol = 1e-12 * (1.0 + dot(sub(*p, a[0]), sub(*p, a[0])).sqrt());
             if d > tol {
                 pos = true;
             } else if d < -tol {
                 neg = true;
-            } else {
-                return false; // on the plane: test fully
             }
         }
         !(pos && neg)
@@ -79,18 +74,17 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
     if side_apart(&t1, &t2) || side_apart(&t2, &t1) {
         return false;
     }
-    let size = |t: &[V3; 3]| (0..3).map(|k| dot(sub(t[k], t[(k + 1) % 3]), sub(t[k], t[(k + 1) % 3]))).fold(0.0, f64::max).sqrt();
-    let tol = 1e-6 * size(&t1).max(size(&t2));
+    let near_shared = 1e-6 * scale;
     let counts = |x: Option<V3>| match (x, shared) {
-        (Some(pt), Some(sv)) => dot(sub(pt, sv), sub(pt, sv)).sqrt() > tol,
+        (Some(pt), Some(sv)) => dot(sub(pt, sv), sub(pt, sv)).sqrt() > near_shared,
         (Some(_), None) => true,
         (None, _) => false,
     };
     for k in 0..3 {
-        if counts(segment_hit_point(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2])) {
+        if counts(segment_hit_point(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2], tol)) {
             return true;
         }
-        if counts(segment_hit_point(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2])) {
+        if counts(segment_hit_point(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2], tol)) {
             return true;
         }
     }
