@@ -94,6 +94,12 @@ class Slice:
             d.append(k)
         return d
 
+    def regions(self) -> list[list[int]]:
+        """Material regions: each outer contour (odd depth) with its direct children, its holes
+        (the contours an end cap closes as one piece)."""
+        d = self.depths()
+        return [[j] + [k for k, p in enumerate(self._parents) if p == j] for j in range(len(d)) if d[j] % 2 == 1]
+
     @property
     def max_depth(self) -> int:
         """Largest depth (0 for an empty slice)."""

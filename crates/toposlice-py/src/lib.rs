@@ -422,17 +422,18 @@ fn tile(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, z_lower: f64, u
     })
 }
 
+fn points3_of(a: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]>> {
+    let v = a.as_array();
+    if v.ncols() != 3 {
+        return Err(pyo3::exceptions::PyValueError::new_err("points must have shape (n, 3)"));
+    }
+    Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
 /// tile3(lower, upper) -> (area, faces): as `tile` for closed 3D polylines ((m, 3), (n, 3)).
 #[pyfunction]
 fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<(f64, Vec<[usize; 3]>)> {
-    let pts3 = |a: &numpy::PyReadonlyArray2<'_, f64>| -> PyResult<Vec<[f64; 3]>> {
-        let v = a.as_array();
-        if v.ncols() != 3 {
-            return Err(pyo3::exceptions::PyValueError::new_err("points must have shape (n, 3)"));
-        }
-        Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
-    };
-    let (p, q) = (pts3(&lower)?, pts3(&upper)?);
+    let (p, q) = (points3_of(&lower)?, points3_of(&upper)?);
     if p.len() < 3 || q.len() < 3 {
         return Err(raise(py, "OutOfRangeError", "a contour to tile needs at least 3 points".into()));
     }
@@ -446,14 +447,7 @@ fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::
 /// (arc-length parametric tiling), faces as `tile3` gives them.
 #[pyfunction]
 fn stitch3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[usize; 3]>> {
-    let pts3 = |a: &numpy::PyReadonlyArray2<'_, f64>| -> PyResult<Vec<[f64; 3]>> {
-        let v = a.as_array();
-        if v.ncols() != 3 {
-            return Err(pyo3::exceptions::PyValueError::new_err("points must have shape (n, 3)"));
-        }
-        Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
-    };
-    let (p, q) = (pts3(&lower)?, pts3(&upper)?);
+    let (p, q) = (points3_of(&lower)?, points3_of(&upper)?);
     if p.len() < 3 || q.len() < 3 {
         return Err(raise(py, "OutOfRangeError", "a contour to tile needs at least 3 points".into()));
     }

@@ -265,16 +265,11 @@ def _repair(b: _Builder, pairs, rounds: int = 1):
     return v, f, [(pos[x], pos[y]) for x, y in pairs if x in pos and y in pos]
 
 
-def _regions(tree: list[int], depths: list[int]) -> list[list[int]]:
-    """Material regions of a slice: each odd-depth contour with its direct children (holes)."""
-    return [[j] + [k for k, p in enumerate(tree) if p == j] for j in range(len(tree)) if depths[j] % 2 == 1]
-
-
 def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:
     """Close each material region of an end slice (or only the region ``only``) in its plane."""
     earcut = require("mapbox_earcut", purpose="flat end caps", extra="mesh")
     tree = slice_.contour_tree()
-    for region in ([only] if only is not None else _regions(tree, depths)):
+    for region in ([only] if only is not None else slice_.regions()):
         pts = np.vstack([slice_.contours[j] for j in region])
         ends = np.cumsum([len(slice_.contours[j]) for j in region]).astype(np.uint32)
         ids = np.concatenate([np.asarray(loops_row[j] if depths[j] % 2 == 1 else loops_row[j][::-1]) for j in region])
@@ -324,16 +319,6 @@ def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
         if not done:
             out.append(t)
     return np.asarray(out, dtype=np.int64)
-
-
-def _depths(tree: list[int]) -> list[int]:
-    out = []
-    for j in range(len(tree)):
-        d, p = 1, tree[j]
-        while p >= 0:
-            d, p = d + 1, tree[p]
-        out.append(d)
-    return out
 
 
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
@@ -408,7 +393,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     loops = []  # per slice: per contour, vertex ids in material orientation
     depths = []
     for s in stack.slices:
-        d = _depths(s.contour_tree())
+        d = s.depths()
         depths.append(d)
         row = []
         for c, dep in zip(s.contours, d):
@@ -478,7 +463,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         last_h = its[-1].spacing if its else 1.0
         for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
             s = stack.slices[idx]
-            for region in _regions(s.contour_tree(), depths[idx]):
+            for region in s.regions():
                 if not _morph(b, [loops[idx][j] for j in region], [], s.z, s.z + sgn * 0.5 * hh, dome=True):
                     _flat_cap(b, s, loops[idx], depths[idx], top=sgn > 0, only=region)
             if len(stack.slices) == 1:
@@ -509,8 +494,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
 
         regions = None
         if end_caps == "flat" or joins == "morph":
-            regions = (_regions(stack.slices[0].contour_tree(), depths[0]),
-                       _regions(stack.slices[-1].contour_tree(), depths[-1]))
+            regions = (stack.slices[0].regions(), stack.slices[-1].regions())
         k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)
         if not rep.ok or (rep.components, rep.genus) != (k, g):
             raise InternalError(

@@ -37,17 +37,7 @@ def end_regions(stack, caps: str = "regions"):
     if caps == "contours" or not stack.slices:
         return None
 
-    def regions(s):
-        tree = s.contour_tree()
-        depth = []
-        for j in range(len(tree)):
-            d, p = 1, tree[j]
-            while p >= 0:
-                d, p = d + 1, tree[p]
-            depth.append(d)
-        return [[j] + [k for k, p in enumerate(tree) if p == j] for j in range(len(tree)) if depth[j] % 2 == 1]
-
-    return regions(stack.slices[0]), regions(stack.slices[-1])
+    return stack.slices[0].regions(), stack.slices[-1].regions()
 
 
 def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Sequence,
