@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import time
 
 import toposlice
 from _timing import best_of

@@ -268,7 +268,6 @@ def _repair(b: _Builder, pairs, rounds: int = 1):
 def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:
     """Close each material region of an end slice (or only the region ``only``) in its plane."""
     earcut = require("mapbox_earcut", purpose="flat end caps", extra="mesh")
-    tree = slice_.contour_tree()
     for region in ([only] if only is not None else slice_.regions()):
         pts = np.vstack([slice_.contours[j] for j in region])
         ends = np.cumsum([len(slice_.contours[j]) for j in region]).astype(np.uint32)

@@ -267,7 +267,6 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     totals = [it.count(singularities=s) if s is not None else sum(it.census().values()) for it, s in zip(its, s_fixed)]
     ks = [min(start, t) for t in totals]
     rankings = [None] * len(its)
-    L = len(its)
     while True:
         for i, it in enumerate(its):
             if rankings[i] is None or len(rankings[i]) < ks[i]:
