@@ -194,7 +194,7 @@ def _vertex_labels(faces: np.ndarray) -> np.ndarray:
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
-               extractor: str = "auto",
+               openings=(), extractor: str = "auto",
                resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000):
     """Surface of one non-trivial component between heights ``z0`` and ``z1``.
 
@@ -212,6 +212,11 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         Move the two sides' regions toward each other as ``t`` grows (their area centroids
         meet), ``φ = (1 - t) d_A(x - t δ) + t d_B(x + (1 - t) δ)``: a tube between two contours
         that are shifted against each other.
+    openings : sequence of (side, child, parent, t, void)
+        ``e1_pc`` joins: the contour ``child`` of ``side`` (``"lower"`` or ``"upper"``, an index
+        into that list) joins its ``parent`` at height ``t`` (0 at ``z0``, 1 at ``z1``); ``void``:
+        the child is a hole (a void corridor opens it through the parent's material), else an
+        island (a material corridor joins it across the hole). See :func:`_corridor_levels`.
 
     Returns
     -------
@@ -287,6 +292,10 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
             levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
         else:
             levels = [(1 - t) * dA + t * dB for t in ts]
+        if openings:
+            levels = _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field)
+            if levels is None:
+                return None
     phi = np.stack(levels, axis=2)
     # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
     # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
@@ -305,6 +314,91 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         if res is not None:
             return res
     return None
+
+
+def _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field):
+    """Open each ``e1_pc`` join by a corridor (the intermediate contour of SPEC §7: a hole
+    opened to its outer contour, or an island joined to its hole).
+
+    Without it a morph closes a small hole inside the material (a pit, not a join). The
+    corridor is a polyline from the node where the child first appears in the morph, through
+    the closest points of child and parent, across the parent's boundary to where both sides
+    are of the parent's outer kind (void outside an outer contour). On the levels between the
+    join and the far slice it is cut into the field (``min(φ, d - w)`` for a void corridor,
+    ``max(φ, w - d)`` for a material one, ``d`` the distance to the polyline, ``w`` one grid
+    step): there the child is one contour with its parent. The join is at the first level at
+    or beyond ``t`` (counted from the child's slice), or earlier when the child (which the
+    plain morph shrinks away) would be gone by the next level: the corridor must open onto an
+    existing child. The corridor stays open while the child exists, never on the levels next
+    to the slices. None when the child does not last two levels.
+    """
+    out = [lv.copy() for lv in levels]
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    nodes = np.c_[X.ravel(), Y.ravel()]
+    K = len(ts)
+    for side, child, parent, t_join, void in openings:
+        cs = lower if side == "lower" else upper
+        cc, pc = cs[child], cs[parent]
+        in_child = field([cc]).ravel() > 0
+        if not in_child.any():
+            return None
+        sgn = -1.0 if void else 1.0  # the sign of the child's kind in φ (void negative)
+        seq = list(range(K)) if side == "lower" else list(range(K - 1, -1, -1))  # from the child's slice
+        run = 0  # levels (from the child's slice) at which the child exists in the plain morph
+        while run < K and (sgn * out[seq[run]].ravel()[in_child] > 0).any():
+            run += 1
+        if run < 2:
+            return None
+        target = next((n for n, k in enumerate(seq) if (ts[k] >= t_join if side == "lower" else ts[k] <= t_join)), K - 1)
+        join = max(0, min(target - 1, run - 2))  # the last level at which the child is closed
+        open_at = [seq[n] for n in range(join + 1, min(run, K - 1))]
+        if not open_at:
+            return None
+        # the child's deepest node where it is smallest: inside it at every open level
+        cand = np.flatnonzero(in_child)
+        birth = nodes[cand[np.argmax(sgn * out[seq[run - 1]].ravel()[cand])]]
+        q, d = nearest_on_polygon(cc, pc)
+        k_min = int(np.argmin(d))
+        p_child, p_parent = cc[k_min], q[k_min]
+        u = p_parent - p_child
+        if np.linalg.norm(u) < 1e-12 * (1 + np.abs(p_child).max()):
+            return None
+        u = u / np.linalg.norm(u)
+        # beyond the parent: walk until both sides are of the parent's outer kind
+        walk = p_parent + np.outer(np.arange(1, 4 * (len(xs) + len(ys))) * 0.5 * step, u)
+        inside = (walk[:, 0] >= xs[0]) & (walk[:, 0] <= xs[-1]) & (walk[:, 1] >= ys[0]) & (walk[:, 1] <= ys[-1])
+        walk = walk[inside]
+        if not len(walk):
+            return None
+        a = _bilinear(dA, xs, ys, walk)
+        bb = _bilinear(dB, xs, ys, walk)
+        outer = (sgn * a > 0) & (sgn * bb > 0)
+        hit = np.flatnonzero(outer)
+        end = walk[min(hit[0] + 4, len(walk) - 1)] if len(hit) else walk[-1]
+        poly = np.array([birth, p_child, p_parent, end])
+        dist = _polyline_distance(nodes, poly).reshape(X.shape)
+        for k in open_at:
+            out[k] = np.minimum(out[k], dist - step) if void else np.maximum(out[k], step - dist)
+    return out
+
+
+def _bilinear(g, xs, ys, pts):
+    i = np.clip(np.searchsorted(xs, pts[:, 0]) - 1, 0, len(xs) - 2)
+    j = np.clip(np.searchsorted(ys, pts[:, 1]) - 1, 0, len(ys) - 2)
+    fx = (pts[:, 0] - xs[i]) / (xs[i + 1] - xs[i])
+    fy = (pts[:, 1] - ys[j]) / (ys[j + 1] - ys[j])
+    return ((1 - fx) * (1 - fy) * g[i, j] + fx * (1 - fy) * g[i + 1, j]
+            + (1 - fx) * fy * g[i, j + 1] + fx * fy * g[i + 1, j + 1])
+
+
+def _polyline_distance(pts, poly):
+    best = np.full(len(pts), np.inf)
+    for a, b in zip(poly[:-1], poly[1:]):
+        ab = b - a
+        L = float(ab @ ab)
+        t = np.clip(((pts - a) @ ab) / L, 0, 1) if L > 0 else np.zeros(len(pts))
+        best = np.minimum(best, np.linalg.norm(pts - (a + t[:, None] * ab), axis=1))
+    return best
 
 
 def _marching_cubes(phi, xs, ys, ts):

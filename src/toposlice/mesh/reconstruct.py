@@ -81,16 +81,28 @@ class Reconstruction:
         return voxel_mask(self.vertices, self.faces, spacing, origin, shape)
 
 
+class _Part:
+    """Faces ``[start, end)`` of the builder that can be built another way when they cross
+    the surface: ``alts`` are callables that append the part anew and return True (False:
+    nothing added). ``parent``: the part being rebuilt when this one was made (removing a
+    part removes what was rebuilt inside it)."""
+
+    __slots__ = ("start", "end", "alts", "parent", "alive")
+
+    def __init__(self, start, end, alts, parent):
+        self.start, self.end, self.alts, self.parent, self.alive = start, end, list(alts), parent, True
+
+
 class _Builder:
     def __init__(self):
         self.verts: list = []
         self.faces: list = []
-        # parts that can be built another way when they cross the surface: (first face,
-        # end face, rebuild); a rebuild appends the part anew and returns True
-        self.parts: list = []
+        self.parts: list[_Part] = []
+        self._parent = None  # the part whose rebuild is running
 
-    def part(self, start: int, rebuild) -> None:
-        self.parts.append((start, len(self.faces), rebuild))
+    def part(self, start: int, alts) -> None:
+        if alts:
+            self.parts.append(_Part(start, len(self.faces), alts, self._parent))
 
     def add(self, pts3) -> list[int]:
         start = len(self.verts)
@@ -153,20 +165,39 @@ def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
     return loop if (a > 0) == (r > 0) else loop[::-1]
 
 
-def _band(b: _Builder, lo: list, up: list, stitch: bool = False) -> None:
-    """Minimal-area band between two loops that run round the material the same way (or,
-    with ``stitch``, the fast arc-length band for two loops close to each other, which is
-    tiled the minimal-area way instead when it crosses the surface)."""
+def _sheared(lo_xyz: np.ndarray, up_xyz: np.ndarray) -> np.ndarray:
+    """The upper loop moved so that the two loops' area centroids are one above the other: a
+    band tiled there and sheared back (an affine map, which keeps faces apart) follows a
+    slanted tube instead of folding across it."""
+    shift = _centroid(lo_xyz[:, :2]) - _centroid(up_xyz[:, :2])
+    out = up_xyz.copy()
+    out[:, :2] += shift
+    return out
+
+
+def _band(b: _Builder, lo: list, up: list, how: str = "area", alts=()) -> bool:
+    """A band between two loops that run round the material the same way: ``"area"`` the
+    minimal-area band (Fuchs, Kedem, Uselton), ``"sheared"`` the same tiled with the loops'
+    centroids aligned, ``"stitch"`` the fast arc-length band for two loops close to each other.
+    ``alts``: the other ways to build it when it crosses the surface."""
     start = len(b.faces)
-    faces = _core.stitch3(b.xyz(lo), b.xyz(up)) if stitch else _core.tile3(b.xyz(lo), b.xyz(up))[1]
+    lo_xyz, up_xyz = b.xyz(lo), b.xyz(up)
+    if how == "stitch":
+        faces = _core.stitch3(lo_xyz, up_xyz)
+    else:
+        faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
     ids = lo + up
     b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
-    if stitch:
-        b.part(start, lambda: (_band(b, lo, up), True)[1])
+    b.part(start, alts)
+    return True
+
+
+def _band_alts(b: _Builder, lo: list, up: list, hows) -> list:
+    return [(lambda how=how: _band(b, lo, up, how)) for how in hows]
 
 
 def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
-           void: bool = False, align: bool = False, extractor: str = "auto") -> bool:
+           void: bool = False, align: bool = False, openings=(), extractor: str = "auto") -> bool:
     """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
     (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
     not material); False (nothing added) when the morph does not have the asked topology."""
@@ -174,7 +205,8 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
 
     lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
     up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
-    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, extractor=extractor)
+    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, openings=openings,
+                     extractor=extractor)
     if res is None:
         return False
     v, f, lb, ub = res
@@ -183,22 +215,73 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
         f = f[:, ::-1]
     # the loops traced next to the contours move onto them (seen from above): the stitches
     # are then upright ribbons, which cannot fold over
-    for lps, xys in ((lb, lo_xy), (ub, up_xy)):
-        for lp, xy in zip(lps, xys):
-            v[lp, :2] = nearest_on_polygon(v[lp, :2], xy)[0]
+    v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
     ids = np.asarray(b.add(v))
     b.faces.extend(map(tuple, ids[f].tolist()))
     down = z1 < z0  # the part lies below the contours it starts from
     for lp, contour in zip(lb, lower_loops):
         mt = _oriented_like(b, ids[lp].tolist(), contour)
-        _band(b, mt, contour, True) if down else _band(b, contour, mt, True)
+        lo, up = (mt, contour) if down else (contour, mt)
+        _band(b, lo, up, "stitch", _band_alts(b, lo, up, ("area", "sheared")))
     for lp, contour in zip(ub, upper_loops):
-        _band(b, _oriented_like(b, ids[lp].tolist(), contour), contour, True)
+        mt = _oriented_like(b, ids[lp].tolist(), contour)
+        _band(b, mt, contour, "stitch", _band_alts(b, mt, contour, ("area", "sheared")))
     return True
 
 
+def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
+    """The ``e1_pc`` joins of one component for :func:`toposlice.mesh.morph.morph_part`:
+    ``(side, child, parent, t, void)`` with indices into the component's contour lists and
+    ``t`` the SPEC §7 height (the side's joins spaced evenly from its slice to the middle)."""
+    out = []
+    for side, members, sl, dep in (("lower", lower, it.lower, depths_lo), ("upper", upper, it.upper, depths_up)):
+        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
+        parents = sl.contour_tree()
+        for k, p in enumerate(mine, start=1):
+            if p.kind != "e1_pc":
+                continue
+            pair = next(((a, c) for a in p.joined[0] + p.joined[1] for c in p.joined[0] + p.joined[1]
+                         if parents[a] == c and a in members and c in members), None)
+            if pair is None:
+                continue
+            t = 0.5 * k / (len(mine) + 1)
+            out.append((side, members.index(pair[0]), members.index(pair[1]), t if side == "lower" else 1 - t,
+                        dep[pair[0]] % 2 == 0))
+    return out
+
+
+def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
+    """Move each loop's vertices (``(vertex ids, contour (n, 2))``) to their nearest contour
+    points in x and y, except where that would turn a face of the part over (a loop vertex
+    next to a nearly flat face at the slice): those vertices stay."""
+    out = v.copy()
+    moved = []
+    for lp, xy in loops:
+        out[lp, :2] = nearest_on_polygon(v[lp, :2], xy)[0]
+        moved.extend(lp)
+    if not moved:
+        return out
+    is_moved = np.zeros(len(v), dtype=bool)
+    is_moved[moved] = True
+    inc = f[is_moved[f].any(axis=1)]
+    n0 = np.cross(v[inc[:, 1]] - v[inc[:, 0]], v[inc[:, 2]] - v[inc[:, 0]])
+    for _ in range(8):
+        n1 = np.cross(out[inc[:, 1]] - out[inc[:, 0]], out[inc[:, 2]] - out[inc[:, 0]])
+        dot = (n0 * n1).sum(axis=1)
+        turned = dot <= 0.2 * np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
+        if not turned.any():
+            break
+        back = np.unique(inc[turned])
+        back = back[is_moved[back]]
+        if not len(back):
+            break
+        out[back] = v[back]
+        is_moved[back] = False
+    return out
+
+
 def _tile_bands(b: _Builder, jobs) -> None:
-    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, rebuild)`` jobs; the core
+    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, alts)`` jobs; the core
     releases the interpreter, so the bands are tiled on every core."""
     import os
     from concurrent.futures import ThreadPoolExecutor
@@ -212,57 +295,124 @@ def _tile_bands(b: _Builder, jobs) -> None:
             results = list(ex.map(tile, jobs))
     else:
         results = [tile(j) for j in jobs]
-    for (lo, up, _, _, rebuild), faces in zip(jobs, results):
+    for (lo, up, _, _, alts), faces in zip(jobs, results):
         start = len(b.faces)
         ids = lo + up
         b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
-        if rebuild is not None:
-            b.part(start, rebuild)
+        b.part(start, alts)
 
 
-def _repair(b: _Builder, pairs, rounds: int = 1):
-    """Rebuild the parts whose faces cross the surface another way (a stitch tiled by minimal
-    area, a one-to-one band by the morph), keeping the new part only when it crosses less."""
+def _repair(b: _Builder, pairs, rounds: int = 4):
+    """Rebuild the parts whose faces cross the surface another way, each alternative in turn
+    (see :class:`_Part`): a rebuilt part is kept only when it crosses less than the part it
+    replaces. Returns the vertices, the kept faces and their crossing pairs."""
     from .check import self_intersections
 
     removed = np.zeros(len(b.faces), dtype=bool)
+
+    def grow():
+        nonlocal removed
+        if len(removed) < len(b.faces):
+            removed = np.concatenate([removed, np.zeros(len(b.faces) - len(removed), dtype=bool)])
+
+    def owned(p, mask):
+        """Mark the live faces of part ``p``: its own range and what was rebuilt inside it."""
+        mask[p.start:p.end] = True
+        for q in b.parts:
+            if q.alive and q.parent is p:
+                owned(q, mask)
+
+    def kill(p):
+        p.alive = False
+        for q in b.parts:
+            if q.alive and q.parent is p:
+                kill(q)
+
+    def crossings(active):
+        keep = ~removed
+        v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
+        f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
+        kept = np.flatnonzero(keep)
+        sub = self_intersections(v, f[keep], limit=1_000_000, active=active[keep])
+        return [(int(kept[x]), int(kept[y])) for x, y in sub]
+
     for _ in range(rounds):
+        grow()
         bad = np.zeros(len(b.faces), dtype=bool)
         bad[np.asarray(pairs, dtype=np.int64).ravel()] = True
-        todo = [(k, p) for k, p in enumerate(b.parts) if p is not None and p[2] is not None
-                and bad[p[0]:p[1]].any() and not removed[p[0]:p[1]].any()]
+        todo = [p for p in b.parts if p.alive and p.alts and bad[p.start:p.end].any()]
+        # the outermost parts only (a part rebuilt inside one that is rebuilt goes with it)
+        ids = {id(p) for p in todo}
+        todo = [p for p in todo if not any(id(a) in ids for a in _ancestors(p))]
         if not todo:
             break
         n_before = len(b.faces)
-        for k, (s0, s1, rebuild) in todo:
-            start = len(b.faces)
-            n_parts = len(b.parts)
-            if rebuild():
-                removed = np.concatenate([removed, np.zeros(len(b.faces) - len(removed), dtype=bool)])
-                removed[s0:s1] = True
-                b.parts[k] = None
-            else:
+        tried = []  # (old part, its faces mask, new range, new part records)
+        for p in todo:
+            alt = p.alts.pop(0)
+            start, n_parts = len(b.faces), len(b.parts)
+            b._parent = new = _Part(start, start, p.alts, p.parent)
+            try:
+                ok = alt()
+            finally:
+                b._parent = None
+            if not ok:
                 del b.faces[start:]
                 del b.parts[n_parts:]
-        removed = np.concatenate([removed, np.zeros(len(b.faces) - len(removed), dtype=bool)])
-        keep = ~removed
-        v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
-        f_all = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
-        f = f_all[keep]
-        act = np.zeros(len(f_all), dtype=bool)
-        act[n_before:] = True  # the rebuilt parts: only pairs with one of their faces are new
-        sub = self_intersections(v, f, limit=100000, active=act[keep])
-        kept_ids = np.flatnonzero(keep)  # back to indices of b.faces
-        old = [(x, y) for x, y in pairs if keep[x] and keep[y]]
-        pairs = sorted(set(old) | {(int(kept_ids[x]), int(kept_ids[y])) for x, y in sub})
+                continue
+            new.end = len(b.faces)
+            tried.append((p, new, n_parts))
+        if not tried:
+            continue
+        grow()
+        old_mask = np.zeros(len(b.faces), dtype=bool)
+        for p, _, _ in tried:
+            owned(p, old_mask)
+        active = np.zeros(len(b.faces), dtype=bool)
+        active[n_before:] = True
+        removed |= old_mask  # for the trial
+        sub = crossings(active)
+        removed &= ~old_mask
+        hits = np.zeros(len(b.faces), dtype=np.int64)
+        for x, y in sub:
+            hits[x] += 1
+            hits[y] += 1
+        old_hits = np.zeros(len(b.faces), dtype=np.int64)
+        for x, y in pairs:
+            old_hits[x] += 1
+            old_hits[y] += 1
+        accepted = np.zeros(len(b.faces), dtype=bool)
+        for p, new, n_parts in tried:
+            mask = np.zeros(len(b.faces), dtype=bool)
+            owned(p, mask)
+            if hits[new.start:new.end].sum() < old_hits[mask].sum():
+                removed |= mask
+                kill(p)
+                b.parts.append(new)
+                accepted[new.start:new.end] = True
+            else:
+                removed[new.start:new.end] = True
+                for q in b.parts[n_parts:]:
+                    q.alive = False
+        pairs = [(x, y) for x, y in pairs if not removed[x] and not removed[y]]
+        if accepted.any():
+            pairs = sorted(set(pairs) | set(crossings(accepted)))
         if not pairs:
             break
+    grow()
     keep = ~removed
     v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
     f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)[keep]
-    kept_ids = np.flatnonzero(keep)
-    pos = {int(x): k for k, x in enumerate(kept_ids)}
-    return v, f, [(pos[x], pos[y]) for x, y in pairs if x in pos and y in pos]
+    pos = np.cumsum(keep) - 1
+    return v, f, [(int(pos[x]), int(pos[y])) for x, y in pairs if keep[x] and keep[y]]
+
+
+def _ancestors(p):
+    out = []
+    while p.parent is not None:
+        p = p.parent
+        out.append(p)
+    return out
 
 
 def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:
@@ -418,7 +568,9 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 continue
             if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
                 void = min(depths[i][j] for j in lower) % 2 == 0
-                if _morph(b, [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper], zl, zu, void=void):
+                openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
+                if _morph(b, [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper], zl, zu, void=void,
+                          openings=openings):
                     continue
             for side, members, z0, sign in (("lower", lower, zl, 1.0), ("upper", upper, zu, -1.0)):
                 mine = [p for p in join_pts[side] if p.joined[0][0] in members]
@@ -433,12 +585,12 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 comps[side][members[0]] = key[members[0]]
             lo = loop_of["lower"][comps["lower"][lower[0]]]
             up = loop_of["upper"][comps["upper"][upper[0]]]
-            rebuild = None
+            alts = _band_alts(b, lo, up, ("sheared",))
             if joins == "morph" and len(lower) == 1 and len(upper) == 1:
                 void = depths[i][lower[0]] % 2 == 0
-                rebuild = (lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
-                           _morph(b, [lo], [up], zl, zu, void=void, align=True))
-            band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), rebuild))
+                alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
+                            _morph(b, [lo], [up], zl, zu, void=void, align=True))
+            band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), alts))
         # vanishing contours
         for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
                                         ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
