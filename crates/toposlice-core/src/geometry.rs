@@ -95,6 +95,25 @@ pub fn point_segment_distance(p: Pt, a: Pt, b: Pt) -> (f64, f64) {
     (norm(sub(p, c)), t)
 }
 
+/// The nearest point of the closed polygon `poly` to each of `points`, and its distance.
+pub fn nearest_on_polygon(points: &[Pt], poly: &[Pt]) -> Vec<(Pt, f64)> {
+    let n = poly.len();
+    points
+        .iter()
+        .map(|&p| {
+            let mut best = (f64::INFINITY, [f64::NAN, f64::NAN]);
+            for k in 0..n {
+                let (a, b) = (poly[k], poly[(k + 1) % n]);
+                let (d, t) = point_segment_distance(p, a, b);
+                if d < best.0 {
+                    best = (d, [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+                }
+            }
+            (best.1, best.0)
+        })
+        .collect()
+}
+
 /// Where a point lies with respect to a polygon.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Location {

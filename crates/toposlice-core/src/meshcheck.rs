@@ -91,6 +91,27 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
     false
 }
 
+/// Connected components of the graph on `n` nodes with edges `(a[k], b[k])`: the label of
+/// each node is the smallest node of its component (union-find).
+pub fn graph_components(n: usize, a: &[usize], b: &[usize]) -> Vec<usize> {
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for (&x, &y) in a.iter().zip(b) {
+        let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
+        if rx != ry {
+            let (lo, hi) = (rx.min(ry), rx.max(ry));
+            parent[hi] = lo;
+        }
+    }
+    (0..n).map(|x| find(&mut parent, x)).collect()
+}
+
 /// Pairs of faces (i < j, sharing no edge) that intersect, up to `limit` of them.
 pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> Vec<(usize, usize)> {
     self_intersections_among(vertices, faces, None, limit)
@@ -221,6 +242,12 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn components_by_union_find() {
+        assert_eq!(graph_components(6, &[0, 4, 2], &[1, 3, 1]), vec![0, 0, 0, 3, 3, 5]);
+        assert!(graph_components(0, &[], &[]).is_empty());
+    }
 
     #[test]
     fn finds_crossing_triangles() {

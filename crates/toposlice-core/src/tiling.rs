@@ -22,9 +22,30 @@ fn tri_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 struct Grid<'a> {
     p: &'a [[f64; 3]],
     q: &'a [[f64; 3]],
+    /// The two step costs of every span, `(i mod m) * n + (t mod n)`, computed once (the
+    /// divide and conquer visits each span about log n times); empty for very large pairs.
+    cost_p: Vec<f64>,
+    cost_q: Vec<f64>,
 }
 
-impl Grid<'_> {
+impl<'a> Grid<'a> {
+    fn new(p: &'a [[f64; 3]], q: &'a [[f64; 3]]) -> Self {
+        let (m, n) = (p.len(), q.len());
+        let mut g = Grid { p, q, cost_p: Vec::new(), cost_q: Vec::new() };
+        if m * n <= 4_000_000 {
+            let mut cp = Vec::with_capacity(m * n);
+            let mut cq = Vec::with_capacity(m * n);
+            for i in 0..m {
+                for t in 0..n {
+                    cp.push(tri_area(p[i], p[(i + 1) % m], q[t]));
+                    cq.push(tri_area(p[i], q[t], q[(t + 1) % n]));
+                }
+            }
+            g.cost_p = cp;
+            g.cost_q = cq;
+        }
+        g
+    }
     fn pp(&self, i: usize) -> [f64; 3] {
         self.p[i % self.p.len()]
     }
@@ -32,12 +53,22 @@ impl Grid<'_> {
         self.q[t % self.q.len()]
     }
     /// Cost of advancing on P from span (i, t).
+    #[inline]
     fn step_p(&self, i: usize, t: usize) -> f64 {
-        tri_area(self.pp(i), self.pp(i + 1), self.qq(t))
+        if self.cost_p.is_empty() {
+            return tri_area(self.pp(i), self.pp(i + 1), self.qq(t));
+        }
+        let (m, n) = (self.p.len(), self.q.len());
+        self.cost_p[(i % m) * n + t % n]
     }
     /// Cost of advancing on Q from span (i, t).
+    #[inline]
     fn step_q(&self, i: usize, t: usize) -> f64 {
-        tri_area(self.pp(i), self.qq(t), self.qq(t + 1))
+        if self.cost_q.is_empty() {
+            return tri_area(self.pp(i), self.qq(t), self.qq(t + 1));
+        }
+        let (m, n) = (self.p.len(), self.q.len());
+        self.cost_q[(i % m) * n + t % n]
     }
 
     /// Shortest path from (0, j) to (m, j + n), within per-row column bounds [lo_i, hi_i]
@@ -214,7 +245,7 @@ pub fn optimal_tiling_3d(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<boo
     }
     // The unconstrained optimum is a degenerate fan: the exact valid optimum over every start
     // (O(m n^2)); for very large pairs only the starts near the fan's are searched.
-    let g = Grid { p, q };
+    let g = Grid::new(p, q);
     let (m, n) = (p.len(), q.len());
     let starts: Vec<usize> = if (m * n * n) as f64 <= 2.5e7 {
         (0..n).collect()
@@ -234,7 +265,7 @@ pub fn optimal_tiling_3d(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<boo
 /// The minimal-area path over every start, degenerate fans included (see [`is_valid_path`]).
 fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<bool>) {
     let (m, n) = (p.len(), q.len());
-    let g = Grid { p, q };
+    let g = Grid::new(p, q);
     let full_lo = vec![0usize; m + 1];
     let full_hi = vec![2 * n; m + 1];
     let (c0, r0, mv0) = g.path(0, &full_lo, &full_hi);
@@ -352,7 +383,7 @@ mod tests {
         let (m, n) = (p.len(), q.len());
         let p3: Vec<[f64; 3]> = p.iter().map(|v| [v[0], v[1], zp]).collect();
         let q3: Vec<[f64; 3]> = q.iter().map(|v| [v[0], v[1], zq]).collect();
-        let g = Grid { p: &p3, q: &q3 };
+        let g = Grid::new(&p3, &q3);
         let mut best = f64::INFINITY;
         for j in 0..n {
             // all subsets of m positions among m + n steps
@@ -398,7 +429,7 @@ mod tests {
         let (m, n) = (p.len(), q.len());
         let p3: Vec<[f64; 3]> = p.iter().map(|v| [v[0], v[1], zp]).collect();
         let q3: Vec<[f64; 3]> = q.iter().map(|v| [v[0], v[1], zq]).collect();
-        let g = Grid { p: &p3, q: &q3 };
+        let g = Grid::new(&p3, &q3);
         let lo = vec![0usize; m + 1];
         let hi = vec![2 * n; m + 1];
         (0..n).map(|j| g.path(j, &lo, &hi).0).fold(f64::INFINITY, f64::min)

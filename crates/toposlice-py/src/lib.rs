@@ -526,7 +526,8 @@ fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_pare
 #[pyfunction]
 #[pyo3(signature = (vertices, faces, limit, active=None))]
 fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize,
-                      active: Option<Vec<bool>>) -> PyResult<Vec<(usize, usize)>> {
+                      active: Option<numpy::PyReadonlyArray1<'_, bool>>) -> PyResult<Vec<(usize, usize)>> {
+    let active: Option<Vec<bool>> = active.map(|a| a.as_array().to_vec());
     let v = vertices.as_array();
     let f = faces.as_array();
     if v.ncols() != 3 || f.ncols() != 3 {
@@ -547,6 +548,39 @@ fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>
         }
     }
     guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections_among(&verts, &fs, active.as_deref(), limit)))
+}
+
+/// nearest_on_polygon(points (m, 2), polygon (n, 2)) -> (nearest (m, 2), distance (m,))
+#[pyfunction]
+fn nearest_on_polygon<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, polygon: numpy::PyReadonlyArray2<'_, f64>)
+                           -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray1<f64>>)> {
+    let (pts, poly) = (points_of(&points)?, points_of(&polygon)?);
+    if poly.is_empty() {
+        return Err(raise(py, "OutOfRangeError", "the polygon has no points".into()));
+    }
+    let r = guarded(py, move || Ok(geometry::nearest_on_polygon(&pts, &poly)))?;
+    let m = r.len();
+    let near: Vec<f64> = r.iter().flat_map(|(q, _)| [q[0], q[1]]).collect();
+    let dist: Vec<f64> = r.iter().map(|(_, d)| *d).collect();
+    Ok((numpy::PyArray1::from_vec(py, near).reshape([m, 2])?, numpy::PyArray1::from_vec(py, dist)))
+}
+
+/// graph_components(n, a (E,), b (E,)) -> labels (n,): the smallest node of each node's
+/// component in the graph with edges (a[k], b[k]).
+#[pyfunction]
+fn graph_components<'py>(py: Python<'py>, n: usize, a: numpy::PyReadonlyArray1<'_, i64>, b: numpy::PyReadonlyArray1<'_, i64>)
+                         -> PyResult<Bound<'py, numpy::PyArray1<i64>>> {
+    let conv = |x: &numpy::PyReadonlyArray1<'_, i64>| -> PyResult<Vec<usize>> {
+        x.as_array().iter().map(|&v| if v >= 0 && (v as usize) < n { Ok(v as usize) } else {
+            Err(raise(py, "OutOfRangeError", format!("node {v} out of range 0..{n}")))
+        }).collect()
+    };
+    let (a, b) = (conv(&a)?, conv(&b)?);
+    if a.len() != b.len() {
+        return Err(raise(py, "OutOfRangeError", "edge lists of different lengths".into()));
+    }
+    let lab = guarded(py, move || Ok(toposlice_core::meshcheck::graph_components(n, &a, &b)))?;
+    Ok(numpy::PyArray1::from_vec(py, lab.into_iter().map(|x| x as i64).collect()))
 }
 
 /// signed_distance_grid(points (N, 2), offsets, xs (nx,), ys (ny,)) -> (nx, ny) float64
@@ -596,6 +630,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(candidate_from_components, m)?)?;
     m.add_function(wrap_pyfunction!(self_intersections, m)?)?;
     m.add_function(wrap_pyfunction!(signed_distance_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(nearest_on_polygon, m)?)?;
+    m.add_function(wrap_pyfunction!(graph_components, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

@@ -20,6 +20,7 @@ __all__ = [
     "MIN_TOL",
     "tolerance_for",
     "signed_area",
+    "inside_region",
     "contour_defects",
     "containment_parents",
     "split_self_touching",
@@ -88,19 +89,42 @@ def mean_width(points: np.ndarray) -> float:
 
 def nearest_on_polygon(pts: np.ndarray, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The nearest point of the closed polygon ``poly (n, 2)`` to each of ``pts (m, 2)``, and
-    the distances: ``((m, 2), (m,))``."""
-    q_all = np.asarray(pts, dtype=np.float64)
-    a = np.asarray(poly, dtype=np.float64)
-    ab = np.roll(a, -1, axis=0) - a
-    L = np.maximum((ab ** 2).sum(1), 1e-300)
-    out = np.empty_like(q_all)
-    for s0 in range(0, len(q_all), 256):
-        q = q_all[s0:s0 + 256]
-        t = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / L[None], 0, 1)
-        c = a[None] + t[..., None] * ab[None]
-        k = ((c - q[:, None, :]) ** 2).sum(-1).argmin(1)
-        out[s0:s0 + 256] = c[np.arange(len(q)), k]
-    return out, np.linalg.norm(out - q_all, axis=1)
+    the distances: ``((m, 2), (m,))`` (Rust core).
+
+    Examples
+    --------
+    >>> sq = np.array([[0, 0], [2, 0], [2, 2], [0, 2]], float)
+    >>> q, d = nearest_on_polygon(np.array([[1.0, -1.0], [1.0, 1.5]]), sq)
+    >>> q.tolist(), d.tolist()
+    ([[1.0, 0.0], [1.0, 2.0]], [1.0, 0.5])
+    """
+    q = np.ascontiguousarray(np.asarray(pts, dtype=np.float64).reshape(-1, 2))
+    a = np.ascontiguousarray(np.asarray(poly, dtype=np.float64).reshape(-1, 2))
+    return _core.nearest_on_polygon(q, a)
+
+
+def inside_region(pts: np.ndarray, contours: Sequence[np.ndarray]) -> np.ndarray:
+    """Whether each of ``pts (m, 2)`` lies in the region bounded by ``contours`` (even-odd:
+    inside an outer contour and not in its holes): ``(m,) bool``.
+
+    Examples
+    --------
+    >>> sq = lambda s: np.array([[-s, -s], [s, -s], [s, s], [-s, s]], float)
+    >>> inside_region(np.array([[0.0, 0.0], [1.5, 0.0], [3.0, 0.0]]), [sq(2), sq(1)]).tolist()
+    [False, True, False]
+    """
+    q = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+    odd = np.zeros(len(q), dtype=bool)
+    for c in contours:
+        a = np.asarray(c, dtype=np.float64)
+        b = np.roll(a, -1, axis=0)
+        for s0 in range(0, len(q), 4096):
+            x, y = q[s0:s0 + 4096, 0:1], q[s0:s0 + 4096, 1:2]
+            straddle = (a[None, :, 1] > y) != (b[None, :, 1] > y)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xc = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+            odd[s0:s0 + 4096] ^= (straddle & (x < xc)).sum(axis=1) % 2 == 1
+    return odd
 
 
 def _pack(contours: Sequence[np.ndarray]) -> tuple[np.ndarray, list[int]]:

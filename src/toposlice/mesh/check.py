@@ -119,28 +119,15 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
 
 def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
     """Connected components of a graph on n nodes with edges (a[k], b[k])."""
-    if n == 0:
-        return 0
-    try:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
+    return len(np.unique(graph_labels(n, a, b))) if n else 0
 
-        g = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
-        return int(connected_components(g, directed=False)[0])
-    except ImportError:
-        parent = np.arange(n)
 
-        def find(x):
-            while parent[x] != x:
-                parent[x] = parent[parent[x]]
-                x = parent[x]
-            return x
+def graph_labels(n: int, a, b) -> np.ndarray:
+    """Component label of each of ``n`` nodes (the smallest node of its component) in the
+    graph with edges ``(a[k], b[k])`` (union-find in the Rust core)."""
+    from .. import _core
 
-        for x, y in zip(a.tolist(), b.tolist()):
-            rx, ry = find(x), find(y)
-            if rx != ry:
-                parent[ry] = rx
-        return len({find(x) for x in range(n)})
+    return _core.graph_components(int(n), np.ascontiguousarray(a, dtype=np.int64), np.ascontiguousarray(b, dtype=np.int64))
 
 
 def self_intersections(vertices, faces, limit: int = 1000, active=None) -> list[tuple[int, int]]:
@@ -151,7 +138,7 @@ def self_intersections(vertices, faces, limit: int = 1000, active=None) -> list[
 
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int64)
-    act = None if active is None else np.asarray(active, dtype=bool).tolist()
+    act = None if active is None else np.ascontiguousarray(active, dtype=bool)
     return [tuple(p) for p in _core.self_intersections(v, f, int(limit), act)]
 
 

@@ -172,25 +172,11 @@ def _euler(faces: np.ndarray) -> tuple[int, int]:
 
 
 def _vertex_labels(faces: np.ndarray) -> np.ndarray:
-    """Connected-component label of every vertex (min-label propagation with pointer jumping)."""
-    n = int(faces.max()) + 1
-    lab = np.arange(n)
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    a, b = e[:, 0], e[:, 1]
-    while True:
-        m = np.minimum(lab[a], lab[b])
-        new = lab.copy()
-        np.minimum.at(new, a, m)
-        np.minimum.at(new, b, m)
-        new = new[new]
-        while True:
-            nn = new[new]
-            if np.array_equal(nn, new):
-                break
-            new = nn
-        if np.array_equal(new, lab):
-            return lab
-        lab = new
+    """Connected-component label of every vertex (through the faces' edges)."""
+    from .check import graph_labels
+
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]]])
+    return graph_labels(int(faces.max()) + 1, e[:, 0], e[:, 1])
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,

@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import OutOfRangeError
-from ..geometry.predicates import nearest_on_polygon, signed_area
+from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
 from ..io._common import require
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 
@@ -93,10 +93,37 @@ class _Part:
         self.start, self.end, self.alts, self.parent, self.alive = start, end, list(alts), parent, True
 
 
+class _Grow:
+    """A growing (n, 3) array: rows pushed at the end, dropped from the end."""
+
+    def __init__(self, dtype):
+        self._a = np.empty((4096, 3), dtype=dtype)
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def push(self, rows) -> None:
+        rows = np.asarray(rows, dtype=self._a.dtype).reshape(-1, 3)
+        need = self._n + len(rows)
+        if need > len(self._a):
+            grown = np.empty((max(need, 2 * len(self._a)), 3), dtype=self._a.dtype)
+            grown[:self._n] = self._a[:self._n]
+            self._a = grown
+        self._a[self._n:need] = rows
+        self._n = need
+
+    def truncate(self, n: int) -> None:
+        self._n = min(self._n, n)
+
+    def view(self) -> np.ndarray:
+        return self._a[:self._n]
+
+
 class _Builder:
     def __init__(self):
-        self.verts: list = []
-        self.faces: list = []
+        self.verts = _Grow(np.float64)
+        self.faces = _Grow(np.int64)
         self.parts: list[_Part] = []
         self._parent = None  # the part whose rebuild is running
 
@@ -106,22 +133,39 @@ class _Builder:
 
     def add(self, pts3) -> list[int]:
         start = len(self.verts)
-        self.verts.extend(map(tuple, np.asarray(pts3, dtype=np.float64)))
-        return list(range(start, start + len(pts3)))
+        self.verts.push(pts3)
+        return list(range(start, len(self.verts)))
 
     def xyz(self, ids) -> np.ndarray:
-        return np.array([self.verts[i] for i in ids], dtype=np.float64)
+        return self.verts.view()[np.asarray(ids, dtype=np.int64)]
 
 
-def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool) -> list:
+def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None) -> list:
     """Merge two loops at their closest points into one composite loop, with a small saddle
     patch: the loops' edges (x_i, x_i+1) and (y_j, y_j+1) are replaced by the bridge
     x_i → S → y_j+1 ... y_j → S' → x_i+1, where S and S' are new vertices over the bridge
     (the e1 singular point), and four triangles close the gap between the old and new edges.
-    No vertex appears twice in the composite, so its band is a manifold."""
+    No vertex appears twice in the composite, so its band is a manifold.
+
+    ``slices``: ``(this slice's contours, the other slice's contours)``; then the bridge is
+    the one among the 64 closest pairs that runs most where the other slice already has what
+    the join makes (material between two joining siblings, void where a hole opens), plus a
+    twentieth of its length: the junction follows the other slice instead of cutting across
+    it."""
     px, py = b.xyz(lx)[:, :2], b.xyz(ly)[:, :2]
     d = ((px[:, None, :] - py[None, :, :]) ** 2).sum(-1)
     i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    if slices is not None:
+        order = np.argsort(d, axis=None)[:64]
+        ii, jj = np.unravel_index(order, d.shape)
+        s = (np.arange(8) + 0.5) / 8
+        pts = px[ii, None, :] + s[None, :, None] * (py[jj] - px[ii])[:, None, :]  # (k, 8, 2)
+        here = inside_region(pts.reshape(-1, 2), slices[0]).reshape(pts.shape[:2])
+        there = inside_region(pts.reshape(-1, 2), slices[1]).reshape(pts.shape[:2])
+        length = np.sqrt(d[ii, jj])
+        score = (here == there).mean(axis=1) * length + 0.05 * length
+        k = int(np.argmin(score))
+        i, j = int(ii[k]), int(jj[k])
     nx, ny = len(lx), len(ly)
     xi, xi1 = lx[i], lx[(i + 1) % nx]
     yj, yj1 = ly[j], ly[(j + 1) % ny]
@@ -130,10 +174,46 @@ def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool) -> list
     patch = [(xi, xi1, s2), (xi, s2, s), (yj, yj1, s), (yj, s, s2)]
     if upper_side:  # the band uses the upper composite's edges the other way round
         patch = [(a, c, b_) for a, b_, c in patch]
-    b.faces.extend(patch)
+    b.faces.push(patch)
     x_run = [lx[(i + 1 + k) % nx] for k in range(nx)]  # x_i+1 ... x_i
     y_run = [ly[(j + 1 + k) % ny] for k in range(ny)]  # y_j+1 ... y_j
     return x_run + [s] + y_run + [s2]
+
+
+_BRIDGE_WAYS = tuple((pick, how, lift) for lift in (1.0, 0.25) for pick in ("free", "closest")
+                     for how in ("area", "sheared"))
+
+
+def _bridged(b: _Builder, lower: list, upper: list, loops_lo: list, loops_up: list, join_pts: dict, zl: float,
+             zu: float, slice_xy: tuple, pick: str = "free", how: str = "area", lift: float = 1.0) -> bool:
+    """A component with joins, SPEC §7: on each side its contours are merged in the
+    candidate's join order into one composite loop (:func:`_bridge`, at the closest points
+    with ``pick="closest"``, else where the other slice agrees; the side's singular points
+    spaced evenly from the slice toward the middle, ``lift`` times as far), and the two
+    composites are tiled as a band (``how``, see :func:`_band`). The other ways are the
+    repair's alternatives."""
+    start = len(b.faces)
+    h = zu - zl
+    composite = {}
+    for side, members, loops_row, z0, sign in (("lower", lower, loops_lo, zl, 1.0), ("upper", upper, loops_up, zu, -1.0)):
+        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
+        loop_of = {j: list(loops_row[j]) for j in members}
+        key = {j: j for j in members}  # contour -> representative
+        here, there = slice_xy if side == "lower" else slice_xy[::-1]
+        for k, p in enumerate(mine, start=1):
+            ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
+            z = z0 + sign * lift * 0.5 * h * k / (len(mine) + 1)
+            loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, side == "upper",
+                                  slices=(here, there) if pick == "free" else None)
+            for j, r in key.items():
+                if r == rb:
+                    key[j] = ra
+        composite[side] = loop_of[key[members[0]]]
+    _band(b, composite["lower"], composite["upper"], how)
+    if b._parent is None:  # the first build: the other ways are its alternatives
+        b.part(start, [(lambda w=w: _bridged(b, lower, upper, loops_lo, loops_up, join_pts, zl, zu, slice_xy, *w))
+                       for w in _BRIDGE_WAYS if w != (pick, how, lift)])
+    return True
 
 
 def _centroid(xy: np.ndarray) -> np.ndarray:
@@ -152,10 +232,10 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
     pts = b.xyz(loop)
     c = _centroid(pts[:, :2])
     (apex,) = b.add([[c[0], c[1], z_apex]])
-    n = len(loop)
-    for k in range(n):
-        a, c2 = loop[k], loop[(k + 1) % n]
-        b.faces.append((a, c2, apex) if upward else (apex, c2, a))
+    a = np.asarray(loop, dtype=np.int64)
+    c2 = np.roll(a, -1)
+    tip = np.full(len(a), apex, dtype=np.int64)
+    b.faces.push(np.c_[a, c2, tip] if upward else np.c_[tip, c2, a])
 
 
 def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
@@ -186,8 +266,7 @@ def _band(b: _Builder, lo: list, up: list, how: str = "area", alts=()) -> bool:
         faces = _core.stitch3(lo_xyz, up_xyz)
     else:
         faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
-    ids = lo + up
-    b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+    b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
     b.part(start, alts)
     return True
 
@@ -217,7 +296,7 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     # are then upright ribbons, which cannot fold over
     v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
     ids = np.asarray(b.add(v))
-    b.faces.extend(map(tuple, ids[f].tolist()))
+    b.faces.push(ids[f])
     down = z1 < z0  # the part lies below the contours it starts from
     for lp, contour in zip(lb, lower_loops):
         mt = _oriented_like(b, ids[lp].tolist(), contour)
@@ -240,7 +319,8 @@ def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, dep
         for k, p in enumerate(mine, start=1):
             if p.kind != "e1_pc":
                 continue
-            pair = next(((a, c) for a in p.joined[0] + p.joined[1] for c in p.joined[0] + p.joined[1]
+            x, y = p.joined
+            pair = next(((a, c) for xs, ys in ((x, y), (y, x)) for a in xs for c in ys
                          if parents[a] == c and a in members and c in members), None)
             if pair is None:
                 continue
@@ -297,8 +377,7 @@ def _tile_bands(b: _Builder, jobs) -> None:
         results = [tile(j) for j in jobs]
     for (lo, up, _, _, alts), faces in zip(jobs, results):
         start = len(b.faces)
-        ids = lo + up
-        b.faces.extend((ids[f0], ids[f1], ids[f2]) for f0, f1, f2 in faces)
+        b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
         b.part(start, alts)
 
 
@@ -330,8 +409,7 @@ def _repair(b: _Builder, pairs, rounds: int = 4):
 
     def crossings(active):
         keep = ~removed
-        v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
-        f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
+        v, f = b.verts.view(), b.faces.view()
         kept = np.flatnonzero(keep)
         sub = self_intersections(v, f[keep], limit=1_000_000, active=active[keep])
         return [(int(kept[x]), int(kept[y])) for x, y in sub]
@@ -357,7 +435,7 @@ def _repair(b: _Builder, pairs, rounds: int = 4):
             finally:
                 b._parent = None
             if not ok:
-                del b.faces[start:]
+                b.faces.truncate(start)
                 del b.parts[n_parts:]
                 continue
             new.end = len(b.faces)
@@ -401,8 +479,8 @@ def _repair(b: _Builder, pairs, rounds: int = 4):
             break
     grow()
     keep = ~removed
-    v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
-    f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)[keep]
+    v = b.verts.view().copy()
+    f = b.faces.view()[keep]
     pos = np.cumsum(keep) - 1
     return v, f, [(int(pos[x]), int(pos[y])) for x, y in pairs if keep[x] and keep[y]]
 
@@ -425,11 +503,10 @@ def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> N
         # loops_row holds material orientation (holes reversed): undo it so ids follow pts
         tri = np.asarray(earcut.triangulate_float64(pts, ends), dtype=np.int64).reshape(-1, 3)
         tri = _restore_skipped(tri, ends)
-        for t in tri:
-            a, c, d = pts[t[0]], pts[t[1]], pts[t[2]]
-            up = (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]) > 0
-            face = tuple(int(ids[k]) for k in t)
-            b.faces.append(face if up == top else face[::-1])
+        a, c, d = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+        up = (c[:, 0] - a[:, 0]) * (d[:, 1] - a[:, 1]) - (c[:, 1] - a[:, 1]) * (d[:, 0] - a[:, 0]) > 0
+        faces = ids[tri]
+        b.faces.push(np.where((up == top)[:, None], faces, faces[:, ::-1]))
 
 
 def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -557,9 +634,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             progress(it.index, total, "interspaces")
         i, h = it.index, it.spacing
         zl, zu = it.lower.z, it.upper.z
-        comps = {"lower": {j: [j] for j in range(len(it.lower))}, "upper": {j: [j] for j in range(len(it.upper))}}
-        loop_of = {"lower": {j: list(loops[i][j]) for j in range(len(it.lower))},
-                   "upper": {j: list(loops[i + 1][j]) for j in range(len(it.upper))}}
+        loop_of = {"lower": loops[i], "upper": loops[i + 1]}
         join_pts = {"lower": [p for p in cand.singular_points if p.side == "lower" and p.kind != "e0"],
                  "upper": [p for p in cand.singular_points if p.side == "upper" and p.kind != "e0"]}
         # per matched part: merge its joins in order
@@ -568,25 +643,21 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 continue
             if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
                 void = min(depths[i][j] for j in lower) % 2 == 0
-                openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
-                if _morph(b, [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper], zl, zu, void=void,
-                          openings=openings):
+                lo_loops, up_loops = [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper]
+                # the plain morph often has the asked topology already (a hole near the outer
+                # contour opens by itself); else the e1_pc joins are opened by corridors
+                if _morph(b, lo_loops, up_loops, zl, zu, void=void):
                     continue
-            for side, members, z0, sign in (("lower", lower, zl, 1.0), ("upper", upper, zu, -1.0)):
-                mine = [p for p in join_pts[side] if p.joined[0][0] in members]
-                key = {j: j for j in members}  # contour -> representative
-                for k, p in enumerate(mine, start=1):
-                    ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
-                    z = z0 + sign * 0.5 * h * k / (len(mine) + 1)
-                    loop_of[side][ra] = _bridge(b, loop_of[side][ra], loop_of[side][rb], z, side == "upper")
-                    for j, r in key.items():
-                        if r == rb:
-                            key[j] = ra
-                comps[side][members[0]] = key[members[0]]
-            lo = loop_of["lower"][comps["lower"][lower[0]]]
-            up = loop_of["upper"][comps["upper"][upper[0]]]
+                openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
+                if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
+                    continue
+            if len(lower) > 1 or len(upper) > 1:
+                _bridged(b, lower, upper, loops[i], loops[i + 1], join_pts, zl, zu,
+                         (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
+                continue
+            lo, up = loops[i][lower[0]], loops[i + 1][upper[0]]
             alts = _band_alts(b, lo, up, ("sheared",))
-            if joins == "morph" and len(lower) == 1 and len(upper) == 1:
+            if joins == "morph":
                 void = depths[i][lower[0]] % 2 == 0
                 alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
                             _morph(b, [lo], [up], zl, zu, void=void, align=True))
@@ -630,8 +701,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 break
     if progress is not None:
         progress(len(its), total, "checking")
-    v = np.array(b.verts, dtype=np.float64).reshape(-1, 3)
-    f = np.array(b.faces, dtype=np.int64).reshape(-1, 3)
+    v, f = b.verts.view().copy(), b.faces.view().copy()
     from .check import self_intersections
 
     pairs = self_intersections(v, f, limit=100000) if len(f) else []
