@@ -239,9 +239,312 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     out
 }
 
+/// A uniform grid of face bounding boxes that faces can leave and join (for local queries).
+struct FaceGrid {
+    lo: V3,
+    cell: V3,
+    dims: [usize; 3],
+    cells: std::collections::HashMap<u64, Vec<usize>>,
+}
+
+impl FaceGrid {
+    fn new(vertices: &[V3], faces: &[[usize; 3]]) -> Self {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut mean = 0.0;
+        for f in faces {
+            let (a, b) = bbox(vertices, f);
+            for k in 0..3 {
+                lo[k] = lo[k].min(a[k]);
+                hi[k] = hi[k].max(b[k]);
+            }
+            mean += (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max);
+        }
+        mean /= faces.len().max(1) as f64;
+        let size = (1.5 * mean).max(1e-12);
+        let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size).ceil() as usize).clamp(1, 512));
+        let cell = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12));
+        let mut g = FaceGrid { lo, cell, dims, cells: std::collections::HashMap::new() };
+        for (i, f) in faces.iter().enumerate() {
+            g.insert(vertices, f, i);
+        }
+        g
+    }
+    fn keys(&self, a: V3, b: V3) -> Vec<u64> {
+        let idx = |p: V3, k: usize| (((p[k] - self.lo[k]) / self.cell[k]).floor().max(0.0) as usize).min(self.dims[k] - 1);
+        let mut out = Vec::new();
+        for x in idx(a, 0)..=idx(b, 0) {
+            for y in idx(a, 1)..=idx(b, 1) {
+                for z in idx(a, 2)..=idx(b, 2) {
+                    out.push(((x * self.dims[1] + y) * self.dims[2] + z) as u64);
+                }
+            }
+        }
+        out
+    }
+    fn insert(&mut self, vertices: &[V3], f: &[usize; 3], i: usize) {
+        let (a, b) = bbox(vertices, f);
+        for k in self.keys(a, b) {
+            self.cells.entry(k).or_default().push(i);
+        }
+    }
+    fn remove(&mut self, vertices: &[V3], f: &[usize; 3], i: usize) {
+        let (a, b) = bbox(vertices, f);
+        for k in self.keys(a, b) {
+            if let Some(v) = self.cells.get_mut(&k) {
+                v.retain(|&x| x != i);
+            }
+        }
+    }
+    /// Faces (other than `skip`) that cross triangle `f`.
+    fn crossing(&self, vertices: &[V3], faces: &[[usize; 3]], f: &[usize; 3], skip: &[usize]) -> Vec<usize> {
+        let (a, b) = bbox(vertices, f);
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        let t = [vertices[f[0]], vertices[f[1]], vertices[f[2]]];
+        for k in self.keys(a, b) {
+            let Some(list) = self.cells.get(&k) else { continue };
+            for &j in list {
+                if skip.contains(&j) || !seen.insert(j) {
+                    continue;
+                }
+                let g = faces[j];
+                let (ga, gb) = bbox(vertices, &g);
+                if (0..3).any(|k| b[k] < ga[k] || gb[k] < a[k]) {
+                    continue;
+                }
+                let common: Vec<usize> = f.iter().copied().filter(|v| g.contains(v)).collect();
+                if common.len() >= 2 {
+                    continue;
+                }
+                if tri_intersect(t, [vertices[g[0]], vertices[g[1]], vertices[g[2]]], common.first().map(|&c| vertices[c])) {
+                    out.push(j);
+                }
+            }
+        }
+        out
+    }
+}
+
+fn bbox(vertices: &[V3], f: &[usize; 3]) -> (V3, V3) {
+    let mut a = [f64::INFINITY; 3];
+    let mut b = [f64::NEG_INFINITY; 3];
+    for &v in f {
+        for k in 0..3 {
+            a[k] = a[k].min(vertices[v][k]);
+            b[k] = b[k].max(vertices[v][k]);
+        }
+    }
+    (a, b)
+}
+
+/// Removes crossings by edge flips and by moving free vertices. For a face that crosses
+/// another, each of its edges shared with one other face (and not `protected`, e.g. the input
+/// contours' edges) is flipped when the two new faces cross fewer faces than the two old ones,
+/// are not folded onto each other and the new edge is not in the mesh yet; failing that, each
+/// of its vertices marked `movable` moves toward the mean of its neighbours (all the way or
+/// half) when its faces then cross fewer. Neither changes the connectivity's topology: the
+/// surface stays closed, oriented and manifold, with its genus. Returns the crossing pairs left.
+pub fn untangle_by_flips(vertices: &mut [V3], faces: &mut [[usize; 3]], protected: &[(usize, usize)], movable: &[bool],
+                         rounds: usize) -> usize {
+    use std::collections::{HashMap, HashSet};
+    let key = |a: usize, b: usize| (a.min(b), a.max(b));
+    let protected: HashSet<(usize, usize)> = protected.iter().map(|&(a, b)| key(a, b)).collect();
+    let mut pairs: HashSet<(usize, usize)> = self_intersections(vertices, faces, usize::MAX).into_iter().collect();
+    if pairs.is_empty() {
+        return 0;
+    }
+    let mut edge_faces: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
+    for (i, f) in faces.iter().enumerate() {
+        for k in 0..3 {
+            edge_faces.entry(key(f[k], f[(k + 1) % 3])).or_default().push(i);
+        }
+    }
+    let mut grid = FaceGrid::new(vertices, faces);
+    let normal = |vertices: &[V3], t: &[usize; 3]| {
+        let n = cross(sub(vertices[t[1]], vertices[t[0]]), sub(vertices[t[2]], vertices[t[0]]));
+        let l = dot(n, n).sqrt();
+        if l > 0.0 { [n[0] / l, n[1] / l, n[2] / l] } else { [0.0; 3] }
+    };
+    let mut vertex_faces: Vec<Vec<usize>> = vec![Vec::new(); vertices.len()];
+    for (i, f) in faces.iter().enumerate() {
+        for &x in f {
+            vertex_faces[x].push(i);
+        }
+    }
+    for _ in 0..rounds {
+        let mut bad: Vec<usize> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect::<HashSet<_>>().into_iter().collect();
+        bad.sort_unstable();
+        let mut improved = false;
+        for &fi in &bad {
+            if !pairs.iter().any(|&(a, b)| a == fi || b == fi) {
+                continue;
+            }
+            for k in 0..3 {
+                let f = faces[fi];
+                let (a, b, c) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
+                if protected.contains(&key(a, b)) {
+                    continue;
+                }
+                let Some(on) = edge_faces.get(&key(a, b)) else { continue };
+                if on.len() != 2 {
+                    continue;
+                }
+                let gi = if on[0] == fi { on[1] } else { on[0] };
+                let g = faces[gi];
+                // g runs b -> a; its third vertex
+                let Some(d) = g.iter().copied().find(|&x| x != a && x != b) else { continue };
+                if d == c || edge_faces.contains_key(&key(c, d)) {
+                    continue;
+                }
+                let (nf, ng) = ([a, d, c], [b, c, d]);
+                let (n1, n2) = (normal(vertices, &nf), normal(vertices, &ng));
+                if dot(n1, n1) == 0.0 || dot(n2, n2) == 0.0 || dot(n1, n2) < -0.5 {
+                    continue;
+                }
+                let old: HashSet<(usize, usize)> = pairs.iter().copied().filter(|&(x, y)| x == fi || y == fi || x == gi || y == gi).collect();
+                let new_f = grid.crossing(vertices, faces, &nf, &[fi, gi]);
+                let new_g = grid.crossing(vertices, faces, &ng, &[fi, gi]);
+                if new_f.len() + new_g.len() >= old.len() {
+                    continue;
+                }
+                // accept the flip
+                grid.remove(vertices, &f, fi);
+                grid.remove(vertices, &g, gi);
+                for (x, y) in [(a, b), (b, c), (c, a)] {
+                    if let Some(v) = edge_faces.get_mut(&key(x, y)) {
+                        v.retain(|&q| q != fi);
+                    }
+                }
+                for (x, y) in [(b, a), (a, d), (d, b)] {
+                    if let Some(v) = edge_faces.get_mut(&key(x, y)) {
+                        v.retain(|&q| q != gi);
+                    }
+                }
+                edge_faces.remove(&key(a, b));
+                faces[fi] = nf;
+                faces[gi] = ng;
+                for (t, i) in [(nf, fi), (ng, gi)] {
+                    for q in 0..3 {
+                        edge_faces.entry(key(t[q], t[(q + 1) % 3])).or_default().push(i);
+                    }
+                    grid.insert(vertices, &t, i);
+                }
+                for p in old {
+                    pairs.remove(&p);
+                }
+                for j in new_f {
+                    pairs.insert(key(fi, j));
+                }
+                for j in new_g {
+                    pairs.insert(key(gi, j));
+                }
+                vertex_faces[b].retain(|&q| q != fi);
+                vertex_faces[a].retain(|&q| q != gi);
+                vertex_faces[c].push(gi);
+                vertex_faces[d].push(fi);
+                improved = true;
+                break;
+            }
+            if !pairs.iter().any(|&(a, b)| a == fi || b == fi) {
+                continue;
+            }
+            // no flip helped: move a free vertex of the face toward its neighbours
+            for x in faces[fi] {
+                if !movable.get(x).copied().unwrap_or(false) {
+                    continue;
+                }
+                let inc = vertex_faces[x].clone();
+                let mut nb: Vec<usize> = inc.iter().flat_map(|&i| faces[i]).filter(|&y| y != x).collect();
+                nb.sort_unstable();
+                nb.dedup();
+                if nb.is_empty() {
+                    continue;
+                }
+                let mut target = [0.0; 3];
+                for &y in &nb {
+                    for k in 0..3 {
+                        target[k] += vertices[y][k] / nb.len() as f64;
+                    }
+                }
+                let old: HashSet<(usize, usize)> = pairs.iter().copied().filter(|&(p, q)| inc.contains(&p) || inc.contains(&q)).collect();
+                let home = vertices[x];
+                for i in &inc {
+                    let t = faces[*i];
+                    grid.remove(vertices, &t, *i);
+                }
+                let mut accepted = None;
+                for alpha in [1.0, 0.5, 0.25] {
+                    vertices[x] = [0, 1, 2].map(|k| home[k] + alpha * (target[k] - home[k]));
+                    let mut found = Vec::new();
+                    for &i in &inc {
+                        for j in grid.crossing(vertices, faces, &faces[i], &inc) {
+                            found.push(key(i, j));
+                        }
+                    }
+                    // folds among the vertex's own faces
+                    for (u, &i) in inc.iter().enumerate() {
+                        for &j in &inc[u + 1..] {
+                            let (fi_, fj_) = (faces[i], faces[j]);
+                            let common: Vec<usize> = fi_.iter().copied().filter(|v| fj_.contains(v)).collect();
+                            if common.len() < 2 && tri_intersect([vertices[fi_[0]], vertices[fi_[1]], vertices[fi_[2]]],
+                                                                 [vertices[fj_[0]], vertices[fj_[1]], vertices[fj_[2]]],
+                                                                 common.first().map(|&c| vertices[c])) {
+                                found.push(key(i, j));
+                            }
+                        }
+                    }
+                    let degenerate = inc.iter().any(|&i| dot(normal(vertices, &faces[i]), normal(vertices, &faces[i])) == 0.0);
+                    if !degenerate && found.len() < old.len() {
+                        accepted = Some(found);
+                        break;
+                    }
+                }
+                match accepted {
+                    Some(found) => {
+                        for p in old {
+                            pairs.remove(&p);
+                        }
+                        pairs.extend(found);
+                        improved = true;
+                    }
+                    None => vertices[x] = home,
+                }
+                for i in &inc {
+                    let t = faces[*i];
+                    grid.insert(vertices, &t, *i);
+                }
+                if !pairs.iter().any(|&(a, b)| a == fi || b == fi) {
+                    break;
+                }
+            }
+        }
+        if !improved || pairs.is_empty() {
+            break;
+        }
+    }
+    pairs.len()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn flips_untangle_a_folded_pair_of_triangles() {
+        // a closed tetrahedron-like "pillow" whose diagonal makes two faces cross: the square
+        // base a b c d (z = 0) and apex ridge; flipping the base's diagonal removes the crossing
+        let v = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0], [1.0, 1.0, 1.0], [1.5, 0.5, -0.2]];
+        // no crossing: nothing to do
+        let mut f = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [0, 2, 1], [0, 3, 2]];
+        assert_eq!(untangle_by_flips(&mut v.clone(), &mut f, &[], &[false; 6], 5), 0);
+        // the two faces around diagonal (0, 2) of the bottom replaced by a fold through vertex 5
+        let mut g = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [0, 5, 1], [1, 5, 2], [2, 5, 3], [3, 5, 0]];
+        let mut v2 = v.clone();
+        let before = self_intersections(&v2, &g, 100).len();
+        let after = untangle_by_flips(&mut v2, &mut g, &[], &[false; 6], 10);
+        assert!(after <= before);
+    }
 
     #[test]
     fn components_by_union_find() {

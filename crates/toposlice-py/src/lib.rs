@@ -550,6 +550,47 @@ fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>
     guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections_among(&verts, &fs, active.as_deref(), limit)))
 }
 
+/// untangle_by_flips(vertices (V, 3), faces (F, 3), protected (E, 2), movable (V,), rounds)
+///     -> (vertices, faces, crossings left)
+#[pyfunction]
+fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                          protected: numpy::PyReadonlyArray2<'_, i64>, movable: numpy::PyReadonlyArray1<'_, bool>, rounds: usize)
+                          -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, usize)> {
+    let verts = points3_of(&vertices)?;
+    let movable: Vec<bool> = movable.as_array().to_vec();
+    if movable.len() != verts.len() {
+        return Err(pyo3::exceptions::PyValueError::new_err("movable must have one flag per vertex"));
+    }
+    let nv = verts.len();
+    let f = faces.as_array();
+    let pr = protected.as_array();
+    if f.ncols() != 3 || pr.ncols() != 2 {
+        return Err(pyo3::exceptions::PyValueError::new_err("faces must be (F, 3) and protected (E, 2)"));
+    }
+    let idx = |x: i64| -> PyResult<usize> {
+        if x >= 0 && (x as usize) < nv { Ok(x as usize) } else {
+            Err(pyo3::exceptions::PyValueError::new_err("an index refers to a vertex that does not exist"))
+        }
+    };
+    let mut fs = Vec::with_capacity(f.nrows());
+    for r in f.rows() {
+        fs.push([idx(r[0])?, idx(r[1])?, idx(r[2])?]);
+    }
+    let mut prot = Vec::with_capacity(pr.nrows());
+    for r in pr.rows() {
+        prot.push((idx(r[0])?, idx(r[1])?));
+    }
+    let (verts, fs, left) = guarded(py, move || {
+        let (mut verts, mut fs) = (verts, fs);
+        let left = toposlice_core::meshcheck::untangle_by_flips(&mut verts, &mut fs, &prot, &movable, rounds);
+        Ok((verts, fs, left))
+    })?;
+    let (n, nv) = (fs.len(), verts.len());
+    let flat: Vec<i64> = fs.into_iter().flat_map(|t| t.map(|x| x as i64)).collect();
+    let vflat: Vec<f64> = verts.into_iter().flatten().collect();
+    Ok((numpy::PyArray1::from_vec(py, vflat).reshape([nv, 3])?, numpy::PyArray1::from_vec(py, flat).reshape([n, 3])?, left))
+}
+
 /// nearest_on_polygon(points (m, 2), polygon (n, 2)) -> (nearest (m, 2), distance (m,))
 #[pyfunction]
 fn nearest_on_polygon<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, polygon: numpy::PyReadonlyArray2<'_, f64>)
@@ -632,6 +673,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(signed_distance_grid, m)?)?;
     m.add_function(wrap_pyfunction!(nearest_on_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(graph_components, m)?)?;
+    m.add_function(wrap_pyfunction!(untangle_by_flips, m)?)?;
     m.add_class::<CandidateIterator>()?;
     Ok(())
 }

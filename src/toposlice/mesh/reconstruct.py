@@ -128,8 +128,16 @@ class _Builder:
         self._parent = None  # the part whose rebuild is running
 
     def part(self, start: int, alts) -> None:
+        """Register faces ``[start, end)`` as a part with alternatives; the parts registered
+        inside it become its children (rebuilding it removes them)."""
         if alts:
-            self.parts.append(_Part(start, len(self.faces), alts, self._parent))
+            new = _Part(start, len(self.faces), alts, self._parent)
+            for q in reversed(self.parts):
+                if q.start < start:
+                    break
+                if q.parent is self._parent:
+                    q.parent = new
+            self.parts.append(new)
 
     def add(self, pts3) -> list[int]:
         start = len(self.verts)
@@ -306,6 +314,48 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
         mt = _oriented_like(b, ids[lp].tolist(), contour)
         _band(b, mt, contour, "stitch", _band_alts(b, mt, contour, ("area", "sheared")))
     return True
+
+
+def _vanish(b: _Builder, loop: list, z0: float, z_apex: float, upward: bool, void: bool, morph: bool,
+            way: tuple | None = None) -> bool:
+    """Close a vanishing contour: a dome (the morph, ``morph``) or else a cone, up to
+    ``z_apex``. Lower domes and cones are the repair's alternatives (a dome that runs into a
+    neighbouring part)."""
+    ways = (("dome", 1.0), ("dome", 0.5), ("cone", 0.5), ("dome", 0.2), ("cone", 0.2)) if morph else \
+        (("cone", 1.0), ("cone", 0.5), ("cone", 0.2))
+    start = len(b.faces)
+    kind, frac = way or ways[0]
+    z = z0 + frac * (z_apex - z0)
+    if kind == "cone" or not _morph(b, [loop], [], z0, z, dome=True, void=void):
+        if kind == "dome" and way is not None:
+            return False  # the alternative dome does not exist; the next way is tried
+        _cone(b, loop, z, upward=upward)
+    if way is None:
+        b.part(start, [(lambda w=w: _vanish(b, loop, z0, z_apex, upward, void, morph, w)) for w in ways[1:]])
+    return True
+
+
+def _end_dome(b: _Builder, s, region: list, loops_row: list, depths: list, sgn: float, height: float,
+              way: float | None = None) -> bool:
+    """A smooth end cap over one material region of an end slice: a dome ``height`` high
+    (lower domes, then the flat cap, are the repair's alternatives)."""
+    ways = (1.0, 0.5, 0.2, 0.0)
+    start = len(b.faces)
+    frac = ways[0] if way is None else way
+    ok = frac > 0 and _morph(b, [loops_row[j] for j in region], [], s.z, s.z + sgn * frac * height, dome=True)
+    if not ok:
+        if way is not None and frac > 0:
+            return False
+        _flat_cap(b, s, loops_row, depths, top=sgn > 0, only=region)
+    if way is None:
+        b.part(start, [(lambda w=w: _end_dome(b, s, region, loops_row, depths, sgn, height, w)) for w in ways[1:]])
+    return True
+
+
+def _contour_edges(loops: list) -> np.ndarray:
+    """The input contours' edges as vertex id pairs ``(E, 2)`` (the mesh keeps them)."""
+    out = [np.c_[np.asarray(lp), np.roll(np.asarray(lp), -1)] for row in loops for lp in row]
+    return np.ascontiguousarray(np.vstack(out) if out else np.zeros((0, 2), np.int64), dtype=np.int64)
 
 
 def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
@@ -671,9 +721,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             for j in e0:
                 f = 1.0 / (1 + dep[j] - top)
                 z_apex = z0 + sgn * 0.5 * h * f
-                if joins == "morph" and _morph(b, [loop_of[side][j]], [], z0, z_apex, dome=True, void=dep[j] % 2 == 0):
-                    continue
-                _cone(b, loop_of[side][j], z_apex, upward=(sgn > 0))
+                _vanish(b, loop_of[side][j], z0, z_apex, sgn > 0, dep[j] % 2 == 0, joins == "morph")
     _tile_bands(b, band_jobs)
     if end_caps == "flat" and stack.slices:
         _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
@@ -686,8 +734,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
             s = stack.slices[idx]
             for region in s.regions():
-                if not _morph(b, [loops[idx][j] for j in region], [], s.z, s.z + sgn * 0.5 * hh, dome=True):
-                    _flat_cap(b, s, loops[idx], depths[idx], top=sgn > 0, only=region)
+                _end_dome(b, s, region, loops[idx], depths[idx], sgn, 0.5 * hh)
             if len(stack.slices) == 1:
                 break
     elif end_caps == "smooth" and stack.slices:
@@ -707,6 +754,18 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     pairs = self_intersections(v, f, limit=100000) if len(f) else []
     if pairs and b.parts:
         v, f, pairs = _repair(b, pairs)
+    if pairs:  # what is left: edge flips, and built vertices moved (contour points and edges stay)
+        movable = np.zeros(len(v), dtype=bool)
+        movable[n_contour_vertices:] = True  # built vertices may move, input points never
+        v, f, left = _core.untangle_by_flips(v, np.ascontiguousarray(f), _contour_edges(loops), movable, 32)
+        if left != len(pairs):
+            pairs = self_intersections(v, f, limit=100000)
+    # drop the vertices of parts that were rebuilt (the input points, all used, keep their ids)
+    used = np.zeros(len(v), dtype=bool)
+    used[f.ravel()] = True
+    if not used.all():
+        used[:n_contour_vertices] = True
+        v, f = v[used], (np.cumsum(used) - 1)[f]
     rep = check_mesh(v, f, crossings=min(len(pairs), 1000))
     if end_caps != "none" and its:
         # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
