@@ -112,6 +112,19 @@ pub fn graph_components(n: usize, a: &[usize], b: &[usize]) -> Vec<usize> {
     (0..n).map(|x| find(&mut parent, x)).collect()
 }
 
+/// How many vertices two faces share, and the first of them.
+#[inline]
+fn shared_vertices(a: &[usize; 3], b: &[usize; 3]) -> (usize, Option<usize>) {
+    let (mut n, mut first) = (0, None);
+    for &v in a {
+        if b.contains(&v) {
+            n += 1;
+            first = first.or(Some(v));
+        }
+    }
+    (n, first)
+}
+
 /// Pairs of faces (i < j, sharing no edge) that intersect, up to `limit` of them.
 pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> Vec<(usize, usize)> {
     self_intersections_among(vertices, faces, None, limit)
@@ -181,7 +194,10 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
             }
         }
     }
-    entries.sort_unstable();
+    {
+        use rayon::slice::ParallelSliceMut;
+        entries.par_sort_unstable();
+    }
     // the groups of faces sharing a cell, tested in parallel
     let mut groups: Vec<(usize, usize)> = Vec::new();
     let mut s0 = 0;
@@ -222,11 +238,11 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                     let (fi, fj) = (faces[i], faces[j]);
                     // neighbours across an edge cannot cross; faces that share one vertex can
                     // (a fold at the vertex): their contact at the vertex itself is not counted
-                    let common: Vec<usize> = fi.iter().copied().filter(|v| fj.contains(v)).collect();
-                    if common.len() >= 2 {
+                    let (n_common, first) = shared_vertices(&fi, &fj);
+                    if n_common >= 2 {
                         continue;
                     }
-                    if tri_intersect(tri(&fi), tri(&fj), common.first().map(|&c| vertices[c])) {
+                    if tri_intersect(tri(&fi), tri(&fj), first.map(|c| vertices[c])) {
                         found.push((i, j));
                     }
                 }
@@ -345,12 +361,17 @@ fn bbox(vertices: &[V3], f: &[usize; 3]) -> (V3, V3) {
 /// of its vertices marked `movable` moves toward the mean of its neighbours (all the way or
 /// half) when its faces then cross fewer. Neither changes the connectivity's topology: the
 /// surface stays closed, oriented and manifold, with its genus. Returns the crossing pairs left.
+///
+/// `known`: the crossing pairs when the caller has them (else they are found first).
 pub fn untangle_by_flips(vertices: &mut [V3], faces: &mut [[usize; 3]], protected: &[(usize, usize)], movable: &[bool],
-                         rounds: usize) -> usize {
+                         rounds: usize, known: Option<&[(usize, usize)]>) -> usize {
     use std::collections::{HashMap, HashSet};
     let key = |a: usize, b: usize| (a.min(b), a.max(b));
     let protected: HashSet<(usize, usize)> = protected.iter().map(|&(a, b)| key(a, b)).collect();
-    let mut pairs: HashSet<(usize, usize)> = self_intersections(vertices, faces, usize::MAX).into_iter().collect();
+    let mut pairs: HashSet<(usize, usize)> = match known {
+        Some(k) => k.iter().map(|&(a, b)| key(a, b)).collect(),
+        None => self_intersections(vertices, faces, usize::MAX).into_iter().collect(),
+    };
     if pairs.is_empty() {
         return 0;
     }
@@ -537,12 +558,12 @@ mod tests {
         let v = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0], [1.0, 1.0, 1.0], [1.5, 0.5, -0.2]];
         // no crossing: nothing to do
         let mut f = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [0, 2, 1], [0, 3, 2]];
-        assert_eq!(untangle_by_flips(&mut v.clone(), &mut f, &[], &[false; 6], 5), 0);
+        assert_eq!(untangle_by_flips(&mut v.clone(), &mut f, &[], &[false; 6], 5, None), 0);
         // the two faces around diagonal (0, 2) of the bottom replaced by a fold through vertex 5
         let mut g = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [0, 5, 1], [1, 5, 2], [2, 5, 3], [3, 5, 0]];
         let mut v2 = v.clone();
         let before = self_intersections(&v2, &g, 100).len();
-        let after = untangle_by_flips(&mut v2, &mut g, &[], &[false; 6], 10);
+        let after = untangle_by_flips(&mut v2, &mut g, &[], &[false; 6], 10, None);
         assert!(after <= before);
     }
 

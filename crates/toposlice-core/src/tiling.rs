@@ -76,44 +76,54 @@ impl<'a> Grid<'a> {
     fn path(&self, j: usize, lo: &[usize], hi: &[usize]) -> (f64, Vec<(usize, usize)>, Vec<bool>) {
         let (m, n) = (self.p.len(), self.q.len());
         let inf = f64::INFINITY;
-        // dist[i][t - lo_i]
-        let mut dist: Vec<Vec<f64>> = (0..=m).map(|i| vec![inf; hi[i] + 1 - lo[i].min(hi[i] + 1)]).collect();
-        let mut from_p: Vec<Vec<bool>> = (0..=m).map(|i| vec![false; dist[i].len()]).collect();
-        let lo0 = lo[0];
-        if j < lo0 || j > hi[0] {
+        if j < lo[0] || j > hi[0] {
             return (inf, Vec::new(), Vec::new());
         }
-        dist[0][j - lo0] = 0.0;
+        // row i holds columns lo_i ..= hi_i at off[i] .. off[i + 1] of one flat buffer
+        let mut off = Vec::with_capacity(m + 2);
+        off.push(0usize);
+        for i in 0..=m {
+            off.push(off[i] + (hi[i] + 1).saturating_sub(lo[i]));
+        }
+        let mut dist = vec![inf; off[m + 1]];
+        let mut from_p = vec![false; off[m + 1]];
+        dist[j - lo[0]] = 0.0;
         for i in 0..=m {
             let (a, b) = (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n));
             if a > b {
                 continue;
             }
+            let row = off[i];
+            let (plo, phi, prow) = if i > 0 { (lo[i - 1], hi[i - 1], off[i - 1]) } else { (1, 0, 0) };
             for t in a..=b {
-                let k = t - lo[i];
+                let k = row + t - lo[i];
+                let mut best = dist[k];
+                let mut bp = from_p[k];
                 // from the left (Q step in the same row)
-                if t > lo[i] && t - 1 >= a {
-                    let d = dist[i][k - 1] + self.step_q(i, t - 1);
-                    if d < dist[i][k] {
-                        dist[i][k] = d;
-                        from_p[i][k] = false;
+                if t > a {
+                    let d = dist[k - 1] + self.step_q(i, t - 1);
+                    if d < best {
+                        best = d;
+                        bp = false;
                     }
                 }
                 // from below (P step from the previous row)
-                if i > 0 && t >= lo[i - 1] && t <= hi[i - 1] {
-                    let d = dist[i - 1][t - lo[i - 1]] + self.step_p(i - 1, t);
-                    if d < dist[i][k] || (d == dist[i][k] && !from_p[i][k] && dist[i][k] == inf) {
-                        dist[i][k] = d;
-                        from_p[i][k] = true;
+                if i > 0 && t >= plo && t <= phi {
+                    let d = dist[prow + t - plo] + self.step_p(i - 1, t);
+                    if d < best {
+                        best = d;
+                        bp = true;
                     }
                 }
+                dist[k] = best;
+                from_p[k] = bp;
             }
         }
         let end = j + n;
-        if end < lo[m] || end > hi[m] || !dist[m][end - lo[m]].is_finite() {
+        if end < lo[m] || end > hi[m] || !dist[off[m] + end - lo[m]].is_finite() {
             return (inf, Vec::new(), Vec::new());
         }
-        let cost = dist[m][end - lo[m]];
+        let cost = dist[off[m] + end - lo[m]];
         // trace back
         let mut rows = vec![(usize::MAX, 0usize); m + 1];
         let mut moves = Vec::with_capacity(m + n);
@@ -125,7 +135,7 @@ impl<'a> Grid<'a> {
             if i == 0 && t == j {
                 break;
             }
-            if from_p[i][t - lo[i]] {
+            if from_p[off[i] + t - lo[i]] {
                 moves.push(true);
                 i -= 1;
             } else {

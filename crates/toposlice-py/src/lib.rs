@@ -550,11 +550,12 @@ fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>
     guarded(py, move || Ok(toposlice_core::meshcheck::self_intersections_among(&verts, &fs, active.as_deref(), limit)))
 }
 
-/// untangle_by_flips(vertices (V, 3), faces (F, 3), protected (E, 2), movable (V,), rounds)
-///     -> (vertices, faces, crossings left)
+/// untangle_by_flips(vertices (V, 3), faces (F, 3), protected (E, 2), movable (V,), rounds,
+///     known=None) -> (vertices, faces, crossings left); `known`: the crossing pairs, if found
 #[pyfunction]
 fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
-                          protected: numpy::PyReadonlyArray2<'_, i64>, movable: numpy::PyReadonlyArray1<'_, bool>, rounds: usize)
+                          protected: numpy::PyReadonlyArray2<'_, i64>, movable: numpy::PyReadonlyArray1<'_, bool>, rounds: usize,
+                          known: Option<Vec<(usize, usize)>>)
                           -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, usize)> {
     let verts = points3_of(&vertices)?;
     let movable: Vec<bool> = movable.as_array().to_vec();
@@ -582,7 +583,12 @@ fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_,
     }
     let (verts, fs, left) = guarded(py, move || {
         let (mut verts, mut fs) = (verts, fs);
-        let left = toposlice_core::meshcheck::untangle_by_flips(&mut verts, &mut fs, &prot, &movable, rounds);
+        if let Some(k) = &known {
+            if k.iter().any(|&(a, b)| a >= fs.len() || b >= fs.len()) {
+                return Err(CoreError::OutOfRange("a known crossing pair refers to a face that does not exist".into()));
+            }
+        }
+        let left = toposlice_core::meshcheck::untangle_by_flips(&mut verts, &mut fs, &prot, &movable, rounds, known.as_deref());
         Ok((verts, fs, left))
     })?;
     let (n, nv) = (fs.len(), verts.len());

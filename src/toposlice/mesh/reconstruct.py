@@ -757,9 +757,9 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     if pairs:  # what is left: edge flips, and built vertices moved (contour points and edges stay)
         movable = np.zeros(len(v), dtype=bool)
         movable[n_contour_vertices:] = True  # built vertices may move, input points never
-        v, f, left = _core.untangle_by_flips(v, np.ascontiguousarray(f), _contour_edges(loops), movable, 32)
-        if left != len(pairs):
-            pairs = self_intersections(v, f, limit=100000)
+        v, f, left = _core.untangle_by_flips(v, np.ascontiguousarray(f), _contour_edges(loops), movable, 32,
+                                             [(int(x), int(y)) for x, y in pairs])
+        pairs = self_intersections(v, f, limit=100000) if left else []
     # drop the vertices of parts that were rebuilt (the input points, all used, keep their ids)
     used = np.zeros(len(v), dtype=bool)
     used[f.ravel()] = True
