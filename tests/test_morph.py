@@ -83,7 +83,7 @@ def test_branch_reconstruction_passes_through_every_input_point():
     raw = [(0.0, [circle(0, 0, 2)]), (2.0, [circle(0, 0, 2)]), (4.0, [circle(-1.5, 0, 1), circle(1.5, 0, 1)]),
            (6.0, [circle(-1.8, 0, 1), circle(1.8, 0, 1)])]
     st = ContourStack.from_slices(raw)
-    for joins in ("morph", "natural", "bridge"):
+    for joins in ("morph", "bridge"):
         for smoothing in ("interpolating", "none"):
             r = reconstruct(st, joins=joins, smoothing=smoothing)
             rep = check_mesh(r.vertices, r.faces)

@@ -454,11 +454,9 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--end-caps", default="smooth", choices=("smooth", "flat", "none"), dest="end_caps",
                    help="smooth: a dome over each end region; flat: each end region closed in its "
                    "plane (a ring stays a ring either way); none: open")
-    q.add_argument("--joins", default="morph", choices=("morph", "natural", "bridge"),
+    q.add_argument("--joins", default="morph", choices=("morph", "bridge"),
                    help="morph (default): joins, vanishing contours and domes follow a morph of the "
-                   "component's signed distances, each join at its SPEC section 7 place and height; "
-                   "natural: the joins where the morph puts them; bridge: SPEC section 7 literally "
-                   "(closest-point bridges)")
+                   "component's signed distances; bridge: SPEC section 7 literally (closest-point bridges)")
     q.add_argument("--progress", default="auto", choices=("auto", "on", "off"),
                    help="a progress bar on standard error (auto: when it is a terminal)")
     q.add_argument("--components", type=int, metavar="C", help="ask for C connected components")

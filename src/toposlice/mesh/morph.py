@@ -198,13 +198,11 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         Move the two sides' regions toward each other as ``t`` grows (their area centroids
         meet), ``φ = (1 - t) d_A(x - t δ) + t d_B(x + (1 - t) δ)``: a tube between two contours
         that are shifted against each other.
-    openings : sequence of (side, a, b, t, void[, kind])
-        The joins of the component, placed at height ``t`` (0 at ``z0``, 1 at ``z1``) on
-        ``side`` (``"lower"`` or ``"upper"``; indices into that list). ``kind="pc"`` (the
-        default): the contour ``a`` joins its parent ``b`` (``void``: ``a`` is a hole, opened
-        by a void corridor through the parent's material, else an island joined across its
-        hole); ``kind="si"``: the siblings in the index lists ``a`` and ``b`` join at their
-        closest points (``void``: they are holes). See :func:`_corridor_levels`.
+    openings : sequence of (side, child, parent, t, void)
+        ``e1_pc`` joins: the contour ``child`` of ``side`` (``"lower"`` or ``"upper"``, an index
+        into that list) joins its ``parent`` at height ``t`` (0 at ``z0``, 1 at ``z1``); ``void``:
+        the child is a hole (a void corridor opens it through the parent's material), else an
+        island (a material corridor joins it across the hole). See :func:`_corridor_levels`.
 
     Returns
     -------
@@ -270,11 +268,6 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
         e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
         ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
-        # a level just before and just after each join: the junction lies between them
-        extra = [t + d for o in openings for t in (o[3],) for d in (-0.15 / K, 0.15 / K)]
-        extra = [t for t in extra if ts[0] < t < ts[-1]]
-        if extra:
-            ts = np.unique(np.concatenate([ts, extra]))
         if align:
             def cen(cs):
                 w = np.array([signed_area(c) for c in cs])
@@ -329,11 +322,7 @@ def _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, f
     X, Y = np.meshgrid(xs, ys, indexing="ij")
     nodes = np.c_[X.ravel(), Y.ravel()]
     K = len(ts)
-    for op in openings:
-        side, child, parent, t_join, void = op[:5]
-        if len(op) > 5 and op[5] == "si":
-            out = _sibling_levels(out, ts, side, child, parent, t_join, void, lower, upper, nodes, X.shape, step)
-            continue
+    for side, child, parent, t_join, void in openings:
         cs = lower if side == "lower" else upper
         cc, pc = cs[child], cs[parent]
         in_child = field([cc]).ravel() > 0
@@ -376,40 +365,6 @@ def _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, f
         dist = _polyline_distance(nodes, poly).reshape(X.shape)
         for k in open_at:
             out[k] = np.minimum(out[k], dist - step) if void else np.maximum(out[k], step - dist)
-    return out
-
-
-def _sibling_levels(out, ts, side, xa, xb, t_join, void, lower, upper, nodes, shape, step):
-    """Two sibling groups of one side join at their closest points at height ``t_join``
-    (SPEC §7): beyond the join a corridor of their kind (material between outer contours, void
-    between holes) joins them along the segment between the closest points; before it, a
-    wall of the other kind along the segment's middle keeps them apart, so that the morph
-    does not join them earlier elsewhere on that line. The levels next to the slices stay."""
-    cs = lower if side == "lower" else upper
-    best = None
-    for a in xa:
-        for b_ in xb:
-            q, d = nearest_on_polygon(cs[a], cs[b_])
-            k = int(np.argmin(d))
-            if best is None or d[k] < best[0]:
-                best = (float(d[k]), cs[a][k], q[k])
-    if best is None or best[0] <= 0:
-        return out
-    _, p, q = best
-    L = best[0]
-    u = (q - p) / L
-    bridge = _polyline_distance(nodes, np.array([p, q])).reshape(shape)
-    margin = min(2 * step, 0.5 * L)
-    wall = None
-    if L - 2 * margin > 0.5 * step:
-        wall = _polyline_distance(nodes, np.array([p + margin * u, q - margin * u])).reshape(shape)
-    K = len(ts)
-    for k in range(1, K - 1):  # never the levels next to the slices
-        beyond = ts[k] > t_join if side == "lower" else ts[k] < t_join
-        if beyond:  # joined: a corridor of the siblings' kind
-            out[k] = np.minimum(out[k], bridge - step) if void else np.maximum(out[k], step - bridge)
-        elif wall is not None:  # apart: a wall of the other kind
-            out[k] = np.maximum(out[k], 0.5 * step - wall) if void else np.minimum(out[k], wall - 0.5 * step)
     return out
 
 

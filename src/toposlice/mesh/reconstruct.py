@@ -40,7 +40,7 @@ from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 __all__ = ["Reconstruction", "reconstruct", "END_CAPS", "JOINS"]
 
 END_CAPS = ("smooth", "flat", "none")
-JOINS = ("morph", "natural", "bridge")
+JOINS = ("morph", "bridge")
 
 
 @dataclass(frozen=True)
@@ -359,29 +359,24 @@ def _contour_edges(loops: list) -> np.ndarray:
 
 
 def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
-    """The joins of one component for :func:`toposlice.mesh.morph.morph_part`, each at its
-    SPEC §7 height (a side's joins spaced evenly from its slice to the middle, in operator
-    order): ``(side, child, parent, t, void, "pc")`` for ``e1_pc`` and ``(side, group_a,
-    group_b, t, void, "si")`` for ``e1_si``, indices into the component's contour lists."""
+    """The ``e1_pc`` joins of one component for :func:`toposlice.mesh.morph.morph_part`:
+    ``(side, child, parent, t, void)`` with indices into the component's contour lists and
+    ``t`` the SPEC §7 height (the side's joins spaced evenly from its slice to the middle)."""
     out = []
     for side, members, sl, dep in (("lower", lower, it.lower, depths_lo), ("upper", upper, it.upper, depths_up)):
         mine = [p for p in join_pts[side] if p.joined[0][0] in members]
         parents = sl.contour_tree()
         for k, p in enumerate(mine, start=1):
-            t = 0.5 * k / (len(mine) + 1)
-            t = t if side == "lower" else 1 - t
-            x, y = p.joined
-            if p.kind == "e1_si":
-                xa = [members.index(j) for j in x if j in members]
-                xb = [members.index(j) for j in y if j in members]
-                if xa and xb:
-                    out.append((side, xa, xb, t, dep[x[0]] % 2 == 0, "si"))
+            if p.kind != "e1_pc":
                 continue
+            x, y = p.joined
             pair = next(((a, c) for xs, ys in ((x, y), (y, x)) for a in xs for c in ys
                          if parents[a] == c and a in members and c in members), None)
             if pair is None:
                 continue
-            out.append((side, members.index(pair[0]), members.index(pair[1]), t, dep[pair[0]] % 2 == 0, "pc"))
+            t = 0.5 * k / (len(mine) + 1)
+            out.append((side, members.index(pair[0]), members.index(pair[1]), t if side == "lower" else 1 - t,
+                        dep[pair[0]] % 2 == 0))
     return out
 
 
@@ -622,18 +617,13 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         slices open (the surface is then not closed).
     smoothing : {"interpolating", "loop", "none"}
         See :mod:`toposlice.mesh.smoothing`; the default still passes through every contour.
-    joins : {"morph", "natural", "bridge"}
+    joins : {"morph", "bridge"}
         How a component that is not a one-to-one band (joins, a vanishing contour, a smooth
         end cap) is built. ``"morph"``: the zero set of a morph of the component's own signed
-        distances (:mod:`toposlice.mesh.morph`), stitched to the contours, with each join at
-        its SPEC §7 place and height (siblings bridged at their closest points, a hole opened
-        to its outer contour, the side's joins spaced evenly from its slice to the middle);
-        where that morph does not have the topology the candidate asks for, the plain morph,
-        else ``"bridge"`` for that component. ``"natural"``: the plain morph only, whose joins
-        lie where the two slices' shapes meet (often a little closer to the true surface);
-        ``"bridge"``: SPEC §7 literally, contours bridged at their closest points with the
-        singular points at evenly spaced heights, and cones to the centroids of vanishing
-        contours.
+        distances (:mod:`toposlice.mesh.morph`), stitched to the contours, wherever it has the
+        topology the candidate asks for (else ``"bridge"`` for that component); ``"bridge"``:
+        SPEC §7 literally, contours bridged at their closest points with the singular points at
+        evenly spaced heights, and cones to the centroids of vanishing contours.
     progress : callable, optional
         Called as ``progress(done, total, what)`` as the interspaces are built and the mesh is
         checked and smoothed (the CLI draws a bar with it).
@@ -701,23 +691,23 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         for lower, upper in cand.components:
             if not lower or not upper:
                 continue
-            if (len(lower) > 1 or len(upper) > 1) and joins != "bridge":
+            if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
                 void = min(depths[i][j] for j in lower) % 2 == 0
                 lo_loops, up_loops = [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper]
-                # the joins at their SPEC §7 places and heights (corridors in the morph); else
-                # the plain morph, which often has the asked topology too
-                openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1]) if joins == "morph" else []
-                if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
-                    continue
+                # the plain morph often has the asked topology already (a hole near the outer
+                # contour opens by itself); else the e1_pc joins are opened by corridors
                 if _morph(b, lo_loops, up_loops, zl, zu, void=void):
+                    continue
+                openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
+                if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
                     continue
             if len(lower) > 1 or len(upper) > 1:
                 _bridged(b, lower, upper, loops[i], loops[i + 1], join_pts, zl, zu,
-                         (it.lower.contours, it.upper.contours), "closest" if joins == "bridge" else "free")
+                         (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
                 continue
             lo, up = loops[i][lower[0]], loops[i + 1][upper[0]]
             alts = _band_alts(b, lo, up, ("sheared",))
-            if joins != "bridge":
+            if joins == "morph":
                 void = depths[i][lower[0]] % 2 == 0
                 alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
                             _morph(b, [lo], [up], zl, zu, void=void, align=True))
@@ -731,13 +721,13 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             for j in e0:
                 f = 1.0 / (1 + dep[j] - top)
                 z_apex = z0 + sgn * 0.5 * h * f
-                _vanish(b, loop_of[side][j], z0, z_apex, sgn > 0, dep[j] % 2 == 0, joins != "bridge")
+                _vanish(b, loop_of[side][j], z0, z_apex, sgn > 0, dep[j] % 2 == 0, joins == "morph")
     _tile_bands(b, band_jobs)
     if end_caps == "flat" and stack.slices:
         _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
         if len(stack.slices) > 1:
             _flat_cap(b, stack.slices[-1], loops[-1], depths[-1], top=True)
-    if end_caps == "smooth" and stack.slices and joins != "bridge":
+    if end_caps == "smooth" and stack.slices and joins == "morph":
         # a dome over each material region, half a spacing high (flat where the dome fails)
         first_h = its[0].spacing if its else 1.0
         last_h = its[-1].spacing if its else 1.0
@@ -783,7 +773,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         from ..topology.stack_topology import surface_summary
 
         regions = None
-        if end_caps == "flat" or joins != "bridge":
+        if end_caps == "flat" or joins == "morph":
             regions = (stack.slices[0].regions(), stack.slices[-1].regions())
         k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)
         if not rep.ok or (rep.components, rep.genus) != (k, g):
