@@ -110,10 +110,14 @@ def main():
                 rows.append({"mesh": name, "planes": n, "axis": axis, "error": str(e)})
                 continue
             sv, sf = shape_based(st)
+            # the stack's frame: in-plane axes (axis + 1, axis + 2), then the cutting axis (a
+            # cyclic permutation, which keeps the orientation)
+            a = "xyz".index(axis)
+            v_frame = v[:, [(a + 1) % 3, (a + 2) % 3, a]]
             vol = abs(mesh_volume(v, f))
             row = {"mesh": name, "planes": n, "axis": axis, "true_genus": true_genus, "true_components": true_components}
             for label, (mv, mf) in (("toposlice", (ours.vertices, ours.faces)), ("shape_based", (sv, sf))):
-                mean, haus = distances(mv, mf, v, f, rng)
+                mean, haus = distances(mv, mf, v_frame, f, rng)
                 rep = check_mesh(mv, mf)
                 row[label] = {"mean": mean, "hausdorff": haus, "volume_error_pct": 100 * (abs(mesh_volume(mv, mf)) / vol - 1),
                               "genus": rep.genus, "components": rep.components, "closed_manifold": rep.ok,

@@ -194,10 +194,12 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         Close ``lower`` within ``[z0, z1]`` (``z1`` may be below ``z0``).
     extractor : {"auto", "tetrahedra"}
         ``"auto"``: marching cubes (scikit-image) when installed, else marching tetrahedra.
-    align : bool
+    align : bool or "parts"
         Move the two sides' regions toward each other as ``t`` grows (their area centroids
         meet), ``φ = (1 - t) d_A(x - t δ) + t d_B(x + (1 - t) δ)``: a tube between two contours
-        that are shifted against each other.
+        that are shifted against each other. ``"parts"``: each contour moves on its own, toward
+        the deepest point of the part of the other side's region nearest to it (a join of
+        branches that lie far apart; contours of one side must not be nested).
     openings : sequence of (side, child, parent, t, void)
         ``e1_pc`` joins: the contour ``child`` of ``side`` (``"lower"`` or ``"upper"``, an index
         into that list) joins its ``parent`` at height ``t`` (0 at ``z0``, 1 at ``z1``); ``void``:
@@ -268,7 +270,11 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
         e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
         ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
-        if align:
+        if align == "parts":
+            levels = _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field)
+            if levels is None:
+                return None
+        elif align:
             def cen(cs):
                 w = np.array([signed_area(c) for c in cs])
                 cc = np.array([c.mean(axis=0) for c in cs])
@@ -300,6 +306,51 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         if res is not None:
             return res
     return None
+
+
+def _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field):
+    """Levels of a morph in which every contour moves on its own toward its share of the other
+    side (see ``align="parts"``); None where a side has nested contours."""
+    from ..geometry.predicates import inside_region
+
+    def nested(cs):
+        return any(bool(inside_region(c[:1], [o for j, o in enumerate(cs) if j != k])[0]) for k, c in enumerate(cs)) \
+            if len(cs) > 1 else False
+
+    if nested(lower) or nested(upper):
+        return None
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+
+    def shifts(mine, other_field):
+        """Per contour of ``mine``: the move from its centroid to the deepest of the other
+        side's region nodes that lie nearest to it."""
+        own = [field([c]) for c in mine]
+        inside = other_field > 0
+        if not inside.any():
+            return None
+        nearest = np.argmax(np.stack(own), axis=0)
+        out = []
+        for k, c in enumerate(mine):
+            share = inside & (nearest == k)
+            if not share.any():
+                out.append(np.zeros(2))
+                continue
+            # the deepest node of the share: inside the other region even where the share is
+            # a thin crescent whose centroid lies outside it
+            k_best = np.argmax(np.where(share, other_field, -np.inf))
+            target = np.array([X.ravel()[k_best], Y.ravel()[k_best]])
+            out.append(target - c.mean(axis=0))
+        return out
+
+    d_lo, d_up = shifts(lower, dB), shifts(upper, dA)
+    if d_lo is None or d_up is None:
+        return None
+    levels = []
+    for t in ts:
+        a = np.max(np.stack([field([c], t * d) for c, d in zip(lower, d_lo)]), axis=0)
+        b = np.max(np.stack([field([c], -(1 - t) * d) for c, d in zip(upper, d_up)]), axis=0)
+        levels.append((1 - t) * a + t * b)
+    return levels
 
 
 def _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field):

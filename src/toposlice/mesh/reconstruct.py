@@ -701,6 +701,9 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
                 if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
                     continue
+                # branches far apart: each contour moves toward its share of the other side
+                if _morph(b, lo_loops, up_loops, zl, zu, void=void, align="parts"):
+                    continue
             if len(lower) > 1 or len(upper) > 1:
                 _bridged(b, lower, upper, loops[i], loops[i + 1], join_pts, zl, zu,
                          (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
