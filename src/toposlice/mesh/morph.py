@@ -180,7 +180,7 @@ def _vertex_labels(faces: np.ndarray) -> np.ndarray:
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
-               openings=(), extractor: str = "auto",
+               openings=(), neighbours=None, extractor: str = "auto",
                resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000):
     """Surface of one non-trivial component between heights ``z0`` and ``z1``.
 
@@ -192,6 +192,13 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         The component's contours on the slice at ``z1`` (None for a dome).
     dome : bool
         Close ``lower`` within ``[z0, z1]`` (``z1`` may be below ``z0``).
+    neighbours : (before, h_before, after, h_after), optional
+        The contours that this component continues into on the slice below ``z0`` (``h_before``
+        below it) and above ``z1``; then the morph is a cubic Hermite blend of the signed
+        distances, ``φ = h00 d_A + h10 m_A + h01 d_B + h11 m_B``, with Catmull–Rom slopes
+        ``m`` from the neighbouring slices (a side without neighbours gets the chord's slope),
+        so that the surface bends between the slices as the stack does; a slope differs from
+        the chord's (``d_B - d_A``) by at most the spacing, node by node.
     extractor : {"auto", "tetrahedra"}
         ``"auto"``: marching cubes (scikit-image) when installed, else marching tetrahedra.
     align : bool or "parts"
@@ -282,6 +289,20 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
 
             delta = cen(upper) - cen(lower)
             levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
+        elif neighbours is not None:
+            before, h_before, after, h_after = neighbours
+            H0 = abs(z1 - z0)
+            chord = dB - dA  # per unit t
+            mA = 0.5 * (chord + (dA - field(before)) * (H0 / h_before)) if before else chord
+            mB = 0.5 * (chord + (field(after) - dB) * (H0 / h_after)) if after else chord
+            # the bend limited: a slope differs from the chord's by at most one spacing, so the
+            # surface leaves the straight morph by at most about a third of the spacing
+            mA = chord + np.clip(mA - chord, -H0, H0)
+            mB = chord + np.clip(mB - chord, -H0, H0)
+            levels = []
+            for t in ts:
+                t2, t3 = t * t, t * t * t
+                levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
         else:
             levels = [(1 - t) * dA + t * dB for t in ts]
         if openings:

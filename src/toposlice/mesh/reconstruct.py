@@ -284,7 +284,7 @@ def _band_alts(b: _Builder, lo: list, up: list, hows) -> list:
 
 
 def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
-           void: bool = False, align: bool = False, openings=(), extractor: str = "auto") -> bool:
+           void: bool = False, align: bool = False, openings=(), neighbours=None, extractor: str = "auto") -> bool:
     """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
     (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
     not material); False (nothing added) when the morph does not have the asked topology."""
@@ -293,7 +293,7 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
     up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
     res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, openings=openings,
-                     extractor=extractor)
+                     neighbours=neighbours, extractor=extractor)
     if res is None:
         return False
     v, f, lb, ub = res
@@ -356,6 +356,27 @@ def _contour_edges(loops: list) -> np.ndarray:
     """The input contours' edges as vertex id pairs ``(E, 2)`` (the mesh keeps them)."""
     out = [np.c_[np.asarray(lp), np.roll(np.asarray(lp), -1)] for row in loops for lp in row]
     return np.ascontiguousarray(np.vstack(out) if out else np.zeros((0, 2), np.int64), dtype=np.int64)
+
+
+def _neighbours(stack, choices, i: int, lower: list, upper: list):
+    """For the component ``(lower, upper)`` of interspace ``i``: the contours it continues into
+    on the slices below and above (through the neighbouring interspaces' candidates), with the
+    spacings, for :func:`toposlice.mesh.morph.morph_part`; None when neither exists."""
+    sl = stack.slices
+    before, after = [], []
+    if i > 0:
+        for lo, up in choices[i - 1].components:
+            if set(up) & set(lower):
+                before.extend(sl[i - 1].contours[j] for j in lo)
+    if i + 2 < len(sl):
+        for lo, up in choices[i + 1].components:
+            if set(lo) & set(upper):
+                after.extend(sl[i + 2].contours[j] for j in up)
+    if not before and not after:
+        return None
+    h_before = sl[i].z - sl[i - 1].z if i > 0 else 1.0
+    h_after = sl[i + 2].z - sl[i + 1].z if i + 2 < len(sl) else 1.0
+    return before, h_before, after, h_after
 
 
 def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
@@ -694,8 +715,12 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
                 void = min(depths[i][j] for j in lower) % 2 == 0
                 lo_loops, up_loops = [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper]
-                # the plain morph often has the asked topology already (a hole near the outer
-                # contour opens by itself); else the e1_pc joins are opened by corridors
+                # the morph bent as the neighbouring slices go (cubic), else straight: it often
+                # has the asked topology already (a hole near the outer contour opens by
+                # itself); else the e1_pc joins are opened by corridors
+                nb = _neighbours(stack, choices, i, lower, upper)
+                if nb is not None and _morph(b, lo_loops, up_loops, zl, zu, void=void, neighbours=nb):
+                    continue
                 if _morph(b, lo_loops, up_loops, zl, zu, void=void):
                     continue
                 openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
