@@ -2,13 +2,14 @@
 shape-based interpolation (per-slice signed distance, linearly interpolated between slices,
 marching cubes at a comparable resolution), both measured against the original mesh.
 
-For each mesh and number of planes (along z): symmetric mean surface distance and Hausdorff
+For each mesh, cutting axis (x, y and z; the original mesh is compared in the stack's frame)
+and number of planes: symmetric mean surface distance and Hausdorff
 distance (60,000 area-weighted point samples of each surface against 1,000,000 of the other),
 volume error, genus, components, closed manifold, crossing face pairs. toposlice runs with
 its defaults (morph joins, smooth region domes, interpolating Hermite refinement) on the true
 candidates.
 
-    .venv/bin/python benchmarks/surface_accuracy.py [--planes 10,20,30] [--json]
+    .venv/bin/python benchmarks/surface_accuracy.py [--axes xyz] [--planes 10,20,30] [--json]
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def shape_based(stack, axis_res: int = 160):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--planes", default="10,20,30")
-    ap.add_argument("--axes", default="z", help="cutting axes, e.g. xyz")
+    ap.add_argument("--axes", default="xyz", help="cutting axes, e.g. xyz or z")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
@@ -141,7 +142,14 @@ def main():
         print(f"{'':22s} {'':1s} {'':6s} true genus {r['true_genus']}, components {r['true_components']}; "
               f"ratio of mean distances (toposlice / shape-based): {r['ratio_mean']:.3f}")
     print("command: python benchmarks/surface_accuracy.py" + (f" --planes {args.planes}" if args.planes != "10,20,30" else "")
-          + (f" --axes {args.axes}" if args.axes != "z" else ""))
+          + (f" --axes {args.axes}" if args.axes != "xyz" else ""))
+    done = [r for r in rows if "error" not in r]
+    if done:
+        worst = max(done, key=lambda r: r["ratio_mean"])
+        print(f"ratio of mean distances over {len(done)} cuts: {min(r['ratio_mean'] for r in done):.3f} to "
+              f"{worst['ratio_mean']:.3f} (worst: {worst['mesh']} along {worst['axis']}, {worst['planes']} planes); "
+              f"true genus in {sum(r['toposlice']['genus'] == r['true_genus'] for r in done)} of {len(done)} "
+              f"(shape-based {sum(r['shape_based']['genus'] == r['true_genus'] for r in done)})")
 
 
 if __name__ == "__main__":

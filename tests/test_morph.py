@@ -150,3 +150,36 @@ def test_marching_tetrahedra_gives_closed_manifolds_of_the_right_genus():
     v, f, lb, ub = morph_part([circle(-1.2, 0, 1), circle(1.2, 0, 1)], [np.c_[2.3 * np.cos(TH), 1.1 * np.sin(TH)]],
                               0.0, 1.0, extractor="tetrahedra")
     assert _euler(f)[0] == -1 and len(lb) == 2 and len(ub) == 1
+
+
+def test_the_cubic_morph_follows_a_branching_tube_closer_than_the_straight_one():
+    # a Y-shaped tube cut coarsely: at the junction interspace, the morph bent by the
+    # neighbouring slices (Catmull-Rom slopes) lies closer to the true surface
+    from scipy.spatial import cKDTree
+
+    from test_groundtruth import implicit_mesh, y_tube
+    from toposlice.evaluation import slice_mesh
+    from toposlice.mesh.reconstruct import _neighbours
+
+    v, f = implicit_mesh(y_tube)
+    ms = slice_mesh(v, f, axis=2, planes=9)
+    st = ms.stack()
+    r = reconstruct(st)
+    assert r.report.ok and (r.report.components, r.report.genus) == (1, 0)
+    rng = np.random.default_rng(0)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    k = rng.choice(len(f), 400_000, p=area / area.sum())
+    r1, r2 = np.sqrt(rng.random(len(k)))[:, None], rng.random(len(k))[:, None]
+    true_pts = cKDTree((1 - r1) * a[k] + r1 * (1 - r2) * b[k] + r1 * r2 * c[k])  # dense samples of the true surface
+    i = next(k for k, c in enumerate(r.choices) if any(len(lo) + len(up) > 2 for lo, up in c.components))
+    it, cand = st.interspaces[i], r.choices[i]
+    lo, up = next((list(a), list(b)) for a, b in cand.components if len(a) + len(b) > 2)
+    args = ([it.lower.contours[j] for j in lo], [it.upper.contours[j] for j in up], it.lower.z, it.upper.z)
+    nb = _neighbours(st, r.choices, i, lo, up)
+    assert nb is not None
+    straight, bent = morph_part(*args), morph_part(*args, neighbours=nb)
+    assert straight is not None and bent is not None
+    d_straight = true_pts.query(straight[0])[0].mean()
+    d_bent = true_pts.query(bent[0])[0].mean()
+    assert d_bent < 0.9 * d_straight, (d_bent, d_straight)

@@ -7,7 +7,11 @@ topology decides what connects, not the geometry):
 
 - a junction (lower block ``A``, upper block ``B``): ``φ(x, y, t) = (1 - t) d_A(x, y) + t d_B(x, y)``,
   ``t = (z - z_lower) / h``, where ``d_A`` is the signed distance to the region of ``A`` (its
-  outer contours minus its holes, positive inside);
+  outer contours minus its holes, positive inside); given the contours the component
+  continues into on the neighbouring slices, a cubic Hermite blend with Catmull–Rom slopes
+  instead (``neighbours``), tried first by the reconstruction; the variants it falls back to
+  are ``e1_pc`` joins opened by corridors at their SPEC §7 heights (``openings``) and each
+  contour moving toward its share of the other side (``align="parts"``, branches far apart);
 - a dome over a contour (or a region) ``A`` that closes within height ``H``:
   ``φ = d_A - r t²`` with ``r = max d_A`` (the inradius), so that the dome rises steeply at the rim
   and closes at ``t = 1`` over the region's deepest point.

@@ -9,8 +9,10 @@
   the spacing, nested ones lower) and, with ``end_caps="smooth"``, each material region of
   the end slices (a dome over it) are the zero set of a morph of the part's own signed
   distances (:mod:`toposlice.mesh.morph`), stitched to the exact contours. The intermediate
-  contours are its level sets, shaped by both sides; where the morph does not have the
-  topology the candidate asks for, that part is built as with ``"bridge"``.
+  contours are its level sets, shaped by both sides (and bent as the neighbouring slices go);
+  where no variant of the morph has the topology the candidate asks for, that part is built
+  as with ``"bridge"``. The morph places a join where the two sides' shapes meet; ``e1_pc``
+  joins it cannot make by itself are opened by corridors at their SPEC §7 heights.
 - ``joins="bridge"``: SPEC §7 literally. The contours of a block are merged in the candidate's
   join order into one composite contour, bridged at their closest points through two new
   vertices over the bridge (the e1 singular point, lifted into the interspace, the side's
@@ -19,10 +21,13 @@
   contour.
 - ``end_caps="flat"`` closes each material region of the end slices in its plane (ear
   clipping, mapbox-earcut), so that a ring stays a ring; ``"none"`` leaves them open.
-- Parts whose faces cross the rest are rebuilt another way (a stitch by minimal area, a
-  one-to-one band by a morph whose two sides move toward each other); then the mesh is
-  checked (closed, oriented, manifold, crossings) and its components and genus must be the
-  chosen Reeb graph's, else ``InternalError``.
+- Parts whose faces cross the rest are rebuilt each other way in turn, kept only when they
+  cross less (a stitch by minimal area; a one-to-one band sheared onto its centroids or by a
+  morph whose two sides move toward each other; a bridged component with the other bridge
+  choice or lower saddles; lower domes, cones or a flat cap). What still crosses is untangled
+  in the core by edge flips and by moving built vertices (never an input point or a contour
+  edge). Then the mesh is checked (closed, oriented, manifold, crossings) and its components
+  and genus must be the chosen Reeb graph's, else ``InternalError``.
 """
 
 from __future__ import annotations
