@@ -1,5 +1,7 @@
-"""Benchmark of the optimal band tiling (issue 5 groundwork): two contours of m and n points
-(noisy circles, offset), minimal-area band by the Rust core, best of --repeat.
+"""Benchmark of the optimal band tiling (issue 5): two contours of m and n points (noisy
+circles, offset; and a star against a turned ellipse), the exact minimal-area band by the
+Rust core, best of --repeat, with the time per span (m n): constant when the cost grows as
+m n.
 
     .venv/bin/python benchmarks/tiling.py [--repeat N] [--json]
 """
@@ -28,14 +30,24 @@ def main():
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     figures = {}
+    sizes = {}
     for m, n in ((100, 100), (500, 500), (500, 2000), (2000, 2000)):
         p, q = contour(m, 50, rng), contour(n, 45, rng, 3.0)
         figures[f"tile_{m}x{n}_s"] = best_of(args.repeat, lambda: tile(p, 0.0, q, 2.5))
+        sizes[f"tile_{m}x{n}_s"] = m * n
+    # unlike shapes: a five-pointed star against an ellipse turned by 90 degrees
+    for m, n in ((500, 500), (2000, 2000)):
+        t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+        star = np.c_[np.cos(t), np.sin(t)] * (40 + 15 * np.cos(5 * t))[:, None]
+        u = np.linspace(0, 2 * np.pi, n, endpoint=False) + np.pi / 2
+        ell = np.c_[50 * np.cos(u), 20 * np.sin(u)]
+        figures[f"tile_star{m}xellipse{n}_s"] = best_of(args.repeat, lambda: tile(star, 0.0, ell, 10.0))
+        sizes[f"tile_star{m}xellipse{n}_s"] = m * n
     if args.json:
         print(json.dumps(figures))
         return
     for k, v in figures.items():
-        print(f"{k[5:-2]:>12s} points: {v * 1e3:8.2f} ms")
+        print(f"{k[5:-2]:>20s} points: {v * 1e3:8.2f} ms, {v * 1e9 / sizes[k]:6.1f} ns per span")
     print("command: python benchmarks/tiling.py" + (f" --repeat {args.repeat}" if args.repeat != 5 else ""))
 
 

@@ -8,7 +8,9 @@
 //! of the areas of its triangles in 3D (a minimal-area band); the optimum is found exactly:
 //! every tiling uses a span from P_0, optimal paths from different starts on Q never cross, so
 //! a divide and conquer over the start restricts each shortest-path search to the strip
-//! between two computed paths, in O(m n log n).
+//! between two computed paths, in O(m n log n). A range of starts is dropped when the
+//! cheapest path of its strip with free ends (a lower bound for all of them) is no better
+//! than the best tiling found: in practice a few strips are searched, not log n levels.
 
 use crate::geometry::Pt;
 
@@ -145,6 +147,48 @@ impl<'a> Grid<'a> {
         }
         moves.reverse();
         (cost, rows, moves)
+    }
+}
+
+impl Grid<'_> {
+    /// The cheapest path within the strip (per-row columns `lo..=hi`) from any (0, s) to any
+    /// (m, s' + n) with s, s' in `s_lo..=s_hi`: a lower bound on the closed paths (s' = s)
+    /// of those starts.
+    fn open_bound(&self, s_lo: usize, s_hi: usize, lo: &[usize], hi: &[usize]) -> f64 {
+        let (m, n) = (self.p.len(), self.q.len());
+        let inf = f64::INFINITY;
+        let mut prev: Vec<f64> = Vec::new();
+        let mut prev_lo = 0usize;
+        for i in 0..=m {
+            let (a, b) = (lo[i], hi[i]);
+            if a > b {
+                return inf;
+            }
+            let mut row = vec![inf; b + 1 - a];
+            for t in a..=b {
+                let k = t - a;
+                let mut best = if i == 0 && t >= s_lo && t <= s_hi { 0.0 } else { inf };
+                if t > a {
+                    let d = row[k - 1] + self.step_q(i, t - 1);
+                    if d < best {
+                        best = d;
+                    }
+                }
+                if i > 0 && t >= prev_lo && t < prev_lo + prev.len() {
+                    let d = prev[t - prev_lo] + self.step_p(i - 1, t);
+                    if d < best {
+                        best = d;
+                    }
+                }
+                row[k] = best;
+            }
+            prev = row;
+            prev_lo = a;
+        }
+        (s_lo + n..=s_hi + n)
+            .filter(|&t| t >= prev_lo && t < prev_lo + prev.len())
+            .map(|t| prev[t - prev_lo])
+            .fold(inf, f64::min)
     }
 }
 
@@ -290,6 +334,12 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
         let jm = (ja + jb) / 2;
         let lo: Vec<usize> = ra.iter().map(|&(a, _)| a).collect();
         let hi: Vec<usize> = rb.iter().map(|&(_, b)| b).collect();
+        // every path from a start strictly between ja and jb lies in this strip and costs at
+        // least the cheapest path of the strip from any of those starts to any of their ends:
+        // when that is no better than the best so far, none of them is
+        if g.open_bound(ja + 1, jb - 1, &lo, &hi) >= best.0 {
+            continue;
+        }
         let (c, rows, mv) = g.path(jm, &lo, &hi);
         if rows.is_empty() {
             continue;
