@@ -553,6 +553,7 @@ fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>
 /// untangle_by_flips(vertices (V, 3), faces (F, 3), protected (E, 2), movable (V,), rounds,
 ///     known=None) -> (vertices, faces, crossings left); `known`: the crossing pairs, if found
 #[pyfunction]
+#[pyo3(signature = (vertices, faces, protected, movable, rounds, known=None))]
 fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
                           protected: numpy::PyReadonlyArray2<'_, i64>, movable: numpy::PyReadonlyArray1<'_, bool>, rounds: usize,
                           known: Option<Vec<(usize, usize)>>)
