@@ -37,6 +37,8 @@ bench: build
 	$(PY) benchmarks/ranking.py
 	$(PY) benchmarks/topology_accuracy.py
 	cd benchmarks && ../$(PY) constraints.py && ../$(PY) tiling.py
+	$(PY) benchmarks/reconstruction.py
+	cd benchmarks && ../$(PY) surface_accuracy.py && ../$(PY) surface_sweep.py
 
 clean:
 	rm -rf target $(VENV) src/toposlice/*.so
