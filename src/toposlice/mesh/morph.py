@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import _pack, mean_width, nearest_on_polygon, signed_area
+from ..geometry.predicates import _pack, mean_width, nearest_on_polygon, perimeter, signed_area
 
 __all__ = ["morph_part"]
 
@@ -530,9 +530,15 @@ def _checked(v, f, zs, lower, upper, dome):
         if any(not x for x in near):
             return None, []
         keep, extra = [], []
-        for group in near:
+        for group, c in zip(near, cs):
             group = sorted(group, key=len, reverse=True)
             keep.append(group[0])
+            # a sliver is small: a loop of a fifth of its contour's length or more is a real
+            # piece of the morph that does not belong there, and the morph is refused
+            limit = 0.2 * perimeter(c)
+            for lp in group[1:]:
+                if perimeter(v[lp, :2]) > limit:
+                    return None, []
             extra.extend(group[1:])
         return keep, extra
 
