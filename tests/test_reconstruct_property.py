@@ -1,5 +1,7 @@
 """Random stacks reconstruct to a closed manifold with the predicted topology, or a documented
-error (hypothesis)."""
+error (hypothesis). ``TOPOSLICE_PROPERTY_EXAMPLES=400`` runs more examples than CI's 40."""
+
+import os
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -33,7 +35,8 @@ def stacks(draw):
     return slices
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=int(os.environ.get("TOPOSLICE_PROPERTY_EXAMPLES", "40")), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(stacks(), st.sampled_from(["none", "interpolating"]), st.sampled_from(["morph", "bridge"]))
 def test_random_stacks_reconstruct(raw, smoothing, joins):
     from toposlice.mesh.check import check_mesh
