@@ -125,6 +125,11 @@ def test_cli_reconstruct_and_demo(tmp_path):
     r = subprocess.run([sys.executable, "-m", "toposlice", "reconstruct", str(out / "branch.json"), "-o", str(mesh),
                         "--save-topology", str(topo)], capture_output=True, text=True)
     assert r.returncode == 0 and "closed, oriented, manifold" in r.stdout and mesh.exists() and topo.exists()
+    import json
+
+    doc = json.loads(topo.read_text())
+    placed = [p for e in doc["interspaces"] for p in e.get("singular_points", [])]
+    assert placed and all(len(p["position"]) == 3 and p["kind"] in ("e0", "e1_si", "e1_pc") for p in placed)
     r = subprocess.run([sys.executable, "-m", "toposlice", "reconstruct", str(out / "branch.json"), "-o", str(mesh),
                         "--topology", str(out / "branch.json")], capture_output=True, text=True)
     assert r.returncode == 2 and "format" in r.stderr and len(r.stderr.strip().splitlines()) == 1
@@ -174,3 +179,29 @@ def test_no_self_intersections_on_the_samples_and_the_heart():
         assert r.report.ok and r.report.self_intersections == 0, name
     st = toposlice.load(shared_file("rtstruct", "dicompyler-breast-rtss.dcm"), structure="Heart")
     assert reconstruct(st).report.self_intersections == 0
+
+
+def test_singular_points_are_placed_as_spec_section_7_says_and_bridge_mode_builds_there():
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    circ = lambda cx, r: np.c_[cx + r * np.cos(t), r * np.sin(t)]
+    # two branches join going up (e1_si on the lower side), a small island vanishes (e0)
+    raw = [(0.0, [circ(-2.0, 1.5), circ(2.0, 1.5), circ(8.0, 0.8)]), (2.0, [circ(0.0, 3.2)])]
+    st = ContourStack.from_slices(raw)
+    r = reconstruct(st, joins="bridge", smoothing="none")
+    places = r.singular_points
+    kinds = sorted(p.kind for p in places)
+    assert kinds == ["e0", "e1_si"]
+    e1 = next(p for p in places if p.kind == "e1_si")
+    # the midpoint of the closest points of the two branches, a quarter spacing up
+    assert np.allclose(e1.position, [0.0, 0.0, 0.5], atol=1e-9)
+    e0 = next(p for p in places if p.kind == "e0")
+    assert e0.contours == (2,) and np.allclose(e0.position, [8.0, 0.0, 1.0], atol=1e-9)  # the centroid, half up
+    # bridge mode: the cone's apex is the e0 point, the saddle's vertices straddle the e1 point
+    d0 = np.linalg.norm(r.vertices - e0.position, axis=1).min()
+    assert d0 < 1e-9
+    near = r.vertices[np.isclose(r.vertices[:, 2], e1.position[2])]
+    edge = 2 * np.pi * 1.5 / 40
+    assert np.linalg.norm(near[:, :2] - e1.position[:2], axis=1).min() < edge
+    # the default mode makes the same topology and reports the same places
+    r2 = reconstruct(st)
+    assert [(p.kind, p.contours) for p in r2.singular_points] == [(p.kind, p.contours) for p in places]

@@ -22,7 +22,7 @@ from .errors import (
     TooLargeError,
 )
 from .io import list_structures, load, save
-from .mesh.reconstruct import Reconstruction, reconstruct
+from .mesh.reconstruct import PlacedSingularPoint, Reconstruction, reconstruct
 from .stack import ContourStack, Interspace, Slice
 from .topology import (
     Candidate,
@@ -41,6 +41,7 @@ __all__ = [
     "ContourStack",
     "reconstruct",
     "Reconstruction",
+    "PlacedSingularPoint",
     "Slice",
     "Interspace",
     "Candidate",

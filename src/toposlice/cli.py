@@ -300,7 +300,7 @@ def _cmd_reconstruct(args) -> int:
             bar(None, None)
     write_mesh(args.output, r.vertices, r.faces)
     if args.save_topology:
-        save_topology(args.save_topology, r.choices)
+        save_topology(args.save_topology, r.choices, r.singular_points)
     if args.mask:
         from .mesh.voxelize import write_mask
 

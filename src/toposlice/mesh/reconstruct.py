@@ -42,10 +42,82 @@ from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
 from ..io._common import require
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 
-__all__ = ["Reconstruction", "reconstruct", "END_CAPS", "JOINS"]
+__all__ = ["Reconstruction", "PlacedSingularPoint", "reconstruct", "singular_point_places", "END_CAPS", "JOINS"]
 
 END_CAPS = ("smooth", "flat", "none")
 JOINS = ("morph", "bridge")
+
+
+@dataclass(frozen=True)
+class PlacedSingularPoint:
+    """A singular point of the chosen topology where SPEC §7 places it.
+
+    Attributes
+    ----------
+    interspace : int
+        Index of the interspace (between slices ``interspace`` and ``interspace + 1``).
+    kind : {"e0", "e1_si", "e1_pc"}
+    side : {"lower", "upper"}
+        The slice whose contours it concerns.
+    contours : tuple of int
+        The input contours involved (of that slice).
+    position : (3,) float64
+        ``x, y``: for e0 the area centroid of the vanishing contour, for e1 the midpoint of the
+        closest points of the two joining contours; ``z``: the side's singular points of one
+        component spaced evenly from the slice toward the middle of the interspace, in
+        operator order (a vanishing contour inside another one lower).
+    """
+
+    interspace: int
+    kind: str
+    side: str
+    contours: tuple
+    position: np.ndarray
+
+
+def singular_point_places(stack, choices) -> tuple:
+    """SPEC §7 places of every singular point of ``choices`` (one candidate per interspace):
+    a tuple of :class:`PlacedSingularPoint`. ``joins="bridge"`` builds its saddles and cones
+    there; the default morph makes the same topology with its joins where the shapes meet.
+
+    Examples
+    --------
+    >>> from toposlice.stack import ContourStack
+    >>> square, diamond = [[0, 0], [2, 0], [2, 2], [0, 2]], [[3, 1], [4, 0], [5, 1], [4, 2]]
+    >>> st = ContourStack.from_slices([(0.0, [square, diamond]), (4.0, [[[0, 0], [5, 0], [5, 2], [0, 2]]])])
+    >>> p, = singular_point_places(st, [st.interspaces[0].ranked(1).best])
+    >>> p.kind, p.side, p.position.tolist()
+    ('e1_si', 'lower', [2.5, 1.0, 1.0])
+    """
+    out = []
+    for it, cand in zip(stack.interspaces, choices):
+        h = it.spacing
+        for side, sl, z0, sgn, e0 in (("lower", it.lower, it.lower.z, 1.0, cand.lower_e0),
+                                      ("upper", it.upper, it.upper.z, -1.0, cand.upper_e0)):
+            dep = sl.depths()
+            if e0:
+                top = min(dep[j] for j in e0)
+                for j in e0:
+                    c = _centroid(np.asarray(sl.contours[j]))
+                    z = z0 + sgn * 0.5 * h / (1 + dep[j] - top)
+                    out.append(PlacedSingularPoint(it.index, "e0", side, (j,), np.array([c[0], c[1], z])))
+            joins = [p for p in cand.singular_points if p.side == side and p.kind != "e0"]
+            for lower, upper in cand.components:
+                members = lower if side == "lower" else upper
+                mine = [p for p in joins if p.joined[0][0] in members]
+                for k, p in enumerate(mine, start=1):
+                    best = None
+                    for a in p.joined[0]:
+                        for b in p.joined[1]:
+                            for x, y in ((a, b), (b, a)):  # the closest pair, from either side
+                                q, d = nearest_on_polygon(sl.contours[x], sl.contours[y])
+                                m = int(np.argmin(d))
+                                if best is None or d[m] < best[0]:
+                                    best = (float(d[m]), 0.5 * (np.asarray(sl.contours[x])[m] + q[m]))
+                    z = z0 + sgn * 0.5 * h * k / (len(mine) + 1)
+                    out.append(PlacedSingularPoint(it.index, p.kind, side, p.contours,
+                                                   np.array([best[1][0], best[1][1], z])))
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -68,6 +140,13 @@ class Reconstruction:
     choices: tuple
     report: MeshReport
     smoothing: str = "none"
+    _places: tuple = ()
+
+    @property
+    def singular_points(self) -> tuple:
+        """The chosen topology's singular points where SPEC §7 places them (see
+        :func:`singular_point_places`)."""
+        return self._places
 
     @property
     def volume(self) -> float:
@@ -833,4 +912,5 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             rep = replace(rep, self_intersections=crossings)
     if progress is not None:
         progress(total, total, "done")
-    return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing)
+    return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing,
+                          _places=singular_point_places(stack, choices))

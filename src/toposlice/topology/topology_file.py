@@ -20,12 +20,17 @@ __all__ = ["save_topology", "load_topology"]
 FORMAT = "toposlice-topology"
 
 
-def save_topology(path, choices) -> None:
-    """Write the components of every interspace's chosen candidate."""
-    doc = {"format": FORMAT, "version": 1,
-           "interspaces": [{"index": i, "singularities": c.singularities,
-                            "components": [[list(a), list(b)] for a, b in c.components]}
-                           for i, c in enumerate(choices)]}
+def save_topology(path, choices, places=()) -> None:
+    """Write the components of every interspace's chosen candidate; ``places`` (the
+    reconstruction's ``singular_points``) adds each singular point's SPEC §7 position, for
+    reference (reading ignores it)."""
+    entries = [{"index": i, "singularities": c.singularities,
+                "components": [[list(a), list(b)] for a, b in c.components]}
+               for i, c in enumerate(choices)]
+    for p in places:
+        entries[p.interspace].setdefault("singular_points", []).append(
+            {"kind": p.kind, "side": p.side, "contours": list(p.contours), "position": [float(x) for x in p.position]})
+    doc = {"format": FORMAT, "version": 1, "interspaces": entries}
     with open(os.fspath(path), "w", encoding="utf-8") as f:
         json.dump(doc, f)
         f.write("\n")
