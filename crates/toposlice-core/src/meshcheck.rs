@@ -112,6 +112,15 @@ pub fn graph_components(n: usize, a: &[usize], b: &[usize]) -> Vec<usize> {
     (0..n).map(|x| find(&mut parent, x)).collect()
 }
 
+/// Do two faces of a mesh cross? Neighbours across an edge never do; faces that share one
+/// vertex can (a fold there), their contact at that vertex not counted.
+fn faces_cross(vertices: &[V3], f: &[usize; 3], g: &[usize; 3]) -> bool {
+    let (n_common, first) = shared_vertices(f, g);
+    n_common < 2
+        && tri_intersect([vertices[f[0]], vertices[f[1]], vertices[f[2]]], [vertices[g[0]], vertices[g[1]], vertices[g[2]]],
+                         first.map(|c| vertices[c]))
+}
+
 /// How many vertices two faces share, and the first of them.
 #[inline]
 fn shared_vertices(a: &[usize; 3], b: &[usize; 3]) -> (usize, Option<usize>) {
@@ -137,20 +146,11 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     if nf == 0 {
         return Vec::new();
     }
-    let tri = |f: &[usize; 3]| [vertices[f[0]], vertices[f[1]], vertices[f[2]]];
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let mut mean_size = 0.0;
     let boxes: Vec<(V3, V3)> = faces.iter().map(|f| {
-        let t = tri(f);
-        let mut a = [f64::INFINITY; 3];
-        let mut b = [f64::NEG_INFINITY; 3];
-        for p in t {
-            for k in 0..3 {
-                a[k] = a[k].min(p[k]);
-                b[k] = b[k].max(p[k]);
-            }
-        }
+        let (a, b) = bbox(vertices, f);
         for k in 0..3 {
             lo[k] = lo[k].min(a[k]);
             hi[k] = hi[k].max(b[k]);
@@ -235,14 +235,7 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                     if cell_id(idx(corner, 0), idx(corner, 1), idx(corner, 2)) != c {
                         continue;
                     }
-                    let (fi, fj) = (faces[i], faces[j]);
-                    // neighbours across an edge cannot cross; faces that share one vertex can
-                    // (a fold at the vertex): their contact at the vertex itself is not counted
-                    let (n_common, first) = shared_vertices(&fi, &fj);
-                    if n_common >= 2 {
-                        continue;
-                    }
-                    if tri_intersect(tri(&fi), tri(&fj), first.map(|c| vertices[c])) {
+                    if faces_cross(vertices, &faces[i], &faces[j]) {
                         found.push((i, j));
                     }
                 }
@@ -317,7 +310,6 @@ impl FaceGrid {
         let (a, b) = bbox(vertices, f);
         let mut seen = std::collections::HashSet::new();
         let mut out = Vec::new();
-        let t = [vertices[f[0]], vertices[f[1]], vertices[f[2]]];
         for k in self.keys(a, b) {
             let Some(list) = self.cells.get(&k) else { continue };
             for &j in list {
@@ -329,11 +321,7 @@ impl FaceGrid {
                 if (0..3).any(|k| b[k] < ga[k] || gb[k] < a[k]) {
                     continue;
                 }
-                let common: Vec<usize> = f.iter().copied().filter(|v| g.contains(v)).collect();
-                if common.len() >= 2 {
-                    continue;
-                }
-                if tri_intersect(t, [vertices[g[0]], vertices[g[1]], vertices[g[2]]], common.first().map(|&c| vertices[c])) {
+                if faces_cross(vertices, f, &g) {
                     out.push(j);
                 }
             }
@@ -506,11 +494,7 @@ pub fn untangle_by_flips(vertices: &mut [V3], faces: &mut [[usize; 3]], protecte
                     // folds among the vertex's own faces
                     for (u, &i) in inc.iter().enumerate() {
                         for &j in &inc[u + 1..] {
-                            let (fi_, fj_) = (faces[i], faces[j]);
-                            let common: Vec<usize> = fi_.iter().copied().filter(|v| fj_.contains(v)).collect();
-                            if common.len() < 2 && tri_intersect([vertices[fi_[0]], vertices[fi_[1]], vertices[fi_[2]]],
-                                                                 [vertices[fj_[0]], vertices[fj_[1]], vertices[fj_[2]]],
-                                                                 common.first().map(|&c| vertices[c])) {
+                            if faces_cross(vertices, &faces[i], &faces[j]) {
                                 found.push(key(i, j));
                             }
                         }

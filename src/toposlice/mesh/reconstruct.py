@@ -75,6 +75,18 @@ class PlacedSingularPoint:
     position: np.ndarray
 
 
+def _e1_height(z0: float, sign: float, h: float, k: int, m: int) -> float:
+    """SPEC §7: the k-th of a component's m joins on a side, spaced evenly from the slice at
+    ``z0`` toward the middle of the interspace (``sign`` +1 upward, spacing ``h``)."""
+    return z0 + sign * 0.5 * h * k / (m + 1)
+
+
+def _e0_height(z0: float, sign: float, h: float, below: int) -> float:
+    """SPEC §7: a vanishing contour closes half the spacing from its slice; one nested
+    ``below`` levels inside another vanishing contour closes nearer (E0 in operator order)."""
+    return z0 + sign * 0.5 * h / (1 + below)
+
+
 def singular_point_places(stack, choices) -> tuple:
     """SPEC §7 places of every singular point of ``choices`` (one candidate per interspace):
     a tuple of :class:`PlacedSingularPoint`. ``joins="bridge"`` builds its saddles and cones
@@ -99,7 +111,7 @@ def singular_point_places(stack, choices) -> tuple:
                 top = min(dep[j] for j in e0)
                 for j in e0:
                     c = _centroid(np.asarray(sl.contours[j]))
-                    z = z0 + sgn * 0.5 * h / (1 + dep[j] - top)
+                    z = _e0_height(z0, sgn, h, dep[j] - top)
                     out.append(PlacedSingularPoint(it.index, "e0", side, (j,), np.array([c[0], c[1], z])))
             joins = [p for p in cand.singular_points if p.side == side and p.kind != "e0"]
             for lower, upper in cand.components:
@@ -114,7 +126,7 @@ def singular_point_places(stack, choices) -> tuple:
                                 m = int(np.argmin(d))
                                 if best is None or d[m] < best[0]:
                                     best = (float(d[m]), 0.5 * (np.asarray(sl.contours[x])[m] + q[m]))
-                    z = z0 + sgn * 0.5 * h * k / (len(mine) + 1)
+                    z = _e1_height(z0, sgn, h, k, len(mine))
                     out.append(PlacedSingularPoint(it.index, p.kind, side, p.contours,
                                                    np.array([best[1][0], best[1][1], z])))
     return tuple(out)
@@ -133,6 +145,11 @@ class Reconstruction:
         The candidate used for every interspace.
     report : MeshReport
         Closed, oriented, manifold, components and genus of the mesh.
+    smoothing : str
+        The smoothing applied.
+    singular_points : tuple of PlacedSingularPoint
+        The chosen topology's singular points where SPEC §7 places them (see
+        :func:`singular_point_places`).
     """
 
     vertices: np.ndarray
@@ -140,13 +157,7 @@ class Reconstruction:
     choices: tuple
     report: MeshReport
     smoothing: str = "none"
-    _places: tuple = ()
-
-    @property
-    def singular_points(self) -> tuple:
-        """The chosen topology's singular points where SPEC §7 places them (see
-        :func:`singular_point_places`)."""
-        return self._places
+    singular_points: tuple = ()
 
     @property
     def volume(self) -> float:
@@ -294,7 +305,7 @@ def _bridged(b: _Builder, lower: list, upper: list, loops_lo: list, loops_up: li
         here, there = slice_xy if side == "lower" else slice_xy[::-1]
         for k, p in enumerate(mine, start=1):
             ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
-            z = z0 + sign * lift * 0.5 * h * k / (len(mine) + 1)
+            z = z0 + lift * (_e1_height(z0, sign, h, k, len(mine)) - z0)
             loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, side == "upper",
                                   slices=(here, there) if pick == "free" else None)
             for j, r in key.items():
@@ -831,8 +842,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 continue
             top = min(dep[j] for j in e0)
             for j in e0:
-                f = 1.0 / (1 + dep[j] - top)
-                z_apex = z0 + sgn * 0.5 * h * f
+                z_apex = _e0_height(z0, sgn, h, dep[j] - top)
                 _vanish(b, loop_of[side][j], z0, z_apex, sgn > 0, dep[j] % 2 == 0, joins == "morph")
     _tile_bands(b, band_jobs)
     if end_caps == "flat" and stack.slices:
@@ -913,4 +923,4 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     if progress is not None:
         progress(total, total, "done")
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing,
-                          _places=singular_point_places(stack, choices))
+                          singular_points=singular_point_places(stack, choices))
