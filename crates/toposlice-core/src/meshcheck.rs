@@ -146,22 +146,8 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     if nf == 0 {
         return Vec::new();
     }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut mean_size = 0.0;
-    let boxes: Vec<(V3, V3)> = faces.iter().map(|f| {
-        let (a, b) = bbox(vertices, f);
-        for k in 0..3 {
-            lo[k] = lo[k].min(a[k]);
-            hi[k] = hi[k].max(b[k]);
-        }
-        mean_size += (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max);
-        (a, b)
-    }).collect();
-    mean_size /= nf as f64;
-    let cell = (mean_size * 1.5).max(1e-12);
-    let dims: Vec<usize> = (0..3).map(|k| (((hi[k] - lo[k]) / cell).ceil() as usize).clamp(1, 512)).collect();
-    let cellk: Vec<f64> = (0..3).map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12)).collect();
+    let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
+    let (lo, cellk, dims) = grid_frame(&boxes);
     let idx = |p: V3, k: usize| (((p[k] - lo[k]) / cellk[k]).floor().max(0.0) as usize).min(dims[k] - 1);
     let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
     // with `active`, only the cells an active face touches matter
@@ -258,21 +244,8 @@ struct FaceGrid {
 
 impl FaceGrid {
     fn new(vertices: &[V3], faces: &[[usize; 3]]) -> Self {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        let mut mean = 0.0;
-        for f in faces {
-            let (a, b) = bbox(vertices, f);
-            for k in 0..3 {
-                lo[k] = lo[k].min(a[k]);
-                hi[k] = hi[k].max(b[k]);
-            }
-            mean += (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max);
-        }
-        mean /= faces.len().max(1) as f64;
-        let size = (1.5 * mean).max(1e-12);
-        let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size).ceil() as usize).clamp(1, 512));
-        let cell = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12));
+        let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
+        let (lo, cell, dims) = grid_frame(&boxes);
         let mut g = FaceGrid { lo, cell, dims, cells: std::collections::HashMap::new() };
         for (i, f) in faces.iter().enumerate() {
             g.insert(vertices, f, i);
@@ -328,6 +301,26 @@ impl FaceGrid {
         }
         out
     }
+}
+
+/// The uniform grid over face boxes: its corner, cell sizes and cell counts (cells about 1.5
+/// times the mean face size, at most 512 a side).
+fn grid_frame(boxes: &[(V3, V3)]) -> (V3, V3, [usize; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut mean = 0.0;
+    for (a, b) in boxes {
+        for k in 0..3 {
+            lo[k] = lo[k].min(a[k]);
+            hi[k] = hi[k].max(b[k]);
+        }
+        mean += (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max);
+    }
+    mean /= boxes.len().max(1) as f64;
+    let size = (1.5 * mean).max(1e-12);
+    let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size).ceil() as usize).clamp(1, 512));
+    let cell = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12));
+    (lo, cell, dims)
 }
 
 fn bbox(vertices: &[V3], f: &[usize; 3]) -> (V3, V3) {
