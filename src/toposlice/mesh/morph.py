@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import _pack, mean_width, nearest_on_polygon, perimeter, signed_area
+from ..geometry.predicates import _pack, inside_region, mean_width, nearest_on_polygon, perimeter, signed_area
 
 __all__ = ["morph_part"]
 
@@ -336,8 +336,6 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
 def _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field):
     """Levels of a morph in which every contour moves on its own toward its share of the other
     side (see ``align="parts"``); None where a side has nested contours."""
-    from ..geometry.predicates import inside_region
-
     def nested(cs):
         return any(bool(inside_region(c[:1], [o for j, o in enumerate(cs) if j != k])[0]) for k, c in enumerate(cs)) \
             if len(cs) > 1 else False
