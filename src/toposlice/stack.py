@@ -153,7 +153,7 @@ class Interspace:
         return self.upper.z - self.lower.z
 
     def ranked(self, k: int = 20, *, singularities: int | None = None, objective: str = "overlap",
-               weights: dict | None = None):
+               weights: dict | None = None, time_limit: float | None = None):
         """The ``k`` best candidates by a geometric objective, exactly.
 
         Parameters
@@ -168,6 +168,10 @@ class Interspace:
         weights : dict, optional
             Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``,
             ``buried``.
+        time_limit : float, optional
+            Seconds for the exact search (default
+            :data:`toposlice.topology.ranking.SEARCH_TIME_LIMIT`); past it, many islands are
+            ranked by clusters (``Ranking.method``, ``exhaustive=False``).
 
         Returns
         -------
@@ -186,7 +190,7 @@ class Interspace:
         from .topology.ranking import rank_interspace
 
         return rank_interspace(self.lower, self.upper, k=k, singularities=singularities,
-                               objective=objective, weights=weights)
+                               objective=objective, weights=weights, time_limit=time_limit)
 
     def candidates(self, *, singularities: int | None = None):
         """Lazy iterator over the candidates (see :func:`toposlice.enumerate_candidates`)."""

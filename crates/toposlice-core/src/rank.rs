@@ -444,6 +444,9 @@ struct Search<'a> {
     k: usize,
     s: usize,
     node_limit: u64,
+    /// wall-clock limit of the search (checked every 256 nodes)
+    deadline: Option<std::time::Instant>,
+    ticks: u64,
     nodes: u64,
     leaves: u64,
     stopped: bool,
@@ -654,7 +657,7 @@ impl<'a> Search<'a> {
             return;
         }
         self.nodes += 1;
-        if self.nodes > self.node_limit {
+        if self.nodes > self.node_limit || self.out_of_time() {
             self.stopped = true;
             return;
         }
@@ -755,10 +758,26 @@ impl<'a> Search<'a> {
         }
     }
 
+    /// True (and the search stopped) once the deadline has passed; the clock is read every
+    /// 256 calls, from the nodes and from the enumeration of a node's parts.
+    fn out_of_time(&mut self) -> bool {
+        if self.stopped {
+            return true;
+        }
+        self.ticks = self.ticks.wrapping_add(1);
+        if self.ticks & 255 == 0 && self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+            self.stopped = true;
+        }
+        self.stopped
+    }
+
     /// Chooses extra members of e's side (ascending), then members of the other side.
     #[allow(clippy::too_many_arguments)]
     fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, pool_other: &[usize], max_extra: usize,
                  kth: f64, side: usize, node: (f64, &Node), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+        if self.out_of_time() {
+            return;
+        }
         let mut other: Vec<usize> = Vec::new();
         self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
         if same.len() - 1 >= max_extra {
@@ -781,7 +800,7 @@ impl<'a> Search<'a> {
     fn grow_other(&mut self, pool: &[usize], from: usize, same: &[usize], other: &mut Vec<usize>, max_extra: usize,
                   kth: f64, side: usize, node: (f64, &Node), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
         let extra = same.len() + other.len();
-        if extra > max_extra.saturating_add(2) {
+        if extra > max_extra.saturating_add(2) || self.out_of_time() {
             return;
         }
         for k in from..pool.len() {
@@ -831,6 +850,13 @@ impl<'a> Search<'a> {
 /// search: then `exhaustive` is false). `s`: a fixed number of singular points, or None for
 /// all feasible numbers.
 pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64) -> RankOutcome {
+    top_k_until(lower, upper, f, obj, k, s, node_limit, None)
+}
+
+/// [`top_k`] that also stops (not exhaustive) at the wall-clock `deadline`.
+#[allow(clippy::too_many_arguments)]
+pub fn top_k_until(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64,
+                   deadline: Option<std::time::Instant>) -> RankOutcome {
     let (m, n) = (f.m, f.n);
     let values: Vec<usize> = match s {
         Some(s) => vec![s],
@@ -845,7 +871,7 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
         if best.len() >= k.max(1) && obj.w_sing * s as f64 > best[k.max(1) - 1].cost + 1e-9 {
             break;
         }
-        let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), best);
+        let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), deadline, best);
         best = out.best;
         nodes += out.nodes;
         leaves += out.leaves;
@@ -859,7 +885,8 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
 }
 
 #[allow(clippy::too_many_arguments)]
-fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64, best: Vec<Ranked>) -> RankOutcome {
+fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64,
+               deadline: Option<std::time::Instant>, best: Vec<Ranked>) -> RankOutcome {
     let truth = Model { f, obj };
     // every candidate at s pays w_sing * s: search without it
     let sobj = Objective { w_sing: 0.0, ..obj };
@@ -918,6 +945,8 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         k: k.max(1),
         s,
         node_limit,
+        deadline,
+        ticks: 0,
         nodes: 0,
         leaves: 0,
         stopped: false,

@@ -361,7 +361,7 @@ fn ranked_to_raw(lt: &ContourTree, ut: &ContourTree, r: &ranking::Ranked) -> Res
 /// upper_block_parents, matching, singular_points). `brute=True` scores every candidate
 /// instead (for tests).
 #[pyfunction]
-#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false))]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false, time_limit=None))]
 #[allow(clippy::too_many_arguments)]
 fn rank(
     py: Python<'_>,
@@ -378,7 +378,14 @@ fn rank(
     singularities: Option<i64>,
     node_limit: u64,
     brute: bool,
+    time_limit: Option<f64>,
 ) -> PyResult<(Vec<RawRanked>, bool, u64)> {
+    let deadline = match time_limit {
+        Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
+        Some(t) if t == f64::INFINITY => None,
+        Some(t) => return Err(raise(py, "OutOfRangeError", format!("time_limit must be a non-negative number of seconds, got {t}"))),
+        None => None,
+    };
     let s = self::singularities(py, singularities)?;
     let obj = objective(py, objective_name, weights)?;
     let lp = points_of(&lower_points)?;
@@ -398,7 +405,7 @@ fn rank(
             all.truncate(k);
             (all, true, 0)
         } else {
-            let out = ranking::top_k(&lt, &ut, &f, obj, k, s, node_limit);
+            let out = ranking::top_k_until(&lt, &ut, &f, obj, k, s, node_limit, deadline);
             (out.best, out.exhaustive, if out.exhaustive { out.nodes } else { out.leaves })
         };
         let raw = best.iter().map(|r| ranked_to_raw(&lt, &ut, r)).collect::<Result<Vec<_>, _>>()?;

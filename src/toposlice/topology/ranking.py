@@ -31,8 +31,21 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     (area-weighted centroids). Default weights: distance 1, join 1.
 
 The search is a branch and bound whose bound is an admissible assignment relaxation, so the
-k best are exact; only a node limit can stop it early, and the result then says so
+k best are exact; only its budget can stop it early, and the result then says so
 (``exhaustive=False``).
+
+Budget and the fast path for many islands: the exact search of one interspace runs for at most
+``time_limit`` seconds (default :data:`SEARCH_TIME_LIMIT`, 2 s; the CLI's ``--search-time``)
+and ``node_limit`` nodes. When it does not finish (dozens of small islands a slice, as in a
+speckled label map), and the number of singular points is left to the objective, the
+interspace is split into *clusters*: the top-level contours (each with what it contains) of
+both slices whose bounding boxes lie within a distance of each other (the spacing, halved
+until every cluster has at most :data:`CLUSTER_CONTOURS` contours, down to bounding boxes that
+touch). Contours of different clusters are never joined; each cluster is ranked exactly, and
+the k best sums are combined. Every cost term is local (regions that do not overlap neither
+cover nor bury each other), so a candidate's cost is the same as the whole interspace's
+objective gives it, but candidates that join contours of two clusters are not considered: the
+result says ``exhaustive=False`` and ``method="clusters"``.
 """
 
 from __future__ import annotations
@@ -52,6 +65,10 @@ __all__ = ["OBJECTIVES", "Ranking", "rank_interspace"]
 OBJECTIVES = ("overlap", "paper")
 DEFAULT_OBJECTIVE = "overlap"
 NODE_LIMIT = 200_000_000
+#: seconds the exact search of one interspace may take before the cluster fast path
+SEARCH_TIME_LIMIT = 2.0
+#: largest cluster of the fast path (contours of both slices)
+CLUSTER_CONTOURS = 12
 
 
 @dataclass(frozen=True)
@@ -68,7 +85,10 @@ class Ranking:
         The number asked for; ``None`` means it was chosen by the objective across every
         feasible number.
     exhaustive : bool
-        True when the k best are exact (always, unless the node limit stopped the search).
+        True when the k best are exact (always, unless the budget stopped the search).
+    method : {"exact", "clusters", "partial"}
+        ``"exact"``: the branch and bound finished; ``"clusters"``: the fast path (see the
+        module notes); ``"partial"``: the best found when the budget ran out.
     nodes : int
         Search nodes visited (when exhaustive), or complete candidates evaluated (when not).
     total : int or None
@@ -85,6 +105,7 @@ class Ranking:
     exhaustive: bool
     nodes: int
     trees: tuple = field(default=((), ()), repr=False)
+    method: str = "exact"
 
     @cached_property
     def total(self) -> int | None:
@@ -123,17 +144,169 @@ def check_objective(objective: str) -> str:
 
 def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = None,
                     objective: str = DEFAULT_OBJECTIVE, weights: dict | None = None,
-                    node_limit: int = NODE_LIMIT, _brute: bool = False) -> Ranking:
-    """Rank the candidates between two slices (see :meth:`toposlice.Interspace.ranked`)."""
+                    node_limit: int = NODE_LIMIT, time_limit: float | None = None,
+                    fast_path: bool = True, _brute: bool = False) -> Ranking:
+    """Rank the candidates between two slices (see :meth:`toposlice.Interspace.ranked`).
+
+    ``time_limit``: seconds for the exact search (default :data:`SEARCH_TIME_LIMIT`;
+    ``math.inf`` for none); ``fast_path``: when it runs out, rank by clusters (module notes).
+    """
     check_objective(objective)
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
         raise OutOfRangeError(f"k must be a non-negative integer, got {k!r}")
+    if k > MAX_K:
+        raise OutOfRangeError(f"k = {k} is too many candidates to rank at once (at most {MAX_K})")
+    if isinstance(node_limit, bool) or not isinstance(node_limit, (int, np.integer)) or node_limit < 1:
+        raise OutOfRangeError(f"node_limit must be a positive integer, got {node_limit!r}")
+    t = SEARCH_TIME_LIMIT if time_limit is None else time_limit
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.integer, np.floating)) or not (t >= 0):
+        raise OutOfRangeError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
     s = _singularities(singularities)
+    w = _weights(weights)
+    r = _rank_once(lower, upper, k, s, objective, w, int(min(node_limit, 2**63 - 1)), float(t), _brute)
+    if r.exhaustive or k == 0:
+        return r
+    fast = None
+    if fast_path and s is None:
+        fast = _rank_by_clusters(lower, upper, k, objective, w, int(min(node_limit, 2**63 - 1)), float(t))
+    if fast is not None and (not r.candidates or fast.candidates[0].cost <= r.candidates[0].cost + 1e-12):
+        return fast
+    if r.candidates:
+        return r
+    # the budget ran out before any candidate: every contour vanishes (always a candidate)
+    m, n = len(lower.contours), len(upper.contours)
+    if s is None or s == m + n:
+        v = _rank_once(lower, upper, 1, m + n, objective, w, node_limit, float("inf"), True)
+        return Ranking(candidates=v.candidates, objective=objective, singularities=s, exhaustive=False,
+                       nodes=0, trees=v.trees, method="partial")
+    return r
+
+
+MAX_K = 100_000
+
+
+def _weights(weights) -> list:
+    if weights is None:
+        return []
+    if not isinstance(weights, dict):
+        raise OutOfRangeError(f"weights must be a dict of name -> number, got {type(weights).__name__}")
+    out = []
+    for a, b in weights.items():
+        if isinstance(b, bool) or not isinstance(b, (int, float, np.integer, np.floating)) or not np.isfinite(b):
+            raise OutOfRangeError(f"weight {a!r} must be a finite number, got {b!r}")
+        out.append((str(a), float(b)))
+    return out
+
+
+def _rank_once(lower, upper, k, s, objective, w, node_limit, time_limit, brute=False) -> Ranking:
     lp, lo = _pack(lower.contours)
     up, uo = _pack(upper.contours)
-    w = [(str(a), float(b)) for a, b in (weights or {}).items()]
-    raws, exhaustive, nodes = _core.rank(lp, lo, lower.contour_tree(), up, uo, upper.contour_tree(),
-                                         float(upper.z - lower.z), objective, w, int(k), s, int(node_limit), _brute)
+    raws, exhaustive, nodes = _core.rank(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
+                                         float(upper.z - lower.z), objective, w, int(k), s, node_limit, brute,
+                                         None if time_limit == float("inf") else time_limit)
     cands = tuple(_wrap(None, raw[2:], rank=r, cost=raw[0]) for r, raw in enumerate(raws))
     return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes,
-                   trees=(tuple(lower.contour_tree()), tuple(upper.contour_tree())))
+                   trees=(tuple(lower.contour_tree()), tuple(upper.contour_tree())),
+                   method="exact" if exhaustive else "partial")
+
+
+@dataclass(frozen=True)
+class _SubSlice:
+    """Some of a slice's contours (a cluster), with their tree renumbered."""
+
+    z: float
+    contours: tuple
+    parents: tuple
+
+    def contour_tree(self):
+        return list(self.parents)
+
+
+def _subslice(sl, members: list[int]) -> _SubSlice:
+    where = {j: q for q, j in enumerate(members)}
+    par = sl.contour_tree()
+    return _SubSlice(sl.z, tuple(sl.contours[j] for j in members),
+                     tuple(where.get(par[j], -1) if par[j] >= 0 else -1 for j in members))
+
+
+def clusters(lower, upper, spacing: float, max_contours: int = CLUSTER_CONTOURS):
+    """The fast path's clusters: lists of ``(lower contours, upper contours)``, each top-level
+    contour with its descendants (see the module notes)."""
+    units = []  # (side, root, members, bbox)
+    for side, sl in ((0, lower), (1, upper)):
+        par = sl.contour_tree()
+        root_of = []
+        for j in range(len(par)):
+            r = j
+            while par[r] >= 0:
+                r = par[r]
+            root_of.append(r)
+        for r in sorted(set(root_of)):
+            c = np.asarray(sl.contours[r])
+            units.append((side, r, [j for j in range(len(par)) if root_of[j] == r],
+                          np.r_[c.min(axis=0), c.max(axis=0)]))
+    if not units:
+        return []
+    box = np.array([u[3] for u in units])
+    size = np.array([len(u[2]) for u in units])
+    # gap between bounding boxes (0 when they touch or overlap)
+    gx = np.maximum(0, np.maximum(box[:, None, 0] - box[None, :, 2], box[None, :, 0] - box[:, None, 2]))
+    gy = np.maximum(0, np.maximum(box[:, None, 1] - box[None, :, 3], box[None, :, 1] - box[:, None, 3]))
+    gap = np.hypot(gx, gy)
+    thr = float(spacing)
+    while True:
+        a, b = np.nonzero(np.triu(gap <= thr, 1))
+        from ..mesh.check import graph_labels
+
+        lab = graph_labels(len(units), a, b)
+        groups: dict = {}
+        for u, g in enumerate(lab.tolist()):
+            groups.setdefault(g, []).append(u)
+        biggest = max(int(size[g].sum()) for g in groups.values())
+        if biggest <= max_contours or thr == 0.0:
+            break
+        thr = thr / 2 if thr > 1e-3 * max(spacing, 1e-300) else 0.0
+    out = []
+    for g in groups.values():
+        lo = sorted(j for u in g if units[u][0] == 0 for j in units[u][2])
+        up = sorted(j for u in g if units[u][0] == 1 for j in units[u][2])
+        out.append((lo, up))
+    out.sort()
+    return out
+
+
+def _rank_by_clusters(lower, upper, k, objective, w, node_limit, time_limit) -> Ranking | None:
+    import heapq
+
+    groups = clusters(lower, upper, upper.z - lower.z)
+    if len(groups) < 2:
+        return None
+    per = []  # per cluster: list of (cost, components in global indices)
+    each = max(0.05, time_limit / len(groups))
+    for lo, up in groups:
+        r = _rank_once(_subslice(lower, lo), _subslice(upper, up), k, None, objective, w, node_limit, each)
+        if not r.candidates:
+            return None
+        per.append([(c.cost, [(tuple(lo[a] for a in ca), tuple(up[b] for b in cb)) for ca, cb in c.components])
+                    for c in r.candidates])
+    # the k best sums of one choice per cluster (a heap over index vectors)
+    start = tuple(0 for _ in per)
+    cost0 = sum(p[0][0] for p in per)
+    heap, seen, picked = [(cost0, start)], {start}, []
+    while heap and len(picked) < k:
+        c, idx = heapq.heappop(heap)
+        picked.append((c, idx))
+        for q in range(len(per)):
+            if idx[q] + 1 < len(per[q]):
+                nxt = idx[:q] + (idx[q] + 1,) + idx[q + 1:]
+                if nxt not in seen:
+                    seen.add(nxt)
+                    heapq.heappush(heap, (c - per[q][idx[q]][0] + per[q][idx[q] + 1][0], nxt))
+    lt, ut = list(lower.contour_tree()), list(upper.contour_tree())
+    cands = []
+    for rank, (c, idx) in enumerate(picked):
+        comps = [comp for q, i in enumerate(idx) for comp in per[q][i][1]]
+        raw = _core.candidate_from_components(lt, ut, [(list(a), list(b)) for a, b in comps])
+        cands.append(_wrap(None, raw[2:], rank=rank, cost=float(c)))
+    return Ranking(candidates=tuple(cands), objective=objective, singularities=None, exhaustive=False,
+                   nodes=len(groups), trees=(tuple(lt), tuple(ut)), method="clusters")
