@@ -56,7 +56,7 @@ def test_json_spec_example_and_round_trip(tmp_path):
         ('{"format": "toposlice-contours", "version": 1, "slices": [{"z": 0}]}', ["slice 0 must be an object"]),
         ('{"format": "toposlice-contours", "version": 1, "slices": [{"z": 0, "contours": [[[0, 0], [1]]]}]}',
          ["slice 0 (z = 0), contour 0", "[x, y]"]),
-        ('{"format": "toposlice-contours", "version": 1, "slices": [{"z": "a", "contours": []}]}', ["\"z\" must be a number"]),
+        ('{"format": "toposlice-contours", "version": 1, "slices": [{"z": "a", "contours": []}]}', ["\"z\" must be a finite number"]),
     ],
 )
 def test_json_errors(tmp_path, text, words):

@@ -20,6 +20,9 @@ from .errors import (
     OutOfRangeError,
     ToposliceError,
     TooLargeError,
+    OptionError,
+    ArgumentError,
+    LimitError,
 )
 from .io import list_structures, load, save
 from .mesh.reconstruct import PlacedSingularPoint, Reconstruction, reconstruct
@@ -60,4 +63,7 @@ __all__ = [
     "FormatError",
     "MissingDependencyError",
     "InfeasibleConstraintError",
+    "OptionError",
+    "ArgumentError",
+    "LimitError",
 ]

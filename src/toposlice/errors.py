@@ -18,6 +18,9 @@ __all__ = [
     "FormatError",
     "MissingDependencyError",
     "InfeasibleConstraintError",
+    "OptionError",
+    "ArgumentError",
+    "LimitError",
 ]
 
 
@@ -85,3 +88,25 @@ class MissingDependencyError(ToposliceError, ImportError):
 
 class InfeasibleConstraintError(ToposliceError, ValueError):
     """A global constraint (components, genus, singular points) that no topology meets."""
+
+
+class OptionError(ToposliceError, TypeError):
+    """An option (keyword argument) that the chosen reader or function does not take, or an
+    argument of the wrong type. ``options`` names the options concerned."""
+
+    def __init__(self, message: str, *, options=()):
+        super().__init__(message)
+        self.options = tuple(options)
+
+
+class LimitError(ToposliceError, MemoryError):
+    """Input or work beyond a documented limit (:mod:`toposlice.limits`), refused before the
+    memory or time is taken. ``limit`` names it."""
+
+    def __init__(self, message: str, *, limit: str | None = None):
+        super().__init__(message)
+        self.limit = limit
+
+
+class ArgumentError(ToposliceError, ValueError):
+    """An argument of a function with a value it cannot take (the message names it)."""

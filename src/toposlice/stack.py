@@ -20,7 +20,10 @@ What is refused, with a :class:`~toposlice.errors.ContourError` naming file, sli
 non-finite coordinates; fewer than 3 distinct points; zero area; a contour that intersects or
 touches itself; two contours of one slice that cross or overlap along an edge; two contours
 that coincide; two slices at the same ``z``; a contour whose points leave the slice's plane.
-Two contours that merely touch at a point are accepted.
+Two contours that merely touch at a point are accepted; where they share a point, the smaller
+contour's point is moved a thousandth of an edge into its own region
+(:func:`~toposlice.geometry.predicates.separate_touching`), so that the surface does not pinch
+there.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from .geometry.predicates import (
     REL_TOL,
     containment_parents,
     contour_defects,
+    separate_touching,
     signed_area,
     split_self_touching,
     tolerance_for,
@@ -233,6 +237,7 @@ class ContourStack:
         split_keyholes: bool = False,
         plane_tolerance: float | None = None,
         labels: Sequence[Sequence[str]] | None = None,
+        repair: bool = False,
     ) -> "ContourStack":
         """Validate and build a stack.
 
@@ -253,11 +258,18 @@ class ContourStack:
         labels : sequence of sequences of str, optional
             Per slice (in input order) and contour, a description added to error messages
             (e.g. the DICOM item it came from).
+        repair : bool, optional
+            Make invalid slices valid instead of refusing them
+            (:func:`toposlice.geometry.repair.repair_slice`: each contour made valid by GEOS,
+            overlaps of one structure resolved by the even-odd rule, contours of fewer than 3
+            points or zero area dropped). Each change is listed in ``source["repairs"]``
+            (``slice``, ``z``, ``contour``, ``change``, ``area_before``, ``area_after``).
 
         Raises
         ------
         ContourError
-            For any contour or slice that breaks the rules (see the module notes).
+            For any contour or slice that breaks the rules (see the module notes); the
+            message names every invalid contour (up to ten; ``problems`` lists them all).
 
         Examples
         --------
@@ -297,11 +309,19 @@ class ContourStack:
                     f"{path or 'stack'}: two slices are at the same height z = {_fmt(zs[a])} "
                     f"(input slices {raw[a - 1][3]} and {raw[a][3]}); merge their contours into one slice",
                     path=path, slice=a, z=zs[a])
-        built = [
-            _build_slice(i, z, contours, lab, path=path, units=units, split_keyholes=split_keyholes,
-                         plane_tolerance=plane_tolerance)
-            for i, (z, contours, lab, _) in enumerate(raw)
-        ]
+        built, found, repairs = [], [], []
+        for i, (z, contours, lab, _) in enumerate(raw):
+            try:
+                built.append(_build_slice(i, z, contours, lab, path=path, units=units, split_keyholes=split_keyholes,
+                                          plane_tolerance=plane_tolerance, repair=repair, repairs=repairs))
+            except _SliceProblems as sp:
+                found.append(sp)
+        if found:
+            fixable = not repair and any(not any(w in m for w in ("non-finite", "not numbers", "shape", "off the"))
+                                         for sp in found for _, m in sp.problems)
+            _raise_problems(found, path, fixable)
+        if repair:
+            source["repairs"] = repairs
         return cls(built, units=units, source=source)
 
     # -- access -------------------------------------------------------------------------------
@@ -454,16 +474,33 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
     return a
 
 
-def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_tolerance) -> Slice:
+#: How many invalid contours one error message names.
+MAX_NAMED = 10
+
+
+def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_tolerance, repair=False,
+                 repairs=None) -> Slice:
+    problems = []  # (contour indices, message)
     cleaned, origin = [], []
     for j, c in enumerate(contours):
         label = labels[j] if labels and j < len(labels) else None
-        a = _clean_contour(c, i, z, j, label, path=path, units=units, plane_tolerance=plane_tolerance)
+        try:
+            a = _clean_contour(c, i, z, j, label, path=path, units=units, plane_tolerance=plane_tolerance)
+        except ContourError as e:
+            if not repair or "non-finite" in str(e) or "not numbers" in str(e) or "shape" in str(e) \
+                    or "off the slice" in str(e):
+                problems.append(((j,), str(e)))
+                continue
+            if repairs is not None:
+                repairs.append({"slice": i, "z": z, "contour": j, "change": "dropped",
+                                "why": str(e).split(": ")[-1], "area_before": 0.0, "area_after": 0.0})
+            continue
         if split_keyholes:
             pieces = split_self_touching(a, tolerance_for([a]))
             if not pieces:
-                raise ContourError(_problem(path, i, z, units, j, label, "has zero area once split at the "
-                                   "points where it touches itself"), path=path, slice=i, z=z, contours=(j,))
+                problems.append(((j,), _problem(path, i, z, units, j, label, "has zero area once split at the "
+                                                "points where it touches itself")))
+                continue
             for p in pieces:
                 p = np.asarray(p, dtype=np.float64)
                 cleaned.append(p if signed_area(p) > 0 else p[::-1].copy())
@@ -479,25 +516,64 @@ def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_t
         lab = labels[j] if j < len(labels) and labels[j] else None
         return f"contour {j}" + (f" ({lab})" if lab else "")
 
+    where = f"{path or 'stack'}: slice {i} (z = {_fmt(z)} {units})"
     defects = contour_defects(cleaned, tol) if cleaned else []
-    if defects:
-        what, kind, ca, _, cb, _, x, y = defects[0]
+    if defects and repair:
+        from .geometry.repair import repair_slice
+
+        cleaned, origin = repair_slice(cleaned, origin, tol, i, z, repairs)
+        tol = tolerance_for(cleaned)
+        defects = contour_defects(cleaned, tol) if cleaned else []
+    seen = set()
+    for what, kind, ca, _, cb, _, x, y in defects:
+        key = (what, origin[ca], origin[cb])
+        if key in seen:
+            continue
+        seen.add(key)
         at = f"({_fmt(x)}, {_fmt(y)})"
         if what == "self":
             verb = {"cross": "intersects itself", "touch": "touches itself", "overlap": "runs back over itself"}[kind]
             msg = f"{name(ca)} {verb} at {at}"
             if kind != "cross" and not split_keyholes:
                 msg += " (a keyhole or pinch; simple polygons only)"
+            problems.append(((origin[ca],), f"{where}: {msg}"))
         else:
             verb = {"cross": "cross", "overlap": "overlap along an edge"}[kind]
-            msg = f"{name(ca)} and {name(cb)} {verb} at {at}"
-        raise ContourError(f"{path or 'stack'}: slice {i} (z = {_fmt(z)} {units}): {msg}",
-                           path=path, slice=i, z=z, contours=(origin[ca], origin[cb]))
+            problems.append(((origin[ca], origin[cb]), f"{where}: {name(ca)} and {name(cb)} {verb} at {at}"))
+    if problems:
+        raise _SliceProblems(problems, i, z)
+    if cleaned:
+        separate_touching(cleaned, tol)  # a shared point would pinch the surface
     parents, defect = containment_parents(cleaned, tol) if cleaned else ([], None)
     if defect is not None:
         ca, cb = defect[2], defect[4]
-        raise ContourError(f"{path or 'stack'}: slice {i} (z = {_fmt(z)} {units}): {name(ca)} and "
-                           f"{name(cb)} coincide", path=path, slice=i, z=z, contours=(origin[ca], origin[cb]))
+        raise _SliceProblems([((origin[ca], origin[cb]), f"{where}: {name(ca)} and {name(cb)} coincide")], i, z)
     for c in cleaned:
         c.setflags(write=False)
     return Slice(z=z, contours=tuple(cleaned), origin=tuple(origin), _parents=tuple(parents))
+
+
+class _SliceProblems(Exception):
+    """Every invalid contour of one slice (gathered by :meth:`ContourStack.from_slices`)."""
+
+    def __init__(self, problems, i, z):
+        super().__init__(problems[0][1])
+        self.problems, self.slice, self.z = problems, i, z
+
+
+def _raise_problems(found: list, path, repair_hint: bool) -> None:
+    """One :class:`ContourError` naming every invalid contour (up to :data:`MAX_NAMED`)."""
+    items = [(sp.slice, sp.z, cs, msg) for sp in found for cs, msg in sp.problems]
+    first = items[0]
+    hint = ""
+    if repair_hint:
+        hint = "; to make them valid, load with repair=True (the CLI's --repair)"
+    if len(items) == 1:
+        raise ContourError(first[3] + hint, path=path, slice=first[0], z=first[1], contours=first[2])
+    prefix = f"{path or 'stack'}: "
+    shown = [m[len(prefix):] if m.startswith(prefix) else m for _, _, _, m in items[:MAX_NAMED]]
+    more = f"; and {len(items) - MAX_NAMED} more" if len(items) > MAX_NAMED else ""
+    err = ContourError(f"{prefix}{len(items)} invalid contours: " + "; ".join(shown) + more + hint,
+                       path=path, slice=first[0], z=first[1], contours=first[2])
+    err.problems = tuple((sl, z, cs, m) for sl, z, cs, m in items)
+    raise err

@@ -24,12 +24,22 @@ __all__ = [
     "contour_defects",
     "containment_parents",
     "split_self_touching",
+    "separate_touching",
+    "TOUCH_SEPARATION",
+    "WELD_DTYPE",
 ]
 
 #: Relative distance tolerance (times the extent of the coordinates).
 REL_TOL = 1e-9
 #: Smallest absolute distance tolerance.
 MIN_TOL = 1e-12
+#: Contours of one slice that touch at a shared point are moved apart there by this fraction
+#: of the shorter neighbouring edge (each into its own region), so that the mesh does not
+#: pinch once a file reader merges vertices by position.
+TOUCH_SEPARATION = 1e-3
+#: Mesh files store coordinates as float32 (STL): the checks merge vertices whose float32
+#: coordinates are equal, as a file reader would.
+WELD_DTYPE = np.float32
 
 
 def tolerance_for(contours: Sequence[np.ndarray]) -> float:
@@ -175,3 +185,43 @@ def split_self_touching(points: np.ndarray, tol: float) -> list[np.ndarray]:
     vertices, and rings of zero area (the keyhole's channel) are dropped.
     """
     return _core.split_self_touching(np.ascontiguousarray(points, dtype=np.float64), tol)
+
+
+def separate_touching(contours: list, tol: float) -> int:
+    """Move apart, in place, the points that two contours of one slice share (within ``tol``):
+    the smaller contour's point moves into its own region (away from a sibling, and from the
+    contour that holds it) by :data:`TOUCH_SEPARATION` times its
+    shorter neighbouring edge (at least 1e-6 of the coordinates' size, which float32 keeps
+    apart). ``contours``: counter-clockwise ``(n, 2)`` float64 arrays. Returns how many moved.
+    """
+    if len(contours) < 2:
+        return 0
+    pts = np.vstack(contours)
+    owner = np.concatenate([np.full(len(c), k) for k, c in enumerate(contours)])
+    local = np.concatenate([np.arange(len(c)) for c in contours])
+    key = np.round(pts / max(tol, MIN_TOL)).astype(np.int64)
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.ravel()
+    scale = max(1.0, float(np.abs(pts).max()))
+    area = np.array([abs(signed_area(c)) for c in contours])
+    moved = 0
+    for g in np.nonzero(cnt > 1)[0]:
+        ids = np.nonzero(inv == g)[0]
+        ids = ids[np.argsort(-area[owner[ids]], kind="stable")]
+        seen = {int(owner[ids[0]])}
+        for q in ids[1:]:
+            k, i = int(owner[q]), int(local[q])
+            if k in seen:
+                continue
+            seen.add(k)
+            c = contours[k]
+            prv, nxt = c[i - 1], c[(i + 1) % len(c)]
+            e1, e2 = c[i] - prv, nxt - c[i]
+            step = max(TOUCH_SEPARATION * min(np.hypot(*e1), np.hypot(*e2)), 1e-6 * scale)
+            # inward: left of the direction of travel (counter-clockwise contours)
+            n = np.array([-e1[1], e1[0]]) / max(np.hypot(*e1), 1e-300) + np.array([-e2[1], e2[0]]) / max(np.hypot(*e2), 1e-300)
+            if np.hypot(*n) < 1e-12:
+                n = np.array([-e2[1], e2[0]])
+            c[i] = c[i] + step * n / np.hypot(*n)
+            moved += 1
+    return moved

@@ -55,7 +55,7 @@ def _frame(n: np.ndarray):
     return u, v, n
 
 
-def load(path, *, plane_tolerance: float | None = None) -> ContourStack:
+def load(path, *, plane_tolerance: float | None = None, repair: bool = False) -> ContourStack:
     """Read a CSL file (parallel planes) as a contour stack."""
     p = os.fspath(path)
     try:
@@ -123,4 +123,4 @@ def load(path, *, plane_tolerance: float | None = None) -> ContourStack:
         uv = np.stack([verts @ u, verts @ v], axis=1) if len(verts) else np.zeros((0, 2))
         slices.append((float(z), [uv[idx] for idx in comps]))
     return ContourStack.from_slices(slices, units="", source={"path": p, "format": "csl",
-                                    "normal": nrm.tolist()}, split_keyholes=True)
+                                    "normal": nrm.tolist()}, split_keyholes=True, repair=repair)

@@ -8,9 +8,10 @@ decimal that reads back to the same float64, so that ``load(save(stack)) == stac
 from __future__ import annotations
 
 import json
+import math
 import os
 
-from ..errors import ContourError, FormatError
+from ..errors import ContourError, FormatError, OptionError
 from ..stack import ContourStack
 
 __all__ = ["load", "save", "loads", "dumps", "FORMAT_NAME", "VERSION"]
@@ -19,18 +20,15 @@ FORMAT_NAME = "toposlice-contours"
 VERSION = 1
 
 
-def loads(text: str, *, path: str | None = None) -> ContourStack:
+def loads(text: str, *, path: str | None = None, repair: bool = False) -> ContourStack:
     """Parse a stack from JSON text."""
     where = path or "<json>"
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise FormatError(f"{where}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    doc = parse_json(text, where)
     if not isinstance(doc, dict):
         raise FormatError(f"{where}: expected a JSON object with \"format\": \"{FORMAT_NAME}\"")
     if doc.get("format") != FORMAT_NAME:
         raise FormatError(f"{where}: \"format\" must be \"{FORMAT_NAME}\", got {doc.get('format')!r}")
-    if doc.get("version") != VERSION:
+    if isinstance(doc.get("version"), bool) or doc.get("version") != VERSION:
         raise FormatError(f"{where}: unsupported version {doc.get('version')!r} (this reader knows {VERSION})")
     units = doc.get("units", "mm")
     if not isinstance(units, str):
@@ -43,35 +41,83 @@ def loads(text: str, *, path: str | None = None) -> ContourStack:
         if not isinstance(s, dict) or "z" not in s or "contours" not in s:
             raise FormatError(f"{where}: slice {k} must be an object with \"z\" and \"contours\"")
         z = s["z"]
-        if isinstance(z, bool) or not isinstance(z, (int, float)):
-            raise ContourError(f"{where}: slice {k}: \"z\" must be a number, got {z!r}", path=path, slice=k)
+        if isinstance(z, bool) or not isinstance(z, (int, float)) or not _finite(z):
+            raise ContourError(f"{where}: slice {k}: \"z\" must be a finite number, got {_short(z)}", path=path, slice=k)
         if not isinstance(s["contours"], list):
             raise FormatError(f"{where}: slice {k}: \"contours\" must be a list of contours")
         for j, c in enumerate(s["contours"]):
             if not isinstance(c, list) or not all(
-                isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in p)
+                isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                            and _finite(v) for v in p)
                 for p in c
             ):
-                raise ContourError(f"{where}: slice {k} (z = {z}), contour {j}: must be a list of [x, y] number pairs",
-                                   path=path, slice=k, z=float(z), contours=(j,))
+                raise ContourError(f"{where}: slice {k} (z = {z}), contour {j}: must be a list of [x, y] pairs of "
+                                   "finite numbers", path=path, slice=k, z=float(z), contours=(j,))
         raw.append((z, s["contours"]))
     source = {"path": path, "format": "json"}
     if isinstance(doc.get("source"), dict):
         source.update({k: v for k, v in doc["source"].items() if k not in ("path", "format")})
-    return ContourStack.from_slices(raw, units=units, source=source)
+    return ContourStack.from_slices(raw, units=units, source=source, repair=repair)
 
 
-def load(path, **options) -> ContourStack:
-    """Read a stack from a JSON file."""
-    if options:
-        raise TypeError(f"the JSON reader takes no options (got {', '.join(options)})")
-    p = os.fspath(path)
+def parse_json(text: str, where: str):
+    """``json.loads`` with every failure a :class:`FormatError` naming ``where``: invalid JSON,
+    nesting deeper than :data:`toposlice.limits.MAX_JSON_DEPTH`, integers of more digits than
+    Python converts, ``NaN``/``Infinity`` (not JSON)."""
+    from ..limits import MAX_JSON_DEPTH
+
+    depth = best = 0
+    in_str = esc = False
+    for ch in text:  # nesting depth, without recursion (a 10**5-deep document is refused here)
+        if in_str:
+            if esc:
+                esc = False
+            elif ch == "\\":
+                esc = True
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                raise FormatError(f"{where}: JSON nested deeper than {MAX_JSON_DEPTH} levels "
+                                  "(toposlice.limits.MAX_JSON_DEPTH)")
+        elif ch in "]}":
+            depth -= 1
+
+    def bad_constant(name):
+        raise FormatError(f"{where}: {name} is not a JSON number")
+
     try:
-        with open(p, encoding="utf-8") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as e:
-        raise FormatError(f"{p}: cannot read: {e}") from None
-    return loads(text, path=p)
+        return json.loads(text, parse_constant=bad_constant)
+    except json.JSONDecodeError as e:
+        raise FormatError(f"{where}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    except (ValueError, RecursionError) as e:  # e.g. an integer of 5,000 digits
+        raise FormatError(f"{where}: not valid JSON: {str(e).splitlines()[0][:120]}") from None
+
+
+def _finite(v) -> bool:
+    try:
+        return math.isfinite(float(v))
+    except (OverflowError, ValueError):
+        return False
+
+
+def _short(v) -> str:
+    r = repr(v)
+    return r if len(r) <= 40 else r[:37] + "..."
+
+
+def load(path, *, repair: bool = False, **options) -> ContourStack:
+    """Read a stack from a JSON file (``repair``: see :meth:`ContourStack.from_slices`)."""
+    if options:
+        raise OptionError(f"the JSON reader takes no options but repair (got {', '.join(options)})",
+                          options=tuple(options))
+    from ._common import read_text
+
+    p = os.fspath(path)
+    return loads(read_text(p, what="toposlice JSON stack"), path=p, repair=repair)
 
 
 def dumps(stack: ContourStack) -> str:
@@ -100,6 +146,8 @@ def save(stack: ContourStack, path) -> None:
     """Write a stack to a JSON file."""
     p = os.fspath(path)
     text = dumps(stack)
-    with open(p, "w", encoding="utf-8") as f:
+    from ._common import atomic_output
+
+    with atomic_output(p, "w") as f:
         f.write(text)
         f.write("\n")

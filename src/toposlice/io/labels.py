@@ -54,7 +54,7 @@ def _read_itk(p: str):
 
 
 def load(path, *, label=None, level=None, inside="above", every: int = 1, axis: int = 2,
-         coordinates: str = "lps") -> ContourStack:
+         coordinates: str = "lps", repair: bool = False) -> ContourStack:
     """Read a label volume as a contour stack.
 
     Parameters
@@ -162,6 +162,7 @@ def stack_from_volume(mask: np.ndarray, affine: np.ndarray, *, every: int = 1, a
             float((affine @ _unit(axis, k))[2])
         slices.append((z, contours))
     src.setdefault("every", every)
+    src.setdefault("slice_spacing", float(np.linalg.norm(normal)) * every)
     return ContourStack.from_slices(slices, units="mm", source=src)
 
 

@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from ..errors import FormatError
+from ._common import atomic_output
 
 __all__ = ["write_mesh", "MESH_FORMATS"]
 
@@ -14,7 +15,8 @@ MESH_FORMATS = (".stl", ".obj", ".ply")
 
 
 def write_mesh(path, vertices, faces) -> None:
-    """Write a mesh; the format follows the extension (.stl, .obj, .ply).
+    """Write a mesh atomically (a temporary file in the same directory, then renamed); the
+    format follows the extension (.stl, .obj, .ply).
 
     Parameters
     ----------
@@ -32,17 +34,17 @@ def write_mesh(path, vertices, faces) -> None:
         n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
         rec = np.zeros(len(f), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
         rec["n"], rec["v"] = n, tri
-        with open(p, "wb") as fh:
+        with atomic_output(p, "wb") as fh:
             fh.write(b"toposlice binary STL".ljust(80, b" "))
             fh.write(np.uint32(len(f)).tobytes())
             fh.write(rec.tobytes())
     elif ext == ".obj":
-        with open(p, "w") as fh:
+        with atomic_output(p, "w") as fh:
             fh.write("# toposlice\n")
             np.savetxt(fh, v, fmt="v %.9g %.9g %.9g")
             np.savetxt(fh, f + 1, fmt="f %d %d %d")
     elif ext == ".ply":
-        with open(p, "wb") as fh:
+        with atomic_output(p, "wb") as fh:
             fh.write((f"ply\nformat binary_little_endian 1.0\ncomment toposlice\nelement vertex {len(v)}\n"
                       "property double x\nproperty double y\nproperty double z\n"
                       f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n").encode())

@@ -124,11 +124,11 @@ def load_all(path, *, z_tolerance: float = 0.01, skip_empty: bool = True) -> dic
     for number, name in names.items():
         if not contours.get(number) and skip_empty:
             continue
-        out[name] = _stack(p, number, name, contours.get(number, []), z_tolerance)
+        out[name] = _stack(p, number, name, contours.get(number, []), z_tolerance, _plane_spacing(contours))
     return out
 
 
-def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
+def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = False) -> ContourStack:
     """Read one ROI of an RTSTRUCT as a contour stack.
 
     Parameters
@@ -152,10 +152,28 @@ def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
     ds = _read(p)
     names, contours = _rois(ds)
     number = _select(p, names, structure)
-    return _stack(p, number, names[number], contours.get(number, []), z_tolerance)
+    return _stack(p, number, names[number], contours.get(number, []), z_tolerance, _plane_spacing(contours), repair)
 
 
-def _stack(p, number, name, items, z_tolerance) -> ContourStack:
+def _plane_spacing(contours) -> float | None:
+    """The usual spacing of the contour planes of every ROI of the file (the median gap between
+    neighbouring planes), the thickness of a structure drawn on a single plane; None when the
+    file has fewer than two planes."""
+    zs = set()
+    for items in contours.values():
+        for it in items:
+            try:
+                pts = _contour_points(it)
+            except ValueError:
+                continue
+            if len(pts):
+                zs.add(round(float(pts[0, 2]), 2))
+    gaps = np.diff(sorted(zs))
+    gaps = gaps[gaps > 0]
+    return float(np.median(gaps)) if len(gaps) else None
+
+
+def _stack(p, number, name, items, z_tolerance, spacing=None, repair=False) -> ContourStack:
     if not items:
         raise FormatError(f"{p}: structure {name!r} (ROI {number}) has no contours")
     open_ones = [(k, str(getattr(it, "ContourGeometricType", "?"))) for k, it in enumerate(items)
@@ -186,4 +204,7 @@ def _stack(p, number, name, items, z_tolerance) -> ContourStack:
         slices.append((z, [pts[:, :2] for _, pts in group]))
         labels.append([f"{name}, Contour Sequence item {k + 1}" for k, _ in group])
     source = {"path": p, "format": "rtstruct", "structure": name, "roi_number": number}
-    return ContourStack.from_slices(slices, units="mm", source=source, split_keyholes=True, labels=labels)
+    if len(slices) == 1 and spacing is not None:
+        source["slice_spacing"] = spacing
+    return ContourStack.from_slices(slices, units="mm", source=source, split_keyholes=True, labels=labels,
+                                    repair=repair)

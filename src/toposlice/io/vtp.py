@@ -193,7 +193,7 @@ def list_structures(path) -> list[StructureInfo]:
     return out
 
 
-def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
+def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = False) -> ContourStack:
     """Read planar contours from a ``.vtp`` (or one structure of a ``.vtm``)."""
     p = os.fspath(path)
     if p.lower().endswith(".vtm"):
@@ -212,7 +212,7 @@ def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
             if not match:
                 raise FormatError(f"{p}: no structure {structure!r}; the structures are: {listing}")
             chosen = match[0]
-        return load(chosen, z_tolerance=z_tolerance)
+        return load(chosen, z_tolerance=z_tolerance, repair=repair)
     pts, cells, fields = read_polydata(p)
     name = fields.get("Segment_Name")
     planar = []
@@ -235,4 +235,4 @@ def load(path, *, structure=None, z_tolerance: float = 0.01) -> ContourStack:
     src = {"path": p, "format": "vtp"}
     if name:
         src["structure"] = name
-    return ContourStack.from_slices(slices, units="mm", source=src, split_keyholes=True, labels=labels)
+    return ContourStack.from_slices(slices, units="mm", source=src, split_keyholes=True, labels=labels, repair=repair)

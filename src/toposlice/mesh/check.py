@@ -37,6 +37,17 @@ class MeshReport:
     self_intersections : int
         Pairs of faces that share no edge and cross each other (at most 1000 counted;
         touching at a shared vertex and coplanar overlaps are not crossings).
+    merged_vertices : int
+        Vertices that a file reader merges with another one (equal float32 coordinates, as
+        STL stores them). Every other figure is computed on the merged mesh.
+    degenerate_faces : int
+        Faces of zero area once merged (two corners at one position, or three in a line).
+
+    Notes
+    -----
+    The report describes what a reader of the written file sees: vertices are merged by
+    their float32 position first, so a mesh that is closed only because two vertices at one
+    place are kept apart is reported as not manifold.
     """
 
     closed: bool
@@ -47,11 +58,13 @@ class MeshReport:
     genus: int | None
     boundary_edges: int
     self_intersections: int = 0
+    merged_vertices: int = 0
+    degenerate_faces: int = 0
 
     @property
     def ok(self) -> bool:
-        """Closed, oriented and manifold."""
-        return self.closed and self.oriented and self.vertex_manifold
+        """Closed, oriented and manifold once written (merged vertices), with no zero-area face."""
+        return self.closed and self.oriented and self.vertex_manifold and self.degenerate_faces == 0
 
 
 def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
@@ -73,9 +86,23 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     (True, 1, 0)
     """
     f = np.asarray(faces, dtype=np.int64)
+    vertices = np.asarray(vertices, dtype=np.float64)
     nv = len(vertices)
     if f.ndim != 2 or f.shape[1] != 3 or (len(f) and (f.min() < 0 or f.max() >= nv)):
-        raise ValueError("faces must be (F, 3) indices into the vertices")
+        from ..errors import ArgumentError
+
+        raise ArgumentError("faces must be (F, 3) indices into the vertices")
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        from ..errors import ArgumentError
+
+        raise ArgumentError(f"vertices must be (V, 3), got shape {vertices.shape}")
+    wv, f, merged = weld(vertices, f)
+    collapsed = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
+    q = wv[f]
+    flat = np.linalg.norm(np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]), axis=1) == 0
+    degenerate = int((collapsed | flat).sum())
+    f = f[~collapsed]
+    nv = len(wv)
     directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     nv64 = np.int64(max(nv, 1))
     dkey = directed[:, 0] * nv64 + directed[:, 1]
@@ -113,8 +140,50 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     if closed and oriented and vm and (2 * components - chi) % 2 == 0:
         genus = components - chi // 2
     if crossings is None:
-        crossings = len(self_intersections(vertices, f, limit=1000)) if len(f) else 0
-    return MeshReport(closed, oriented, vm, components, chi, genus, boundary, crossings)
+        crossings = len(self_intersections(wv, f, limit=1000)) if len(f) else 0
+    return MeshReport(closed, oriented, vm, components, chi, genus, boundary, crossings, merged, degenerate)
+
+
+def weld(vertices, faces):
+    """Merge the vertices whose float32 coordinates are equal (what an STL reader sees).
+
+    Returns
+    -------
+    vertices : (U, 3) float64
+        The merged positions (float32 values).
+    faces : (F, 3) int64
+        Re-indexed.
+    merged : int
+        ``V - U``.
+    """
+    from ..geometry.predicates import WELD_DTYPE
+
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    if len(v) == 0:
+        return v.reshape(0, 3), f, 0
+    q = np.ascontiguousarray(v.astype(WELD_DTYPE))
+    u, inv = np.unique(q, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    return u.astype(np.float64), inv[f] if len(f) else f, len(v) - len(u)
+
+
+def coincident_vertices(vertices) -> list[np.ndarray]:
+    """Groups (arrays of vertex ids) of vertices that :func:`weld` would merge."""
+    from ..geometry.predicates import WELD_DTYPE
+
+    v = np.asarray(vertices, dtype=np.float64)
+    if len(v) == 0:
+        return []
+    q = np.ascontiguousarray(v.astype(WELD_DTYPE))
+    _, inv, cnt = np.unique(q, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.ravel()
+    dup = np.nonzero(cnt > 1)[0]
+    if not len(dup):
+        return []
+    order = np.argsort(inv, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(cnt)])
+    return [order[starts[g]:starts[g + 1]] for g in dup]
 
 
 def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:

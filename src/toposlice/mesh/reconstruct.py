@@ -150,6 +150,9 @@ class Reconstruction:
     singular_points : tuple of PlacedSingularPoint
         The chosen topology's singular points where SPEC §7 places them (see
         :func:`singular_point_places`).
+    warnings : tuple of str
+        What the user should know of this result (a ranking that was not exact, a gap between
+        planes, smoothing left out); the CLI prints each on standard error.
     """
 
     vertices: np.ndarray
@@ -158,6 +161,7 @@ class Reconstruction:
     report: MeshReport
     smoothing: str = "none"
     singular_points: tuple = ()
+    warnings: tuple = ()
 
     @property
     def volume(self) -> float:
@@ -715,7 +719,8 @@ def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
 
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
-                genus: int | None = None, progress=None) -> Reconstruction:
+                genus: int | None = None, progress=None, thickness: float | None = None,
+                _warnings=()) -> Reconstruction:
     """Build the closed surface of a stack for a topology.
 
     Parameters
@@ -743,6 +748,13 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     progress : callable, optional
         Called as ``progress(done, total, what)`` as the interspaces are built and the mesh is
         checked and smoothed (the CLI draws a bar with it).
+    thickness : float, optional
+        For a stack of a single plane only: the thickness of the slab it stands for
+        (default: ``stack.source["slice_spacing"]``, which the label-volume reader sets to the
+        voxel size and the RTSTRUCT reader to the plane spacing of the file's other
+        structures). The slab is centred on the plane: ``end_caps="flat"`` closes it by two
+        copies of the contours ``thickness / 2`` above and below; ``"smooth"`` puts the copies
+        at ``thickness / 4`` and its domes reach ``thickness / 2``.
 
     Returns
     -------
@@ -757,6 +769,52 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     >>> r.report.ok, r.report.components, r.report.genus
     (True, 1, 1)
     """
+    ways = [(joins, end_caps)]
+    if joins == "morph":
+        ways.append(("bridge", end_caps))
+    if end_caps == "smooth":
+        ways += [(j, "flat") for j in ("morph", "bridge") if (j, "flat") not in ways]
+    from ..errors import InternalError
+
+    first = None
+    for n, (j, caps) in enumerate(ways):
+        try:
+            r = _reconstruct(stack, topology, objective=objective, end_caps=caps, smoothing=smoothing, joins=j,
+                             components=components, genus=genus, progress=progress, thickness=thickness,
+                             _warnings=_warnings)
+        except InternalError as e:
+            if first is None:
+                first = e
+            if getattr(e, "choices", None) is None:
+                raise
+            topology = e.choices  # the same topology, built another way
+            continue
+        if n:
+            r = _with_warning(r, f"built with joins={j!r} and end_caps={caps!r}: with joins={joins!r} and "
+                                 f"end_caps={end_caps!r} the mesh was not the chosen topology's ({first})")
+        return r
+    raise first
+
+
+def _with_warning(r: Reconstruction, text: str) -> Reconstruction:
+    from dataclasses import replace
+
+    return replace(r, warnings=r.warnings + (text,))
+
+
+def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
+                smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
+                genus: int | None = None, progress=None, thickness: float | None = None,
+                _warnings=()) -> Reconstruction:
+    """One build (see :func:`reconstruct`)."""
+    from ..errors import ContourError
+
+    if len(stack.slices) == 0:
+        raise ContourError(f"{_name(stack)}: the stack is empty (no slice has a contour); nothing to reconstruct",
+                           path=stack.source.get("path"))
+    if len(stack.slices) == 1:
+        return _slab(stack, thickness, objective=objective, end_caps=end_caps, smoothing=smoothing, joins=joins,
+                     progress=progress)
     choices = None if isinstance(topology, str) and topology == "auto" else topology
     if isinstance(choices, (str, bytes)) or hasattr(choices, "__fspath__"):
         from ..topology.topology_file import load_topology
@@ -781,6 +839,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     choices = tuple(choices)
     if len(choices) != len(its):
         raise OutOfRangeError(f"{len(choices)} choices for {len(its)} interspaces")
+    notes: list = list(_warnings)
     b = _Builder()
     loops = []  # per slice: per contour, vertex ids in material orientation
     depths = []
@@ -888,6 +947,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     if not used.all():
         used[:n_contour_vertices] = True
         v, f = v[used], (np.cumsum(used) - 1)[f]
+    v = _apart(v, f, n_contour_vertices)
     rep = check_mesh(v, f, crossings=min(len(pairs), 1000))
     if end_caps != "none" and its:
         # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
@@ -899,10 +959,12 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             regions = (stack.slices[0].regions(), stack.slices[-1].regions())
         k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)
         if not rep.ok or (rep.components, rep.genus) != (k, g):
-            raise InternalError(
+            err = InternalError(
                 f"the reconstructed mesh is not the predicted surface (closed={rep.closed}, oriented="
                 f"{rep.oriented}, manifold={rep.vertex_manifold}, components {rep.components} vs {k}, "
                 f"genus {rep.genus} vs {g}); please report this input")
+            err.choices = choices
+            raise err
     if smoothing != "none":
         from .smoothing import _smooth
 
@@ -910,17 +972,86 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
             progress(len(its) + 1, total, "smoothing")
         fixed = np.zeros(len(v), dtype=bool)
         fixed[:n_contour_vertices] = True
-        v, f, crossings = _smooth(v, f, fixed, smoothing, base_pairs=pairs)
+        sv, sf, crossings = _smooth(v, f, fixed, smoothing, base_pairs=pairs)
         if crossings is None:
-            crossings = len(self_intersections(v, f, limit=1000))
-        crossings = min(crossings, 1000)
-        if end_caps == "none":  # subdivision keeps the topology; only an open mesh's boundary grows
-            rep = check_mesh(v, f, crossings=crossings)
-        else:  # the topology is kept; the crossings are counted anew
-            from dataclasses import replace
-
-            rep = replace(rep, self_intersections=crossings)
+            crossings = len(self_intersections(sv, sf, limit=1000))
+        sv = _apart(sv, sf, n_contour_vertices)
+        srep = check_mesh(sv, sf, crossings=min(crossings, 1000))
+        if srep.ok or not rep.ok:
+            v, f, rep = sv, sf, srep
+        else:  # smoothing must not break what a file reader sees: keep the unsmoothed mesh
+            notes.append(f"{smoothing} smoothing was not applied: the smoothed mesh would not be closed and manifold "
+                         f"once written ({srep.merged_vertices} merged vertices, {srep.degenerate_faces} zero-area faces)")
+            smoothing = "none"
     if progress is not None:
         progress(total, total, "done")
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing,
-                          singular_points=singular_point_places(stack, choices))
+                          singular_points=singular_point_places(stack, choices), warnings=tuple(notes))
+
+
+def _name(stack) -> str:
+    src = stack.source
+    where = str(src.get("path") or "stack")
+    if src.get("structure"):
+        where += f", structure {src['structure']!r}"
+    elif src.get("label") is not None:
+        where += f", label {src['label']}"
+    return where
+
+
+def _slab(stack, thickness, **options) -> Reconstruction:
+    """A single plane as a closed slab (see :func:`reconstruct`, ``thickness``)."""
+    import math
+
+    from ..errors import ContourError
+    from ..stack import ContourStack, Slice
+    from ..topology.candidates import _wrap
+
+    s = stack.slices[0]
+    t = thickness if thickness is not None else stack.source.get("slice_spacing")
+    if t is None:
+        raise ContourError(f"{_name(stack)}: the structure lies on a single plane (z = {s.z:.6g} {stack.units}) and "
+                           "its thickness is unknown; give it (--thickness MM, thickness=...)",
+                           path=stack.source.get("path"), slice=0, z=s.z)
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.integer, np.floating)) or not math.isfinite(t) or t <= 0:
+        raise OutOfRangeError(f"thickness must be a positive number ({stack.units}), got {t!r}")
+    half = 0.5 * float(t) * (0.5 if options["end_caps"] == "smooth" else 1.0)
+    par = s.contour_tree()
+    both = [Slice(z=s.z + d, contours=s.contours, origin=s.origin, _parents=tuple(par)) for d in (-half, half)]
+    slab = ContourStack(both, units=stack.units, source=stack.source)
+    raw = _core.candidate_from_components(par, par, [([j], [j]) for j in range(len(par))])
+    r = reconstruct(slab, [_wrap(None, raw[2:])], **options)
+    return Reconstruction(vertices=r.vertices, faces=r.faces, choices=(), report=r.report, smoothing=r.smoothing,
+                          singular_points=(), warnings=r.warnings)
+
+
+def _apart(v: np.ndarray, f: np.ndarray, n_fixed: int) -> np.ndarray:
+    """Move built vertices (ids from ``n_fixed`` on) that share a float32 position with another
+    vertex a little toward the centroid of their neighbours, so that a file reader that
+    merges vertices by position sees the same mesh (input points never move)."""
+    from .check import coincident_vertices
+
+    groups = coincident_vertices(v)
+    if not groups:
+        return v
+    v = v.copy()
+    for _ in range(4):
+        nbr: dict = {}
+        todo = {int(i) for g in groups for i in g[1:] if i >= n_fixed}
+        if not todo:
+            break
+        mask = np.isin(f, list(todo)).any(axis=1)
+        for a, b_, c in f[mask].tolist():
+            for x, y, z in ((a, b_, c), (b_, c, a), (c, a, b_)):
+                if x in todo:
+                    nbr.setdefault(x, set()).update((y, z))
+        for x in todo:
+            ns = list(nbr.get(x, ()))
+            if not ns:
+                continue
+            d = v[ns].mean(axis=0) - v[x]
+            v[x] = v[x] + 0.01 * d
+        groups = coincident_vertices(v)
+        if not groups:
+            break
+    return v

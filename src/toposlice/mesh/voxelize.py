@@ -41,7 +41,19 @@ def voxel_mask(vertices, faces, spacing, origin=None, shape=None):
     sp = np.broadcast_to(np.asarray(spacing, dtype=np.float64), (3,)).copy()
     lo, hi = v.min(axis=0), v.max(axis=0)
     o = np.asarray(origin, dtype=np.float64) if origin is not None else lo + 0.5 * sp
-    n = tuple(int(x) for x in shape) if shape is not None else tuple(int(x) for x in np.ceil((hi - o) / sp) + 1)
+    from ..errors import ArgumentError, LimitError
+    from ..limits import MAX_MASK_VOXELS
+
+    if not (np.all(np.isfinite(sp)) and np.all(sp > 0)):
+        raise ArgumentError(f"spacing must be positive and finite, got {spacing!r}")
+    if len(v) == 0:
+        raise ArgumentError("the mesh has no vertices")
+    est = np.ceil((hi - o) / sp) + 1 if shape is None else np.asarray(shape, dtype=np.float64)
+    if not np.all(np.isfinite(est)) or float(np.prod(np.maximum(est, 1))) > MAX_MASK_VOXELS:
+        raise LimitError(f"a mask of voxel size {spacing} would have {float(np.prod(np.maximum(est, 1))):.3g} voxels, "
+                         f"more than the limit of {MAX_MASK_VOXELS:.3g} (toposlice.limits.MAX_MASK_VOXELS); "
+                         "use a larger voxel size (--voxel)", limit="MAX_MASK_VOXELS")
+    n = tuple(int(x) for x in shape) if shape is not None else tuple(int(x) for x in est)
     mask = np.zeros(n, dtype=bool)
     e_all = np.sort(np.stack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
     edges, inv = np.unique(e_all, axis=0, return_inverse=True)
@@ -78,4 +90,7 @@ def write_mask(path, mask, origin, spacing, *, coordinates: str = "lps") -> None
     aff[:3, 3] = origin
     if coordinates == "lps":
         aff = np.diag([-1.0, -1.0, 1.0, 1.0]) @ aff
-    nib.save(nib.Nifti1Image(np.asarray(mask, dtype=np.uint8), aff), p)
+    from ..io._common import atomic_path
+
+    with atomic_path(p) as tmp:
+        nib.save(nib.Nifti1Image(np.asarray(mask, dtype=np.uint8), aff), tmp)

@@ -155,7 +155,7 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
         raise OutOfRangeError(f"k must be a non-negative integer, got {k!r}")
     if k > MAX_K:
-        raise OutOfRangeError(f"k = {k} is too many candidates to rank at once (at most {MAX_K})")
+        raise OutOfRangeError(f"k = {k} is too large (at most {MAX_K})")
     if isinstance(node_limit, bool) or not isinstance(node_limit, (int, np.integer)) or node_limit < 1:
         raise OutOfRangeError(f"node_limit must be a positive integer, got {node_limit!r}")
     t = SEARCH_TIME_LIMIT if time_limit is None else time_limit
@@ -182,7 +182,7 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
     return r
 
 
-MAX_K = 100_000
+MAX_K = 2**62
 
 
 def _weights(weights) -> list:

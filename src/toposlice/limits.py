@@ -1,0 +1,29 @@
+"""Documented limits: work and input that toposlice refuses before it takes the memory or time.
+
+Each limit is a module constant; a :class:`~toposlice.errors.LimitError` names the file, the
+limit and how to raise it where that is possible. They are far above real inputs (a 512×512×1000
+CT label map is 0.26 G voxels; the largest RTSTRUCT at hand has 0.1 M points).
+"""
+
+from __future__ import annotations
+
+#: Voxels a label volume may declare (I × J × K).
+MAX_VOXELS = 2_000_000_000
+#: Bytes the voxel data of a label volume may take once read.
+MAX_VOLUME_BYTES = 4 * 2**30
+#: Voxels of a mask written by ``Reconstruction.mask`` / ``--mask`` (one byte each).
+MAX_MASK_VOXELS = 1_000_000_000
+#: Bytes of a text input read whole (JSON stacks, topology files, CSL).
+MAX_TEXT_BYTES = 512 * 2**20
+#: Bytes that the compressed arrays of one VTK XML file may inflate to.
+MAX_INFLATED_BYTES = 2 * 2**30
+#: Points of one contour stack (all contours of all slices).
+MAX_POINTS = 20_000_000
+#: Points of one contour (a longer one is refused: resample it).
+MAX_CONTOUR_POINTS = 200_000
+#: Contours of one slice.
+MAX_SLICE_CONTOURS = 5_000
+#: Depth of nesting of a JSON document.
+MAX_JSON_DEPTH = 64
+#: Candidates a ranking may return at once (``k``, ``--top``).
+MAX_TOP = 100_000
