@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
@@ -25,6 +26,17 @@ from .topology.paper import TABLES
 __all__ = ["main"]
 
 EXIT_USAGE = 2
+GAPS = ("split", "bridge", "error")
+from .limits import MAX_TOP  # noqa: E402
+#: ``info`` marks interspaces with more candidates than this
+LARGE_COUNT = 10**12
+GAP_WORDS = "the stack's usual spacing by far"
+
+
+def _search_default() -> float:
+    from .topology.ranking import SEARCH_TIME_LIMIT
+
+    return SEARCH_TIME_LIMIT
 
 
 class _Parser(argparse.ArgumentParser):
@@ -35,23 +47,60 @@ class _Parser(argparse.ArgumentParser):
 def _tree_arg(text: str):
     """``6`` (six contours side by side) or ``-1,-1,0`` (a parent list)."""
     text = text.strip()
-    if re.fullmatch(r"\d+", text):
+    bad = argparse.ArgumentTypeError(
+        f"expected a number of contours (e.g. 6) or a comma-separated parent list (e.g. -1,-1,0), got {text!r}")
+    if re.fullmatch(r"\d{1,6}", text):
         return int(text)
-    parts = [p.strip() for p in text.strip("[]").split(",") if p.strip()]
-    if not parts and text.strip("[] ") == "":
+    inner = text[1:-1] if text.startswith("[") and text.endswith("]") else text
+    if inner.strip() == "":
         return []
-    try:
-        return [int(p) for p in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a number of contours (e.g. 6) or a comma-separated parent list "
-            f"(e.g. -1,-1,0), got {text!r}"
-        ) from None
+    parts = [p.strip() for p in inner.split(",")]
+    if not all(re.fullmatch(r"-?\d{1,6}", p) for p in parts):  # no empty entry, no trailing comma
+        raise bad
+    return [int(p) for p in parts]
+
+
+def _int_in(lo: int, hi: int, what: str):
+    """An argparse type: an integer in [lo, hi] (one clear message otherwise)."""
+
+    def conv(text: str) -> int:
+        t = text.strip()
+        if not re.fullmatch(r"[+-]?\d{1,19}", t) or not lo <= int(t) <= hi:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer from {lo} to {hi}, got {text!r}")
+        return int(t)
+
+    return conv
+
+
+def _float_in(lo: float, hi: float, what: str, *, open_low: bool = False):
+    def conv(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not math.isfinite(v) or v > hi or v < lo or (open_low and v <= lo):
+            raise argparse.ArgumentTypeError(
+                f"{what} must be a number {'above' if open_low else 'from'} {lo:g}{'' if open_low else f' to {hi:g}'}, "
+                f"got {text!r}")
+        return v
+
+    return conv
 
 
 def _json_int(v: int) -> int | str:
     """Counts above 2**53 are written as decimal strings (exact in every JSON reader)."""
-    return v if abs(v) < 2**53 else str(v)
+    return v if abs(v) < 2**53 else _digits(v)
+
+
+def _digits(v: int) -> str:
+    """The decimal digits of an exact count, however many (Python limits int -> str to 4300
+    digits by default)."""
+    old = sys.get_int_max_str_digits()
+    sys.set_int_max_str_digits(0)
+    try:
+        return str(v)
+    finally:
+        sys.set_int_max_str_digits(old)
 
 
 def _describe(tree) -> str:
@@ -73,7 +122,7 @@ def _cmd_count(args) -> int:
             out["count"] = _json_int(count_candidates(args.lower, args.upper, singularities=s))
         print(json.dumps(out))
     else:
-        print(count_candidates(args.lower, args.upper, singularities=args.singularities))
+        print(_digits(count_candidates(args.lower, args.upper, singularities=args.singularities)))
     return 0
 
 
@@ -91,7 +140,7 @@ def _cmd_candidates(args) -> int:
         return 0
     s = args.singularities if args.singularities is not None else minimum_singularities(args.lower, args.upper)
     total = count_candidates(args.lower, args.upper, singularities=s)
-    print(f"lower {_describe(args.lower)}, upper {_describe(args.upper)}: {total} "
+    print(f"lower {_describe(args.lower)}, upper {_describe(args.upper)}: {_digits(total)} "
           f"candidate{'s' if total != 1 else ''} with {s} singular point{'s' if s != 1 else ''}")
     for c in it:
         if shown >= args.limit:
@@ -106,30 +155,96 @@ def _cmd_candidates(args) -> int:
     return 0
 
 
-def _load_input(args):
-    from .io import load
-
-    opts = {}
-    if getattr(args, "structure", None) is not None:
-        opts["structure"] = args.structure
-    if getattr(args, "label", None) is not None:
-        opts["label"] = args.label
-    if getattr(args, "every", None) is not None:
-        opts["every"] = args.every
-    return load(args.input, format=args.format, **opts)
+_FORMAT_OPTIONS = {  # which source options each format takes (CLI words)
+    "structure": ("rtstruct", "vtm"),
+    "label": ("labels",),
+    "every": ("labels",),
+}
 
 
-def _is_multi(args) -> bool:
+def _kind(args) -> str:
     from .io import detect_format
 
     fmt = args.format or detect_format(args.input)
-    return fmt == "rtstruct" or (fmt == "vtp" and str(args.input).lower().endswith(".vtm"))
+    return "vtm" if fmt == "vtp" and str(args.input).lower().endswith(".vtm") else fmt
+
+
+def _load_input(args):
+    from .io import load
+
+    kind = _kind(args)
+    opts = {}
+    for name, kinds in _FORMAT_OPTIONS.items():
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        if kind not in kinds:
+            what = {"rtstruct": "an RTSTRUCT", "vtm": "a .vtm multiblock", "labels": "a label volume",
+                    "json": "a toposlice JSON stack", "csl": "a CSL file", "vtp": "a .vtp file"}
+            raise ToposliceError(f"{args.input}: --{name} applies to {' or '.join(what[k] for k in kinds)} only; "
+                                 f"this input is {what.get(kind, kind)}")
+        opts[name] = value
+    if getattr(args, "repair", False):
+        opts["repair"] = True
+    if getattr(args, "allow_external_files", False) and kind in ("vtm", "labels"):
+        opts["allow_external"] = True
+    stack = load(args.input, format=args.format, **opts)
+    for r in stack.source.get("repairs", ()):
+        where = f"slice {r['slice']} (z = {r['z']:.6g})" + (f", contour {r['contour']}" if r["contour"] is not None else "")
+        _warn(f"repaired {where}: {r['change']} ({r['why']}); area {r['area_before']:.6g} -> {r['area_after']:.6g} "
+              f"{stack.units}^2")
+    min_area = getattr(args, "min_area", None)
+    if min_area:
+        stack, dropped = stack.drop_small(min_area)
+        if dropped:
+            _warn(f"dropped {dropped} contour(s) enclosing less than --min-area {min_area:g} {stack.units}^2")
+    return stack
+
+
+def _warn(text: str) -> None:
+    print(f"toposlice: warning: {_cli_words(text)}", file=sys.stderr)
+
+
+_API_WORDS = [  # the API's words in an error message, and the CLI's
+    (r"\bchoose one with label=N\b", "choose one with --label N"),
+    (r"\bstructure=NAME or NUMBER\b", "--structure NAME or NUMBER"),
+    (r"\bload with repair=True \(the CLI's --repair\)", "add --repair"),
+    (r"\(--thickness MM, thickness=\.\.\.\)", "(--thickness MM)"),
+    (r"\(--voxel\)", "(--voxel SIZE)"),
+    (r"\bthickness must be\b", "--thickness must be"),
+    (r"\ballow_external=True\b", "--allow-external-files"),
+    (r"\bsearch_time\b", "--search-time"),
+    (r"\bgaps='error'", "--gaps error"),
+]
+
+
+def _cli_words(text: str) -> str:
+    for a, b in _API_WORDS:
+        text = re.sub(a, b, text)
+    return " ".join(text.split())  # one line
+
+
+def _is_multi(args) -> bool:
+    return _kind(args) in ("rtstruct", "vtm")
 
 
 def _cmd_info(args) -> int:
     from .errors import FormatError
     from .io import list_structures
 
+    if _kind(args) == "labels" and args.label is None and getattr(args, "every", None) is None:
+        from .io.labels import list_labels
+
+        labels = list_labels(args.input, allow_external=args.allow_external_files)
+        if len(labels) != 1:
+            if args.json:
+                print(json.dumps({"path": str(args.input), "labels": [{"label": v, "voxels": n} for v, n in labels]}))
+                return 0
+            print(f"{args.input}: {len(labels)} labels (choose one with --label N)")
+            print(f"  {'label':>8}  {'voxels':>10}")
+            for v, n in labels:
+                print(f"  {v:>8}  {n:>10}")
+            return 0
     if args.structure is None and _is_multi(args):
         infos = list_structures(args.input, format=args.format)
         if len(infos) != 1:
@@ -183,10 +298,23 @@ def _cmd_info(args) -> int:
         print("  no slices")
         return 0
     print(f"  {'Id':>4}  {'#Contours':>9}  {'#Singularities':>14}  {'#Candidates':>14}   (upper-lower, as the paper)")
+    huge = 0
     for r in rows:
-        cnt = "too large" if r["count"] is None else str(r["count"])
+        cnt = "too large" if r["count"] is None else _digits(r["count"])
+        big = r["count"] is None or r["count"] > LARGE_COUNT
+        huge += big
         sing = "-" if r["minimum_singularities"] is None else str(r["minimum_singularities"])
-        print(f"  {r['index']:>4}  {str(r['upper_contours']) + '-' + str(r['lower_contours']):>9}  {sing:>14}  {cnt:>14}")
+        print(f"  {r['index']:>4}  {str(r['upper_contours']) + '-' + str(r['lower_contours']):>9}  {sing:>14}  {cnt:>14}"
+              + ("  *" if big else ""))
+    gaps = stack.gaps()
+    if huge:
+        print(f"  * {huge} interspace(s) with more than 10^{round(math.log10(LARGE_COUNT))} candidates: the exact "
+              "ranking of one interspace stops after --search-time SECONDS (default "
+              f"{_search_default():g}) and then ranks clusters of nearby contours (not exact); --min-area AREA "
+              "drops small islands")
+    for g in gaps:
+        print(f"  gap: interspace {g} spans {stack.interspaces[g].spacing:.6g} {stack.units}, more than "
+              f"{GAP_WORDS} (--gaps bridge|split|error)")
     return 0
 
 
@@ -204,18 +332,31 @@ def _cmd_enumerate(args) -> int:
     if args.components is not None or args.genus is not None:
         return _enumerate_constrained(args, stack, chosen)
     out = []
-    for it in chosen:
-        r = it.ranked(args.top, singularities=args.singularities, objective=args.objective)
+    for g in stack.gaps():
+        _warn(f"interspace {g} spans {stack.interspaces[g].spacing:.6g} {stack.units}, far more than the stack's usual "
+              "spacing: planes may be missing there")
+    bar = _progress_bar(getattr(args, "progress", "auto"))
+    for n_done, it in enumerate(chosen):
+        if bar is not None:
+            bar(n_done, len(chosen), "ranking")
+        r = it.ranked(args.top, singularities=args.singularities, objective=args.objective,
+                      time_limit=args.search_time)
+        if not r.exhaustive:
+            _warn(f"interspace {it.index} ({len(it.lower)} and {len(it.upper)} contours): not ranked exactly within "
+                  f"the budget (--search-time {args.search_time or _search_default():g} s); "
+                  + ("ranked by clusters of nearby contours" if r.method == "clusters" else "the best found is shown"))
         s = args.singularities if args.singularities is not None else (r.best.singularities if r.best else None)
         count = it.count(singularities=s) if s is not None else 0
         out.append((it, r, s, count))
+    if bar is not None:
+        bar(None, None)
     if args.json:
         doc = {"source": {k: v for k, v in stack.source.items() if isinstance(v, (str, int, float))},
                "objective": args.objective,
                "interspaces": [{
                    "index": it.index, "lower_contours": len(it.lower), "upper_contours": len(it.upper),
-                   "singularities": s, "count": _json_int(count) if count < 2**53 else str(count),
-                   "exhaustive": r.exhaustive, "left_out": r.left_out,
+                   "singularities": s, "count": _json_int(count) if count < 2**53 else _digits(count),
+                   "exhaustive": r.exhaustive, "method": r.method,
                    "candidates": [{"rank": c.rank, "cost": c.cost, "singularities": c.singularities,
                                    "components": [[list(a), list(b)] for a, b in c.components],
                                    "singular_points": [{"kind": p.kind, "side": p.side, "contours": list(p.contours)}
@@ -235,7 +376,8 @@ def _cmd_enumerate(args) -> int:
 
 
 def _enumerate_constrained(args, stack, chosen) -> int:
-    res = stack.best_topology(components=args.components, genus=args.genus, objective=args.objective)
+    res = stack.best_topology(components=args.components, genus=args.genus, objective=args.objective,
+                              time_limit=args.search_time)
     topo = res.topology
     rows = [(it, topo.choices[it.index]) for it in chosen]
     if args.json:
@@ -287,24 +429,38 @@ def _cmd_reconstruct(args) -> int:
     from .mesh.reconstruct import reconstruct
     from .topology.topology_file import save_topology
 
-    if os.path.splitext(args.output)[1].lower() not in MESH_FORMATS:
-        raise ToposliceError(f"{args.output}: the output must end in {', '.join(MESH_FORMATS)}")
+    from .io._common import check_output
+
+    check_output(args.output, "mesh", inputs=(args.input, args.topology))
+    if args.save_topology:
+        check_output(args.save_topology, "json", inputs=(args.input,), option="--save-topology")
+    if args.mask:
+        check_output(args.mask, "mask", inputs=(args.input,), option="--mask")
+    if args.topology and not os.path.isfile(args.topology):
+        raise ToposliceError(f"--topology {args.topology}: no such file")
     stack = _load_input(args)
     bar = _progress_bar(args.progress)
     try:
         r = reconstruct(stack, args.topology or "auto", objective=args.objective, smoothing=args.smoothing,
                         end_caps=args.end_caps, joins=args.joins, components=args.components, genus=args.genus,
-                        progress=bar)
+                        progress=bar, thickness=args.thickness, gaps=args.gaps, search_time=args.search_time)
     finally:
         if bar is not None:
             bar(None, None)
+    for w in r.warnings:
+        _warn(w)
+    if not r.report.ok and args.end_caps != "none":
+        raise ToposliceError(f"{args.input}: the surface is not a closed manifold once written "
+                             f"(closed={r.report.closed}, manifold={r.report.vertex_manifold}, "
+                             f"{r.report.degenerate_faces} zero-area faces); nothing was written")
+    if args.mask:  # before any file is written: a mask too large is refused here
+        m, origin = r.mask(args.voxel)
     write_mesh(args.output, r.vertices, r.faces)
     if args.save_topology:
         save_topology(args.save_topology, r.choices, r.singular_points)
     if args.mask:
         from .mesh.voxelize import write_mask
 
-        m, origin = r.mask(args.voxel)
         write_mask(args.mask, m, origin, args.voxel)
         print(f"wrote {args.mask}: {m.shape[0]}x{m.shape[1]}x{m.shape[2]} voxels of {args.voxel} {stack.units}, "
               f"{int(m.sum())} inside ({m.sum() * args.voxel ** 3:.6g} {stack.units}^3)")
@@ -315,7 +471,7 @@ def _cmd_reconstruct(args) -> int:
     print(f"wrote {args.output}: {len(r.vertices)} vertices, {len(r.faces)} faces; {state}; "
           f"{rep.components} component(s), genus {rep.genus}; volume {r.volume:.6g} {stack.units}^3"
           + (f" ({r.volume / 1000:.2f} cc)" if stack.units == "mm" else ""))
-    return 0 if rep.ok or args.end_caps == "none" else 1
+    return 0
 
 
 def _cmd_demo(args) -> int:
@@ -339,6 +495,9 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_convert(args) -> int:
+    from .io._common import check_output
+
+    check_output(args.output, "json", inputs=(args.input,))
     stack = _load_input(args)
     stack.save(args.output)
     print(f"wrote {args.output}: {len(stack)} slices, {sum(len(s) for s in stack.slices)} contours")
@@ -388,7 +547,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="contours of the lower slice: a count or a parent list")
         q.add_argument("--upper", type=_tree_arg, required=True, metavar="TREE",
                        help="contours of the upper slice: a count or a parent list")
-        q.add_argument("--singularities", "-s", type=int, default=None, metavar="S",
+        q.add_argument("--singularities", "-s", type=_int_in(0, 10**6, "--singularities"), default=None, metavar="S",
                        help="number of singular points (default: the minimum)")
         q.add_argument("--json", action="store_true", help="machine-readable output")
 
@@ -404,17 +563,34 @@ def _build_parser() -> argparse.ArgumentParser:
                        description="List candidates in enumeration order: components as "
                        "lower~upper contours, and singular points.")
     interspace(q)
-    q.add_argument("--limit", type=int, default=20, metavar="N", help="show at most N (default 20)")
+    q.add_argument("--limit", type=_int_in(0, MAX_TOP, "--limit"), default=20, metavar="N",
+                   help="show at most N (default 20)")
     q.set_defaults(func=_cmd_candidates)
+
+    def search(q):
+        q.add_argument("--search-time", type=_float_in(0, 1e6, "--search-time", open_low=True), dest="search_time",
+                       metavar="SECONDS", help=f"time for the exact ranking of one interspace (default "
+                       f"{_search_default():g}); past it, interspaces of many islands are ranked by clusters of "
+                       "nearby contours (not exact, with a warning)")
 
     def source(q):
         q.add_argument("input", metavar="INPUT", help="contour stack: .json, RTSTRUCT .dcm, .nii[.gz], "
                        ".nrrd/.mha, .csl, .vtp/.vtm")
         q.add_argument("--structure", metavar="NAME", help="structure (ROI name or number) of an RTSTRUCT or .vtm")
-        q.add_argument("--label", type=int, metavar="N", help="label of a label volume")
-        q.add_argument("--every", type=int, metavar="K", help="label volumes: keep every K-th slice")
+        q.add_argument("--label", type=_int_in(-2**63, 2**63 - 1, "--label"), metavar="N",
+                       help="label of a label volume")
+        q.add_argument("--every", type=_int_in(1, 10**6, "--every"), metavar="K",
+                       help="label volumes: keep every K-th slice")
         q.add_argument("--format", choices=("json", "rtstruct", "labels", "csl", "vtp"),
                        help="input format (default: from the file)")
+        q.add_argument("--repair", action="store_true",
+                       help="make invalid contours valid (GEOS; overlaps of one structure by the even-odd rule) "
+                       "instead of refusing them; each change is reported")
+        q.add_argument("--min-area", type=_float_in(0, math.inf, "--min-area"), default=0.0, metavar="AREA",
+                       dest="min_area", help="drop contours enclosing less than AREA (units^2), with what they "
+                       "contain (default 0: keep every contour)")
+        q.add_argument("--allow-external-files", action="store_true", dest="allow_external_files",
+                       help="let a .vtm or a detached header (.mhd, .nhdr) name files outside its own folder")
 
     q = sub.add_parser("info", help="slices, contours, nesting and candidates per interspace",
                        description="Describe a contour stack: slices, contours a slice, nesting depth, "
@@ -423,6 +599,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        "lists its structures.")
     source(q)
     q.add_argument("--json", action="store_true", help="machine-readable output")
+    search(q)
     q.set_defaults(func=_cmd_info)
 
     q = sub.add_parser("enumerate", help="the best candidates of each interspace, ranked",
@@ -430,14 +607,19 @@ def _build_parser() -> argparse.ArgumentParser:
                        "and print the best, exactly. Without --singularities the objective chooses "
                        "the number of singular points too.")
     source(q)
-    q.add_argument("--interspace", type=int, metavar="I", help="only interspace I (between slices I and I+1)")
-    q.add_argument("--top", type=int, default=5, metavar="K", help="how many candidates per interspace (default 5)")
-    q.add_argument("--singularities", "-s", type=int, metavar="N", help="fix the number of singular points")
+    q.add_argument("--interspace", type=_int_in(-10**9, 10**9, "--interspace"), metavar="I",
+                   help="only interspace I (between slices I and I+1)")
+    q.add_argument("--top", type=_int_in(1, MAX_TOP, "--top"), default=5, metavar="K",
+                   help=f"how many candidates per interspace (default 5, at most {MAX_TOP})")
+    q.add_argument("--singularities", "-s", type=_int_in(0, 10**6, "--singularities"), metavar="N",
+                   help="fix the number of singular points")
     q.add_argument("--objective", default="overlap", choices=("overlap", "paper"),
                    help="ranking objective (default overlap)")
-    q.add_argument("--components", type=int, metavar="C",
+    q.add_argument("--components", type=_int_in(1, 10**6, "--components"), metavar="C",
                    help="whole stack: the best topology whose surface has C connected components")
-    q.add_argument("--genus", type=int, metavar="G", help="whole stack: the best topology of total genus G")
+    q.add_argument("--genus", type=_int_in(0, 10**6, "--genus"), metavar="G",
+                   help="whole stack: the best topology of total genus G")
+    search(q)
     q.add_argument("--json", action="store_true", help="machine-readable output")
     q.set_defaults(func=_cmd_enumerate)
 
@@ -459,10 +641,19 @@ def _build_parser() -> argparse.ArgumentParser:
                    "component's signed distances; bridge: SPEC section 7 literally (closest-point bridges)")
     q.add_argument("--progress", default="auto", choices=("auto", "on", "off"),
                    help="a progress bar on standard error (auto: when it is a terminal)")
-    q.add_argument("--components", type=int, metavar="C", help="ask for C connected components")
-    q.add_argument("--genus", type=int, metavar="G", help="ask for total genus G")
+    q.add_argument("--components", type=_int_in(1, 10**6, "--components"), metavar="C",
+                   help="ask for C connected components")
+    q.add_argument("--genus", type=_int_in(0, 10**6, "--genus"), metavar="G", help="ask for total genus G")
     q.add_argument("--mask", metavar="OUT.nii.gz", help="also write a voxel mask of the surface (NIfTI)")
-    q.add_argument("--voxel", type=float, default=1.0, metavar="SIZE", help="voxel size of --mask (default 1)")
+    q.add_argument("--voxel", type=_float_in(0, 1e6, "--voxel", open_low=True), default=1.0, metavar="SIZE",
+                   help="voxel size of --mask (default 1)")
+    q.add_argument("--thickness", type=_float_in(0, 1e6, "--thickness", open_low=True), metavar="MM",
+                   help="a structure on a single plane: the thickness of its slab (default: the voxel size of a "
+                   "label volume, the plane spacing of an RTSTRUCT's other structures)")
+    q.add_argument("--gaps", default="split", choices=GAPS,
+                   help="an interspace far wider than the stack's usual spacing (planes left out): split (default: "
+                   "the surface is closed on both sides of the gap), bridge (joined across it), error (refuse)")
+    search(q)
     q.set_defaults(func=_cmd_reconstruct)
 
     q = sub.add_parser("demo", help="reconstruct the embedded samples (no download)",
@@ -475,7 +666,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        description="Read any supported input, validate it, and write toposlice JSON.")
     source(q)
     q.add_argument("-o", "--output", required=True, metavar="OUT.json", help="output file")
-    q.set_defaults(func=_cmd_convert)
+    q.set_defaults(func=_cmd_convert, search_time=None)
 
     q = sub.add_parser("tables", help="recompute the paper's Tables 1 and 2",
                        description="Recompute the candidate counts of the paper's Tables 1 and 2 "
@@ -508,10 +699,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return EXIT_USAGE
+    import logging
+    import warnings
+
+    import numpy as np
+
+    logging.getLogger("pydicom").setLevel(logging.CRITICAL)
     try:
-        return args.func(args)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")  # library warnings never reach the user as extra lines
+            return args.func(args)
     except ToposliceError as e:
-        print(f"toposlice: error: {e}", file=sys.stderr)
+        print(f"toposlice: error: {_cli_words(str(e))}", file=sys.stderr)
+        return EXIT_USAGE
+    except RecursionError:
+        print("toposlice: error: the input is nested too deeply", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print("toposlice: error: not enough memory for this input (see toposlice.limits)", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:  # e.g. piped into head
         return 0
@@ -520,7 +725,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except OSError as e:  # a file that cannot be read or written
         where = f"{e.filename}: " if getattr(e, "filename", None) else ""
-        print(f"toposlice: error: {where}{e.strerror or e}", file=sys.stderr)
+        why = "the disk is full" if getattr(e, "errno", None) == 28 else (e.strerror or str(e))
+        print(f"toposlice: error: {where}{_cli_words(str(why))}", file=sys.stderr)
         return EXIT_USAGE
     except Exception as e:  # a bug: one line for the user, the traceback on request
         if os.environ.get("TOPOSLICE_DEBUG"):

@@ -19,8 +19,9 @@ MAX_TEXT_BYTES = 512 * 2**20
 MAX_INFLATED_BYTES = 2 * 2**30
 #: Points of one contour stack (all contours of all slices).
 MAX_POINTS = 20_000_000
-#: Points of one contour (a longer one is refused: resample it).
-MAX_CONTOUR_POINTS = 200_000
+#: Points of one contour (a longer one is refused: resample it). Tiling two contours takes
+#: time in proportion to the product of their lengths.
+MAX_CONTOUR_POINTS = 20_000
 #: Contours of one slice.
 MAX_SLICE_CONTOURS = 5_000
 #: Depth of nesting of a JSON document.

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ContourError
+from .limits import MAX_SLICE_CONTOURS
 from .geometry.predicates import (
     REL_TOL,
     containment_parents,
@@ -45,7 +46,11 @@ from .geometry.predicates import (
     tolerance_for,
 )
 
-__all__ = ["Slice", "ContourStack", "Interspace"]
+__all__ = ["Slice", "ContourStack", "Interspace", "GAP_FACTOR"]
+
+#: An interspace more than this many times the stack's median spacing is a gap
+#: (:meth:`ContourStack.gaps`).
+GAP_FACTOR = 1.8
 
 
 def _fmt(v: float) -> str:
@@ -298,6 +303,15 @@ class ContourStack:
                 raise ContourError(f"{path or 'stack'}: slice {k} has a non-finite height z = {z}",
                                    path=path, slice=k, z=z)
             lab = list(labels[k]) if labels is not None else None
+            if contours is None or isinstance(contours, (str, bytes)) or not hasattr(contours, "__len__"):
+                raise ContourError(f"{path or 'stack'}: slice {k} (z = {_fmt(z)}): its contours must be a sequence of "
+                                   f"(n, 2) point arrays, got {type(contours).__name__}", path=path, slice=k, z=z)
+            if len(contours) > MAX_SLICE_CONTOURS:
+                from .errors import LimitError
+
+                raise LimitError(f"{path or 'stack'}: slice {k} (z = {_fmt(z)}) has {len(contours)} contours, more than "
+                                 f"the limit of {MAX_SLICE_CONTOURS} (toposlice.limits.MAX_SLICE_CONTOURS)",
+                                 limit="MAX_SLICE_CONTOURS")
             raw.append((z, list(contours), lab, k))
         order = sorted(range(len(raw)), key=lambda i: raw[i][0])
         raw = [raw[i] for i in order]
@@ -373,6 +387,66 @@ class ContourStack:
         """Every interspace, lowest first."""
         return [Interspace(i, self.slices[i], self.slices[i + 1]) for i in range(len(self.slices) - 1)]
 
+    def gaps(self, factor: float | None = None) -> list[int]:
+        """Interspaces whose spacing is well above the stack's usual one: more than ``factor``
+        (default :data:`GAP_FACTOR`, 1.8) times the median spacing. Planes left out (a gap in
+        the contouring) look like this; ``reconstruct(gaps=...)`` says what to do there.
+
+        Examples
+        --------
+        >>> sq = [[0, 0], [4, 0], [4, 4], [0, 4]]
+        >>> ContourStack.from_slices([(z, [sq]) for z in (0, 1, 2, 3, 9, 10)]).gaps()
+        [3]
+        """
+        f = GAP_FACTOR if factor is None else factor
+        if len(self.slices) < 3:
+            return []
+        h = np.diff(self.z)
+        usual = float(np.median(h))
+        return [int(i) for i in np.nonzero(h > f * usual)[0]]
+
+    def drop_small(self, min_area: float) -> tuple["ContourStack", int]:
+        """A stack without the contours that enclose less than ``min_area`` (units²), each
+        with the contours inside it; slices left empty at either end are dropped too.
+
+        Returns
+        -------
+        (ContourStack, int)
+            The new stack and how many contours were dropped.
+        """
+        from .errors import ArgumentError
+
+        if isinstance(min_area, bool) or not isinstance(min_area, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(min_area) or min_area < 0:
+            raise ArgumentError(f"min_area must be a non-negative number, got {min_area!r}")
+        out, dropped = [], 0
+        for sl in self.slices:
+            area = sl.areas()
+            par = sl.contour_tree()
+            gone = [False] * len(par)
+            for j in range(len(par)):  # parents before children is not guaranteed: walk up
+                k = j
+                while k >= 0 and not gone[j]:
+                    if area[k] < min_area:
+                        gone[j] = True
+                    k = par[k]
+            keep = [j for j in range(len(par)) if not gone[j]]
+            dropped += len(par) - len(keep)
+            if len(keep) == len(par):
+                out.append(sl)
+                continue
+            where = {j: q for q, j in enumerate(keep)}
+            out.append(Slice(z=sl.z, contours=tuple(sl.contours[j] for j in keep),
+                             origin=tuple(sl.origin[j] for j in keep),
+                             _parents=tuple(where[par[j]] if par[j] >= 0 else -1 for j in keep)))
+        while out and not len(out[0]):
+            out.pop(0)
+        while out and not len(out[-1]):
+            out.pop()
+        src = dict(self.source)
+        src["min_area"] = float(min_area)
+        return ContourStack(out, units=self.units, source=src), dropped
+
     def trees(self) -> list[list[int]]:
         """The contour tree of every slice."""
         return [s.contour_tree() for s in self.slices]
@@ -396,7 +470,7 @@ class ContourStack:
 
     def best_topology(self, *, components: int | None = None, genus: int | None = None,
                       singularities=None, objective: str = "overlap", weights: dict | None = None,
-                      caps: str = "regions"):
+                      caps: str = "regions", time_limit: float | None = None):
         """The cheapest whole-stack topology, optionally with the number of connected
         ``components`` of the surface, its total ``genus``, and per-interspace singular points
         (a list, or a dict ``{interspace: s}``) fixed. Exact (see
@@ -413,7 +487,7 @@ class ContourStack:
         from .topology.stack_topology import best_constrained
 
         return best_constrained(self, components=components, genus=genus, singularities=singularities,
-                                objective=objective, weights=weights, caps=caps)
+                                objective=objective, weights=weights, caps=caps, time_limit=time_limit)
 
     def save(self, path) -> None:
         """Write the stack as toposlice JSON (SPEC §9); reading it back gives the same stack."""
@@ -441,6 +515,14 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
         fail("its points are not numbers")
     if a.ndim != 2 or a.shape[1] not in (2, 3):
         fail(f"points must have shape (n, 2) or (n, 3), got {a.shape}")
+    from .limits import MAX_CONTOUR_POINTS
+
+    if len(a) > MAX_CONTOUR_POINTS:
+        from .errors import LimitError
+
+        raise LimitError(_problem(path, i, z, units, j, label, f"has {len(a)} points, more than the limit of "
+                                  f"{MAX_CONTOUR_POINTS} (toposlice.limits.MAX_CONTOUR_POINTS); resample it"),
+                         limit="MAX_CONTOUR_POINTS")
     bad = ~np.isfinite(a).all(axis=1)
     if bad.any():
         k = int(np.argmax(bad))

@@ -57,12 +57,20 @@ def _frame(n: np.ndarray):
 
 def load(path, *, plane_tolerance: float | None = None, repair: bool = False) -> ContourStack:
     """Read a CSL file (parallel planes) as a contour stack."""
+    from ._common import read_text
+
     p = os.fspath(path)
+    if plane_tolerance is not None:
+        from .vtp import _check_tolerance
+
+        _check_tolerance(plane_tolerance, "plane_tolerance")
     try:
+        text = read_text(p, what="CSL file")
+    except FormatError as e:
+        if "not UTF-8" not in str(e):
+            raise
         with open(p, encoding="utf-8", errors="replace") as f:
             text = f.read()
-    except OSError as e:
-        raise FormatError(f"{p}: cannot read: {e}") from None
     t = _Tokens(text, p)
     head = t.next_line()
     if head[0] != "CSLC":
@@ -72,6 +80,8 @@ def load(path, *, plane_tolerance: float | None = None, repair: bool = False) ->
         n_planes = counts[0]
     except (ValueError, IndexError):
         t.fail("expected '<planes> <labels>'")
+    if n_planes < 0 or n_planes > len(t.lines):
+        t.fail(f"declares {n_planes} planes, more than the file has lines")
     planes = []
     normal0 = None
     for k in range(n_planes):
@@ -81,7 +91,11 @@ def load(path, *, plane_tolerance: float | None = None, repair: bool = False) ->
             abcd = np.array([float(v) for v in hdr[3:7]])
         except (ValueError, IndexError):
             t.fail(f"plane {k + 1}: expected '<index> <vertices> <components> A B C D'")
-        if len(abcd) != 4 or np.linalg.norm(abcd[:3]) == 0:
+        left = len(t.lines) - t.line
+        if nv < 0 or nc < 0 or nv + nc > left:
+            t.fail(f"plane {k + 1} declares {nv} vertices and {nc} components, but the file has only {left} "
+                   "lines left")
+        if len(abcd) != 4 or not np.all(np.isfinite(abcd)) or np.linalg.norm(abcd[:3]) == 0:
             t.fail(f"plane {k + 1}: the plane's normal (A, B, C) is missing or zero")
         verts = np.zeros((nv, 3))
         for i in range(nv):

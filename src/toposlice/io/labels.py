@@ -13,48 +13,159 @@ a mask and the RTSTRUCT it was made from agree; ``"ras"`` keeps NIfTI's conventi
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
-from ..errors import FormatError
+from ..errors import ArgumentError, FormatError, LimitError
+from ..limits import MAX_VOLUME_BYTES, MAX_VOXELS
 from ..stack import ContourStack
-from ._common import require
+from ._common import inside_folder, require
 
-__all__ = ["load", "stack_from_volume"]
+__all__ = ["load", "stack_from_volume", "list_labels"]
 
 ITK_EXT = (".nrrd", ".nhdr", ".mha", ".mhd")
+
+
+def _first_line(e: Exception) -> str:
+    """A library's exception as one short line (SimpleITK's run over several)."""
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    pick = next((ln for ln in lines if "rror" in ln and len(ln) > 20), lines[-1] if lines else type(e).__name__)
+    return re.sub(r"^.*?(?:E|e)rror:?\s*", "", pick)[:200] or type(e).__name__
+
+
+def _check_size(p: str, shape, itemsize: int) -> None:
+    n = 1
+    for d in shape:
+        n *= int(d)
+    if n > MAX_VOXELS or n * itemsize > MAX_VOLUME_BYTES:
+        raise LimitError(f"{p}: declares {'x'.join(str(int(d)) for d in shape)} voxels ({n * itemsize / 2**30:.3g} GiB), "
+                         f"more than the limit of {MAX_VOXELS:.3g} voxels or {MAX_VOLUME_BYTES / 2**30:g} GiB "
+                         "(toposlice.limits.MAX_VOXELS, MAX_VOLUME_BYTES)", limit="MAX_VOXELS")
+
+
+def _squeeze(p: str, shape) -> tuple:
+    """A 4-D (or higher) volume whose extra axes have length 1 is 3-D."""
+    shape = tuple(int(d) for d in shape)
+    if len(shape) > 3 and all(d == 1 for d in shape[3:]):
+        return shape[:3]
+    if len(shape) != 3:
+        raise FormatError(f"{p}: a {len(shape)}-D image of shape {shape}; a label volume must be 3-D "
+                          "(a 4-D one only with a 4th axis of length 1)")
+    return shape
 
 
 def _read_nifti(p: str):
     nib = require("nibabel", purpose="reading NIfTI label volumes", extra="nifti")
     try:
         img = nib.load(p)
-        data = np.asanyarray(img.dataobj)
+        hdr = img.header
+        shape = _squeeze(p, img.shape)
+        itemsize = np.dtype(hdr.get_data_dtype()).itemsize
+        _check_size(p, shape, itemsize)
+        if not p.lower().endswith(".gz"):
+            need = int(hdr.get_data_offset()) + itemsize * int(np.prod(img.shape))
+            have = os.path.getsize(p)
+            if have < need:
+                raise FormatError(f"{p}: truncated: the header declares {need} bytes of data, the file holds {have}")
+        data = np.asanyarray(img.dataobj).reshape(shape)
+    except (FormatError, LimitError):
+        raise
+    except MemoryError:
+        raise LimitError(f"{p}: not enough memory to read the volume", limit="memory") from None
     except Exception as e:
-        raise FormatError(f"{p}: not a readable NIfTI file: {e}") from None
+        raise FormatError(f"{p}: not a readable NIfTI file: {_first_line(e)}") from None
     affine = np.array(img.affine, dtype=np.float64)
     return data, affine, "ras"
 
 
-def _read_itk(p: str):
-    sitk = require("SimpleITK", purpose="reading NRRD/MHA/MHD volumes", extra="itk")
+def _detached_data(p: str) -> list[str]:
+    """The data files that a detached header (.mhd ``ElementDataFile``, .nhdr ``data file``)
+    names, as written."""
+    low = p.lower()
+    if not low.endswith((".mhd", ".nhdr")):
+        return []
     try:
-        img = sitk.ReadImage(p)
+        with open(p, "rb") as f:
+            head = f.read(1 << 16).decode("latin-1")
+    except OSError as e:
+        raise FormatError(f"{p}: cannot read: {e.strerror or e}") from None
+    out = []
+    lines = head.splitlines()
+    for k, line in enumerate(lines):
+        key, sep, value = line.partition("=" if low.endswith(".mhd") else ":")
+        key = key.strip().lower()
+        if low.endswith(".nhdr") and key in ("data file", "datafile"):
+            v = value.strip()
+            if v.upper().startswith("LIST"):
+                out += [ln.strip() for ln in lines[k + 1:] if ln.strip()]
+            else:
+                out.append(v.split()[0] if "%" in v else v)
+        elif low.endswith(".mhd") and key == "elementdatafile":
+            v = value.strip()
+            if v.upper() == "LIST":
+                out += [ln.strip() for ln in lines[k + 1:] if ln.strip()]
+            elif v.upper() != "LOCAL":
+                out.append(v.split()[0] if "%" in v else v)
+    return out
+
+
+def _read_itk(p: str, allow_external: bool = False):
+    sitk = require("SimpleITK", purpose="reading NRRD/MHA/MHD volumes", extra="itk")
+    for f in _detached_data(p):
+        if not allow_external and (os.path.isabs(f) or not inside_folder(p, f)):
+            raise FormatError(f"{p}: its header names the data file {f!r}, outside the header's own folder; "
+                              "refused (allow_external=True to read it)")
+    try:
+        sitk.ProcessObject.SetGlobalWarningDisplay(False)
+        reader = sitk.ImageFileReader()
+        reader.SetFileName(p)
+        reader.ReadImageInformation()
+        size = reader.GetSize()
+        shape = _squeeze(p, size)
+        comps = reader.GetNumberOfComponents()
+        _check_size(p, shape, 8 * max(comps, 1))
+        img = reader.Execute()
+    except (FormatError, LimitError):
+        raise
+    except MemoryError:
+        raise LimitError(f"{p}: not enough memory to read the volume", limit="memory") from None
     except Exception as e:
-        raise FormatError(f"{p}: not a readable ITK image: {e}") from None
-    if img.GetDimension() != 3:
-        raise FormatError(f"{p}: a {img.GetDimension()}-D image; a label volume must be 3-D")
-    data = np.transpose(sitk.GetArrayFromImage(img), (2, 1, 0))  # to [i, j, k] = [x, y, z] index
-    direction = np.array(img.GetDirection(), dtype=np.float64).reshape(3, 3)
-    spacing = np.array(img.GetSpacing(), dtype=np.float64)
+        raise FormatError(f"{p}: not a readable ITK image: {_first_line(e)}") from None
+    if img.GetNumberOfComponentsPerPixel() != 1:
+        raise FormatError(f"{p}: a vector image ({img.GetNumberOfComponentsPerPixel()} components a voxel); "
+                          "a label volume has one value a voxel")
+    dim = img.GetDimension()
+    arr = sitk.GetArrayFromImage(img)  # [k, j, i] (or with leading axes of length 1)
+    arr = arr.reshape(arr.shape[-3:]) if arr.ndim > 3 else arr
+    data = np.transpose(arr, (2, 1, 0))  # to [i, j, k] = [x, y, z] index
+    direction = np.array(img.GetDirection(), dtype=np.float64).reshape(dim, dim)[:3, :3]
+    spacing = np.array(img.GetSpacing(), dtype=np.float64)[:3]
     affine = np.eye(4)
     affine[:3, :3] = direction * spacing
-    affine[:3, 3] = img.GetOrigin()
+    affine[:3, 3] = img.GetOrigin()[:3]
     return data, affine, "lps"
 
 
+def _read(p: str, allow_external: bool = False):
+    low = p.lower()
+    if low.endswith((".nii", ".nii.gz")):
+        return _read_nifti(p)
+    if low.endswith(ITK_EXT):
+        return _read_itk(p, allow_external)
+    raise FormatError(f"{p}: not a label volume extension (.nii, .nii.gz, {', '.join(ITK_EXT)})")
+
+
+def list_labels(path, *, allow_external: bool = False) -> list[tuple[int, int]]:
+    """The nonzero labels of a label volume with their voxel counts, ascending by label."""
+    p = os.fspath(path)
+    data, _, _ = _read(p, allow_external)
+    values, counts = np.unique(data, return_counts=True)
+    return [(v.item() if hasattr(v, "item") else v, int(n)) for v, n in zip(values, counts) if v != 0]
+
+
 def load(path, *, label=None, level=None, inside="above", every: int = 1, axis: int = 2,
-         coordinates: str = "lps", repair: bool = False) -> ContourStack:
+         coordinates: str = "lps", repair: bool = False, allow_external: bool = False) -> ContourStack:
     """Read a label volume as a contour stack.
 
     Parameters
@@ -74,6 +185,11 @@ def load(path, *, label=None, level=None, inside="above", every: int = 1, axis: 
         The volume axis along which to slice; it must map onto the world z axis.
     coordinates : {"lps", "ras"}, optional
         Patient coordinate convention of the output.
+    repair : bool, optional
+        Accepted for symmetry with the other readers (traced contours are always valid).
+    allow_external : bool, optional
+        Let a detached header (``.mhd``, ``.nhdr``) name a data file outside its own folder
+        (refused by default).
 
     Returns
     -------
@@ -82,18 +198,14 @@ def load(path, *, label=None, level=None, inside="above", every: int = 1, axis: 
     """
     p = os.fspath(path)
     if coordinates not in ("lps", "ras"):
-        raise ValueError(f"coordinates must be 'lps' or 'ras', got {coordinates!r}")
+        raise ArgumentError(f"coordinates must be 'lps' or 'ras', got {coordinates!r}")
     if inside not in ("above", "below"):
-        raise ValueError(f"inside must be 'above' or 'below', got {inside!r}")
+        raise ArgumentError(f"inside must be 'above' or 'below', got {inside!r}")
     if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
-        raise ValueError(f"every must be a positive integer, got {every!r}")
-    low = p.lower()
-    if low.endswith((".nii", ".nii.gz")):
-        data, affine, frame = _read_nifti(p)
-    elif low.endswith(ITK_EXT):
-        data, affine, frame = _read_itk(p)
-    else:
-        raise FormatError(f"{p}: not a label volume extension (.nii, .nii.gz, {', '.join(ITK_EXT)})")
+        raise ArgumentError(f"every must be a positive integer, got {every!r}")
+    if label is not None and (isinstance(label, bool) or not isinstance(label, (int, np.integer))):
+        raise ArgumentError(f"label must be an integer, got {label!r}")
+    data, affine, frame = _read(p, allow_external)
     if frame != coordinates:
         affine = np.diag([-1.0, -1.0, 1.0, 1.0]) @ affine
     source = {"path": p, "format": "labels", "coordinates": coordinates}
@@ -134,7 +246,7 @@ def stack_from_volume(mask: np.ndarray, affine: np.ndarray, *, every: int = 1, a
     if mask.ndim != 3:
         raise FormatError(f"{p}: expected a 3-D volume, got {mask.ndim}-D")
     if axis not in (0, 1, 2):
-        raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
+        raise ArgumentError(f"axis must be 0, 1 or 2, got {axis!r}")
     others = [a for a in range(3) if a != axis]
     m = affine[:3, :3]
     normal = m[:, axis]

@@ -31,10 +31,26 @@ CLOSED = "CLOSED_PLANAR"
 def _read(path):
     pydicom = require("pydicom", purpose="reading DICOM RTSTRUCT", extra="dicom")
     p = os.fspath(path)
+    import logging
+    import warnings
+
+    logging.getLogger("pydicom").setLevel(logging.ERROR)
     try:
-        ds = pydicom.dcmread(p)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                ds = pydicom.dcmread(p)
+            except pydicom.errors.InvalidDicomError:
+                # no preamble / "DICM" prefix: read it anyway, and keep it only if it is an RTSTRUCT
+                ds = pydicom.dcmread(p, force=True)
+                if getattr(ds, "Modality", None) != "RTSTRUCT":
+                    raise FormatError(f"{p}: not a DICOM file (no DICM prefix, and not an RT Structure Set)") from None
+            ds.get("StructureSetROISequence")
+    except FormatError:
+        raise
     except Exception as e:  # pydicom raises several types for broken files
-        raise FormatError(f"{p}: not a readable DICOM file: {e}") from None
+        msg = " ".join(str(e).split())[:200]
+        raise FormatError(f"{p}: not a readable DICOM file: {msg}") from None
     modality = getattr(ds, "Modality", None)
     if modality != "RTSTRUCT" or "StructureSetROISequence" not in ds:
         raise FormatError(f"{p}: not an RT Structure Set (Modality {modality!r})")
@@ -148,6 +164,9 @@ def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = Fals
         In mm, patient coordinates; ``source`` has ``path``, ``format``, ``structure``,
         ``roi_number``.
     """
+    from .vtp import _check_tolerance
+
+    _check_tolerance(z_tolerance, "z_tolerance")
     p = os.fspath(path)
     ds = _read(p)
     names, contours = _rois(ds)

@@ -19,9 +19,17 @@ import zlib
 
 import numpy as np
 
-from ..errors import ContourError, FormatError
+from ..errors import ArgumentError, ContourError, FormatError, LimitError
+from ..limits import MAX_INFLATED_BYTES, MAX_POINTS
 from ..stack import ContourStack
-from ._common import StructureInfo, group_by_height
+from ._common import StructureInfo, group_by_height, inside_folder
+
+
+def _check_tolerance(v, name: str) -> None:
+    import math
+
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v) or v < 0:
+        raise ArgumentError(f"{name} must be a non-negative number, got {v!r}")
 
 __all__ = ["load", "list_structures", "read_polydata"]
 
@@ -39,6 +47,7 @@ class _Decoder:
         self.header = "<u8" if root.get("header_type", "UInt32") == "UInt64" else "<u4"
         self.hsize = np.dtype(self.header).itemsize
         self.compressed = root.get("compressor") is not None
+        self.inflated = 0
         if self.compressed and "ZLib" not in root.get("compressor", ""):
             raise FormatError(f"{path}: compressor {root.get('compressor')} is not supported (only zlib)")
         app = root.find("AppendedData")
@@ -60,9 +69,20 @@ class _Decoder:
         pos = (3 + nb) * self.hsize
         out = []
         for s in sizes:
-            out.append(zlib.decompress(data[pos:pos + s]))
+            out.append(self._inflate(data[pos:pos + s]))
             pos += s
         return b"".join(out)
+
+    def _inflate(self, block: bytes) -> bytes:
+        """zlib-inflate one block, refusing to grow past MAX_INFLATED_BYTES in all."""
+        d = zlib.decompressobj()
+        room = MAX_INFLATED_BYTES - self.inflated
+        out = d.decompress(block, room + 1)
+        if len(out) > room or d.unconsumed_tail:
+            raise LimitError(f"{self.path}: compressed data inflates past {MAX_INFLATED_BYTES / 2**30:g} GiB "
+                             "(toposlice.limits.MAX_INFLATED_BYTES)", limit="MAX_INFLATED_BYTES")
+        self.inflated += len(out)
+        return out
 
     def _binary_inline(self, text: str) -> bytes:
         text = "".join(text.split())
@@ -78,7 +98,7 @@ class _Decoder:
         body = base64.b64decode(text[hlen:])
         out, pos = [], 0
         for s in sizes:
-            out.append(zlib.decompress(body[pos:pos + s]))
+            out.append(self._inflate(body[pos:pos + s]))
             pos += s
         return b"".join(out)
 
@@ -135,7 +155,13 @@ def read_polydata(path) -> tuple[np.ndarray, list[np.ndarray], dict]:
     points, cells = [], []
     base = 0
     for piece in root.findall("PolyData/Piece"):
-        npts = int(piece.get("NumberOfPoints", "0"))
+        try:
+            npts = int(piece.get("NumberOfPoints", "0"))
+        except ValueError:
+            raise FormatError(f"{p}: NumberOfPoints is not an integer") from None
+        if npts < 0 or base + npts > MAX_POINTS:
+            raise LimitError(f"{p}: declares {npts} points, more than the limit of {MAX_POINTS} "
+                             "(toposlice.limits.MAX_POINTS)", limit="MAX_POINTS")
         pts_el = piece.find("Points/DataArray")
         pts = dec.array(pts_el).astype(np.float64).reshape(-1, int(pts_el.get("NumberOfComponents", "3"))) \
             if pts_el is not None else np.zeros((0, 3))
@@ -161,7 +187,7 @@ def read_polydata(path) -> tuple[np.ndarray, list[np.ndarray], dict]:
     return pts, cells, fields
 
 
-def _blocks_of(path: str):
+def _blocks_of(path: str, allow_external: bool = False):
     root = _parse(path)
     if root.get("type") != "vtkMultiBlockDataSet":
         raise FormatError(f"{path}: not a vtkMultiBlockDataSet")
@@ -171,6 +197,9 @@ def _blocks_of(path: str):
         f = ds.get("file")
         if not f:
             continue
+        if not allow_external and (os.path.isabs(f) or not inside_folder(path, f)):
+            raise FormatError(f"{path}: block {ds.get('index')} names {f!r}, outside the .vtm's own folder; "
+                              "refused (allow_external=True to read it)")
         cand = os.path.join(here, f)
         if not os.path.exists(cand):
             cand = os.path.join(here, os.path.basename(f))
@@ -180,10 +209,10 @@ def _blocks_of(path: str):
     return out
 
 
-def list_structures(path) -> list[StructureInfo]:
+def list_structures(path, *, allow_external: bool = False) -> list[StructureInfo]:
     """The structures of a ``.vtm`` (or the one of a ``.vtp``)."""
     p = os.fspath(path)
-    files = _blocks_of(p) if p.lower().endswith(".vtm") else [(0, p)]
+    files = _blocks_of(p, allow_external) if p.lower().endswith(".vtm") else [(0, p)]
     out = []
     for idx, f in files:
         pts, cells, fields = read_polydata(f)
@@ -193,12 +222,18 @@ def list_structures(path) -> list[StructureInfo]:
     return out
 
 
-def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = False) -> ContourStack:
-    """Read planar contours from a ``.vtp`` (or one structure of a ``.vtm``)."""
+def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = False,
+         allow_external: bool = False) -> ContourStack:
+    """Read planar contours from a ``.vtp`` (or one structure of a ``.vtm``).
+
+    A ``.vtm`` may name only files in its own folder or below it (``allow_external=True``
+    lifts that); XML entities are never expanded from outside the file.
+    """
     p = os.fspath(path)
+    _check_tolerance(z_tolerance, "z_tolerance")
     if p.lower().endswith(".vtm"):
-        blocks = _blocks_of(p)
-        infos = list_structures(p)
+        blocks = _blocks_of(p, allow_external)
+        infos = list_structures(p, allow_external=allow_external)
         listing = ", ".join(f"{i.number} {i.name!r}" for i in infos)
         if structure is None:
             if len(blocks) != 1:

@@ -46,6 +46,13 @@ __all__ = ["Reconstruction", "PlacedSingularPoint", "reconstruct", "singular_poi
 
 END_CAPS = ("smooth", "flat", "none")
 JOINS = ("morph", "bridge")
+GAPS = ("split", "bridge", "error")
+
+
+def _search_default() -> float:
+    from ..topology.ranking import SEARCH_TIME_LIMIT
+
+    return SEARCH_TIME_LIMIT
 
 
 @dataclass(frozen=True)
@@ -720,7 +727,7 @@ def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None, progress=None, thickness: float | None = None,
-                _warnings=()) -> Reconstruction:
+                gaps: str = "split", search_time: float | None = None, _warnings=()) -> Reconstruction:
     """Build the closed surface of a stack for a topology.
 
     Parameters
@@ -755,6 +762,17 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         structures). The slab is centred on the plane: ``end_caps="flat"`` closes it by two
         copies of the contours ``thickness / 2`` above and below; ``"smooth"`` puts the copies
         at ``thickness / 4`` and its domes reach ``thickness / 2``.
+    gaps : {"split", "bridge", "error"}
+        What to do at a gap, an interspace far wider than the stack's usual spacing
+        (:meth:`ContourStack.gaps`: planes left out). ``"split"`` (default): with
+        ``topology="auto"`` every contour of both sides closes there (the surface stops on both
+        sides of the gap, as a planning system's volume does), with a warning; ``"bridge"``:
+        ranked and joined like any interspace, with a warning; ``"error"``: refused
+        (:class:`~toposlice.errors.ContourError`).
+    search_time : float, optional
+        Seconds for the exact ranking of one interspace (default
+        :data:`toposlice.topology.ranking.SEARCH_TIME_LIMIT`); an interspace not ranked
+        exactly in that time is ranked by its clusters of nearby contours, with a warning.
 
     Returns
     -------
@@ -781,7 +799,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         try:
             r = _reconstruct(stack, topology, objective=objective, end_caps=caps, smoothing=smoothing, joins=j,
                              components=components, genus=genus, progress=progress, thickness=thickness,
-                             _warnings=_warnings)
+                             gaps=gaps, search_time=search_time, _warnings=_warnings)
         except InternalError as e:
             if first is None:
                 first = e
@@ -805,7 +823,7 @@ def _with_warning(r: Reconstruction, text: str) -> Reconstruction:
 def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None, progress=None, thickness: float | None = None,
-                _warnings=()) -> Reconstruction:
+                gaps: str = "split", search_time: float | None = None, _warnings=()) -> Reconstruction:
     """One build (see :func:`reconstruct`)."""
     from ..errors import ContourError
 
@@ -815,6 +833,20 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     if len(stack.slices) == 1:
         return _slab(stack, thickness, objective=objective, end_caps=end_caps, smoothing=smoothing, joins=joins,
                      progress=progress)
+    if gaps not in GAPS:
+        raise OutOfRangeError(f"unknown gaps {gaps!r}; allowed: {', '.join(map(repr, GAPS))}")
+    notes: list = list(_warnings)
+    gap_at = stack.gaps()
+    if gap_at:
+        usual = float(np.median(np.diff(stack.z)))
+        said = ", ".join(f"{g} ({stack.interspaces[g].spacing:.6g} {stack.units})" for g in gap_at[:10])
+        if gaps == "error":
+            raise ContourError(f"{_name(stack)}: gap between planes at interspace {said}, against a usual spacing of "
+                               f"{usual:.6g} {stack.units}; planes may be missing (gaps='split' or 'bridge' to go on)",
+                               path=stack.source.get("path"), slice=gap_at[0], z=stack.slices[gap_at[0]].z)
+        notes.append(f"gap between planes at interspace {said}, against a usual spacing of {usual:.6g} {stack.units}: "
+                     + ("the surface is closed on both sides of it (gaps='split'; 'bridge' joins across it)"
+                        if gaps == "split" else "joined across it (gaps='bridge')"))
     choices = None if isinstance(topology, str) and topology == "auto" else topology
     if isinstance(choices, (str, bytes)) or hasattr(choices, "__fspath__"):
         from ..topology.topology_file import load_topology
@@ -829,17 +861,28 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     if joins not in JOINS:
         raise OutOfRangeError(f"unknown joins {joins!r}; allowed: {', '.join(map(repr, JOINS))}")
     its = stack.interspaces
+    split = {g: len(its[g].lower) + len(its[g].upper) for g in gap_at} if gaps == "split" else {}
     if choices is None:
         if components is not None or genus is not None:
             caps = "contours" if (end_caps == "smooth" and joins == "bridge") else "regions"
             choices = stack.best_topology(components=components, genus=genus, objective=objective,
-                                          caps=caps).topology.choices
+                                          caps=caps, singularities=split or None,
+                                          time_limit=search_time).topology.choices
         else:
-            choices = [it.ranked(1, objective=objective).best for it in its]
+            choices = []
+            for it in its:
+                if progress is not None:
+                    progress(it.index, len(its) + 2, "ranking")
+                r = it.ranked(1, objective=objective, singularities=split.get(it.index), time_limit=search_time)
+                if not r.exhaustive:
+                    notes.append(f"interspace {it.index} ({len(it.lower)} and {len(it.upper)} contours) was not ranked "
+                                 f"exactly within search_time ({search_time or _search_default():g} s): "
+                                 + ("ranked by clusters of nearby contours" if r.method == "clusters"
+                                    else "the best candidate found was used"))
+                choices.append(r.best)
     choices = tuple(choices)
     if len(choices) != len(its):
         raise OutOfRangeError(f"{len(choices)} choices for {len(its)} interspaces")
-    notes: list = list(_warnings)
     b = _Builder()
     loops = []  # per slice: per contour, vertex ids in material orientation
     depths = []

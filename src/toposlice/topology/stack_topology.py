@@ -202,7 +202,8 @@ class ConstrainedChoice:
 
 def best_constrained(stack, *, components: int | None = None, genus: int | None = None,
                      singularities=None, objective: str = "overlap", weights: dict | None = None,
-                     caps: str = "regions", start: int = 20, limit: int = 2_000) -> ConstrainedChoice:
+                     caps: str = "regions", start: int = 20, limit: int = 2_000,
+                     time_limit: float | None = None) -> ConstrainedChoice:
     """The cheapest whole-stack topology whose surface has ``components`` connected pieces and
     total ``genus`` (either may be None), optionally with fixed singular points per interspace.
 
@@ -217,14 +218,23 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     relaxed topology could beat the solution, the lists of the interspaces whose wildcards it
     uses grow (up to ``limit`` candidates) and the programme runs again.
 
+    ``time_limit`` is each interspace's ranking budget (see
+    :func:`toposlice.topology.ranking.rank_interspace`); the programme itself stops after
+    :data:`PROGRAMME_TIME_LIMIT` seconds.
+
     Raises
     ------
     InfeasibleConstraintError
         When no topology meets the constraints (named in the message).
     TooLargeError
-        When proving the optimum would need more than ``limit`` candidates of an interspace.
+        When proving the optimum would need more than ``limit`` candidates of an interspace,
+        or more than :data:`PROGRAMME_TIME_LIMIT` seconds.
     """
+    import time
+
     from ..errors import InfeasibleConstraintError, TooLargeError
+
+    deadline = time.monotonic() + PROGRAMME_TIME_LIMIT
 
     its = stack.interspaces
     sizes = [len(s) for s in stack.slices]
@@ -258,7 +268,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     if components is None and genus is None:  # nothing couples the interspaces
         choice = []
         for it, s in zip(its, s_fixed):
-            r = it.ranked(1, singularities=s, objective=objective, weights=weights)
+            r = it.ranked(1, singularities=s, objective=objective, weights=weights, time_limit=time_limit)
             if r.best is None:
                 raise InfeasibleConstraintError(f"interspace {it.index} has no candidate with {s} singular points")
             choice.append(r.best)
@@ -270,10 +280,15 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     while True:
         for i, it in enumerate(its):
             if rankings[i] is None or len(rankings[i]) < ks[i]:
-                rankings[i] = it.ranked(ks[i], singularities=s_fixed[i], objective=objective, weights=weights)
+                rankings[i] = it.ranked(ks[i], singularities=s_fixed[i], objective=objective, weights=weights,
+                                        time_limit=time_limit)
+                if time.monotonic() > deadline:
+                    raise TooLargeError(f"the best topology under the constraints was not found within "
+                                        f"{PROGRAMME_TIME_LIMIT:g} s (while ranking interspace {i}); relax the "
+                                        "constraints or drop small islands (--min-area)")
         lists = [[(c.cost, c.components) for c in r.candidates] for r in rankings]
         wild = {i: lists[i][-1][0] for i in range(len(its)) if len(rankings[i]) < totals[i]}
-        best, relaxed = _dp(sizes, lists, const, components, genus, wild=wild, regions=regions)
+        best, relaxed = _dp(sizes, lists, const, components, genus, wild=wild, regions=regions, deadline=deadline)
         u = best[0] if best else float("inf")
         need = set()
         if relaxed is not None and relaxed[0] < u - 1e-9:
@@ -293,10 +308,17 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     cost, idx = best
     choice = [rankings[i].candidates[j] for i, j in enumerate(idx)]
     topo = StackTopology.of(sizes, choice, regions)
-    return ConstrainedChoice(topology=topo, exact=True, candidates_considered=tuple(len(r) for r in rankings))
+    return ConstrainedChoice(topology=topo, exact=all(r.exhaustive for r in rankings),
+                             candidates_considered=tuple(len(r) for r in rankings))
 
 
-def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, regions=None):
+#: States of one layer of the programme.
+MAX_STATES = 2_000_000
+#: Seconds the constrained programme (rankings and dynamic programme) may run.
+PROGRAMME_TIME_LIMIT = 45.0
+
+
+def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, regions=None, deadline=None):
     """Cheapest (cost, candidate indices) meeting the constraints over ranked lists.
 
     ``lists[i]``: (cost, components) of interspace ``i``'s listed candidates, best first (or
@@ -338,6 +360,14 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, reg
     for i, lst in enumerate(lists):
         n_up = sizes[i + 1]
         nxt: dict = {}
+        if deadline is not None:
+            import time
+
+            from ..errors import TooLargeError
+            if time.monotonic() > deadline or len(layer) > MAX_STATES:
+                raise TooLargeError(f"the best topology under the constraints was not found within "
+                                    f"{PROGRAMME_TIME_LIMIT:g} s and {MAX_STATES} states (at interspace {i}, "
+                                    f"{len(layer)} states); relax the constraints or drop small islands (--min-area)")
         for (labels, closed, d, rel), (cost, path) in layer.items():
             for j, (c, comps) in enumerate(lst):
                 key_t = (labels, j)
