@@ -106,8 +106,21 @@ def slice_mesh(vertices, faces, *, axis: int = 2, planes: int = 10, heights=None
         Heights, contours per plane (loops of the section, in a fixed order) and the
         ground truth of each interspace.
     """
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces, dtype=np.int64)
+    from .errors import ArgumentError
+
+    try:
+        v = np.asarray(vertices, dtype=np.float64)
+        f = np.asarray(faces, dtype=np.int64)
+    except (TypeError, ValueError, OverflowError):
+        raise ArgumentError("vertices must be (V, 3) numbers and faces (F, 3) integers") from None
+    if v.ndim != 2 or v.shape[1] != 3 or not np.isfinite(v).all():
+        raise ArgumentError(f"vertices must be (V, 3) finite numbers, got shape {v.shape}")
+    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0 or f.min() < 0 or f.max() >= len(v):
+        raise ArgumentError(f"faces must be (F, 3) indices into the {len(v)} vertices, got shape {f.shape}")
+    if axis not in (0, 1, 2) or isinstance(axis, bool):
+        raise ArgumentError(f"axis must be 0, 1 or 2, got {axis!r}")
+    if heights is None and (isinstance(planes, bool) or not isinstance(planes, (int, np.integer)) or not 1 <= planes <= 100_000):
+        raise ArgumentError(f"planes must be an integer from 1 to 100000, got {planes!r}")
     z = v[:, axis]
     uv = v[:, [(axis + 1) % 3, (axis + 2) % 3]]
     hs = np.sort(np.asarray(heights, dtype=np.float64)) if heights is not None else _planes(z, planes)

@@ -375,9 +375,11 @@ class ContourStack:
     def interspace(self, i: int) -> Interspace:
         """Interspace ``i``, between slice ``i`` (lower) and slice ``i + 1`` (upper)."""
         n = len(self.slices) - 1
-        if not -n <= i < n:
-            from .errors import OutOfRangeError
+        from .errors import OutOfRangeError
 
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)):
+            raise OutOfRangeError(f"interspace index must be an integer, got {i!r}")
+        if not -n <= i < n:
             raise OutOfRangeError(f"interspace {i} does not exist: the stack has {max(n, 0)} (0..{n - 1})")
         i %= n
         return Interspace(i, self.slices[i], self.slices[i + 1])

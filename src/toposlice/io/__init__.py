@@ -105,6 +105,15 @@ def load(path, *, format: str | None = None, **options):
         from .vtp import load as _load
     else:
         raise FormatError(f"unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
+    import inspect
+
+    from ..errors import OptionError
+
+    takes = [n for n, prm in inspect.signature(_load).parameters.items() if prm.kind == prm.KEYWORD_ONLY]
+    wrong = [k for k in options if k not in takes]
+    if wrong:
+        raise OptionError(f"{os.fspath(path)}: the {fmt} reader takes no option {', '.join(map(repr, wrong))}; "
+                          f"it takes {', '.join(takes) or 'none'}", options=wrong)
     return _load(path, **options)
 
 

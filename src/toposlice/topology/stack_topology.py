@@ -241,6 +241,20 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     if not its:
         raise InfeasibleConstraintError("a stack with fewer than two slices has no interspace to choose")
     s_fixed = [None] * len(its)
+    from ..errors import ArgumentError
+
+    def _s_ok(v):
+        return v is None or (isinstance(v, int) and not isinstance(v, bool) and v >= 0)
+
+    if singularities is not None and not isinstance(singularities, (dict, list, tuple)):
+        raise ArgumentError(f"singularities must be a list (one per interspace) or a dict {{interspace: s}}, "
+                            f"got {type(singularities).__name__}")
+    if isinstance(singularities, dict) and not all(isinstance(i, int) and 0 <= i < len(its) and _s_ok(v)
+                                                   for i, v in singularities.items()):
+        raise ArgumentError(f"singularities: keys must be interspace indices 0..{len(its) - 1} and values "
+                            "non-negative integers")
+    if isinstance(singularities, (list, tuple)) and not all(_s_ok(v) for v in singularities):
+        raise ArgumentError("singularities: every value must be a non-negative integer or None")
     if singularities is not None:
         if isinstance(singularities, dict):
             for i, s in singularities.items():
