@@ -45,7 +45,9 @@ touch). Contours of different clusters are never joined; each cluster is ranked 
 the k best sums are combined. Every cost term is local (regions that do not overlap neither
 cover nor bury each other), so a candidate's cost is the same as the whole interspace's
 objective gives it, but candidates that join contours of two clusters are not considered: the
-result says ``exhaustive=False`` and ``method="clusters"``.
+result says ``exhaustive=False`` and ``method="clusters"``. An interspace with more than
+:data:`EXACT_CONTOURS` contours (both slices; a slice of hundreds of islands) goes to the
+clusters directly, since each node of the exact search solves an assignment of that size.
 """
 
 from __future__ import annotations
@@ -69,6 +71,8 @@ NODE_LIMIT = 200_000_000
 SEARCH_TIME_LIMIT = 2.0
 #: largest cluster of the fast path (contours of both slices)
 CLUSTER_CONTOURS = 12
+#: an interspace with more contours than this (both slices) goes straight to the fast path
+EXACT_CONTOURS = 160
 
 
 @dataclass(frozen=True)
@@ -163,6 +167,12 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
         raise OutOfRangeError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
     s = _singularities(singularities)
     w = _weights(weights)
+    m, n = len(lower.contours), len(upper.contours)
+    if m + n > EXACT_CONTOURS and s is None and fast_path and k > 0 and not _brute:
+        # beyond exact search (each node's bound is an assignment of m x n): clusters only
+        fast = _rank_by_clusters(lower, upper, k, objective, w, int(min(node_limit, 2**63 - 1)), float(t))
+        if fast is not None:
+            return fast
     r = _rank_once(lower, upper, k, s, objective, w, int(min(node_limit, 2**63 - 1)), float(t), _brute)
     if r.exhaustive or k == 0:
         return r
@@ -174,7 +184,6 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
     if r.candidates:
         return r
     # the budget ran out before any candidate: every contour vanishes (always a candidate)
-    m, n = len(lower.contours), len(upper.contours)
     if s is None or s == m + n:
         v = _rank_once(lower, upper, 1, m + n, objective, w, node_limit, float("inf"), True)
         return Ranking(candidates=v.candidates, objective=objective, singularities=s, exhaustive=False,
@@ -249,16 +258,26 @@ def clusters(lower, upper, spacing: float, max_contours: int = CLUSTER_CONTOURS)
         return []
     box = np.array([u[3] for u in units])
     size = np.array([len(u[2]) for u in units])
-    # gap between bounding boxes (0 when they touch or overlap)
-    gx = np.maximum(0, np.maximum(box[:, None, 0] - box[None, :, 2], box[None, :, 0] - box[:, None, 2]))
-    gy = np.maximum(0, np.maximum(box[:, None, 1] - box[None, :, 3], box[None, :, 1] - box[:, None, 3]))
-    gap = np.hypot(gx, gy)
     thr = float(spacing)
-    while True:
-        a, b = np.nonzero(np.triu(gap <= thr, 1))
-        from ..mesh.check import graph_labels
+    # pairs of units whose bounding boxes lie within thr (0 when they touch or overlap), in
+    # blocks of rows so that thousands of islands take little memory
+    pa, pb, pg = [], [], []
+    for r0 in range(0, len(units), 512):
+        bl = box[r0:r0 + 512]
+        gx = np.maximum(0, np.maximum(bl[:, None, 0] - box[None, :, 2], box[None, :, 0] - bl[:, None, 2]))
+        gy = np.maximum(0, np.maximum(bl[:, None, 1] - box[None, :, 3], box[None, :, 1] - bl[:, None, 3]))
+        gap = np.hypot(gx, gy)
+        a, b = np.nonzero(gap <= thr)
+        keep = a + r0 < b
+        pa.append(a[keep] + r0)
+        pb.append(b[keep])
+        pg.append(gap[a[keep], b[keep]])
+    pa, pb, pg = np.concatenate(pa), np.concatenate(pb), np.concatenate(pg)
+    from ..mesh.check import graph_labels
 
-        lab = graph_labels(len(units), a, b)
+    while True:
+        sel = pg <= thr
+        lab = graph_labels(len(units), pa[sel], pb[sel])
         groups: dict = {}
         for u, g in enumerate(lab.tolist()):
             groups.setdefault(g, []).append(u)
