@@ -72,7 +72,7 @@ SEARCH_TIME_LIMIT = 2.0
 #: largest cluster of the fast path (contours of both slices)
 CLUSTER_CONTOURS = 12
 #: an interspace with more contours than this (both slices) goes straight to the fast path
-EXACT_CONTOURS = 160
+EXACT_CONTOURS = 48
 
 
 @dataclass(frozen=True)
