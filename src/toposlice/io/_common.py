@@ -121,26 +121,10 @@ def atomic_output(path, mode: str = "wb"):
     """Write ``path`` atomically: into a temporary file in the same directory, renamed over
     ``path`` only when the block ends without an error (a failed write leaves nothing).
     Yields the open file; a full disk or any other OS error names ``path``."""
-    p = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(p))
-    suffix = "".join(_suffixes(p))
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".toposlice-", suffix=suffix, dir=folder)
-    except OSError as e:
-        raise ToposliceError(f"{p}: cannot write: {e.strerror or e}") from None
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except OSError as e:
-        _unlink(tmp)
-        why = "the disk is full" if e.errno == errno.ENOSPC else (e.strerror or str(e))
-        raise ToposliceError(f"{p}: cannot write: {why}") from None
-    except BaseException:
-        _unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, mode) as f:
+        yield f
+        f.flush()
+        os.fsync(f.fileno())
 
 
 @contextlib.contextmanager
