@@ -50,7 +50,9 @@ def test_random_stacks_reconstruct(raw, smoothing, joins):
     except ToposliceError:
         return
     assert r.report.ok
-    regions = end_regions(stack, "regions" if joins == "morph" else "contours")
+    # (another way than asked is used, with a warning, when the asked one cannot make the topology)
+    assert (r.joins, r.end_caps) == (joins, "smooth") or r.warnings
+    regions = end_regions(stack, "regions" if (r.joins == "morph" or r.end_caps == "flat") else "contours")
     k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in r.choices], regions)
     assert (r.report.components, r.report.genus) == (k, g)
     full = check_mesh(r.vertices, r.faces)  # the final mesh itself, checked from scratch

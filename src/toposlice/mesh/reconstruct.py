@@ -157,6 +157,9 @@ class Reconstruction:
     singular_points : tuple of PlacedSingularPoint
         The chosen topology's singular points where SPEC §7 places them (see
         :func:`singular_point_places`).
+    joins, end_caps : str
+        How the surface was built (another way than asked when the asked one could not make
+        the chosen topology; ``warnings`` says so).
     warnings : tuple of str
         What the user should know of this result (a ranking that was not exact, a gap between
         planes, smoothing left out); the CLI prints each on standard error.
@@ -169,6 +172,8 @@ class Reconstruction:
     smoothing: str = "none"
     singular_points: tuple = ()
     warnings: tuple = ()
+    joins: str = "morph"
+    end_caps: str = "smooth"
 
     @property
     def volume(self) -> float:
@@ -1029,7 +1034,8 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     if progress is not None:
         progress(total, total, "done")
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing,
-                          singular_points=singular_point_places(stack, choices), warnings=tuple(notes))
+                          singular_points=singular_point_places(stack, choices), warnings=tuple(notes),
+                          joins=joins, end_caps=end_caps)
 
 
 def _name(stack) -> str:
