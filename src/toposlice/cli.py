@@ -21,22 +21,16 @@ from .topology import (
     enumerate_candidates,
     minimum_singularities,
 )
+from .limits import MAX_TOP
+from .mesh.reconstruct import GAPS
 from .topology.paper import TABLES
+from .topology.ranking import SEARCH_TIME_LIMIT, inexact_note
 
 __all__ = ["main"]
 
 EXIT_USAGE = 2
-GAPS = ("split", "bridge", "error")
-from .limits import MAX_TOP  # noqa: E402
 #: ``info`` marks interspaces with more candidates than this
 LARGE_COUNT = 10**12
-GAP_WORDS = "the stack's usual spacing by far"
-
-
-def _search_default() -> float:
-    from .topology.ranking import SEARCH_TIME_LIMIT
-
-    return SEARCH_TIME_LIMIT
 
 
 class _Parser(argparse.ArgumentParser):
@@ -306,15 +300,13 @@ def _cmd_info(args) -> int:
         sing = "-" if r["minimum_singularities"] is None else str(r["minimum_singularities"])
         print(f"  {r['index']:>4}  {str(r['upper_contours']) + '-' + str(r['lower_contours']):>9}  {sing:>14}  {cnt:>14}"
               + ("  *" if big else ""))
-    gaps = stack.gaps()
     if huge:
         print(f"  * {huge} interspace(s) with more than 10^{round(math.log10(LARGE_COUNT))} candidates: the exact "
               "ranking of one interspace stops after --search-time SECONDS (default "
-              f"{_search_default():g}) and then ranks clusters of nearby contours (not exact); --min-area AREA "
+              f"{SEARCH_TIME_LIMIT:g}) and then ranks clusters of nearby contours (not exact); --min-area AREA "
               "drops small islands")
-    for g in gaps:
-        print(f"  gap: interspace {g} spans {stack.interspaces[g].spacing:.6g} {stack.units}, more than "
-              f"{GAP_WORDS} (--gaps bridge|split|error)")
+    if stack.describe_gaps():
+        print(f"  {stack.describe_gaps()} (reconstruct --gaps split|bridge|error)")
     return 0
 
 
@@ -332,9 +324,8 @@ def _cmd_enumerate(args) -> int:
     if args.components is not None or args.genus is not None:
         return _enumerate_constrained(args, stack, chosen)
     out = []
-    for g in stack.gaps():
-        _warn(f"interspace {g} spans {stack.interspaces[g].spacing:.6g} {stack.units}, far more than the stack's usual "
-              "spacing: planes may be missing there")
+    if stack.describe_gaps():
+        _warn(stack.describe_gaps())
     bar = _progress_bar(getattr(args, "progress", "auto"))
     for n_done, it in enumerate(chosen):
         if bar is not None:
@@ -342,9 +333,7 @@ def _cmd_enumerate(args) -> int:
         r = it.ranked(args.top, singularities=args.singularities, objective=args.objective,
                       time_limit=args.search_time)
         if not r.exhaustive:
-            _warn(f"interspace {it.index} ({len(it.lower)} and {len(it.upper)} contours): not ranked exactly within "
-                  f"the budget (--search-time {args.search_time or _search_default():g} s); "
-                  + ("ranked by clusters of nearby contours" if r.method == "clusters" else "the best found is shown"))
+            _warn(inexact_note(it, r, args.search_time))
         s = args.singularities if args.singularities is not None else (r.best.singularities if r.best else None)
         count = it.count(singularities=s) if s is not None else 0
         out.append((it, r, s, count))
@@ -355,7 +344,7 @@ def _cmd_enumerate(args) -> int:
                "objective": args.objective,
                "interspaces": [{
                    "index": it.index, "lower_contours": len(it.lower), "upper_contours": len(it.upper),
-                   "singularities": s, "count": _json_int(count) if count < 2**53 else _digits(count),
+                   "singularities": s, "count": _json_int(count),
                    "exhaustive": r.exhaustive, "method": r.method,
                    "candidates": [{"rank": c.rank, "cost": c.cost, "singularities": c.singularities,
                                    "components": [[list(a), list(b)] for a, b in c.components],
@@ -570,7 +559,7 @@ def _build_parser() -> argparse.ArgumentParser:
     def search(q):
         q.add_argument("--search-time", type=_float_in(0, 1e6, "--search-time", open_low=True), dest="search_time",
                        metavar="SECONDS", help=f"time for the exact ranking of one interspace (default "
-                       f"{_search_default():g}); past it, interspaces of many islands are ranked by clusters of "
+                       f"{SEARCH_TIME_LIMIT:g}); past it, interspaces of many islands are ranked by clusters of "
                        "nearby contours (not exact, with a warning)")
 
     def source(q):

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ContourError
-from .limits import MAX_SLICE_CONTOURS
+from .errors import ContourError, LimitError
+from .limits import MAX_CONTOUR_POINTS, MAX_SLICE_CONTOURS
 from .geometry.predicates import (
     REL_TOL,
     containment_parents,
@@ -307,8 +307,6 @@ class ContourStack:
                 raise ContourError(f"{path or 'stack'}: slice {k} (z = {_fmt(z)}): its contours must be a sequence of "
                                    f"(n, 2) point arrays, got {type(contours).__name__}", path=path, slice=k, z=z)
             if len(contours) > MAX_SLICE_CONTOURS:
-                from .errors import LimitError
-
                 raise LimitError(f"{path or 'stack'}: slice {k} (z = {_fmt(z)}) has {len(contours)} contours, more than "
                                  f"the limit of {MAX_SLICE_CONTOURS} (toposlice.limits.MAX_SLICE_CONTOURS)",
                                  limit="MAX_SLICE_CONTOURS")
@@ -331,9 +329,7 @@ class ContourStack:
             except _SliceProblems as sp:
                 found.append(sp)
         if found:
-            fixable = not repair and any(not any(w in m for w in ("non-finite", "not numbers", "shape", "off the"))
-                                         for sp in found for _, m in sp.problems)
-            _raise_problems(found, path, fixable)
+            _raise_problems(found, path, not repair and any(fix for sp in found for _, _, fix in sp.problems))
         if repair:
             source["repairs"] = repairs
         return cls(built, units=units, source=source)
@@ -406,6 +402,15 @@ class ContourStack:
         h = np.diff(self.z)
         usual = float(np.median(h))
         return [int(i) for i in np.nonzero(h > f * usual)[0]]
+
+    def describe_gaps(self) -> str | None:
+        """One sentence naming the :meth:`gaps` (up to ten) against the usual spacing, or None."""
+        at = self.gaps()
+        if not at:
+            return None
+        said = ", ".join(f"{g} ({self.slices[g + 1].z - self.slices[g].z:.6g} {self.units})" for g in at[:10])
+        return (f"gap between planes at interspace {said}, against a usual spacing of "
+                f"{float(np.median(np.diff(self.z))):.6g} {self.units}: planes may be missing there")
 
     def drop_small(self, min_area: float) -> tuple["ContourStack", int]:
         """A stack without the contours that enclose less than ``min_area`` (units²), each
@@ -508,8 +513,14 @@ def _problem(path, i, z, units, j, label, what) -> str:
 
 
 def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
-    def fail(what):
-        raise ContourError(_problem(path, i, z, units, j, label, what), path=path, slice=i, z=z, contours=(j,))
+    """A contour as a counter-clockwise (n, 2) array; a ContourError otherwise, whose
+    ``repairable`` says whether ``repair=True`` may drop it (too few points, zero area) rather
+    than refuse it (not numbers, non-finite, off its plane)."""
+
+    def fail(what, repairable=False):
+        err = ContourError(_problem(path, i, z, units, j, label, what), path=path, slice=i, z=z, contours=(j,))
+        err.repairable = repairable
+        raise err
 
     try:
         a = np.array(c, dtype=np.float64)
@@ -517,11 +528,7 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
         fail("its points are not numbers")
     if a.ndim != 2 or a.shape[1] not in (2, 3):
         fail(f"points must have shape (n, 2) or (n, 3), got {a.shape}")
-    from .limits import MAX_CONTOUR_POINTS
-
     if len(a) > MAX_CONTOUR_POINTS:
-        from .errors import LimitError
-
         raise LimitError(_problem(path, i, z, units, j, label, f"has {len(a)} points, more than the limit of "
                                   f"{MAX_CONTOUR_POINTS} (toposlice.limits.MAX_CONTOUR_POINTS); resample it"),
                          limit="MAX_CONTOUR_POINTS")
@@ -542,17 +549,17 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
         d = np.linalg.norm(np.diff(np.vstack([a, a[:1]]), axis=0), axis=1)
         keep = d > tol
         if not keep.any():
-            fail("has fewer than 3 distinct points")
+            fail("has fewer than 3 distinct points", True)
         a = a[keep]
     if len(a) < 3:
-        fail(f"has fewer than 3 distinct points ({len(a)})")
+        fail(f"has fewer than 3 distinct points ({len(a)})", True)
     area = signed_area(a)
     extent = float(np.ptp(a, axis=0).max())
     if abs(area) <= tol * max(extent, 1.0):
         d = [x for x in contour_defects([a], tol) if x[1] == "cross"]
         if d:
-            fail(f"intersects itself at ({_fmt(d[0][6])}, {_fmt(d[0][7])})")
-        fail("has zero area (its points are collinear)")
+            fail(f"intersects itself at ({_fmt(d[0][6])}, {_fmt(d[0][7])})", True)
+        fail("has zero area (its points are collinear)", True)
     if area < 0:
         a = a[::-1].copy()
     return a
@@ -564,16 +571,15 @@ MAX_NAMED = 10
 
 def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_tolerance, repair=False,
                  repairs=None) -> Slice:
-    problems = []  # (contour indices, message)
+    problems = []  # (contour indices, message, whether repair=True can mend it)
     cleaned, origin = [], []
     for j, c in enumerate(contours):
         label = labels[j] if labels and j < len(labels) else None
         try:
             a = _clean_contour(c, i, z, j, label, path=path, units=units, plane_tolerance=plane_tolerance)
         except ContourError as e:
-            if not repair or "non-finite" in str(e) or "not numbers" in str(e) or "shape" in str(e) \
-                    or "off the slice" in str(e):
-                problems.append(((j,), str(e)))
+            if not (repair and e.repairable):
+                problems.append(((j,), str(e), e.repairable))
                 continue
             if repairs is not None:
                 repairs.append({"slice": i, "z": z, "contour": j, "change": "dropped",
@@ -583,7 +589,7 @@ def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_t
             pieces = split_self_touching(a, tolerance_for([a]))
             if not pieces:
                 problems.append(((j,), _problem(path, i, z, units, j, label, "has zero area once split at the "
-                                                "points where it touches itself")))
+                                                "points where it touches itself"), True))
                 continue
             for p in pieces:
                 p = np.asarray(p, dtype=np.float64)
@@ -620,10 +626,10 @@ def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_t
             msg = f"{name(ca)} {verb} at {at}"
             if kind != "cross" and not split_keyholes:
                 msg += " (a keyhole or pinch; simple polygons only)"
-            problems.append(((origin[ca],), f"{where}: {msg}"))
+            problems.append(((origin[ca],), f"{where}: {msg}", True))
         else:
             verb = {"cross": "cross", "overlap": "overlap along an edge"}[kind]
-            problems.append(((origin[ca], origin[cb]), f"{where}: {name(ca)} and {name(cb)} {verb} at {at}"))
+            problems.append(((origin[ca], origin[cb]), f"{where}: {name(ca)} and {name(cb)} {verb} at {at}", True))
     if problems:
         raise _SliceProblems(problems, i, z)
     if cleaned:
@@ -631,7 +637,7 @@ def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_t
     parents, defect = containment_parents(cleaned, tol) if cleaned else ([], None)
     if defect is not None:
         ca, cb = defect[2], defect[4]
-        raise _SliceProblems([((origin[ca], origin[cb]), f"{where}: {name(ca)} and {name(cb)} coincide")], i, z)
+        raise _SliceProblems([((origin[ca], origin[cb]), f"{where}: {name(ca)} and {name(cb)} coincide", True)], i, z)
     for c in cleaned:
         c.setflags(write=False)
     return Slice(z=z, contours=tuple(cleaned), origin=tuple(origin), _parents=tuple(parents))
@@ -647,7 +653,7 @@ class _SliceProblems(Exception):
 
 def _raise_problems(found: list, path, repair_hint: bool) -> None:
     """One :class:`ContourError` naming every invalid contour (up to :data:`MAX_NAMED`)."""
-    items = [(sp.slice, sp.z, cs, msg) for sp in found for cs, msg in sp.problems]
+    items = [(sp.slice, sp.z, cs, msg) for sp in found for cs, msg, _ in sp.problems]
     first = items[0]
     hint = ""
     if repair_hint:

@@ -50,6 +50,16 @@ def group_by_height(items, tol: float):
     return [(float(np.median([z for z, _ in g])), [p for _, p in g]) for g in groups]
 
 
+def check_tolerance(v, name: str) -> None:
+    """A tolerance must be a non-negative finite number (NaN is never "no check")."""
+    import math
+
+    from ..errors import ArgumentError
+
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v) or v < 0:
+        raise ArgumentError(f"{name} must be a non-negative number, got {v!r}")
+
+
 def read_text(path, *, what: str = "file", limit: int | None = None) -> str:
     """A text file read whole as UTF-8, refused past ``limit`` bytes (read in chunks, so an
     endless stream is refused after ``limit`` bytes) or when it is not UTF-8."""

@@ -61,9 +61,9 @@ def load(path, *, plane_tolerance: float | None = None, repair: bool = False) ->
 
     p = os.fspath(path)
     if plane_tolerance is not None:
-        from .vtp import _check_tolerance
+        from ._common import check_tolerance
 
-        _check_tolerance(plane_tolerance, "plane_tolerance")
+        check_tolerance(plane_tolerance, "plane_tolerance")
     try:
         text = read_text(p, what="CSL file")
     except FormatError as e:

@@ -66,35 +66,24 @@ def parse_json(text: str, where: str):
     Python converts, ``NaN``/``Infinity`` (not JSON)."""
     from ..limits import MAX_JSON_DEPTH
 
-    depth = best = 0
-    in_str = esc = False
-    for ch in text:  # nesting depth, without recursion (a 10**5-deep document is refused here)
-        if in_str:
-            if esc:
-                esc = False
-            elif ch == "\\":
-                esc = True
-            elif ch == '"':
-                in_str = False
-        elif ch == '"':
-            in_str = True
-        elif ch in "[{":
-            depth += 1
-            if depth > MAX_JSON_DEPTH:
-                raise FormatError(f"{where}: JSON nested deeper than {MAX_JSON_DEPTH} levels "
-                                  "(toposlice.limits.MAX_JSON_DEPTH)")
-        elif ch in "]}":
-            depth -= 1
-
     def bad_constant(name):
         raise FormatError(f"{where}: {name} is not a JSON number")
 
+    too_deep = FormatError(f"{where}: JSON nested deeper than {MAX_JSON_DEPTH} levels (toposlice.limits.MAX_JSON_DEPTH)")
     try:
-        return json.loads(text, parse_constant=bad_constant)
+        doc = json.loads(text, parse_constant=bad_constant)
     except json.JSONDecodeError as e:
         raise FormatError(f"{where}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
-    except (ValueError, RecursionError) as e:  # e.g. an integer of 5,000 digits
+    except RecursionError:
+        raise too_deep from None
+    except ValueError as e:  # e.g. an integer of 5,000 digits
         raise FormatError(f"{where}: not valid JSON: {str(e).splitlines()[0][:120]}") from None
+    level = [doc] if isinstance(doc, (list, dict)) else []  # the depth, level by level over the containers
+    for _ in range(MAX_JSON_DEPTH):
+        level = [x for c in level for x in (c.values() if isinstance(c, dict) else c) if isinstance(x, (list, dict))]
+        if not level:
+            return doc
+    raise too_deep
 
 
 def _finite(v) -> bool:

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import ContourError, FormatError
 from ..stack import ContourStack
-from ._common import StructureInfo, group_by_height, require
+from ._common import StructureInfo, check_tolerance, group_by_height, require
 
 __all__ = ["load", "load_all", "list_structures"]
 
@@ -164,9 +164,7 @@ def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = Fals
         In mm, patient coordinates; ``source`` has ``path``, ``format``, ``structure``,
         ``roi_number``.
     """
-    from .vtp import _check_tolerance
-
-    _check_tolerance(z_tolerance, "z_tolerance")
+    check_tolerance(z_tolerance, "z_tolerance")
     p = os.fspath(path)
     ds = _read(p)
     names, contours = _rois(ds)

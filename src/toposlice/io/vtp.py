@@ -19,17 +19,10 @@ import zlib
 
 import numpy as np
 
-from ..errors import ArgumentError, ContourError, FormatError, LimitError
+from ..errors import ContourError, FormatError, LimitError
 from ..limits import MAX_INFLATED_BYTES, MAX_POINTS
 from ..stack import ContourStack
-from ._common import StructureInfo, group_by_height, inside_folder
-
-
-def _check_tolerance(v, name: str) -> None:
-    import math
-
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v) or v < 0:
-        raise ArgumentError(f"{name} must be a non-negative number, got {v!r}")
+from ._common import StructureInfo, check_tolerance, group_by_height, inside_folder
 
 __all__ = ["load", "list_structures", "read_polydata"]
 
@@ -230,7 +223,7 @@ def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = Fals
     lifts that); XML entities are never expanded from outside the file.
     """
     p = os.fspath(path)
-    _check_tolerance(z_tolerance, "z_tolerance")
+    check_tolerance(z_tolerance, "z_tolerance")
     if p.lower().endswith(".vtm"):
         blocks = _blocks_of(p, allow_external)
         infos = list_structures(p, allow_external=allow_external)

@@ -144,6 +144,15 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     return MeshReport(closed, oriented, vm, components, chi, genus, boundary, crossings, merged, degenerate)
 
 
+def _float32_groups(vertices):
+    """``(unique float32 positions (U, 3) float64, inverse (V,), counts (U,))``."""
+    from ..geometry.predicates import WELD_DTYPE
+
+    q = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).astype(WELD_DTYPE))
+    u, inv, cnt = np.unique(q, axis=0, return_inverse=True, return_counts=True)
+    return u.astype(np.float64), inv.ravel(), cnt
+
+
 def weld(vertices, faces):
     """Merge the vertices whose float32 coordinates are equal (what an STL reader sees).
 
@@ -156,28 +165,19 @@ def weld(vertices, faces):
     merged : int
         ``V - U``.
     """
-    from ..geometry.predicates import WELD_DTYPE
-
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     if len(v) == 0:
         return v.reshape(0, 3), f, 0
-    q = np.ascontiguousarray(v.astype(WELD_DTYPE))
-    u, inv = np.unique(q, axis=0, return_inverse=True)
-    inv = inv.ravel()
-    return u.astype(np.float64), inv[f] if len(f) else f, len(v) - len(u)
+    u, inv, _ = _float32_groups(v)
+    return u, inv[f] if len(f) else f, len(v) - len(u)
 
 
 def coincident_vertices(vertices) -> list[np.ndarray]:
-    """Groups (arrays of vertex ids) of vertices that :func:`weld` would merge."""
-    from ..geometry.predicates import WELD_DTYPE
-
-    v = np.asarray(vertices, dtype=np.float64)
-    if len(v) == 0:
+    """Groups (arrays of vertex ids, ascending) of vertices that :func:`weld` would merge."""
+    if len(vertices) == 0:
         return []
-    q = np.ascontiguousarray(v.astype(WELD_DTYPE))
-    _, inv, cnt = np.unique(q, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.ravel()
+    _, inv, cnt = _float32_groups(vertices)
     dup = np.nonzero(cnt > 1)[0]
     if not len(dup):
         return []

@@ -40,6 +40,7 @@ from .. import _core
 from ..errors import OutOfRangeError
 from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
 from ..io._common import require
+from ..topology.ranking import inexact_note
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
 
 __all__ = ["Reconstruction", "PlacedSingularPoint", "reconstruct", "singular_point_places", "END_CAPS", "JOINS"]
@@ -47,12 +48,6 @@ __all__ = ["Reconstruction", "PlacedSingularPoint", "reconstruct", "singular_poi
 END_CAPS = ("smooth", "flat", "none")
 JOINS = ("morph", "bridge")
 GAPS = ("split", "bridge", "error")
-
-
-def _search_default() -> float:
-    from ..topology.ranking import SEARCH_TIME_LIMIT
-
-    return SEARCH_TIME_LIMIT
 
 
 @dataclass(frozen=True)
@@ -843,15 +838,12 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     notes: list = list(_warnings)
     gap_at = stack.gaps()
     if gap_at:
-        usual = float(np.median(np.diff(stack.z)))
-        said = ", ".join(f"{g} ({stack.interspaces[g].spacing:.6g} {stack.units})" for g in gap_at[:10])
+        said = stack.describe_gaps()
         if gaps == "error":
-            raise ContourError(f"{_name(stack)}: gap between planes at interspace {said}, against a usual spacing of "
-                               f"{usual:.6g} {stack.units}; planes may be missing (gaps='split' or 'bridge' to go on)",
+            raise ContourError(f"{_name(stack)}: {said} (gaps='split' or 'bridge' to go on)",
                                path=stack.source.get("path"), slice=gap_at[0], z=stack.slices[gap_at[0]].z)
-        notes.append(f"gap between planes at interspace {said}, against a usual spacing of {usual:.6g} {stack.units}: "
-                     + ("the surface is closed on both sides of it (gaps='split'; 'bridge' joins across it)"
-                        if gaps == "split" else "joined across it (gaps='bridge')"))
+        notes.append(f"{said}; " + ("the surface is closed on both sides of it (gaps='split'; 'bridge' joins "
+                                    "across it)" if gaps == "split" else "joined across it (gaps='bridge')"))
     choices = None if isinstance(topology, str) and topology == "auto" else topology
     if isinstance(choices, (str, bytes)) or hasattr(choices, "__fspath__"):
         from ..topology.topology_file import load_topology
@@ -880,10 +872,7 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                     progress(it.index, len(its) + 2, "ranking")
                 r = it.ranked(1, objective=objective, singularities=split.get(it.index), time_limit=search_time)
                 if not r.exhaustive:
-                    notes.append(f"interspace {it.index} ({len(it.lower)} and {len(it.upper)} contours) was not ranked "
-                                 f"exactly within search_time ({search_time or _search_default():g} s): "
-                                 + ("ranked by clusters of nearby contours" if r.method == "clusters"
-                                    else "the best candidate found was used"))
+                    notes.append(inexact_note(it, r, search_time))
                 choices.append(r.best)
     choices = tuple(choices)
     if len(choices) != len(its):
@@ -1069,9 +1058,10 @@ def _slab(stack, thickness, **options) -> Reconstruction:
     both = [Slice(z=s.z + d, contours=s.contours, origin=s.origin, _parents=tuple(par)) for d in (-half, half)]
     slab = ContourStack(both, units=stack.units, source=stack.source)
     raw = _core.candidate_from_components(par, par, [([j], [j]) for j in range(len(par))])
+    from dataclasses import replace
+
     r = reconstruct(slab, [_wrap(None, raw[2:])], **options)
-    return Reconstruction(vertices=r.vertices, faces=r.faces, choices=(), report=r.report, smoothing=r.smoothing,
-                          singular_points=(), warnings=r.warnings)
+    return replace(r, choices=(), singular_points=())  # the input stack has no interspace
 
 
 def _apart(v: np.ndarray, f: np.ndarray, n_fixed: int) -> np.ndarray:

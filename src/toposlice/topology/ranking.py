@@ -62,7 +62,7 @@ from ..errors import OutOfRangeError, TooLargeError
 from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
-__all__ = ["OBJECTIVES", "Ranking", "rank_interspace"]
+__all__ = ["OBJECTIVES", "Ranking", "rank_interspace", "inexact_note", "clusters"]
 
 OBJECTIVES = ("overlap", "paper")
 DEFAULT_OBJECTIVE = "overlap"
@@ -73,6 +73,8 @@ SEARCH_TIME_LIMIT = 2.0
 CLUSTER_CONTOURS = 12
 #: an interspace with more contours than this (both slices) goes straight to the fast path
 EXACT_CONTOURS = 48
+#: largest k (the core counts in 64 bits)
+MAX_K = 2**62
 
 
 @dataclass(frozen=True)
@@ -167,31 +169,37 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
         raise OutOfRangeError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
     s = _singularities(singularities)
     w = _weights(weights)
+    nodes, t = int(min(node_limit, 2**63 - 1)), float(t)
     m, n = len(lower.contours), len(upper.contours)
     if m + n > EXACT_CONTOURS and s is None and fast_path and k > 0 and not _brute:
         # beyond exact search (each node's bound is an assignment of m x n): clusters only
-        fast = _rank_by_clusters(lower, upper, k, objective, w, int(min(node_limit, 2**63 - 1)), float(t))
+        fast = _rank_by_clusters(lower, upper, k, objective, w, nodes, t)
         if fast is not None:
             return fast
-    r = _rank_once(lower, upper, k, s, objective, w, int(min(node_limit, 2**63 - 1)), float(t), _brute)
+    r = _rank_once(lower, upper, k, s, objective, w, nodes, t, _brute)
     if r.exhaustive or k == 0:
         return r
     fast = None
     if fast_path and s is None:
-        fast = _rank_by_clusters(lower, upper, k, objective, w, int(min(node_limit, 2**63 - 1)), float(t))
+        fast = _rank_by_clusters(lower, upper, k, objective, w, nodes, t)
     if fast is not None and (not r.candidates or fast.candidates[0].cost <= r.candidates[0].cost + 1e-12):
         return fast
     if r.candidates:
         return r
     # the budget ran out before any candidate: every contour vanishes (always a candidate)
     if s is None or s == m + n:
-        v = _rank_once(lower, upper, 1, m + n, objective, w, node_limit, float("inf"), True)
+        v = _rank_once(lower, upper, 1, m + n, objective, w, nodes, float("inf"), True)
         return Ranking(candidates=v.candidates, objective=objective, singularities=s, exhaustive=False,
                        nodes=0, trees=v.trees, method="partial")
     return r
 
 
-MAX_K = 2**62
+
+def inexact_note(it, r: Ranking, time_limit: float | None) -> str:
+    """The warning for a ranking of interspace ``it`` that is not exact (API words)."""
+    how = "ranked by clusters of nearby contours" if r.method == "clusters" else "the best candidate found is used"
+    return (f"interspace {it.index} ({len(it.lower)} and {len(it.upper)} contours) was not ranked exactly within "
+            f"search_time ({SEARCH_TIME_LIMIT if time_limit is None else time_limit:g} s): {how}")
 
 
 def _weights(weights) -> list:

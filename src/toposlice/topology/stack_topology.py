@@ -18,6 +18,7 @@ components join, and the total genus is ``G = k − χ / 2`` (for a closed orien
 from __future__ import annotations
 
 import heapq
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -230,8 +231,6 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
         When proving the optimum would need more than ``limit`` candidates of an interspace,
         or more than :data:`PROGRAMME_TIME_LIMIT` seconds.
     """
-    import time
-
     from ..errors import InfeasibleConstraintError, TooLargeError
 
     deadline = time.monotonic() + PROGRAMME_TIME_LIMIT
@@ -374,14 +373,12 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, reg
     for i, lst in enumerate(lists):
         n_up = sizes[i + 1]
         nxt: dict = {}
-        if deadline is not None:
-            import time
-
+        if deadline is not None and (time.monotonic() > deadline or len(layer) > MAX_STATES):
             from ..errors import TooLargeError
-            if time.monotonic() > deadline or len(layer) > MAX_STATES:
-                raise TooLargeError(f"the best topology under the constraints was not found within "
-                                    f"{PROGRAMME_TIME_LIMIT:g} s and {MAX_STATES} states (at interspace {i}, "
-                                    f"{len(layer)} states); relax the constraints or drop small islands (--min-area)")
+
+            raise TooLargeError(f"the best topology under the constraints was not found within "
+                                f"{PROGRAMME_TIME_LIMIT:g} s and {MAX_STATES} states (at interspace {i}, "
+                                f"{len(layer)} states); relax the constraints or drop small islands (--min-area)")
         for (labels, closed, d, rel), (cost, path) in layer.items():
             for j, (c, comps) in enumerate(lst):
                 key_t = (labels, j)
