@@ -81,11 +81,18 @@ def test_open_contours_are_refused(tmp_path):
         toposlice.load(p)
 
 
-def test_non_axial_contour_is_refused(tmp_path):
+def test_contour_off_the_axial_planes_is_refused(tmp_path):
+    """A ROI whose contours are axial but one: that one is named (a ROI drawn on tilted planes
+    only is read in their frame, tests/test_planes.py)."""
     p = tmp_path / "rs.dcm"
-    write_rtstruct(p, {"Tilted": [("CLOSED_PLANAR", [[0, 0, 0], [1, 0, 0.5], [1, 1, 1.0]])]})
-    with pytest.raises(ContourError, match="item 1: not in an axial plane"):
+    write_rtstruct(p, {"Tilted": [("CLOSED_PLANAR", ring(0, 0, 0, 2)), ("CLOSED_PLANAR", ring(0, 0, 1, 2)),
+                                  ("CLOSED_PLANAR", [[0, 0, 2], [1, 0, 2.5], [1, 1, 3.0]]),
+                                  ("CLOSED_PLANAR", ring(0, 0, 3, 2))]})
+    with pytest.raises(ContourError, match="item 3: not in an axial plane"):
         toposlice.load(p)
+    q = tmp_path / "one.dcm"
+    write_rtstruct(q, {"Tilted": [("CLOSED_PLANAR", [[0, 0, 0], [1, 0, 0.5], [1, 1, 1.0]])]})
+    assert "frame" in toposlice.load(q).source  # one tilted plane: its own frame
 
 
 def test_crossing_contours_name_the_item(tmp_path):

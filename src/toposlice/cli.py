@@ -150,9 +150,9 @@ def _cmd_candidates(args) -> int:
 
 
 _FORMAT_OPTIONS = {  # which source options each format takes (CLI words)
-    "structure": ("rtstruct", "vtm"),
-    "label": ("labels",),
-    "every": ("labels",),
+    "structure": ("rtstruct", "vtm", "seg"),
+    "label": ("labels", "seg"),
+    "every": ("labels", "seg"),
 }
 
 
@@ -174,6 +174,7 @@ def _load_input(args):
             continue
         if kind not in kinds:
             what = {"rtstruct": "an RTSTRUCT", "vtm": "a .vtm multiblock", "labels": "a label volume",
+                    "seg": "a DICOM SEG",
                     "json": "a toposlice JSON stack", "csl": "a CSL file", "vtp": "a .vtp file"}
             raise ToposliceError(f"{args.input}: --{name} applies to {' or '.join(what[k] for k in kinds)} only; "
                                  f"this input is {what.get(kind, kind)}")
@@ -202,6 +203,8 @@ def _warn(text: str) -> None:
 _API_WORDS = [  # the API's words in an error message, and the CLI's
     (r"\bchoose one with label=N\b", "choose one with --label N"),
     (r"\bstructure=NAME or NUMBER\b", "--structure NAME or NUMBER"),
+    (r"\bstructure=NAME\b", "--structure NAME"),
+    (r"\blabel=N\b", "--label N"),
     (r"\bload with repair=True \(the CLI's --repair\)", "add --repair"),
     (r"\(--thickness MM, thickness=\.\.\.\)", "(--thickness MM)"),
     (r"\(--voxel\)", "(--voxel SIZE)"),
@@ -238,6 +241,20 @@ def _cmd_info(args) -> int:
             print(f"  {'label':>8}  {'voxels':>10}")
             for v, n in labels:
                 print(f"  {v:>8}  {n:>10}")
+            return 0
+    if _kind(args) == "seg" and args.label is None and args.structure is None:
+        from .io.dicom_seg import list_segments
+
+        segments = list_segments(args.input)
+        if len(segments) != 1:
+            if args.json:
+                print(json.dumps({"path": str(args.input), "segments": [
+                    {"number": s.number, "label": s.label, "frames": s.frames, "kind": s.kind} for s in segments]}))
+                return 0
+            print(f"{args.input}: {len(segments)} segments (choose one with --label NUMBER or --structure LABEL)")
+            print(f"  {'number':>6}  {'frames':>6}  {'type':<10}  label")
+            for s in segments:
+                print(f"  {s.number:>6}  {s.frames:>6}  {s.kind:<10}  {s.label}")
             return 0
     if args.structure is None and _is_multi(args):
         infos = list_structures(args.input, format=args.format)
@@ -288,6 +305,10 @@ def _cmd_info(args) -> int:
         print(f"  {len(stack)} slices, z from {z[0]:.6g} to {z[-1]:.6g} {stack.units}; "
               f"{sum(counts)} contours, up to {max(counts)} a slice; nesting depth up to {max(depths)}"
               f" ({sum(1 for s in stack.slices for d in s.depths() if d >= 2)} nested contours)")
+        if stack.source.get("frame") is not None:
+            n = [row[2] for row in stack.source["frame"][:3]]
+            print(f"  planes not axial: normal ({', '.join(f'{x:.4f}' for x in n)}) in patient coordinates; z is the "
+                  "height along it; meshes are written in patient coordinates")
     else:
         print("  no slices")
         return 0
@@ -570,7 +591,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="label of a label volume")
         q.add_argument("--every", type=_int_in(1, 10**6, "--every"), metavar="K",
                        help="label volumes: keep every K-th slice")
-        q.add_argument("--format", choices=("json", "rtstruct", "labels", "csl", "vtp"),
+        q.add_argument("--format", choices=("json", "rtstruct", "seg", "labels", "csl", "vtp"),
                        help="input format (default: from the file)")
         q.add_argument("--repair", action="store_true",
                        help="make invalid contours valid (GEOS; overlaps of one structure by the even-odd rule) "

@@ -222,6 +222,9 @@ class ContourStack:
         Units of all coordinates (``"mm"`` for DICOM).
     source : dict
         Where the stack came from (``path``, ``format``, and format-specific fields).
+        ``source["frame"]``, when present, is the 4 × 4 rotation and translation from the
+        stack's coordinates to patient coordinates, for planes that are not axial
+        (:mod:`toposlice.geometry.frame`); meshes are returned in patient coordinates.
     """
 
     __slots__ = ("slices", "units", "source")
@@ -287,6 +290,10 @@ class ContourStack:
         """
         source = dict(source or {})
         path = source.get("path")
+        if source.get("frame") is not None:
+            from .geometry.frame import stack_frame
+
+            stack_frame(source)  # a malformed frame is refused here, not at the first mesh
         raw = []
         for k, item in enumerate(slices):
             try:

@@ -7,11 +7,14 @@ format          extensions                       needs
 ==============  ===============================  ==============================
 ``json``        ``.json``                        nothing
 ``rtstruct``    ``.dcm`` (DICOM RT Structure)    ``pydicom``
+``seg``         ``.dcm`` (DICOM Segmentation)    ``highdicom``, ``scikit-image``
 ``labels``      ``.nii``, ``.nii.gz``            ``nibabel``, ``scikit-image``
 ``labels``      ``.nrrd``, ``.mha``, ``.mhd``    ``SimpleITK``, ``scikit-image``
 ``csl``         ``.csl``                         nothing
 ``vtp``         ``.vtp``, ``.vtm``               nothing
 ==============  ===============================  ==============================
+
+A DICOM file is an RT Structure Set or a Segmentation by its Modality (``RTSTRUCT``, ``SEG``).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from ..errors import FormatError
 
 __all__ = ["load", "save", "list_structures", "detect_format", "FORMATS"]
 
-FORMATS = ("json", "rtstruct", "labels", "csl", "vtp")
+FORMATS = ("json", "rtstruct", "seg", "labels", "csl", "vtp")
 
 
 def _exists(path) -> None:
@@ -31,6 +34,29 @@ def _exists(path) -> None:
         raise FormatError(f"{p}: no such file")
     if os.path.isdir(p):
         raise FormatError(f"{p}: is a directory, not a file")
+
+
+#: Bytes read to find a DICOM file's Modality (group 0008 comes early in every dataset).
+DICOM_HEAD = 65536
+
+
+def _dicom_modality(head: bytes) -> str | None:
+    """The Modality (0008,0060) of a DICOM file from its first bytes, explicit or implicit
+    little-endian; None when not found."""
+    start = 0
+    while True:
+        at = head.find(b"\x08\x00\x60\x00", start)
+        if at < 0 or at + 8 > len(head):
+            return None
+        if head[at + 4:at + 6] == b"CS":
+            n, value_at = int.from_bytes(head[at + 6:at + 8], "little"), at + 8
+        else:
+            n, value_at = int.from_bytes(head[at + 4:at + 8], "little"), at + 8
+        if 0 < n <= 16:
+            value = head[value_at:value_at + n].strip(b" \x00")
+            if value.isalnum() or value.replace(b"_", b"").isalnum():
+                return value.decode("ascii")
+        start = at + 1
 
 
 def detect_format(path) -> str:
@@ -45,15 +71,13 @@ def detect_format(path) -> str:
         return "csl"
     if low.endswith((".vtp", ".vtm")):
         return "vtp"
-    if low.endswith(".dcm"):
-        return "rtstruct"
     try:
         with open(p, "rb") as f:
-            head = f.read(512)
+            head = f.read(DICOM_HEAD)
     except OSError as e:
         raise FormatError(f"{p}: cannot read: {e.strerror or e}") from None
-    if len(head) >= 132 and head[128:132] == b"DICM":
-        return "rtstruct"
+    if low.endswith(".dcm") or (len(head) >= 132 and head[128:132] == b"DICM"):
+        return "seg" if _dicom_modality(head) == "SEG" else "rtstruct"
     stripped = head.lstrip()
     if stripped.startswith(b"{"):
         return "json"
@@ -71,11 +95,12 @@ def load(path, *, format: str | None = None, **options):
     ----------
     path : str or os.PathLike
         The file.
-    format : {"json", "rtstruct", "labels", "csl", "vtp"}, optional
+    format : {"json", "rtstruct", "seg", "labels", "csl", "vtp"}, optional
         Default: from the extension or the content.
     **options
-        Passed to the reader: ``structure=`` (RTSTRUCT, VTP), ``label=``, ``every=`` and
-        ``axis=`` (label volumes), ``z_tolerance=`` (RTSTRUCT, VTP).
+        Passed to the reader: ``structure=`` (RTSTRUCT, VTP, the Segment Label of a SEG),
+        ``label=`` (label volumes, the Segment Number of a SEG), ``every=`` (label volumes,
+        SEG), ``axis=`` (label volumes), ``z_tolerance=`` (RTSTRUCT, VTP).
 
     Returns
     -------
@@ -97,6 +122,8 @@ def load(path, *, format: str | None = None, **options):
         from .json_stack import load as _load
     elif fmt == "rtstruct":
         from .rtstruct import load as _load
+    elif fmt == "seg":
+        from .dicom_seg import load as _load
     elif fmt == "labels":
         from .labels import load as _load
     elif fmt == "csl":
@@ -125,7 +152,8 @@ def save(stack, path) -> None:
 
 
 def list_structures(path, *, format: str | None = None):
-    """The structures of a file that holds several (RTSTRUCT, VTP multiblock).
+    """The structures of a file that holds several (RTSTRUCT, VTP multiblock, the segments
+    of a DICOM SEG).
 
     Returns
     -------
@@ -136,6 +164,8 @@ def list_structures(path, *, format: str | None = None):
     fmt = format or detect_format(path)
     if fmt == "rtstruct":
         from .rtstruct import list_structures as _ls
+    elif fmt == "seg":
+        from .dicom_seg import list_structures as _ls
     elif fmt == "vtp":
         from .vtp import list_structures as _ls
     else:

@@ -1,9 +1,14 @@
 """Label volumes: NIfTI through nibabel, NRRD/MHA/MHD and other ITK formats through SimpleITK.
 
-Each axial slice of the volume that holds the chosen label gives one slice of the stack; its
+Each slice of the volume (along ``axis``, the last by default) that holds the chosen label gives
+one slice of the stack; its
 contours are the boundaries of the label's pixels, traced by marching squares
 (:func:`skimage.measure.find_contours` at level 0.5 of the label mask) and mapped to physical
 coordinates. Holes come out as separate contours and are nested by the contour tree.
+Slices that are not axial planes of the patient (sagittal, coronal or oblique volumes) are
+traced in the planes' own frame, recorded in ``source["frame"]``
+(:mod:`toposlice.geometry.frame`); meshes built from the stack come back in patient
+coordinates.
 
 Coordinates are patient coordinates in mm. With ``coordinates="lps"`` (the default, as DICOM
 and ITK) a NIfTI file's RAS world coordinates are turned into LPS (x and y negated), so that
@@ -18,6 +23,7 @@ import re
 import numpy as np
 
 from ..errors import ArgumentError, FormatError, LimitError
+from ..geometry.frame import frame_matrix, is_axial, plane_frame
 from ..limits import MAX_VOLUME_BYTES, MAX_VOXELS
 from ..stack import ContourStack
 from ._common import inside_folder, require
@@ -182,7 +188,8 @@ def load(path, *, label=None, level=None, inside="above", every: int = 1, axis: 
         Keep every ``every``-th slice (counted from the first slice that holds the object), to
         simulate sparse sampling.
     axis : int, optional
-        The volume axis along which to slice; it must map onto the world z axis.
+        The volume axis along which to slice (any orientation of the volume; see the module
+        notes on frames).
     coordinates : {"lps", "ras"}, optional
         Patient coordinate convention of the output.
     repair : bool, optional
@@ -236,8 +243,10 @@ def stack_from_volume(mask: np.ndarray, affine: np.ndarray, *, every: int = 1, a
     mask : (I, J, K) bool
         The object.
     affine : (4, 4) float64
-        Index ``(i, j, k, 1)`` to world coordinates; the slicing axis must map onto world z and
-        the other two into the xy plane.
+        Index ``(i, j, k, 1)`` to world coordinates. Any orientation: when the slices are
+        not axial planes of the world (sagittal, coronal, oblique volumes), the stack is built
+        in the planes' own frame and ``source["frame"]`` maps it back
+        (:mod:`toposlice.geometry.frame`); a sheared affine (gantry tilt) is fine too.
     """
     measure = require("skimage.measure", purpose="tracing contours in label volumes", extra="nifti")
     src = dict(source or {})
@@ -248,11 +257,25 @@ def stack_from_volume(mask: np.ndarray, affine: np.ndarray, *, every: int = 1, a
     if axis not in (0, 1, 2):
         raise ArgumentError(f"axis must be 0, 1 or 2, got {axis!r}")
     others = [a for a in range(3) if a != axis]
+    affine = np.asarray(affine, dtype=np.float64)
     m = affine[:3, :3]
-    normal = m[:, axis]
-    if np.linalg.norm(m[2, others]) > 1e-6 * np.linalg.norm(m) or np.linalg.norm(normal[:2]) > 1e-6 * np.linalg.norm(normal):
-        raise FormatError(f"{p}: slices along axis {axis} are not axial planes of the world frame; "
-                          "oblique volumes are not supported")
+    normal = np.cross(m[:, others[0]], m[:, others[1]])  # of the slice planes
+    if not np.isfinite(affine).all() or np.linalg.norm(normal) == 0 or abs(np.linalg.det(m)) == 0:
+        raise FormatError(f"{p}: the volume's orientation (affine) is singular or not finite")
+    step = m[:, axis]  # from one slice to the next
+    if float(normal @ step) < 0:
+        normal = -normal
+    if is_axial(normal):
+        frame = None  # axial planes: the stack is in patient coordinates
+        to_local = np.eye(3)
+    else:  # sagittal, coronal or oblique planes: work in the planes' own frame
+        rot = plane_frame(normal)
+        frame = frame_matrix(rot)
+        to_local = rot.T
+    # index (i, j, k, 1) -> stack coordinates
+    local = np.zeros((4, 4))
+    local[:3] = to_local @ affine[:3]
+    local[3, 3] = 1.0
     vol = np.moveaxis(mask, axis, 2)
     occupied = np.nonzero(vol.any(axis=(0, 1)))[0]
     if len(occupied) == 0:
@@ -268,13 +291,14 @@ def stack_from_volume(mask: np.ndarray, affine: np.ndarray, *, every: int = 1, a
             idx[:, others[1]] = c[:, 1] - 1.0
             idx[:, axis] = k
             idx[:, 3] = 1.0
-            world = idx @ affine.T
-            contours.append(world[:, :2])
-        z = float((affine @ np.array([*(0, 0, 0)[:axis], k, *(0, 0, 0)[axis + 1:], 1.0]))[2]) if axis == 2 else \
-            float((affine @ _unit(axis, k))[2])
+            contours.append((idx @ local.T)[:, :2])
+        z = float((local @ _unit(axis, k))[2])
         slices.append((z, contours))
     src.setdefault("every", every)
-    src.setdefault("slice_spacing", float(np.linalg.norm(normal)) * every)
+    # the distance between neighbouring planes (along their normal)
+    src.setdefault("slice_spacing", abs(float(normal @ step)) / float(np.linalg.norm(normal)) * every)
+    if frame is not None:
+        src["frame"] = frame
     return ContourStack.from_slices(slices, units="mm", source=src)
 
 

@@ -3,23 +3,31 @@
 Conventions handled:
 
 - A ROI's contours on one plane (the same z within ``z_tolerance``, default 0.01 mm) form one
-  slice; planes are sorted by z.
+  slice; planes are sorted by z (by their height along the normal, for non-axial planes).
 - Only ``CLOSED_PLANAR`` contours describe a surface; a ROI with ``POINT``, ``OPEN_PLANAR`` or
   ``OPEN_NONPLANAR`` contours is refused with a message naming them.
 - Keyhole contours (a hole drawn as part of its outer contour through a zero-width channel,
   as several planning systems export them) are split into outer contour and hole.
-- Points of one contour must lie in one axial plane (z within ``z_tolerance``).
+- Points of one contour must lie in one plane (within ``z_tolerance``). The planes are
+  usually axial; when a ROI's contours lie on parallel planes that are not (sagittal, coronal
+  or oblique contours), the stack is built in the planes' own frame (their common normal,
+  fitted to every contour by least squares, is ``source["plane_normal"]``; the frame is
+  ``source["frame"]``, :mod:`toposlice.geometry.frame`) and meshes come back in patient
+  coordinates. Along a non-axial normal the tolerance is at least what rounding the
+  coordinates to the file's decimals can cause.
 
 Contour indices within a slice follow the order of the ROI's Contour Sequence.
 """
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
 from ..errors import ContourError, FormatError
+from ..geometry.frame import FITTED_AXIAL_ANGLE, frame_matrix, is_axial, plane_frame
 from ..stack import ContourStack
 from ._common import StructureInfo, check_tolerance, group_by_height, require
 
@@ -86,16 +94,21 @@ def list_structures(path) -> list[StructureInfo]:
     out = []
     for number, name in names.items():
         items = contours.get(number, [])
-        zs, kinds = set(), set()
+        kinds, parsed = set(), []
         for it in items:
             kinds.add(str(getattr(it, "ContourGeometricType", "")))
             try:
                 pts = _contour_points(it)
-                if len(pts):
-                    zs.add(round(float(pts[0, 2]), 2))
             except ValueError:
-                pass
-        out.append(StructureInfo(number=number, name=name, slices=len(zs), contours=len(items),
+                continue
+            if len(pts) and np.isfinite(pts).all():
+                parsed.append(pts)
+        planes = 0
+        if parsed:
+            normal, tol = _planes_normal(parsed, 0.01)
+            n = np.array([0.0, 0.0, 1.0]) if normal is None else normal
+            planes = len({round(float(np.median(pts @ n)), 2) for pts in parsed})
+        out.append(StructureInfo(number=number, name=name, slices=planes, contours=len(items),
                                  kinds=tuple(sorted(k for k in kinds if k))))
     return out
 
@@ -140,7 +153,7 @@ def load_all(path, *, z_tolerance: float = 0.01, skip_empty: bool = True) -> dic
     for number, name in names.items():
         if not contours.get(number) and skip_empty:
             continue
-        out[name] = _stack(p, number, name, contours.get(number, []), z_tolerance, _plane_spacing(contours))
+        out[name] = _stack(p, number, name, contours.get(number, []), z_tolerance, contours)
     return out
 
 
@@ -169,28 +182,96 @@ def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = Fals
     ds = _read(p)
     names, contours = _rois(ds)
     number = _select(p, names, structure)
-    return _stack(p, number, names[number], contours.get(number, []), z_tolerance, _plane_spacing(contours), repair)
+    return _stack(p, number, names[number], contours.get(number, []), z_tolerance, contours, repair)
 
 
-def _plane_spacing(contours) -> float | None:
+def _plane_spacing(contours, normal=None, tol: float = 0.01) -> float | None:
     """The usual spacing of the contour planes of every ROI of the file (the median gap between
-    neighbouring planes), the thickness of a structure drawn on a single plane; None when the
-    file has fewer than two planes."""
-    zs = set()
+    neighbouring planes, along ``normal``, default z; contours not in planes normal to it are
+    left out), the thickness of a structure drawn on a single plane; None when the file has
+    fewer than two such planes."""
+    n = np.array([0.0, 0.0, 1.0]) if normal is None else np.asarray(normal, dtype=np.float64)
+    hs = set()
     for items in contours.values():
         for it in items:
             try:
                 pts = _contour_points(it)
             except ValueError:
                 continue
-            if len(pts):
-                zs.add(round(float(pts[0, 2]), 2))
-    gaps = np.diff(sorted(zs))
+            if len(pts) and np.isfinite(pts).all():
+                h = pts @ n
+                if float(np.ptp(h)) <= tol:
+                    hs.add(round(float(np.median(h)), 2))
+    gaps = np.diff(sorted(hs))
     gaps = gaps[gaps > 0]
     return float(np.median(gaps)) if len(gaps) else None
 
 
-def _stack(p, number, name, items, z_tolerance, spacing=None, repair=False) -> ContourStack:
+def _quantum(values: np.ndarray) -> float:
+    """The step of the decimal digits the coordinates were written with (0.01 for
+    ``"12.34"``), 0 when they carry more than six decimals."""
+    v = np.abs(values[np.isfinite(values)])
+    for d in range(7):
+        scaled = v * 10.0 ** d
+        if np.all(np.abs(scaled - np.round(scaled)) <= 1e-6 * np.maximum(1.0, scaled)):
+            return 10.0 ** -d
+    return 0.0
+
+
+#: Contours whose own plane normals are within this angle (radians) of each other are taken to
+#: lie on parallel planes when the common normal is found (coordinates rounded to 0.01 mm
+#: tilt a 5 mm contour's plane by up to about 0.003).
+PARALLEL_ANGLE = 0.02
+
+
+def _newell(pts: np.ndarray) -> np.ndarray:
+    """The area vector of a closed polygon in space (Newell's method)."""
+    c = pts - pts.mean(axis=0)
+    return 0.5 * np.cross(c, np.roll(c, -1, axis=0)).sum(axis=0)
+
+
+def _planes_normal(parsed: list, z_tolerance: float):
+    """The common normal of the contours' planes: ``(None, z_tolerance)`` when every contour
+    lies in an axial plane (z within ``z_tolerance``) or most contours do; else
+    ``(normal (3,), tolerance)``: the normal of the largest group of contours whose own planes
+    are parallel (within :data:`PARALLEL_ANGLE`), fitted to that group by least squares over
+    the contours' own centred points, its largest component made positive, and the spread
+    allowed along it: ``z_tolerance`` or, if larger, what rounding the coordinates to the
+    file's decimals can cause. Contours of the other groups are then named as off their
+    plane."""
+    if all(float(np.ptp(pts[:, 2])) <= z_tolerance for pts in parsed):
+        return None, z_tolerance
+    groups: list[list] = []  # [unit normal of the first, members]
+    cos = math.cos(PARALLEL_ANGLE)
+    for pts in parsed:
+        a = _newell(pts) if len(pts) >= 3 else np.zeros(3)
+        length = float(np.linalg.norm(a))
+        if not length > 0:
+            continue
+        u = a / length
+        for g in groups:
+            if abs(float(u @ g[0])) >= cos:
+                g[1].append(pts)
+                break
+        else:
+            groups.append([u, [pts]])
+    if not groups:
+        return None, z_tolerance
+    members = max(groups, key=lambda g: len(g[1]))[1]
+    scatter = np.zeros((3, 3))
+    for pts in members:
+        c = pts - pts.mean(axis=0)
+        scatter += c.T @ c
+    normal = np.linalg.eigh(scatter)[1][:, 0]
+    if normal[int(np.argmax(np.abs(normal)))] < 0:
+        normal = -normal
+    if is_axial(normal, FITTED_AXIAL_ANGLE):
+        return None, z_tolerance
+    q = _quantum(np.concatenate([pts.ravel() for pts in parsed]))
+    return normal, max(z_tolerance, q * float(np.abs(normal).sum()) + 1e-9)
+
+
+def _stack(p, number, name, items, z_tolerance, every_roi=None, repair=False) -> ContourStack:
     if not items:
         raise FormatError(f"{p}: structure {name!r} (ROI {number}) has no contours")
     open_ones = [(k, str(getattr(it, "ContourGeometricType", "?"))) for k, it in enumerate(items)
@@ -200,7 +281,7 @@ def _stack(p, number, name, items, z_tolerance, spacing=None, repair=False) -> C
         raise FormatError(
             f"{p}: structure {name!r} has {len(open_ones)} contour(s) of type {', '.join(kinds)} "
             f"(first: Contour Sequence item {open_ones[0][0] + 1}); only CLOSED_PLANAR contours describe a surface")
-    planar = []
+    parsed = []
     for k, it in enumerate(items):
         try:
             pts = _contour_points(it)
@@ -208,20 +289,37 @@ def _stack(p, number, name, items, z_tolerance, spacing=None, repair=False) -> C
             raise FormatError(f"{p}: structure {name!r}, Contour Sequence item {k + 1}: {e}") from None
         if len(pts) == 0:
             raise FormatError(f"{p}: structure {name!r}, Contour Sequence item {k + 1}: no points")
-        z = float(np.median(pts[:, 2]))
-        spread = float(np.ptp(pts[:, 2]))
-        if spread > z_tolerance:
+        if not np.isfinite(pts).all():
+            raise ContourError(f"{p}: structure {name!r}, Contour Sequence item {k + 1}: a coordinate is not a "
+                               "finite number", path=p)
+        parsed.append(pts)
+    normal, tol = _planes_normal(parsed, z_tolerance)
+    rot = None if normal is None else plane_frame(normal)
+    planar = []
+    for k, pts in enumerate(parsed):
+        local = pts if rot is None else pts @ rot
+        h = local[:, 2]
+        if float(np.ptp(h)) > tol:
+            if rot is None:
+                raise ContourError(
+                    f"{p}: structure {name!r}, Contour Sequence item {k + 1}: not in an axial plane "
+                    f"(z from {h.min():.6g} to {h.max():.6g} mm, more than z_tolerance = {z_tolerance} mm)", path=p)
             raise ContourError(
-                f"{p}: structure {name!r}, Contour Sequence item {k + 1}: not in an axial plane "
-                f"(z from {pts[:, 2].min():.6g} to {pts[:, 2].max():.6g} mm, more than z_tolerance = {z_tolerance} mm)",
+                f"{p}: structure {name!r}, Contour Sequence item {k + 1}: not in a plane parallel to the "
+                f"structure's other contours (it spreads {np.ptp(h):.6g} mm along their normal "
+                f"({', '.join(f'{x:.4f}' for x in normal)}), more than the tolerance {tol:.6g} mm; z_tolerance)",
                 path=p)
-        planar.append((z, (k, pts)))
+        planar.append((float(np.median(h)), (k, local)))
     slices, labels = [], []
-    for z, group in group_by_height(planar, z_tolerance):
+    for z, group in group_by_height(planar, tol):
         slices.append((z, [pts[:, :2] for _, pts in group]))
         labels.append([f"{name}, Contour Sequence item {k + 1}" for k, _ in group])
     source = {"path": p, "format": "rtstruct", "structure": name, "roi_number": number}
-    if len(slices) == 1 and spacing is not None:
+    if rot is not None:
+        source["frame"] = frame_matrix(rot)
+        source["plane_normal"] = [float(x) for x in normal]
+    spacing = _plane_spacing(every_roi, normal, tol) if len(slices) == 1 and every_roi else None
+    if spacing is not None:
         source["slice_spacing"] = spacing
     return ContourStack.from_slices(slices, units="mm", source=source, split_keyholes=True, labels=labels,
                                     repair=repair)

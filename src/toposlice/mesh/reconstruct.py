@@ -38,6 +38,7 @@ import numpy as np
 
 from .. import _core
 from ..errors import OutOfRangeError
+from ..geometry.frame import stack_frame, to_patient
 from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
 from ..io._common import require
 from ..topology.ranking import inexact_note
@@ -67,7 +68,9 @@ class PlacedSingularPoint:
         ``x, y``: for e0 the area centroid of the vanishing contour, for e1 the midpoint of the
         closest points of the two joining contours; ``z``: the side's singular points of one
         component spaced evenly from the slice toward the middle of the interspace, in
-        operator order (a vanishing contour inside another one lower).
+        operator order (a vanishing contour inside another one lower). These are the
+        planes' own coordinates; the position is then mapped to patient coordinates when the
+        stack has a frame (planes that are not axial, :mod:`toposlice.geometry.frame`).
     """
 
     interspace: int
@@ -141,6 +144,8 @@ class Reconstruction:
     Attributes
     ----------
     vertices : (V, 3) float64
+        In the stack's units, patient coordinates (a stack with ``source["frame"]``, built in
+        the planes' own frame, is mapped back by it).
     faces : (F, 3) int64
         Outward oriented (for ``end_caps="smooth"``, a closed surface).
     choices : tuple of Candidate
@@ -1020,11 +1025,18 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
             notes.append(f"{smoothing} smoothing was not applied: the smoothed mesh would not be closed and manifold "
                          f"once written ({srep.merged_vertices} merged vertices, {srep.degenerate_faces} zero-area faces)")
             smoothing = "none"
+    places = singular_point_places(stack, choices)
+    frame = stack_frame(stack)
+    if frame is not None:  # planes that are not axial: back to patient coordinates (a rotation)
+        from dataclasses import replace
+
+        v = to_patient(v, frame)
+        places = tuple(replace(s, position=to_patient(s.position[None], frame)[0]) for s in places)
+        rep = check_mesh(v, f, crossings=rep.self_intersections)  # of what is written
     if progress is not None:
         progress(total, total, "done")
     return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing,
-                          singular_points=singular_point_places(stack, choices), warnings=tuple(notes),
-                          joins=joins, end_caps=end_caps)
+                          singular_points=places, warnings=tuple(notes), joins=joins, end_caps=end_caps)
 
 
 def _name(stack) -> str:
