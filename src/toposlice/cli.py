@@ -24,7 +24,7 @@ from .topology import (
 from .limits import MAX_TOP
 from .mesh.reconstruct import GAPS
 from .topology.paper import TABLES
-from .topology.ranking import SEARCH_TIME_LIMIT, inexact_note
+from .topology.ranking import OBJECTIVES, SEARCH_TIME_LIMIT, inexact_note
 
 __all__ = ["main"]
 
@@ -623,7 +623,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    help=f"how many candidates per interspace (default 5, at most {MAX_TOP})")
     q.add_argument("--singularities", "-s", type=_int_in(0, 10**6, "--singularities"), metavar="N",
                    help="fix the number of singular points")
-    q.add_argument("--objective", default="overlap", choices=("overlap", "paper"),
+    q.add_argument("--objective", default="overlap", choices=OBJECTIVES,
                    help="ranking objective (default overlap)")
     q.add_argument("--components", type=_int_in(1, 10**6, "--components"), metavar="C",
                    help="whole stack: the best topology whose surface has C connected components")
@@ -640,7 +640,7 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("-o", "--output", required=True, metavar="OUT.{stl,obj,ply}", help="mesh file to write")
     q.add_argument("--topology", metavar="FILE", help="replay the per-interspace choices of a topology file")
     q.add_argument("--save-topology", metavar="FILE", help="write the choices used, to replay them later")
-    q.add_argument("--objective", default="overlap", choices=("overlap", "paper"))
+    q.add_argument("--objective", default="overlap", choices=OBJECTIVES)
     q.add_argument("--smoothing", default="interpolating", choices=("interpolating", "loop", "none"),
                    help="interpolating (default) keeps the surface on the input contours")
     q.add_argument("--end-caps", default="smooth", choices=("smooth", "flat", "none"), dest="end_caps",

@@ -1,6 +1,7 @@
 //! The one error type of the core. Every fallible public function returns
 //! [`CoreError`]; the Python bindings map each variant to a subclass of
-//! `toposlice.ToposliceError`.
+//! `toposlice.ToposliceError` by an exhaustive `match` (`toposlice-py/src/errors.rs`), so a
+//! new variant does not compile until it has its Python class.
 
 use thiserror::Error;
 
@@ -43,6 +44,15 @@ pub enum CoreError {
     /// An index or argument outside its range (e.g. a candidate index).
     #[error("{0}")]
     OutOfRange(String),
+
+    /// An argument of the wrong shape or kind (arrays of the wrong width, indices that refer
+    /// to nothing, an unknown objective or weight name).
+    #[error("{0}")]
+    InvalidArgument(String),
+
+    /// A broken invariant of the core itself (a bug: please report).
+    #[error("internal error in toposlice core (please report): {0}")]
+    Internal(String),
 }
 
 impl CoreError {
@@ -53,16 +63,6 @@ impl CoreError {
                 None => String::new(),
             },
             reason: reason.into(),
-        }
-    }
-
-    /// Short machine name of the variant (used by the bindings to pick the exception class).
-    pub fn kind(&self) -> &'static str {
-        match self {
-            CoreError::InvalidTree { .. } => "InvalidTreeError",
-            CoreError::InfeasibleSingularities(_) => "InfeasibleSingularitiesError",
-            CoreError::TooLarge(_) => "TooLargeError",
-            CoreError::OutOfRange(_) => "OutOfRangeError",
         }
     }
 }

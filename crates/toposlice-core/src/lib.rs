@@ -7,12 +7,18 @@
 //! - [`shape`]: rooted trees up to isomorphism (canonical codes, automorphisms).
 //! - [`count`]: exact counting without enumerating (big integers).
 //! - [`enumerate`]: a streaming, deterministic enumeration of candidates.
+//! - [`rank`]: the objectives and the exact k-best search; [`components`]: candidates from
+//!   their components.
+//! - [`geometry`]: planar predicates and tolerances; [`tiling`]: bands between contours;
+//!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh.
 
+pub mod components;
 pub mod count;
 pub mod enumerate;
 pub mod error;
 pub mod geometry;
 pub mod meshcheck;
+pub mod meshtopo;
 pub mod rank;
 pub mod shape;
 pub mod tiling;

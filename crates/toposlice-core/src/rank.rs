@@ -55,7 +55,45 @@ pub struct Objective {
     pub w_buried: f64,
 }
 
+/// The objectives by name, as the Python API and the CLI offer them.
+pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];
+/// The weights an objective takes by name ([`Objective::by_name`]).
+pub const WEIGHTS: [&str; 8] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance"];
+
+fn quoted(names: &[&str]) -> String {
+    names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")
+}
+
 impl Objective {
+    /// The objective `name` (one of [`OBJECTIVES`]) with `weights` overriding its defaults
+    /// (names from [`WEIGHTS`], each finite and ≥ 0).
+    pub fn by_name(name: &str, weights: &[(String, f64)]) -> Result<Self> {
+        let mut o = match name {
+            "overlap" => Objective::overlap(),
+            "paper" => Objective::paper(),
+            other => return Err(CoreError::OutOfRange(format!("unknown objective {other:?}; allowed: {}", quoted(&OBJECTIVES)))),
+        };
+        for (k, v) in weights {
+            let v = *v;
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CoreError::OutOfRange(format!("weight {k} must be a finite number >= 0, got {v}")));
+            }
+            let slot = match k.as_str() {
+                "singular_point" => &mut o.w_sing,
+                "overlap" => &mut o.w_overlap,
+                "join" => &mut o.w_join,
+                "vanish" => &mut o.w_vanish,
+                "distance" => &mut o.w_dist,
+                "cover" => &mut o.w_cover,
+                "cover_radius" => &mut o.cover_radius,
+                "buried" => &mut o.w_buried,
+                other => return Err(CoreError::OutOfRange(format!("unknown weight {other:?}; allowed: {}", quoted(&WEIGHTS)))),
+            };
+            *slot = v;
+        }
+        Ok(o)
+    }
+
     pub fn paper() -> Self {
         Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0 }
     }

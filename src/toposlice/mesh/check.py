@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _core
+
 __all__ = ["MeshReport", "check_mesh", "mesh_volume", "mesh_area", "self_intersections"]
 
 
@@ -85,8 +87,8 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     >>> r.ok, r.components, r.genus
     (True, 1, 0)
     """
-    f = np.asarray(faces, dtype=np.int64)
-    vertices = np.asarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     nv = len(vertices)
     if f.ndim != 2 or f.shape[1] != 3 or (len(f) and (f.min() < 0 or f.max() >= nv)):
         from ..errors import ArgumentError
@@ -96,61 +98,18 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
         from ..errors import ArgumentError
 
         raise ArgumentError(f"vertices must be (V, 3), got shape {vertices.shape}")
-    wv, f, merged = weld(vertices, f)
-    collapsed = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
-    q = wv[f]
-    flat = np.linalg.norm(np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]), axis=1) == 0
-    degenerate = int((collapsed | flat).sum())
-    f = f[~collapsed]
-    nv = len(wv)
-    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    nv64 = np.int64(max(nv, 1))
-    dkey = directed[:, 0] * nv64 + directed[:, 1]
-    ukey = np.minimum(directed[:, 0], directed[:, 1]) * nv64 + np.maximum(directed[:, 0], directed[:, 1])
-    und, und_inv, und_count = np.unique(ukey, return_inverse=True, return_counts=True)
-    dir_count = np.unique(dkey, return_counts=True)[1]
-    closed = bool(len(und) and np.all(und_count == 2))
-    oriented = bool(np.all(dir_count == 1))
-    boundary = int(np.sum(und_count == 1))
-    used = np.unique(f)
-    chi = int(len(used) - len(und) + len(f))
-    nf = len(f)
-    face_of = np.tile(np.arange(nf), 3)
-    # faces joined through shared edges; corners (face, vertex) joined around each vertex
-    order = np.argsort(und_inv, kind="stable")
-    same = und_inv[order][1:] == und_inv[order][:-1]
-    fa, fb = face_of[order][1:][same], face_of[order][:-1][same]
-    components = _count_components(nf, fa, fb)
-    # corner k of face t is 3 * t + k; the directed edge (a -> b) of face t leaves corner a and
-    # enters corner b; across a shared edge, corner a of one face meets corner a of the other
-    corner_of = np.concatenate([np.c_[3 * np.arange(nf), 3 * np.arange(nf) + 1],
-                                np.c_[3 * np.arange(nf) + 1, 3 * np.arange(nf) + 2],
-                                np.c_[3 * np.arange(nf) + 2, 3 * np.arange(nf)]])
-    ea = corner_of[order][1:][same]
-    eb = corner_of[order][:-1][same]
-    da = directed[order][1:][same]
-    db = directed[order][:-1][same]
-    # pair the corners at equal vertices: (a0 with b0 or b1) and (a1 with the other)
-    match = da[:, 0] == db[:, 0]
-    u = np.concatenate([ea[:, 0], ea[:, 1]])
-    w = np.concatenate([np.where(match, eb[:, 0], eb[:, 1]), np.where(match, eb[:, 1], eb[:, 0])])
-    fans = _count_components(3 * nf, u, w)
-    vm = fans == len(used)
-    genus = None
-    if closed and oriented and vm and (2 * components - chi) % 2 == 0:
-        genus = components - chi // 2
+    t = _core.mesh_topology(vertices, f, None if crossings is not None else 1000)
     if crossings is None:
-        crossings = len(self_intersections(wv, f, limit=1000)) if len(f) else 0
-    return MeshReport(closed, oriented, vm, components, chi, genus, boundary, crossings, merged, degenerate)
+        crossings = t["crossings"]
+    return MeshReport(t["closed"], t["oriented"], t["vertex_manifold"], t["components"], t["euler"], t["genus"],
+                      t["boundary_edges"], crossings, t["merged_vertices"], t["degenerate_faces"])
 
 
 def _float32_groups(vertices):
-    """``(unique float32 positions (U, 3) float64, inverse (V,), counts (U,))``."""
-    from ..geometry.predicates import WELD_DTYPE
-
-    q = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).astype(WELD_DTYPE))
-    u, inv, cnt = np.unique(q, axis=0, return_inverse=True, return_counts=True)
-    return u.astype(np.float64), inv.ravel(), cnt
+    """``(merged positions (U, 3) float64, index (V,), counts (U,))`` of the vertices merged
+    by float32 position (the core's weld: positions in order of first appearance)."""
+    u, inv = _core.weld_float32(np.ascontiguousarray(vertices, dtype=np.float64))
+    return u, inv, np.bincount(inv, minlength=len(u))
 
 
 def weld(vertices, faces):

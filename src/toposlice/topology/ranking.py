@@ -62,9 +62,13 @@ from ..errors import OutOfRangeError, TooLargeError
 from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
-__all__ = ["OBJECTIVES", "Ranking", "rank_interspace", "inexact_note", "clusters"]
+__all__ = ["OBJECTIVES", "WEIGHTS", "Ranking", "rank_interspace", "inexact_note", "clusters"]
 
-OBJECTIVES = ("overlap", "paper")
+#: The objectives by name (defined in the core's ``rank`` module: adding one there adds it here,
+#: to the API's checks and to the CLI's choices).
+OBJECTIVES = tuple(_core.OBJECTIVES)
+#: The weights an objective takes by name (``weights={name: value}``).
+WEIGHTS = tuple(_core.WEIGHTS)
 DEFAULT_OBJECTIVE = "overlap"
 NODE_LIMIT = 200_000_000
 #: seconds the exact search of one interspace may take before the cluster fast path

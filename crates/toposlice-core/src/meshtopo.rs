@@ -1,0 +1,206 @@
+//! The topology of a triangle mesh as a file reader sees it: vertices merged by their float32
+//! position (STL keeps no vertex identity), then edges, boundary, orientation, vertex
+//! manifoldness, connected components, Euler characteristic and genus, and optionally the
+//! crossing face pairs, in one pass.
+
+use std::collections::HashMap;
+
+use crate::meshcheck::{graph_components, self_intersections_among};
+
+type V3 = [f64; 3];
+
+/// What [`mesh_topology`] finds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MeshTopology {
+    /// Every edge has exactly two faces (and there is at least one edge).
+    pub closed: bool,
+    /// No directed edge appears twice (neighbouring faces agree on orientation).
+    pub oriented: bool,
+    /// The faces around every used vertex form a single fan.
+    pub vertex_manifold: bool,
+    /// Components connected through shared edges.
+    pub components: usize,
+    /// V − E + F over the used vertices and the faces that are not collapsed.
+    pub euler: i64,
+    /// Genus, for a closed, oriented, vertex-manifold mesh.
+    pub genus: Option<i64>,
+    /// Edges with a single face.
+    pub boundary_edges: usize,
+    /// Crossing face pairs (at most the limit), when asked for.
+    pub crossings: Option<usize>,
+    /// Vertices merged into another one by their float32 position.
+    pub merged_vertices: usize,
+    /// Faces with a repeated vertex after merging, or of zero area in float32.
+    pub degenerate_faces: usize,
+}
+
+/// The float32 key of a position (−0 is +0).
+fn key(p: &V3) -> [u32; 3] {
+    let k = |x: f64| {
+        let f = x as f32;
+        if f == 0.0 { 0u32 } else { f.to_bits() }
+    };
+    [k(p[0]), k(p[1]), k(p[2])]
+}
+
+/// Merges vertices of equal float32 position: the merged positions (float32 values, in order
+/// of first appearance) and the new index of each vertex.
+pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
+    let mut index: HashMap<[u32; 3], usize> = HashMap::with_capacity(vertices.len());
+    let mut out = Vec::new();
+    let map = vertices
+        .iter()
+        .map(|p| {
+            *index.entry(key(p)).or_insert_with(|| {
+                out.push([p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64]);
+                out.len() - 1
+            })
+        })
+        .collect();
+    (out, map)
+}
+
+fn flat(v: &[V3], f: &[usize; 3]) -> bool {
+    let (a, b, c) = (v[f[0]], v[f[1]], v[f[2]]);
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+    n[0] == 0.0 && n[1] == 0.0 && n[2] == 0.0
+}
+
+/// The topology of the mesh after merging vertices by float32 position; `crossing_limit`:
+/// also count the crossing face pairs, up to that many. Face indices must be valid.
+pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Option<usize>) -> MeshTopology {
+    let (wv, map) = weld_float32(vertices);
+    let merged_vertices = vertices.len() - wv.len();
+    let mut degenerate_faces = 0;
+    let mut f: Vec<[usize; 3]> = Vec::with_capacity(faces.len());
+    for t in faces {
+        let g = [map[t[0]], map[t[1]], map[t[2]]];
+        let collapsed = g[0] == g[1] || g[1] == g[2] || g[0] == g[2];
+        if collapsed || flat(&wv, &g) {
+            degenerate_faces += 1;
+        }
+        if !collapsed {
+            f.push(g);
+        }
+    }
+    let nf = f.len();
+    let nv = wv.len() as u64;
+    // half-edges: (undirected key, directed key, face, position in face)
+    let mut half: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(3 * nf);
+    for (t, g) in f.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (g[k] as u64, g[(k + 1) % 3] as u64);
+            half.push((a.min(b) * nv + a.max(b), a * nv + b, t, k));
+        }
+    }
+    half.sort_unstable();
+    let mut directed: Vec<u64> = half.iter().map(|h| h.1).collect();
+    directed.sort_unstable();
+    let oriented = directed.windows(2).all(|w| w[0] != w[1]);
+    let (mut edges, mut boundary_edges, mut all_two) = (0usize, 0usize, true);
+    let (mut fa, mut fb) = (Vec::new(), Vec::new());
+    let (mut ca, mut cb) = (Vec::new(), Vec::new());
+    let mut i = 0;
+    while i < half.len() {
+        let mut j = i + 1;
+        while j < half.len() && half[j].0 == half[i].0 {
+            j += 1;
+        }
+        edges += 1;
+        match j - i {
+            1 => {
+                boundary_edges += 1;
+                all_two = false;
+            }
+            2 => {}
+            _ => all_two = false,
+        }
+        for w in i..j - 1 {
+            // consecutive half-edges of one edge: join their faces, and their corners at equal vertices
+            let (x, y) = (half[w + 1], half[w]);
+            fa.push(x.2);
+            fb.push(y.2);
+            let corners = |h: (u64, u64, usize, usize)| (3 * h.2 + h.3, 3 * h.2 + (h.3 + 1) % 3);
+            let (ex, ey) = (corners(x), corners(y));
+            let same_direction = f[x.2][x.3] == f[y.2][y.3];
+            ca.push(ex.0);
+            cb.push(if same_direction { ey.0 } else { ey.1 });
+            ca.push(ex.1);
+            cb.push(if same_direction { ey.1 } else { ey.0 });
+        }
+        i = j;
+    }
+    let closed = edges > 0 && all_two;
+    let mut used = vec![false; wv.len()];
+    for g in &f {
+        for &x in g {
+            used[x] = true;
+        }
+    }
+    let used = used.iter().filter(|&&u| u).count();
+    let euler = used as i64 - edges as i64 + nf as i64;
+    let count = |n: usize, a: &[usize], b: &[usize]| -> usize {
+        let lab = graph_components(n, a, b);
+        (0..n).filter(|&x| lab[x] == x).count()
+    };
+    let components = count(nf, &fa, &fb);
+    let fans = count(3 * nf, &ca, &cb);
+    let vertex_manifold = fans == used;
+    let genus = if closed && oriented && vertex_manifold && (2 * components as i64 - euler) % 2 == 0 {
+        Some(components as i64 - euler / 2)
+    } else {
+        None
+    };
+    let crossings = crossing_limit.map(|limit| if nf == 0 { 0 } else { self_intersections_among(&wv, &f, None, limit).len() });
+    MeshTopology { closed, oriented, vertex_manifold, components, euler, genus, boundary_edges, crossings, merged_vertices, degenerate_faces }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tetra() -> (Vec<V3>, Vec<[usize; 3]>) {
+        (vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+         vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    }
+
+    #[test]
+    fn tetrahedron_is_a_closed_sphere() {
+        let (v, f) = tetra();
+        let t = mesh_topology(&v, &f, Some(10));
+        assert!(t.closed && t.oriented && t.vertex_manifold);
+        assert_eq!((t.components, t.euler, t.genus, t.crossings), (1, 2, Some(0), Some(0)));
+    }
+
+    #[test]
+    fn open_flipped_and_pinched_meshes() {
+        let (v, mut f) = tetra();
+        f.pop();
+        let t = mesh_topology(&v, &f, None);
+        assert!(!t.closed && t.boundary_edges == 3 && t.genus.is_none());
+        let (v, mut f) = tetra();
+        f[0] = [0, 1, 2];
+        assert!(!mesh_topology(&v, &f, None).oriented);
+        // two tetrahedra sharing one vertex (a pinch): closed, oriented, not vertex-manifold
+        let (mut v, f) = tetra();
+        v.extend([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]);
+        let mut g = f.clone();
+        g.extend([[0, 4, 5], [0, 6, 4], [4, 6, 5], [0, 5, 6]]);
+        let t = mesh_topology(&v, &g, None);
+        assert!(t.closed && !t.vertex_manifold && t.components == 2);
+    }
+
+    #[test]
+    fn duplicate_positions_are_merged() {
+        let (mut v, mut f) = tetra();
+        v.push([1.0 + 1e-12, 0.0, 0.0]); // the same float32 point as vertex 1
+        f[2] = [4, 2, 3];
+        let t = mesh_topology(&v, &f, None);
+        assert_eq!(t.merged_vertices, 1);
+        assert!(t.closed && t.vertex_manifold && t.genus == Some(0));
+        v[4] = [0.5, 0.5, 0.0]; // on the edge 1-2 plane: a separate vertex, the mesh is open
+        assert!(!mesh_topology(&v, &f, None).closed);
+    }
+}

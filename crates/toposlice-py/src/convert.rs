@@ -1,0 +1,81 @@
+//! Conversions between numpy arrays / Python lists and the core's types, with the checks of
+//! shape and index that make every core call safe.
+
+use numpy::PyArrayMethods;
+use pyo3::prelude::*;
+use toposlice_core::geometry::Pt;
+use toposlice_core::{ContourTree, CoreError, Side};
+
+use crate::errors::{argument, InfeasibleSingularitiesError};
+
+pub fn side_of(name: &str) -> Option<Side> {
+    match name {
+        "lower" => Some(Side::Lower),
+        "upper" => Some(Side::Upper),
+        _ => None,
+    }
+}
+
+pub fn tree(parents: &[i64], side: Option<Side>) -> Result<ContourTree, CoreError> {
+    ContourTree::from_parents_on(parents, side)
+}
+
+pub fn singularities(s: Option<i64>) -> PyResult<Option<usize>> {
+    match s {
+        None => Ok(None),
+        Some(v) if v >= 0 => Ok(Some(v as usize)),
+        Some(v) => Err(InfeasibleSingularitiesError::new_err(format!("the number of singular points cannot be negative (got {v})"))),
+    }
+}
+
+/// (n, 2) float64 → points.
+pub fn points_of(arr: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pt>> {
+    let a = arr.as_array();
+    if a.ncols() != 2 {
+        return Err(argument("points must have shape (n, 2)"));
+    }
+    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+/// (n, 3) float64 → points.
+pub fn points3_of(a: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]>> {
+    let v = a.as_array();
+    if v.ncols() != 3 {
+        return Err(argument("points must have shape (n, 3)"));
+    }
+    Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
+/// (F, 3) int64 → faces, every index below `nv`.
+pub fn faces_of(a: &numpy::PyReadonlyArray2<'_, i64>, nv: usize) -> PyResult<Vec<[usize; 3]>> {
+    let f = a.as_array();
+    if f.ncols() != 3 {
+        return Err(argument("faces must have shape (F, 3)"));
+    }
+    let mut out = Vec::with_capacity(f.nrows());
+    for r in f.rows() {
+        if r.iter().any(|&x| x < 0 || x as usize >= nv) {
+            return Err(argument("a face refers to a vertex that does not exist"));
+        }
+        out.push([r[0] as usize, r[1] as usize, r[2] as usize]);
+    }
+    Ok(out)
+}
+
+/// Checks that `offsets` cut `npts` points into contours (ascending, within the points).
+pub fn check_offsets(npts: usize, offsets: &[usize]) -> PyResult<()> {
+    if offsets.windows(2).any(|w| w[0] > w[1]) || offsets.last().is_some_and(|&e| e > npts) {
+        return Err(argument("offsets must be ascending and within the points"));
+    }
+    Ok(())
+}
+
+/// Contour k is `pts[offsets[k]..offsets[k + 1]]` (offsets already checked).
+pub fn contour_slices<'a>(pts: &'a [Pt], offsets: &[usize]) -> Vec<&'a [Pt]> {
+    offsets.windows(2).map(|w| &pts[w[0]..w[1]]).collect()
+}
+
+/// A flat vector as an (n, k) numpy array.
+pub fn array2<'py, T: numpy::Element>(py: Python<'py>, flat: Vec<T>, n: usize, k: usize) -> PyResult<Bound<'py, numpy::PyArray2<T>>> {
+    numpy::PyArray1::from_vec(py, flat).reshape([n, k])
+}

@@ -1,0 +1,167 @@
+//! Triangle meshes: bands between contours, crossings and their untangling, components, and
+//! the topology report.
+
+use pyo3::prelude::*;
+use toposlice_core::meshcheck;
+use toposlice_core::meshtopo;
+use toposlice_core::CoreError;
+
+use crate::convert::{array2, faces_of, points3_of, points_of};
+use crate::errors::{argument, out_of_range};
+use crate::guarded;
+
+fn at_least_three(n: usize, m: usize) -> PyResult<()> {
+    if n < 3 || m < 3 {
+        return Err(out_of_range("a contour to tile needs at least 3 points"));
+    }
+    Ok(())
+}
+
+/// tile(lower, z_lower, upper, z_upper) -> (area, faces as list of [a, b, c])
+///
+/// The minimal-area band of triangles between two contours (Fuchs, Kedem, Uselton), with
+/// vertex indices into [lower..., upper...].
+#[pyfunction]
+pub fn tile(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, z_lower: f64, upper: numpy::PyReadonlyArray2<'_, f64>, z_upper: f64) -> PyResult<(f64, Vec<[usize; 3]>)> {
+    let (p, q) = (points_of(&lower)?, points_of(&upper)?);
+    at_least_three(p.len(), q.len())?;
+    guarded(py, move || {
+        let (cost, j, moves) = toposlice_core::tiling::optimal_tiling(&p, z_lower, &q, z_upper);
+        Ok((cost, toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves)))
+    })
+}
+
+/// tile3(lower, upper) -> (area, faces): as `tile` for closed 3D polylines ((m, 3), (n, 3)).
+#[pyfunction]
+pub fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<(f64, Vec<[usize; 3]>)> {
+    let (p, q) = (points3_of(&lower)?, points3_of(&upper)?);
+    at_least_three(p.len(), q.len())?;
+    guarded(py, move || {
+        let (cost, j, moves) = toposlice_core::tiling::optimal_tiling_3d(&p, &q);
+        Ok((cost, toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves)))
+    })
+}
+
+/// stitch3(lower, upper) -> faces: a fast band between two loops that run close to each other
+/// (arc-length parametric tiling), faces as `tile3` gives them.
+#[pyfunction]
+pub fn stitch3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[usize; 3]>> {
+    let (p, q) = (points3_of(&lower)?, points3_of(&upper)?);
+    at_least_three(p.len(), q.len())?;
+    guarded(py, move || {
+        let (j, moves) = toposlice_core::tiling::parametric_tiling_3d(&p, &q);
+        Ok(toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves))
+    })
+}
+
+/// self_intersections(vertices (V, 3), faces (F, 3), limit, active=None) -> list of (i, j)
+/// face pairs that share no edge and intersect (only pairs with an `active` face, if given).
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, limit, active=None))]
+pub fn self_intersections(py: Python<'_>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize,
+                          active: Option<numpy::PyReadonlyArray1<'_, bool>>) -> PyResult<Vec<(usize, usize)>> {
+    let verts = points3_of(&vertices)?;
+    let fs = faces_of(&faces, verts.len())?;
+    let active: Option<Vec<bool>> = active.map(|a| a.as_array().to_vec());
+    if active.as_ref().is_some_and(|a| a.len() != fs.len()) {
+        return Err(argument("active must have one flag per face"));
+    }
+    guarded(py, move || Ok(meshcheck::self_intersections_among(&verts, &fs, active.as_deref(), limit)))
+}
+
+/// mesh_topology(vertices (V, 3), faces (F, 3), crossing_limit=None) -> dict
+///
+/// The topology of the mesh once its vertices are merged by float32 position (what an STL
+/// reader sees): closed, oriented, vertex_manifold, components, euler, genus (or None),
+/// boundary_edges, crossings (None unless `crossing_limit`), merged_vertices,
+/// degenerate_faces.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, crossing_limit=None))]
+pub fn mesh_topology<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                          crossing_limit: Option<usize>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let verts = points3_of(&vertices)?;
+    let fs = faces_of(&faces, verts.len())?;
+    let t = guarded(py, move || Ok(meshtopo::mesh_topology(&verts, &fs, crossing_limit)))?;
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("closed", t.closed)?;
+    d.set_item("oriented", t.oriented)?;
+    d.set_item("vertex_manifold", t.vertex_manifold)?;
+    d.set_item("components", t.components)?;
+    d.set_item("euler", t.euler)?;
+    d.set_item("genus", t.genus)?;
+    d.set_item("boundary_edges", t.boundary_edges)?;
+    d.set_item("crossings", t.crossings)?;
+    d.set_item("merged_vertices", t.merged_vertices)?;
+    d.set_item("degenerate_faces", t.degenerate_faces)?;
+    Ok(d)
+}
+
+/// weld_float32(vertices (V, 3)) -> (merged (U, 3), index (V,)): vertices merged by float32
+/// position, in order of first appearance, and the merged index of each vertex.
+#[pyfunction]
+pub fn weld_float32<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>)
+                         -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray1<i64>>)> {
+    let verts = points3_of(&vertices)?;
+    let (w, map) = guarded(py, move || Ok(meshtopo::weld_float32(&verts)))?;
+    let n = w.len();
+    Ok((array2(py, w.into_iter().flatten().collect(), n, 3)?, numpy::PyArray1::from_vec(py, map.into_iter().map(|x| x as i64).collect())))
+}
+
+/// untangle_by_flips(vertices (V, 3), faces (F, 3), protected (E, 2), movable (V,), rounds,
+///     known=None) -> (vertices, faces, crossings left); `known`: the crossing pairs, if found
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, protected, movable, rounds, known=None))]
+pub fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                              protected: numpy::PyReadonlyArray2<'_, i64>, movable: numpy::PyReadonlyArray1<'_, bool>, rounds: usize,
+                              known: Option<Vec<(usize, usize)>>)
+                              -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, usize)> {
+    let verts = points3_of(&vertices)?;
+    let movable: Vec<bool> = movable.as_array().to_vec();
+    if movable.len() != verts.len() {
+        return Err(argument("movable must have one flag per vertex"));
+    }
+    let nv = verts.len();
+    let fs = faces_of(&faces, nv)?;
+    let pr = protected.as_array();
+    if pr.ncols() != 2 {
+        return Err(argument("protected must have shape (E, 2)"));
+    }
+    let mut prot = Vec::with_capacity(pr.nrows());
+    for r in pr.rows() {
+        if r.iter().any(|&x| x < 0 || x as usize >= nv) {
+            return Err(argument("a protected edge refers to a vertex that does not exist"));
+        }
+        prot.push((r[0] as usize, r[1] as usize));
+    }
+    let (verts, fs, left) = guarded(py, move || {
+        let (mut verts, mut fs) = (verts, fs);
+        if let Some(k) = &known {
+            if k.iter().any(|&(a, b)| a >= fs.len() || b >= fs.len()) {
+                return Err(CoreError::InvalidArgument("a known crossing pair refers to a face that does not exist".into()));
+            }
+        }
+        let left = meshcheck::untangle_by_flips(&mut verts, &mut fs, &prot, &movable, rounds, known.as_deref());
+        Ok((verts, fs, left))
+    })?;
+    let (n, nv) = (fs.len(), verts.len());
+    let flat: Vec<i64> = fs.into_iter().flat_map(|t| t.map(|x| x as i64)).collect();
+    Ok((array2(py, verts.into_iter().flatten().collect(), nv, 3)?, array2(py, flat, n, 3)?, left))
+}
+
+/// graph_components(n, a (E,), b (E,)) -> labels (n,): the smallest node of each node's
+/// component in the graph with edges (a[k], b[k]).
+#[pyfunction]
+pub fn graph_components<'py>(py: Python<'py>, n: usize, a: numpy::PyReadonlyArray1<'_, i64>, b: numpy::PyReadonlyArray1<'_, i64>)
+                             -> PyResult<Bound<'py, numpy::PyArray1<i64>>> {
+    let conv = |x: &numpy::PyReadonlyArray1<'_, i64>| -> PyResult<Vec<usize>> {
+        x.as_array().iter().map(|&v| if v >= 0 && (v as usize) < n { Ok(v as usize) } else {
+            Err(out_of_range(format!("node {v} out of range 0..{n}")))
+        }).collect()
+    };
+    let (a, b) = (conv(&a)?, conv(&b)?);
+    if a.len() != b.len() {
+        return Err(out_of_range("edge lists of different lengths"));
+    }
+    let lab = guarded(py, move || Ok(meshcheck::graph_components(n, &a, &b)))?;
+    Ok(numpy::PyArray1::from_vec(py, lab.into_iter().map(|x| x as i64).collect()))
+}

@@ -1,0 +1,98 @@
+//! Ranking the candidates of an interspace, and candidates named by their components.
+
+use pyo3::prelude::*;
+use toposlice_core::components;
+use toposlice_core::geometry::Pt;
+use toposlice_core::rank as ranking;
+use toposlice_core::{ContourTree, CoreError, Side};
+
+use crate::convert::{check_offsets, contour_slices, points_of, singularities, tree};
+use crate::errors::out_of_range;
+use crate::guarded;
+use crate::trees::{raw_candidate, RawPoint};
+
+pub type RawRanked = (f64, usize, Vec<i64>, Vec<i64>, Vec<i64>, Vec<i64>, Vec<u32>, Vec<RawPoint>);
+
+fn ranked_to_raw(lt: &ContourTree, ut: &ContourTree, r: &ranking::Ranked) -> Result<RawRanked, CoreError> {
+    let (lf, lp, uf, up, matching, pts) = raw_candidate(components::ranked_candidate(lt, ut, r)?, lt, ut);
+    Ok((r.cost, r.singularities, lf, lp, uf, up, matching, pts))
+}
+
+fn contours(points: &numpy::PyReadonlyArray2<'_, f64>, offsets: &[usize]) -> PyResult<Vec<Vec<Pt>>> {
+    let p = points_of(points)?;
+    check_offsets(p.len(), offsets)?;
+    Ok(contour_slices(&p, offsets).into_iter().map(|c| c.to_vec()).collect())
+}
+
+/// rank(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents,
+///      spacing, objective, weights, k, singularities, node_limit, brute=False, time_limit=None)
+///      -> (list of raw ranked candidates, exhaustive, nodes)
+///
+/// The k best candidates of an interspace under an objective (exact unless `exhaustive` is
+/// False). Each item is (cost, singularities, lower_fate, lower_block_parents, upper_fate,
+/// upper_block_parents, matching, singular_points). `brute=True` scores every candidate
+/// instead (for tests).
+#[pyfunction]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false, time_limit=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn rank(
+    py: Python<'_>,
+    lower_points: numpy::PyReadonlyArray2<'_, f64>,
+    lower_offsets: Vec<usize>,
+    lower_parents: Vec<i64>,
+    upper_points: numpy::PyReadonlyArray2<'_, f64>,
+    upper_offsets: Vec<usize>,
+    upper_parents: Vec<i64>,
+    spacing: f64,
+    objective_name: &str,
+    weights: Option<Vec<(String, f64)>>,
+    k: usize,
+    singularities: Option<i64>,
+    node_limit: u64,
+    brute: bool,
+    time_limit: Option<f64>,
+) -> PyResult<(Vec<RawRanked>, bool, u64)> {
+    let deadline = match time_limit {
+        Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
+        Some(t) if t == f64::INFINITY => None,
+        Some(t) => return Err(out_of_range(format!("time_limit must be a non-negative number of seconds, got {t}"))),
+        None => None,
+    };
+    let s = self::singularities(singularities)?;
+    let lc = contours(&lower_points, &lower_offsets)?;
+    let uc = contours(&upper_points, &upper_offsets)?;
+    let weights = weights.unwrap_or_default();
+    let objective_name = objective_name.to_owned();
+    guarded(py, move || {
+        let obj = ranking::Objective::by_name(&objective_name, &weights)?;
+        let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
+        if let Some(s) = s {
+            toposlice_core::count::blocks_for(&lt, &ut, Some(s))?;
+        }
+        let f = ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?;
+        let (best, exhaustive, nodes) = if brute {
+            let mut all = ranking::brute_force(&lt, &ut, &f, obj, s)?;
+            all.truncate(k);
+            (all, true, 0)
+        } else {
+            let out = ranking::top_k_until(&lt, &ut, &f, obj, k, s, node_limit, deadline);
+            (out.best, out.exhaustive, if out.exhaustive { out.nodes } else { out.leaves })
+        };
+        let raw = best.iter().map(|r| ranked_to_raw(&lt, &ut, r)).collect::<Result<Vec<_>, _>>()?;
+        Ok((raw, exhaustive, nodes))
+    })
+}
+
+/// candidate_from_components(lower_parents, upper_parents, components) -> raw candidate
+///
+/// The candidate whose components are `components` (a list of (lower contours, upper
+/// contours)), validated by the core (`toposlice_core::components`).
+#[pyfunction]
+pub fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_parents: Vec<i64>, components: Vec<(Vec<usize>, Vec<usize>)>) -> PyResult<RawRanked> {
+    guarded(py, move || {
+        let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
+        let (r, cand) = components::candidate_from_components(&lt, &ut, &components)?;
+        let (lf, lp, uf, up, matching, pts) = raw_candidate(cand, &lt, &ut);
+        Ok((r.cost, r.singularities, lf, lp, uf, up, matching, pts))
+    })
+}
