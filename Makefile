@@ -31,7 +31,11 @@ test-python: build
 
 test: test-rust test-python
 
-bench: build
+$(VENV)/.bench-deps: benchmarks/requirements.txt $(VENV)/.deps
+	$(PY) -m pip install -q -r benchmarks/requirements.txt
+	touch $@
+
+bench: build $(VENV)/.bench-deps
 	$(PY) benchmarks/enumeration.py
 	$(PY) benchmarks/loading.py
 	$(PY) benchmarks/ranking.py

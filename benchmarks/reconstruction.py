@@ -1,8 +1,18 @@
-"""Benchmark of the reconstruction (issue 5, first version): end-to-end time (load, choose the
-topology, build, smooth) and volumes of the breast RTSTRUCT's Lt Lung and Heart against the
-planning system's; the analytic sphere cut by 20 planes.
+"""Benchmark of the reconstruction against VTK's voxel-contour filter, in the same run.
 
-    .venv/bin/python benchmarks/reconstruction.py [--json]
+For each structure: load + automatic topology + build + checks (``toposlice.load`` and
+``toposlice.reconstruct`` with the defaults), best of 3, warm; and VTK's
+``vtkVoxelContoursToSurfaceFilter`` on the same contours (best of 3, warm: its first call
+costs far more). VTK needs integer slice indices and samples the plane on a grid of its
+own: the contours are given in units of ``--vtk-xy`` mm (default 0.5 mm, finer than the
+contours' own point spacing) and slice indices, and the output is scaled back
+(``SetSpacing``). Also: the volumes against the planning system's, peak RSS, and the analytic
+sphere cut by 20 planes.
+
+    .venv/bin/python benchmarks/reconstruction.py [--json] [--vtk-xy MM]
+
+Needs ``vtk`` for the peer (``make bench`` installs ``benchmarks/requirements.txt``); without it
+the peer columns are empty.
 """
 
 from __future__ import annotations
@@ -10,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
+import resource
 import time
 
 import numpy as np
@@ -17,28 +28,89 @@ import numpy as np
 import toposlice
 from toposlice.stack import ContourStack
 
-DATA = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtstruct" / "dicompyler-breast-rtss.dcm"
-PLANNING_CC = {"Lt Lung": 2008.95, "Heart": 437.46}
+SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtstruct"
+CASES = [  # file, structure, planning volume (cc) where known
+    ("dicompyler-breast-rtss.dcm", "Lt Lung", 2008.95),
+    ("dicompyler-breast-rtss.dcm", "Heart", 437.46),
+    ("mirp-nsclc-lung1-001-rs.dcm", "Lung-Left", None),
+]
+
+
+def vtk_surface(stack, xy: float):
+    """VTK's vtkVoxelContoursToSurfaceFilter on the stack's contours (see the module notes)."""
+    import vtk
+
+    z = stack.z
+    dz = float(np.median(np.diff(z))) if len(z) > 1 else 1.0
+    x0 = min(float(c[:, 0].min()) for s in stack.slices for c in s.contours)
+    y0 = min(float(c[:, 1].min()) for s in stack.slices for c in s.contours)
+    pts, polys = vtk.vtkPoints(), vtk.vtkCellArray()
+    n = 0
+    for s in stack.slices:  # lowest plane first, as the filter requires
+        k = round((s.z - z[0]) / dz)
+        for c in s.contours:
+            polys.InsertNextCell(len(c))
+            for p in c:
+                pts.InsertNextPoint((p[0] - x0) / xy, (p[1] - y0) / xy, k)
+                polys.InsertCellPoint(n)
+                n += 1
+    pd = vtk.vtkPolyData()
+    pd.SetPoints(pts)
+    pd.SetPolys(polys)
+    f = vtk.vtkVoxelContoursToSurfaceFilter()
+    f.SetInputData(pd)
+    f.SetSpacing(xy, xy, dz)
+    f.Update()
+    return f.GetOutput()
+
+
+def vtk_volume(poly) -> float:
+    import vtk
+
+    mp = vtk.vtkMassProperties()
+    mp.SetInputData(poly)
+    mp.Update()
+    return mp.GetVolume()
+
+
+def best_of(fn, n=3):
+    fn()  # warm
+    best = None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t0
+        best = dt if best is None else min(best, dt)
+    return best, out
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--vtk-xy", type=float, default=0.5, help="VTK's in-plane sampling, mm (default 0.5)")
     args = ap.parse_args()
+    try:
+        import vtk  # noqa: F401
+
+        have_vtk = True
+    except ImportError:
+        have_vtk = False
     rows = {}
-    for name, ref in PLANNING_CC.items():
-        best = None
-        for _ in range(3):
-            t0 = time.perf_counter()
-            st = toposlice.load(DATA, structure=name)
-            r = toposlice.reconstruct(st)
-            dt = time.perf_counter() - t0
-            best = dt if best is None else min(best, dt)
-        rep = r.report
-        rows[name] = {"seconds": best, "volume_cc": r.volume / 1000, "planning_cc": ref,
-                      "error_pct": 100 * (r.volume / 1000 / ref - 1), "closed_manifold": rep.ok,
-                      "components": rep.components, "genus": rep.genus, "faces": len(r.faces),
-                      "self_intersections": rep.self_intersections}
+    for fname, name, ref in CASES:
+        path = SHARED / fname
+        if not path.exists():
+            continue
+        t, r = best_of(lambda: toposlice.reconstruct(toposlice.load(path, structure=name)))
+        st = toposlice.load(path, structure=name)
+        row = {"seconds": t, "volume_cc": r.volume / 1000, "planning_cc": ref,
+               "error_pct": None if ref is None else 100 * (r.volume / 1000 / ref - 1), "closed_manifold": r.report.ok,
+               "components": r.report.components, "genus": r.report.genus, "faces": len(r.faces),
+               "self_intersections": r.report.self_intersections}
+        if have_vtk:
+            tv, poly = best_of(lambda: vtk_surface(st, args.vtk_xy))
+            row.update(vtk_seconds=tv, vtk_volume_cc=vtk_volume(poly) / 1000, vtk_faces=poly.GetNumberOfCells(),
+                       ratio=t / tv)
+        rows[name] = row
     zs = np.linspace(-0.95, 0.95, 20)
     t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
     sphere = ContourStack.from_slices([(z, [np.sqrt(1 - z * z) * np.c_[np.cos(t), np.sin(t)]]) for z in zs])
@@ -46,19 +118,28 @@ def main():
         r = toposlice.reconstruct(sphere, smoothing=sm)  # smooth end caps: domes
         rows[f"sphere_{sm}"] = {"volume_error_pct": 100 * (r.volume / (4 / 3 * np.pi) - 1),
                                 "area_error_pct": 100 * (r.area / (4 * np.pi) - 1), "closed_manifold": r.report.ok}
+    rows["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    command = "python benchmarks/reconstruction.py" + (f" --vtk-xy {args.vtk_xy}" if args.vtk_xy != 0.5 else "")
     if args.json:
-        print(json.dumps(rows))
+        print(json.dumps(dict(rows, command=command)))
         return
-    for name in PLANNING_CC:
-        x = rows[name]
-        print(f"{name:8s} end to end {x['seconds'] * 1e3:7.0f} ms; volume {x['volume_cc']:8.2f} cc vs {x['planning_cc']} "
-              f"({x['error_pct']:+.2f}%); closed manifold {x['closed_manifold']}, {x['components']} component(s), "
-              f"genus {x['genus']}, {x['faces']} faces, {x['self_intersections']} crossing face pairs")
+    for _, name, _ in CASES:
+        x = rows.get(name)
+        if x is None:
+            continue
+        ref = "" if x["planning_cc"] is None else f" vs {x['planning_cc']} ({x['error_pct']:+.2f}%)"
+        print(f"{name:10s} toposlice {x['seconds'] * 1e3:7.0f} ms, {x['volume_cc']:8.2f} cc{ref}; closed manifold "
+              f"{x['closed_manifold']}, {x['components']} component(s), genus {x['genus']}, {x['faces']} faces, "
+              f"{x['self_intersections']} crossing face pairs")
+        if "vtk_seconds" in x:
+            print(f"{'':10s} VTK voxel contours {x['vtk_seconds'] * 1e3:6.0f} ms, {x['vtk_volume_cc']:8.2f} cc, "
+                  f"{x['vtk_faces']} faces; toposlice / VTK = {x['ratio']:.2f}x")
     for sm in ("none", "interpolating", "loop"):
         x = rows[f"sphere_{sm}"]
         print(f"sphere, 20 planes, smoothing {sm:13s}: volume {x['volume_error_pct']:+.2f}%, area {x['area_error_pct']:+.2f}%, "
               f"closed manifold {x['closed_manifold']}")
-    print("command: python benchmarks/reconstruction.py")
+    print(f"peak RSS {rows['peak_rss_mb']:.0f} MB")
+    print(f"command: {command}")
 
 
 if __name__ == "__main__":

@@ -226,7 +226,6 @@ def _is_multi(args) -> bool:
 
 
 def _cmd_info(args) -> int:
-    from .errors import FormatError
     from .io import list_structures
 
     if _kind(args) == "labels" and args.label is None and getattr(args, "every", None) is None:
@@ -269,10 +268,7 @@ def _cmd_info(args) -> int:
             for i in infos:
                 print(f"  {i.number:>6}  {i.slices:>6}  {i.contours:>8}  {i.name}")
             return 0
-    try:
-        stack = _load_input(args)
-    except FormatError:
-        raise
+    stack = _load_input(args)
     rows = []
     for it in stack.interspaces:
         row = {"index": it.index, "lower_z": it.lower.z, "upper_z": it.upper.z,

@@ -175,8 +175,22 @@ def _split_faces(f, band, fb, inv, split, base):
     return np.concatenate(parts).astype(np.int64), np.concatenate(parent)
 
 
-def smooth(vertices, faces, fixed, method: str = "interpolating", *, iterations: int = 10):
-    """Smooth a mesh; ``fixed`` marks the vertices that must not move (input contour points)."""
+def smooth(vertices, faces, fixed, method: str = "interpolating"):
+    """Smooth a mesh.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float64
+    faces : (F, 3) int64
+    fixed : (V,) bool
+        The vertices that must not move (input contour points).
+    method : {"interpolating", "loop", "none"}
+
+    Returns
+    -------
+    vertices : (V', 3) float64
+    faces : (F', 3) int64
+    """
     if method not in SMOOTHING:
         raise OutOfRangeError(f"unknown smoothing {method!r}; allowed: {', '.join(map(repr, SMOOTHING))}")
     v = np.asarray(vertices, dtype=np.float64)
