@@ -159,7 +159,7 @@ def test_the_cubic_morph_follows_a_branching_tube_closer_than_the_straight_one()
 
     from test_groundtruth import implicit_mesh, y_tube
     from toposlice.evaluation import slice_mesh
-    from toposlice.mesh.reconstruct import _neighbours
+    from toposlice.mesh.parts import _neighbours
 
     v, f = implicit_mesh(y_tube)
     ms = slice_mesh(v, f, axis=2, planes=9)

@@ -170,6 +170,17 @@ def self_intersections(vertices, faces, limit: int = 1000, active=None) -> list[
     return [tuple(p) for p in _core.self_intersections(v, f, int(limit), act)]
 
 
+def written_crossings(vertices, faces, limit: int = 1000, active=None) -> list[tuple[int, int]]:
+    """:func:`self_intersections` of the mesh as a file holds it: coordinates rounded to
+    float32 (:data:`toposlice.geometry.predicates.WELD_DTYPE`), where faces that nearly touch
+    in float64 may cross. The build tests and repairs crossings this way, so that the
+    report's count is that of the written file."""
+    from ..geometry.predicates import WELD_DTYPE
+
+    v = np.asarray(vertices, dtype=np.float64).astype(WELD_DTYPE).astype(np.float64)
+    return self_intersections(v, faces, limit=limit, active=active)
+
+
 def mesh_volume(vertices, faces) -> float:
     """Signed volume enclosed by a closed oriented mesh (positive for outward normals)."""
     v = np.asarray(vertices, dtype=np.float64)

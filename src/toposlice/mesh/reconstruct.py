@@ -32,17 +32,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .. import _core
 from ..errors import OutOfRangeError
 from ..geometry.frame import stack_frame, to_patient
-from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
-from ..io._common import require
+from ..geometry.predicates import nearest_on_polygon
 from ..topology.ranking import inexact_note
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
+from .parts import _centroid, _e0_height, _e1_height
 
 __all__ = ["Reconstruction", "PlacedSingularPoint", "reconstruct", "singular_point_places", "END_CAPS", "JOINS"]
 
@@ -79,17 +79,6 @@ class PlacedSingularPoint:
     contours: tuple
     position: np.ndarray
 
-
-def _e1_height(z0: float, sign: float, h: float, k: int, m: int) -> float:
-    """SPEC §7: the k-th of a component's m joins on a side, spaced evenly from the slice at
-    ``z0`` toward the middle of the interspace (``sign`` +1 upward, spacing ``h``)."""
-    return z0 + sign * 0.5 * h * k / (m + 1)
-
-
-def _e0_height(z0: float, sign: float, h: float, below: int) -> float:
-    """SPEC §7: a vanishing contour closes half the spacing from its slice; one nested
-    ``below`` levels inside another vanishing contour closes nearer (E0 in operator order)."""
-    return z0 + sign * 0.5 * h / (1 + below)
 
 
 def singular_point_places(stack, choices) -> tuple:
@@ -141,6 +130,9 @@ def singular_point_places(stack, choices) -> tuple:
 class Reconstruction:
     """A reconstructed surface.
 
+    Change one interspace's choice with :meth:`rechoose` (or the whole topology with
+    :meth:`with_topology`): only what the change touches is rebuilt.
+
     Attributes
     ----------
     vertices : (V, 3) float64
@@ -174,6 +166,7 @@ class Reconstruction:
     warnings: tuple = ()
     joins: str = "morph"
     end_caps: str = "smooth"
+    _session: object = field(default=None, repr=False, compare=False)
 
     @property
     def volume(self) -> float:
@@ -191,548 +184,65 @@ class Reconstruction:
 
         return voxel_mask(self.vertices, self.faces, spacing, origin, shape)
 
-
-class _Part:
-    """Faces ``[start, end)`` of the builder that can be built another way when they cross
-    the surface: ``alts`` are callables that append the part anew and return True (False:
-    nothing added). ``parent``: the part being rebuilt when this one was made (removing a
-    part removes what was rebuilt inside it)."""
-
-    __slots__ = ("start", "end", "alts", "parent", "alive")
-
-    def __init__(self, start, end, alts, parent):
-        self.start, self.end, self.alts, self.parent, self.alive = start, end, list(alts), parent, True
-
-
-class _Grow:
-    """A growing (n, 3) array: rows pushed at the end, dropped from the end."""
-
-    def __init__(self, dtype):
-        self._a = np.empty((4096, 3), dtype=dtype)
-        self._n = 0
-
-    def __len__(self) -> int:
-        return self._n
-
-    def push(self, rows) -> None:
-        rows = np.asarray(rows, dtype=self._a.dtype).reshape(-1, 3)
-        need = self._n + len(rows)
-        if need > len(self._a):
-            grown = np.empty((max(need, 2 * len(self._a)), 3), dtype=self._a.dtype)
-            grown[:self._n] = self._a[:self._n]
-            self._a = grown
-        self._a[self._n:need] = rows
-        self._n = need
-
-    def truncate(self, n: int) -> None:
-        self._n = min(self._n, n)
-
-    def view(self) -> np.ndarray:
-        return self._a[:self._n]
-
-
-class _Builder:
-    def __init__(self):
-        self.verts = _Grow(np.float64)
-        self.faces = _Grow(np.int64)
-        self.parts: list[_Part] = []
-        self._parent = None  # the part whose rebuild is running
-
-    def part(self, start: int, alts) -> None:
-        """Register faces ``[start, end)`` as a part with alternatives; the parts registered
-        inside it become its children (rebuilding it removes them)."""
-        if alts:
-            new = _Part(start, len(self.faces), alts, self._parent)
-            for q in reversed(self.parts):
-                if q.start < start:
-                    break
-                if q.parent is self._parent:
-                    q.parent = new
-            self.parts.append(new)
-
-    def add(self, pts3) -> list[int]:
-        start = len(self.verts)
-        self.verts.push(pts3)
-        return list(range(start, len(self.verts)))
-
-    def xyz(self, ids) -> np.ndarray:
-        return self.verts.view()[np.asarray(ids, dtype=np.int64)]
-
-
-def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None) -> list:
-    """Merge two loops at their closest points into one composite loop, with a small saddle
-    patch: the loops' edges (x_i, x_i+1) and (y_j, y_j+1) are replaced by the bridge
-    x_i → S → y_j+1 ... y_j → S' → x_i+1, where S and S' are new vertices over the bridge
-    (the e1 singular point), and four triangles close the gap between the old and new edges.
-    No vertex appears twice in the composite, so its band is a manifold.
-
-    ``slices``: ``(this slice's contours, the other slice's contours)``; then the bridge is
-    the one among the 64 closest pairs that runs most where the other slice already has what
-    the join makes (material between two joining siblings, void where a hole opens), plus a
-    twentieth of its length: the junction follows the other slice instead of cutting across
-    it."""
-    px, py = b.xyz(lx)[:, :2], b.xyz(ly)[:, :2]
-    d = ((px[:, None, :] - py[None, :, :]) ** 2).sum(-1)
-    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
-    if slices is not None:
-        order = np.argsort(d, axis=None)[:64]
-        ii, jj = np.unravel_index(order, d.shape)
-        s = (np.arange(8) + 0.5) / 8
-        pts = px[ii, None, :] + s[None, :, None] * (py[jj] - px[ii])[:, None, :]  # (k, 8, 2)
-        here = inside_region(pts.reshape(-1, 2), slices[0]).reshape(pts.shape[:2])
-        there = inside_region(pts.reshape(-1, 2), slices[1]).reshape(pts.shape[:2])
-        length = np.sqrt(d[ii, jj])
-        score = (here == there).mean(axis=1) * length + 0.05 * length
-        k = int(np.argmin(score))
-        i, j = int(ii[k]), int(jj[k])
-    nx, ny = len(lx), len(ly)
-    xi, xi1 = lx[i], lx[(i + 1) % nx]
-    yj, yj1 = ly[j], ly[(j + 1) % ny]
-    pa, pb = b.xyz([xi, yj1])[:, :2], b.xyz([yj, xi1])[:, :2]
-    s, s2 = b.add([[*(0.5 * (pa[0] + pa[1])), z], [*(0.5 * (pb[0] + pb[1])), z]])
-    patch = [(xi, xi1, s2), (xi, s2, s), (yj, yj1, s), (yj, s, s2)]
-    if upper_side:  # the band uses the upper composite's edges the other way round
-        patch = [(a, c, b_) for a, b_, c in patch]
-    b.faces.push(patch)
-    x_run = [lx[(i + 1 + k) % nx] for k in range(nx)]  # x_i+1 ... x_i
-    y_run = [ly[(j + 1 + k) % ny] for k in range(ny)]  # y_j+1 ... y_j
-    return x_run + [s] + y_run + [s2]
-
-
-_BRIDGE_WAYS = tuple((pick, how, lift) for lift in (1.0, 0.25) for pick in ("free", "closest")
-                     for how in ("area", "sheared"))
-
-
-def _bridged(b: _Builder, lower: list, upper: list, loops_lo: list, loops_up: list, join_pts: dict, zl: float,
-             zu: float, slice_xy: tuple, pick: str = "free", how: str = "area", lift: float = 1.0) -> bool:
-    """A component with joins, SPEC §7: on each side its contours are merged in the
-    candidate's join order into one composite loop (:func:`_bridge`, at the closest points
-    with ``pick="closest"``, else where the other slice agrees; the side's singular points
-    spaced evenly from the slice toward the middle, ``lift`` times as far), and the two
-    composites are tiled as a band (``how``, see :func:`_band`). The other ways are the
-    repair's alternatives."""
-    start = len(b.faces)
-    h = zu - zl
-    composite = {}
-    for side, members, loops_row, z0, sign in (("lower", lower, loops_lo, zl, 1.0), ("upper", upper, loops_up, zu, -1.0)):
-        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
-        loop_of = {j: list(loops_row[j]) for j in members}
-        key = {j: j for j in members}  # contour -> representative
-        here, there = slice_xy if side == "lower" else slice_xy[::-1]
-        for k, p in enumerate(mine, start=1):
-            ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
-            z = z0 + lift * (_e1_height(z0, sign, h, k, len(mine)) - z0)
-            loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, side == "upper",
-                                  slices=(here, there) if pick == "free" else None)
-            for j, r in key.items():
-                if r == rb:
-                    key[j] = ra
-        composite[side] = loop_of[key[members[0]]]
-    _band(b, composite["lower"], composite["upper"], how)
-    if b._parent is None:  # the first build: the other ways are its alternatives
-        b.part(start, [(lambda w=w: _bridged(b, lower, upper, loops_lo, loops_up, join_pts, zl, zu, slice_xy, *w))
-                       for w in _BRIDGE_WAYS if w != (pick, how, lift)])
-    return True
-
-
-def _centroid(xy: np.ndarray) -> np.ndarray:
-    """Area centroid of a polygon (the e0 singular point's position, SPEC §7)."""
-    q = xy - xy[0]
-    x, y = q[:, 0], q[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    w = x * y1 - x1 * y
-    a = w.sum()
-    if abs(a) < 1e-300:
-        return xy.mean(axis=0)
-    return xy[0] + np.array([((x + x1) * w).sum(), ((y + y1) * w).sum()]) / (3 * a)
-
-
-def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
-    pts = b.xyz(loop)
-    c = _centroid(pts[:, :2])
-    (apex,) = b.add([[c[0], c[1], z_apex]])
-    a = np.asarray(loop, dtype=np.int64)
-    c2 = np.roll(a, -1)
-    tip = np.full(len(a), apex, dtype=np.int64)
-    b.faces.push(np.c_[a, c2, tip] if upward else np.c_[tip, c2, a])
-
-
-def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
-    """``loop`` turned to run the same way round as the contour ``ref_ids``."""
-    a = signed_area(b.xyz(loop)[:, :2])
-    r = signed_area(b.xyz(ref_ids)[:, :2])
-    return loop if (a > 0) == (r > 0) else loop[::-1]
-
-
-def _sheared(lo_xyz: np.ndarray, up_xyz: np.ndarray) -> np.ndarray:
-    """The upper loop moved so that the two loops' area centroids are one above the other: a
-    band tiled there and sheared back (an affine map, which keeps faces apart) follows a
-    slanted tube instead of folding across it."""
-    shift = _centroid(lo_xyz[:, :2]) - _centroid(up_xyz[:, :2])
-    out = up_xyz.copy()
-    out[:, :2] += shift
-    return out
-
-
-def _band(b: _Builder, lo: list, up: list, how: str = "area", alts=()) -> bool:
-    """A band between two loops that run round the material the same way: ``"area"`` the
-    minimal-area band (Fuchs, Kedem, Uselton), ``"sheared"`` the same tiled with the loops'
-    centroids aligned, ``"stitch"`` the fast arc-length band for two loops close to each other.
-    ``alts``: the other ways to build it when it crosses the surface."""
-    start = len(b.faces)
-    lo_xyz, up_xyz = b.xyz(lo), b.xyz(up)
-    if how == "stitch":
-        faces = _core.stitch3(lo_xyz, up_xyz)
-    else:
-        faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
-    b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
-    b.part(start, alts)
-    return True
-
-
-def _band_alts(b: _Builder, lo: list, up: list, hows) -> list:
-    return [(lambda how=how: _band(b, lo, up, how)) for how in hows]
-
-
-def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
-           void: bool = False, align: bool = False, openings=(), neighbours=None, extractor: str = "auto") -> bool:
-    """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
-    (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
-    not material); False (nothing added) when the morph does not have the asked topology."""
-    from .morph import morph_part
-
-    lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
-    up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
-    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, openings=openings,
-                     neighbours=neighbours, extractor=extractor)
-    if res is None:
-        return False
-    v, f, lb, ub = res
-    v = v.copy()
-    if void:  # the morph's outside is the material
-        f = f[:, ::-1]
-    # the loops traced next to the contours move onto them (seen from above): the stitches
-    # are then upright ribbons, which cannot fold over
-    v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
-    ids = np.asarray(b.add(v))
-    b.faces.push(ids[f])
-    down = z1 < z0  # the part lies below the contours it starts from
-    for lp, contour in zip(lb, lower_loops):
-        mt = _oriented_like(b, ids[lp].tolist(), contour)
-        lo, up = (mt, contour) if down else (contour, mt)
-        _band(b, lo, up, "stitch", _band_alts(b, lo, up, ("area", "sheared")))
-    for lp, contour in zip(ub, upper_loops):
-        mt = _oriented_like(b, ids[lp].tolist(), contour)
-        _band(b, mt, contour, "stitch", _band_alts(b, mt, contour, ("area", "sheared")))
-    return True
-
-
-def _vanish(b: _Builder, loop: list, z0: float, z_apex: float, upward: bool, void: bool, morph: bool,
-            way: tuple | None = None) -> bool:
-    """Close a vanishing contour: a dome (the morph, ``morph``) or else a cone, up to
-    ``z_apex``. Lower domes and cones are the repair's alternatives (a dome that runs into a
-    neighbouring part)."""
-    ways = (("dome", 1.0), ("dome", 0.5), ("cone", 0.5), ("dome", 0.2), ("cone", 0.2)) if morph else \
-        (("cone", 1.0), ("cone", 0.5), ("cone", 0.2))
-    start = len(b.faces)
-    kind, frac = way or ways[0]
-    z = z0 + frac * (z_apex - z0)
-    if kind == "cone" or not _morph(b, [loop], [], z0, z, dome=True, void=void):
-        if kind == "dome" and way is not None:
-            return False  # the alternative dome does not exist; the next way is tried
-        _cone(b, loop, z, upward=upward)
-    if way is None:
-        b.part(start, [(lambda w=w: _vanish(b, loop, z0, z_apex, upward, void, morph, w)) for w in ways[1:]])
-    return True
-
-
-def _end_dome(b: _Builder, s, region: list, loops_row: list, depths: list, sgn: float, height: float,
-              way: float | None = None) -> bool:
-    """A smooth end cap over one material region of an end slice: a dome ``height`` high
-    (lower domes, then the flat cap, are the repair's alternatives)."""
-    ways = (1.0, 0.5, 0.2, 0.0)
-    start = len(b.faces)
-    frac = ways[0] if way is None else way
-    ok = frac > 0 and _morph(b, [loops_row[j] for j in region], [], s.z, s.z + sgn * frac * height, dome=True)
-    if not ok:
-        if way is not None and frac > 0:
-            return False
-        _flat_cap(b, s, loops_row, depths, top=sgn > 0, only=region)
-    if way is None:
-        b.part(start, [(lambda w=w: _end_dome(b, s, region, loops_row, depths, sgn, height, w)) for w in ways[1:]])
-    return True
-
-
-def _contour_edges(loops: list) -> np.ndarray:
-    """The input contours' edges as vertex id pairs ``(E, 2)`` (the mesh keeps them)."""
-    out = [np.c_[np.asarray(lp), np.roll(np.asarray(lp), -1)] for row in loops for lp in row]
-    return np.ascontiguousarray(np.vstack(out) if out else np.zeros((0, 2), np.int64), dtype=np.int64)
-
-
-def _neighbours(stack, choices, i: int, lower: list, upper: list):
-    """For the component ``(lower, upper)`` of interspace ``i``: the contours it continues into
-    on the slices below and above (through the neighbouring interspaces' candidates), with the
-    spacings, for :func:`toposlice.mesh.morph.morph_part`; None when neither exists."""
-    sl = stack.slices
-    before, after = [], []
-    if i > 0:
-        for lo, up in choices[i - 1].components:
-            if set(up) & set(lower):
-                before.extend(sl[i - 1].contours[j] for j in lo)
-    if i + 2 < len(sl):
-        for lo, up in choices[i + 1].components:
-            if set(lo) & set(upper):
-                after.extend(sl[i + 2].contours[j] for j in up)
-    if not before and not after:
-        return None
-    h_before = sl[i].z - sl[i - 1].z if i > 0 else 1.0
-    h_after = sl[i + 2].z - sl[i + 1].z if i + 2 < len(sl) else 1.0
-    return before, h_before, after, h_after
-
-
-def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
-    """The ``e1_pc`` joins of one component for :func:`toposlice.mesh.morph.morph_part`:
-    ``(side, child, parent, t, void)`` with indices into the component's contour lists and
-    ``t`` the SPEC §7 height (the side's joins spaced evenly from its slice to the middle)."""
-    out = []
-    for side, members, sl, dep in (("lower", lower, it.lower, depths_lo), ("upper", upper, it.upper, depths_up)):
-        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
-        parents = sl.contour_tree()
-        for k, p in enumerate(mine, start=1):
-            if p.kind != "e1_pc":
-                continue
-            x, y = p.joined
-            pair = next(((a, c) for xs, ys in ((x, y), (y, x)) for a in xs for c in ys
-                         if parents[a] == c and a in members and c in members), None)
-            if pair is None:
-                continue
-            t = 0.5 * k / (len(mine) + 1)
-            out.append((side, members.index(pair[0]), members.index(pair[1]), t if side == "lower" else 1 - t,
-                        dep[pair[0]] % 2 == 0))
-    return out
-
-
-def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
-    """Move each loop's vertices (``(vertex ids, contour (n, 2))``) to their nearest contour
-    points in x and y, except where that would turn a face of the part over (a loop vertex
-    next to a nearly flat face at the slice): those vertices stay."""
-    out = v.copy()
-    moved = []
-    for lp, xy in loops:
-        out[lp, :2] = nearest_on_polygon(v[lp, :2], xy)[0]
-        moved.extend(lp)
-    if not moved:
-        return out
-    is_moved = np.zeros(len(v), dtype=bool)
-    is_moved[moved] = True
-    inc = f[is_moved[f].any(axis=1)]
-    n0 = np.cross(v[inc[:, 1]] - v[inc[:, 0]], v[inc[:, 2]] - v[inc[:, 0]])
-    for _ in range(8):
-        n1 = np.cross(out[inc[:, 1]] - out[inc[:, 0]], out[inc[:, 2]] - out[inc[:, 0]])
-        dot = (n0 * n1).sum(axis=1)
-        turned = dot <= 0.2 * np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
-        if not turned.any():
-            break
-        back = np.unique(inc[turned])
-        back = back[is_moved[back]]
-        if not len(back):
-            break
-        out[back] = v[back]
-        is_moved[back] = False
-    return out
-
-
-def _tile_bands(b: _Builder, jobs) -> None:
-    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, alts)`` jobs; the core
-    releases the interpreter, so the bands are tiled on every core."""
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    def tile(job):
-        return _core.tile3(job[2], job[3])[1]
-
-    workers = min(len(jobs), os.cpu_count() or 1)
-    if workers > 1:
-        with ThreadPoolExecutor(max_workers=workers) as ex:
-            results = list(ex.map(tile, jobs))
-    else:
-        results = [tile(j) for j in jobs]
-    for (lo, up, _, _, alts), faces in zip(jobs, results):
-        start = len(b.faces)
-        b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
-        b.part(start, alts)
-
-
-def _repair(b: _Builder, pairs, rounds: int = 4):
-    """Rebuild the parts whose faces cross the surface another way, each alternative in turn
-    (see :class:`_Part`): a rebuilt part is kept only when it crosses less than the part it
-    replaces. Returns the vertices, the kept faces and their crossing pairs."""
-    from .check import self_intersections
-
-    removed = np.zeros(len(b.faces), dtype=bool)
-
-    def grow():
-        nonlocal removed
-        if len(removed) < len(b.faces):
-            removed = np.concatenate([removed, np.zeros(len(b.faces) - len(removed), dtype=bool)])
-
-    def owned(p, mask):
-        """Mark the live faces of part ``p``: its own range and what was rebuilt inside it."""
-        mask[p.start:p.end] = True
-        for q in b.parts:
-            if q.alive and q.parent is p:
-                owned(q, mask)
-
-    def kill(p):
-        p.alive = False
-        for q in b.parts:
-            if q.alive and q.parent is p:
-                kill(q)
-
-    def crossings(active):
-        keep = ~removed
-        v, f = b.verts.view(), b.faces.view()
-        kept = np.flatnonzero(keep)
-        sub = self_intersections(v, f[keep], limit=1_000_000, active=active[keep])
-        return [(int(kept[x]), int(kept[y])) for x, y in sub]
-
-    for _ in range(rounds):
-        grow()
-        bad = np.zeros(len(b.faces), dtype=bool)
-        bad[np.asarray(pairs, dtype=np.int64).ravel()] = True
-        todo = [p for p in b.parts if p.alive and p.alts and bad[p.start:p.end].any()]
-        # the outermost parts only (a part rebuilt inside one that is rebuilt goes with it)
-        ids = {id(p) for p in todo}
-        todo = [p for p in todo if not any(id(a) in ids for a in _ancestors(p))]
-        if not todo:
-            break
-        n_before = len(b.faces)
-        tried = []  # (old part, its faces mask, new range, new part records)
-        for p in todo:
-            alt = p.alts.pop(0)
-            start, n_parts = len(b.faces), len(b.parts)
-            b._parent = new = _Part(start, start, p.alts, p.parent)
-            try:
-                ok = alt()
-            finally:
-                b._parent = None
-            if not ok:
-                b.faces.truncate(start)
-                del b.parts[n_parts:]
-                continue
-            new.end = len(b.faces)
-            tried.append((p, new, n_parts))
-        if not tried:
-            continue
-        grow()
-        old_mask = np.zeros(len(b.faces), dtype=bool)
-        for p, _, _ in tried:
-            owned(p, old_mask)
-        active = np.zeros(len(b.faces), dtype=bool)
-        active[n_before:] = True
-        removed |= old_mask  # for the trial
-        sub = crossings(active)
-        removed &= ~old_mask
-        hits = np.zeros(len(b.faces), dtype=np.int64)
-        for x, y in sub:
-            hits[x] += 1
-            hits[y] += 1
-        old_hits = np.zeros(len(b.faces), dtype=np.int64)
-        for x, y in pairs:
-            old_hits[x] += 1
-            old_hits[y] += 1
-        accepted = np.zeros(len(b.faces), dtype=bool)
-        for p, new, n_parts in tried:
-            mask = np.zeros(len(b.faces), dtype=bool)
-            owned(p, mask)
-            if hits[new.start:new.end].sum() < old_hits[mask].sum():
-                removed |= mask
-                kill(p)
-                b.parts.append(new)
-                accepted[new.start:new.end] = True
-            else:
-                removed[new.start:new.end] = True
-                for q in b.parts[n_parts:]:
-                    q.alive = False
-        pairs = [(x, y) for x, y in pairs if not removed[x] and not removed[y]]
-        if accepted.any():
-            pairs = sorted(set(pairs) | set(crossings(accepted)))
-        if not pairs:
-            break
-    grow()
-    keep = ~removed
-    v = b.verts.view().copy()
-    f = b.faces.view()[keep]
-    pos = np.cumsum(keep) - 1
-    return v, f, [(int(pos[x]), int(pos[y])) for x, y in pairs if keep[x] and keep[y]]
-
-
-def _ancestors(p):
-    out = []
-    while p.parent is not None:
-        p = p.parent
-        out.append(p)
-    return out
-
-
-def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:
-    """Close each material region of an end slice (or only the region ``only``) in its plane."""
-    earcut = require("mapbox_earcut", purpose="flat end caps", extra="mesh")
-    for region in ([only] if only is not None else slice_.regions()):
-        pts = np.vstack([slice_.contours[j] for j in region])
-        ends = np.cumsum([len(slice_.contours[j]) for j in region]).astype(np.uint32)
-        ids = np.concatenate([np.asarray(loops_row[j] if depths[j] % 2 == 1 else loops_row[j][::-1]) for j in region])
-        # loops_row holds material orientation (holes reversed): undo it so ids follow pts
-        tri = np.asarray(earcut.triangulate_float64(pts, ends), dtype=np.int64).reshape(-1, 3)
-        tri = _restore_skipped(tri, ends)
-        a, c, d = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
-        up = (c[:, 0] - a[:, 0]) * (d[:, 1] - a[:, 1]) - (c[:, 1] - a[:, 1]) * (d[:, 0] - a[:, 0]) > 0
-        faces = ids[tri]
-        b.faces.push(np.where((up == top)[:, None], faces, faces[:, ::-1]))
-
-
-def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """Earcut drops collinear ring vertices; fan them back into the triangle whose edge skips
-    them, so that every ring edge of the cap is an edge of the mesh."""
-    n = int(ends[-1])
-    starts = np.concatenate([[0], ends[:-1]]).astype(np.int64)
-    nxt = np.empty(n, dtype=np.int64)
-    for a, e in zip(starts, ends):
-        idx = np.arange(a, e)
-        nxt[idx] = np.roll(idx, -1)
-    prv = np.empty(n, dtype=np.int64)
-    prv[nxt] = np.arange(n)
-    used = np.zeros(n, dtype=bool)
-    used[tri.ravel()] = True
-    if used.all():
-        return tri
-    out = []
-    for t in tri.tolist():
-        done = False
-        for k in range(3):
-            u, w, x = t[k], t[(k + 1) % 3], t[(k + 2) % 3]
-            for step in (nxt, prv):
-                path, v = [], int(step[u])
-                while v != w and not used[v] and len(path) < n:
-                    path.append(v)
-                    v = int(step[v])
-                if path and v == w:
-                    chain = [u] + path + [w]
-                    out.extend([chain[q], chain[q + 1], x] for q in range(len(chain) - 1))
-                    used[path] = True
-                    done = True
-                    break
-            if done:
-                break
-        if not done:
-            out.append(t)
-    return np.asarray(out, dtype=np.int64)
+    def rechoose(self, interspace: int, candidate) -> "Reconstruction":
+        """The surface with interspace ``interspace`` built for ``candidate`` instead, every
+        other choice kept.
+
+        Only the parts the change touches are rebuilt (the interspace and its neighbours, whose
+        morphs bend toward it, and their smoothing); the result equals
+        ``reconstruct(stack, new_choices, ...)`` with this reconstruction's options, vertex for
+        vertex.
+
+        Parameters
+        ----------
+        interspace : int
+            Its index (``0 .. len(choices) - 1``).
+        candidate : Candidate
+            A candidate of that interspace (``stack.interspaces[interspace]``'s candidates,
+            e.g. from ``ranked``).
+
+        Examples
+        --------
+        >>> from toposlice.demo import sample_stacks
+        >>> st = sample_stacks()["ring"]
+        >>> r = reconstruct(st)
+        >>> second = st.interspaces[0].ranked(2).candidates[1]
+        >>> r.rechoose(0, second).choices[0] == second
+        True
+        """
+        from ..errors import ArgumentError
+
+        session = self._session
+        if session is None:
+            raise ArgumentError("this reconstruction has no interspaces to choose for (a single plane)")
+        n = len(self.choices)
+        if isinstance(interspace, bool) or not isinstance(interspace, (int, np.integer)) or not 0 <= interspace < n:
+            raise OutOfRangeError(f"interspace must be an integer from 0 to {n - 1}, got {interspace!r}")
+        choices = list(self.choices)
+        choices[int(interspace)] = candidate
+        return self.with_topology(choices)
+
+    def with_topology(self, topology) -> "Reconstruction":
+        """The surface for another whole-stack topology (a sequence of one candidate per
+        interspace, or a topology file), rebuilding only the interspaces whose choice (or a
+        neighbour's) changed; equal to a full :func:`reconstruct` with the same options."""
+        from ..errors import ArgumentError
+
+        session = self._session
+        if session is None:
+            raise ArgumentError("this reconstruction has no interspaces to choose for (a single plane)")
+        stack, options = session["stack"], session["options"]
+        if isinstance(topology, (str, bytes)) or hasattr(topology, "__fspath__"):
+            from ..topology.topology_file import load_topology
+
+            topology = load_topology(topology, stack)
+        return reconstruct(stack, _checked_choices(stack, topology), **options, _old=session["state"])
 
 
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None, progress=None, thickness: float | None = None,
-                gaps: str = "split", search_time: float | None = None, _warnings=()) -> Reconstruction:
+                gaps: str = "split", search_time: float | None = None, _warnings=(), _old=None) -> Reconstruction:
     """Build the closed surface of a stack for a topology.
 
     Parameters
@@ -804,7 +314,7 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
         try:
             r = _reconstruct(stack, topology, objective=objective, end_caps=caps, smoothing=smoothing, joins=j,
                              components=components, genus=genus, progress=progress, thickness=thickness,
-                             gaps=gaps, search_time=search_time, _warnings=_warnings)
+                             gaps=gaps, search_time=search_time, _warnings=_warnings, _old=_old)
         except InternalError as e:
             if first is None:
                 first = e
@@ -812,6 +322,9 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
                 raise
             topology = e.choices  # the same topology, built another way
             continue
+        if r._session is not None:  # what a rebuild needs: the stack and the options asked for
+            r._session["options"] = dict(objective=objective, end_caps=end_caps, smoothing=smoothing, joins=joins,
+                                         thickness=thickness, gaps=gaps, search_time=search_time)
         if n:
             r = _with_warning(r, f"built with joins={j!r} and end_caps={caps!r}: with joins={joins!r} and "
                                  f"end_caps={end_caps!r} the mesh was not the chosen topology's ({first})")
@@ -828,7 +341,7 @@ def _with_warning(r: Reconstruction, text: str) -> Reconstruction:
 def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None, progress=None, thickness: float | None = None,
-                gaps: str = "split", search_time: float | None = None, _warnings=()) -> Reconstruction:
+                gaps: str = "split", search_time: float | None = None, _warnings=(), _old=None) -> Reconstruction:
     """One build (see :func:`reconstruct`)."""
     from ..errors import ContourError
 
@@ -879,125 +392,60 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                 if not r.exhaustive:
                     notes.append(inexact_note(it, r, search_time))
                 choices.append(r.best)
-    choices = tuple(choices)
+    choices = _checked_choices(stack, choices)
+    return _build(stack, choices, dict(joins=joins, end_caps=end_caps, smoothing=smoothing), notes, progress, _old)
+
+
+def _checked_choices(stack, topology) -> tuple:
+    """One candidate of each interspace, checked to belong to it."""
+    from ..errors import ArgumentError, ToposliceError
+    from ..topology.candidates import Candidate
+
+    try:
+        choices = tuple(topology)
+    except TypeError:
+        raise ArgumentError(f"topology must be 'auto', a sequence of candidates or a topology file, got "
+                            f"{type(topology).__name__}") from None
+    its = stack.interspaces
     if len(choices) != len(its):
         raise OutOfRangeError(f"{len(choices)} choices for {len(its)} interspaces")
-    b = _Builder()
-    loops = []  # per slice: per contour, vertex ids in material orientation
-    depths = []
-    for s in stack.slices:
-        d = s.depths()
-        depths.append(d)
-        row = []
-        for c, dep in zip(s.contours, d):
-            ids = b.add(np.c_[c, np.full(len(c), s.z)])
-            row.append(ids if dep % 2 == 1 else ids[::-1])
-        loops.append(row)
-    n_contour_vertices = len(b.verts)  # the input contours' points come first
+    for it, c in zip(its, choices):
+        if not isinstance(c, Candidate):
+            raise ArgumentError(f"interspace {it.index}: a choice must be a Candidate, got {type(c).__name__}")
+        try:  # its components must be a candidate of this interspace's contour trees
+            _core.candidate_from_components(list(it.lower.contour_tree()), list(it.upper.contour_tree()),
+                                            [(list(a), list(b)) for a, b in c.components])
+        except ToposliceError as e:
+            raise ArgumentError(f"interspace {it.index}: the choice is not a candidate of this interspace: {e}") from None
+    return choices
+
+
+def _build(stack, choices, options: dict, notes: list, progress=None, old=None) -> Reconstruction:
+    """Stages 2 to 7 (:mod:`toposlice.mesh.pipeline`) for the chosen topology, reusing the
+    blocks of ``old`` (a previous build's state) that the change does not touch."""
+    from .pipeline import State, assemble, block_slabs, build_blocks, final_crossings, lay_out, smooth_block
+    from .repair import _apart
+    from .smoothing import tangent_sums, tangents
+
+    its = stack.interspaces
+    if old is not None and (old.options != options or len(old.blocks) != len(its) + 2):
+        old = None
+    lay = old.layout if old is not None else lay_out(stack)
     total = len(its) + 2
-    band_jobs: list = []  # the minimal-area bands, tiled together at the end (in threads)
-    for it, cand in zip(its, choices):
-        if progress is not None:
-            progress(it.index, total, "interspaces")
-        i, h = it.index, it.spacing
-        zl, zu = it.lower.z, it.upper.z
-        loop_of = {"lower": loops[i], "upper": loops[i + 1]}
-        join_pts = {"lower": [p for p in cand.singular_points if p.side == "lower" and p.kind != "e0"],
-                 "upper": [p for p in cand.singular_points if p.side == "upper" and p.kind != "e0"]}
-        # per matched part: merge its joins in order
-        for lower, upper in cand.components:
-            if not lower or not upper:
-                continue
-            if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
-                void = min(depths[i][j] for j in lower) % 2 == 0
-                lo_loops, up_loops = [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper]
-                # the morph bent as the neighbouring slices go (cubic), else straight: it often
-                # has the asked topology already (a hole near the outer contour opens by
-                # itself); else the e1_pc joins are opened by corridors
-                nb = _neighbours(stack, choices, i, lower, upper)
-                if nb is not None and _morph(b, lo_loops, up_loops, zl, zu, void=void, neighbours=nb):
-                    continue
-                if _morph(b, lo_loops, up_loops, zl, zu, void=void):
-                    continue
-                openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
-                if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
-                    continue
-                # branches far apart: each contour moves toward its share of the other side
-                if _morph(b, lo_loops, up_loops, zl, zu, void=void, align="parts"):
-                    continue
-            if len(lower) > 1 or len(upper) > 1:
-                _bridged(b, lower, upper, loops[i], loops[i + 1], join_pts, zl, zu,
-                         (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
-                continue
-            lo, up = loops[i][lower[0]], loops[i + 1][upper[0]]
-            alts = _band_alts(b, lo, up, ("sheared",))
-            if joins == "morph":
-                void = depths[i][lower[0]] % 2 == 0
-                alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
-                            _morph(b, [lo], [up], zl, zu, void=void, align=True))
-            band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), alts))
-        # vanishing contours
-        for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
-                                        ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
-            if not e0:
-                continue
-            top = min(dep[j] for j in e0)
-            for j in e0:
-                z_apex = _e0_height(z0, sgn, h, dep[j] - top)
-                _vanish(b, loop_of[side][j], z0, z_apex, sgn > 0, dep[j] % 2 == 0, joins == "morph")
-    _tile_bands(b, band_jobs)
-    if end_caps == "flat" and stack.slices:
-        _flat_cap(b, stack.slices[0], loops[0], depths[0], top=False)
-        if len(stack.slices) > 1:
-            _flat_cap(b, stack.slices[-1], loops[-1], depths[-1], top=True)
-    if end_caps == "smooth" and stack.slices and joins == "morph":
-        # a dome over each material region, half a spacing high (flat where the dome fails)
-        first_h = its[0].spacing if its else 1.0
-        last_h = its[-1].spacing if its else 1.0
-        for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
-            s = stack.slices[idx]
-            for region in s.regions():
-                _end_dome(b, s, region, loops[idx], depths[idx], sgn, 0.5 * hh)
-            if len(stack.slices) == 1:
-                break
-    elif end_caps == "smooth" and stack.slices:
-        first_h = its[0].spacing if its else 1.0
-        last_h = its[-1].spacing if its else 1.0
-        for idx, sgn, hh in ((0, -1.0, first_h), (len(stack.slices) - 1, 1.0, last_h)):
-            s = stack.slices[idx]
-            for j, dep in enumerate(depths[idx]):
-                _cone(b, loops[idx][j], s.z + sgn * 0.5 * hh / dep, upward=(sgn > 0))
-            if len(stack.slices) == 1:
-                break
+    blocks, rebuilt = build_blocks(stack, lay, choices, options, old, progress)
     if progress is not None:
         progress(len(its), total, "checking")
-    v, f = b.verts.view().copy(), b.faces.view().copy()
-    from .check import self_intersections
-
-    pairs = self_intersections(v, f, limit=100000) if len(f) else []
-    if pairs and b.parts:
-        v, f, pairs = _repair(b, pairs)
-    if pairs:  # what is left: edge flips, and built vertices moved (contour points and edges stay)
-        movable = np.zeros(len(v), dtype=bool)
-        movable[n_contour_vertices:] = True  # built vertices may move, input points never
-        v, f, left = _core.untangle_by_flips(v, np.ascontiguousarray(f), _contour_edges(loops), movable, 32,
-                                             [(int(x), int(y)) for x, y in pairs])
-        pairs = self_intersections(v, f, limit=100000) if left else []
-    # drop the vertices of parts that were rebuilt (the input points, all used, keep their ids)
-    used = np.zeros(len(v), dtype=bool)
-    used[f.ravel()] = True
-    if not used.all():
-        used[:n_contour_vertices] = True
-        v, f = v[used], (np.cumsum(used) - 1)[f]
-    v = _apart(v, f, n_contour_vertices)
-    rep = check_mesh(v, f, crossings=min(len(pairs), 1000))
+    v, f, offsets = assemble(lay, blocks)
+    va = _apart(v, f, lay.n)
+    rep = check_mesh(va, f, crossings=0)  # the crossings are counted on the final mesh
+    end_caps, smoothing = options["end_caps"], options["smoothing"]
     if end_caps != "none" and its:
         # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
         from ..errors import InternalError
         from ..topology.stack_topology import surface_summary
 
         regions = None
-        if end_caps == "flat" or joins == "morph":
+        if end_caps == "flat" or options["joins"] == "morph":
             regions = (stack.slices[0].regions(), stack.slices[-1].regions())
         k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)
         if not rep.ok or (rep.components, rep.genus) != (k, g):
@@ -1007,36 +455,60 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                 f"genus {rep.genus} vs {g}); please report this input")
             err.choices = choices
             raise err
+    final = (va, v, f, offsets, blocks)
+    sums = T = smoothed = None
     if smoothing != "none":
-        from .smoothing import _smooth
-
         if progress is not None:
             progress(len(its) + 1, total, "smoothing")
-        fixed = np.zeros(len(v), dtype=bool)
-        fixed[:n_contour_vertices] = True
-        sv, sf, crossings = _smooth(v, f, fixed, smoothing, base_pairs=pairs)
-        if crossings is None:
-            crossings = len(self_intersections(sv, sf, limit=1000))
-        sv = _apart(sv, sf, n_contour_vertices)
-        srep = check_mesh(sv, sf, crossings=min(crossings, 1000))
+        if smoothing == "interpolating":
+            sums = [old.sums[k] if old is not None and old.sums is not None and not rebuilt[k]
+                    else tangent_sums(np.vstack([lay.points, blk.verts]), blk.faces, lay.n)
+                    for k, blk in enumerate(blocks)]
+            T = tangents(lay.points, lay.n, sums)
+            smoothed = []
+            for k, blk in enumerate(blocks):
+                ids = np.unique(blk.faces[blk.faces < lay.n]) if len(blk.faces) else np.zeros(0, np.int64)
+                if (old is not None and old.smoothed is not None and not rebuilt[k]
+                        and np.array_equal(T[ids], old.T[ids])):
+                    smoothed.append(old.smoothed[k])
+                else:
+                    smoothed.append(smooth_block(lay, blk, T))
+            sv, sf, soffsets = assemble(lay, smoothed)
+            s_blocks = smoothed
+        else:  # Loop subdivision, of the whole mesh
+            from .pipeline import Block, local_crossings
+            from .smoothing import _smooth
+
+            fixed = np.zeros(len(v), dtype=bool)
+            fixed[:lay.n] = True
+            sv, sf, _ = _smooth(v, f, fixed, smoothing)
+            soffsets = np.array([0, len(sf)])
+            s_blocks = [Block(key=("loop",), verts=sv[lay.n:], faces=sf, pairs=local_crossings(sv, sf))]
+        sva = _apart(sv, sf, lay.n)
+        srep = check_mesh(sva, sf, crossings=0)
         if srep.ok or not rep.ok:
-            v, f, rep = sv, sf, srep
+            final, rep = (sva, sv, sf, soffsets, s_blocks), srep
         else:  # smoothing must not break what a file reader sees: keep the unsmoothed mesh
             notes.append(f"{smoothing} smoothing was not applied: the smoothed mesh would not be closed and manifold "
                          f"once written ({srep.merged_vertices} merged vertices, {srep.degenerate_faces} zero-area faces)")
             smoothing = "none"
+    fv, raw_v, ff, foffsets, fblocks = final
+    touched = (fv != raw_v).any(axis=1)[ff].any(axis=1) if len(ff) else np.zeros(0, dtype=bool)
+    slabs = block_slabs(stack, len(fblocks)) if len(fblocks) == len(blocks) else []
+    pairs = final_crossings(lay, fv, ff, foffsets, fblocks, slabs, touched)
+    rep = replace(rep, self_intersections=min(len(pairs), 1000))
+    state = State(options=options, layout=lay, blocks=blocks, sums=sums, smoothed=smoothed, T=T)
     places = singular_point_places(stack, choices)
     frame = stack_frame(stack)
     if frame is not None:  # planes that are not axial: back to patient coordinates (a rotation)
-        from dataclasses import replace
-
-        v = to_patient(v, frame)
+        fv = to_patient(fv, frame)
         places = tuple(replace(s, position=to_patient(s.position[None], frame)[0]) for s in places)
-        rep = check_mesh(v, f, crossings=rep.self_intersections)  # of what is written
+        rep = check_mesh(fv, ff, crossings=rep.self_intersections)  # of what is written
     if progress is not None:
         progress(total, total, "done")
-    return Reconstruction(vertices=v, faces=f, choices=choices, report=rep, smoothing=smoothing,
-                          singular_points=places, warnings=tuple(notes), joins=joins, end_caps=end_caps)
+    return Reconstruction(vertices=fv, faces=ff, choices=tuple(choices), report=rep, smoothing=smoothing,
+                          singular_points=places, warnings=tuple(notes), joins=options["joins"],
+                          end_caps=end_caps, _session={"stack": stack, "state": state, "options": None})
 
 
 def _name(stack) -> str:
@@ -1073,36 +545,4 @@ def _slab(stack, thickness, **options) -> Reconstruction:
     from dataclasses import replace
 
     r = reconstruct(slab, [_wrap(None, raw[2:])], **options)
-    return replace(r, choices=(), singular_points=())  # the input stack has no interspace
-
-
-def _apart(v: np.ndarray, f: np.ndarray, n_fixed: int) -> np.ndarray:
-    """Move built vertices (ids from ``n_fixed`` on) that share a float32 position with another
-    vertex a little toward the centroid of their neighbours, so that a file reader that
-    merges vertices by position sees the same mesh (input points never move)."""
-    from .check import coincident_vertices
-
-    groups = coincident_vertices(v)
-    if not groups:
-        return v
-    v = v.copy()
-    for _ in range(4):
-        nbr: dict = {}
-        todo = {int(i) for g in groups for i in g[1:] if i >= n_fixed}
-        if not todo:
-            break
-        mask = np.isin(f, list(todo)).any(axis=1)
-        for a, b_, c in f[mask].tolist():
-            for x, y, z in ((a, b_, c), (b_, c, a), (c, a, b_)):
-                if x in todo:
-                    nbr.setdefault(x, set()).update((y, z))
-        for x in todo:
-            ns = list(nbr.get(x, ()))
-            if not ns:
-                continue
-            d = v[ns].mean(axis=0) - v[x]
-            v[x] = v[x] + 0.01 * d
-        groups = coincident_vertices(v)
-        if not groups:
-            break
-    return v
+    return replace(r, choices=(), singular_points=(), _session=None)  # the input stack has no interspace

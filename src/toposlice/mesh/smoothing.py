@@ -24,8 +24,60 @@ __all__ = ["SMOOTHING", "smooth"]
 SMOOTHING = ("interpolating", "loop", "none")
 
 
-def _hermite_bands(v, f, fixed, base_pairs=None):
-    """Split band triangles through Hermite midpoints of their slanted edges (see above)."""
+def tangent_sums(v, f, n_fixed):
+    """What the faces ``f`` contribute to the vertical tangents of the input points (ids below
+    ``n_fixed``): ``(ids, up_sum (k, 3), up_n (k,), down_sum (k, 3), down_n (k,))``, the sums
+    and counts of the neighbours above and below each point along the faces' distinct edges.
+    Sums of blocks that share no slanted edge add up (:func:`tangents`)."""
+    fz = v[:, 2]
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    n_v = np.int64(max(len(v), 1))
+    key = np.unique(e[:, 0].astype(np.int64) * n_v + e[:, 1])
+    e = np.c_[key // n_v, key % n_v]
+    e = np.concatenate([e, e[:, ::-1]])
+    e = e[e[:, 0] < n_fixed]
+    src, dst = e[:, 0], e[:, 1]
+    dz = fz[dst] - fz[src]
+    ids = np.unique(src)
+    pos = np.searchsorted(ids, src)
+    k = len(ids)
+    out = [ids]
+    for m in (dz > 0, dz < 0):
+        total = np.zeros((k, 3))
+        for c in range(3):
+            total[:, c] = np.bincount(pos[m], weights=v[dst[m], c], minlength=k)
+        out += [total, np.bincount(pos[m], minlength=k).astype(float)]
+    return tuple(out)
+
+
+def tangents(v, n_fixed, sums) -> np.ndarray:
+    """Vertical tangents ``(N, 3)`` of the input points (``dz`` = 1) from the blocks'
+    :func:`tangent_sums`: the slope from the mean neighbour below to the mean neighbour
+    above (zero sideways where the point has none)."""
+    n = n_fixed
+    up_sum, dn_sum = np.zeros((n, 3)), np.zeros((n, 3))
+    up_n, dn_n = np.zeros(n), np.zeros(n)
+    for ids, us, un, ds, dn in sums:
+        up_sum[ids] += us
+        up_n[ids] += un
+        dn_sum[ids] += ds
+        dn_n[ids] += dn
+    base = v[:n]
+    U = np.where(up_n[:, None] > 0, up_sum / np.maximum(up_n, 1)[:, None], base)
+    D = np.where(dn_n[:, None] > 0, dn_sum / np.maximum(dn_n, 1)[:, None], base)
+    T = np.zeros((n, 3))
+    span = U[:, 2] - D[:, 2]
+    ok = span > 0
+    T[ok] = (U[ok] - D[ok]) / span[ok, None]
+    T[:, 2] = 1.0
+    return T
+
+
+def _hermite_bands(v, f, fixed, base_pairs=None, T=None):
+    """Split band triangles through Hermite midpoints of their slanted edges (see above).
+    ``T``: the tangents of the fixed vertices (the first ones), else from ``f``'s edges.
+    Returns the vertices, the faces and the crossing face pairs (None: nothing was refined,
+    the crossings are ``f``'s)."""
     fz = v[:, 2]
     a, b, c = f[:, 0], f[:, 1], f[:, 2]
     allfix = fixed[a] & fixed[b] & fixed[c]
@@ -34,31 +86,10 @@ def _hermite_bands(v, f, fixed, base_pairs=None):
     band = allfix & ((same_ab & ~same_bc) | (same_bc & ~same_ca) | (same_ca & ~same_ab))
     if not band.any():
         return v, f, None
-    # vertical tangents of contour points from their neighbours above and below
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    e = np.sort(e, axis=1)
     n_v = np.int64(len(v))
-    ek1 = np.unique(e[:, 0].astype(np.int64) * n_v + e[:, 1])
-    e = np.c_[ek1 // n_v, ek1 % n_v]
-    e = np.concatenate([e, e[:, ::-1]])
-    src, dst = e[:, 0], e[:, 1]
-    dz = fz[dst] - fz[src]
-    n = len(v)
-    T = np.zeros((n, 3))
-    up_sum = np.zeros((n, 3)); up_n = np.zeros(n)
-    dn_sum = np.zeros((n, 3)); dn_n = np.zeros(n)
-    m_up, m_dn = dz > 0, dz < 0
-    for k in range(3):
-        up_sum[:, k] = np.bincount(src[m_up], weights=v[dst[m_up], k], minlength=n)
-        dn_sum[:, k] = np.bincount(src[m_dn], weights=v[dst[m_dn], k], minlength=n)
-    up_n = np.bincount(src[m_up], minlength=n).astype(float)
-    dn_n = np.bincount(src[m_dn], minlength=n).astype(float)
-    U = np.where(up_n[:, None] > 0, up_sum / np.maximum(up_n, 1)[:, None], v)
-    D = np.where(dn_n[:, None] > 0, dn_sum / np.maximum(dn_n, 1)[:, None], v)
-    span = U[:, 2] - D[:, 2]
-    ok = span > 0
-    T[ok] = (U[ok] - D[ok]) / span[ok, None]
-    T[:, 2] = 1.0
+    n_fixed = int(fixed.sum())
+    if T is None:  # vertical tangents of contour points from their neighbours above and below
+        T = tangents(v, n_fixed, [tangent_sums(v, f, n_fixed)])
     fb = f[band]
     # rotate each band face so that its lone corner is last: (p, q, r), pq on one slice
     za, zb, zc = fz[fb[:, 0]], fz[fb[:, 1]], fz[fb[:, 2]]
@@ -89,7 +120,7 @@ def _hermite_bands(v, f, fixed, base_pairs=None):
     n_all = np.searchsorted(np.sort(key_all), key_u, side="right") - np.searchsorted(np.sort(key_all), key_u, side="left")
     n_band = np.bincount(inv, minlength=n_e)
     split &= n_all == n_band
-    from .check import self_intersections
+    from .check import written_crossings
 
     # bend, then undo where it crosses: first the moved midpoints (back to the straight band),
     # then, where a straight split still crosses (two faces folded at a shared vertex), the
@@ -111,7 +142,7 @@ def _hermite_bands(v, f, fixed, base_pairs=None):
     reverted[: len(v)] = True
     active = parent >= 0  # only pairs with a refined face can have changed
     for _ in range(12):
-        pairs = new_pairs(self_intersections(x, f_new, limit=100000, active=active))
+        pairs = new_pairs(written_crossings(x, f_new, limit=100000, active=active))
         if not pairs:
             break
         faces_bad = np.unique(np.asarray(pairs).ravel())
@@ -135,15 +166,15 @@ def _hermite_bands(v, f, fixed, base_pairs=None):
         active = parent >= 0
     v_out = x
     if not base_pairs and not pairs:
-        crossings = 0
-    elif pairs:  # something new still crosses: count everything
-        crossings = len(self_intersections(v_out, f_new, limit=1000))
+        crossings = []
+    elif pairs:  # something new still crosses: find everything
+        crossings = written_crossings(v_out, f_new, limit=100000)
     else:  # only the inherited crossings are left, among the faces they involved
         orig = np.where(parent >= 0, band_ids[np.maximum(parent, 0)], -1)
         orig[parent < 0] = other_ids
         involved = np.zeros(len(f), dtype=bool)
         involved[np.asarray(list(inherited), dtype=np.int64).ravel()] = True
-        crossings = len(self_intersections(v_out, f_new, limit=1000, active=involved[orig]))
+        crossings = written_crossings(v_out, f_new, limit=100000, active=involved[orig])
     # drop the midpoints of edges left whole (new vertices only: the input points keep their ids)
     keep = np.ones(len(v_out), dtype=bool)
     keep[len(v):] = np.isin(np.arange(len(v), len(v_out)), f_new)
@@ -199,8 +230,8 @@ def smooth(vertices, faces, fixed, method: str = "interpolating"):
 
 
 def _smooth(v, f, fixed, method, base_pairs=None):
-    """``(vertices, faces, crossings)``: crossings is the number of crossing face pairs when
-    the method counted them (interpolating), else None."""
+    """``(vertices, faces, crossings)``: the crossing face pairs when the method found them
+    (interpolating, where it refined), else None."""
     if method == "none" or len(f) == 0:
         return v, f, None
     if method == "loop":

@@ -1,0 +1,469 @@
+"""The parts of a surface and the ways to build each (SPEC §7), on a :class:`_Builder`.
+
+A part is a group of faces built for one piece of the chosen topology: a one-to-one band
+between two contours, a component with joins (a morph, or contours bridged at their closest
+points), a vanishing contour (a dome or a cone), an end region (a dome or a flat cap). Each
+builder appends its faces to the builder and registers the other ways to build the same part
+(``alts``, in order), which the repair (:mod:`toposlice.mesh.repair`) walks when the part
+crosses the surface.
+
+Vertex ids: the builder starts with the input contours' points (the stack's layout,
+:mod:`toposlice.mesh.pipeline`); every id below that count is an input point, which never
+moves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _core
+from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
+from ..io._common import require
+
+def _e1_height(z0: float, sign: float, h: float, k: int, m: int) -> float:
+    """SPEC §7: the k-th of a component's m joins on a side, spaced evenly from the slice at
+    ``z0`` toward the middle of the interspace (``sign`` +1 upward, spacing ``h``)."""
+    return z0 + sign * 0.5 * h * k / (m + 1)
+
+
+def _e0_height(z0: float, sign: float, h: float, below: int) -> float:
+    """SPEC §7: a vanishing contour closes half the spacing from its slice; one nested
+    ``below`` levels inside another vanishing contour closes nearer (E0 in operator order)."""
+    return z0 + sign * 0.5 * h / (1 + below)
+
+
+class _Part:
+    """Faces ``[start, end)`` of the builder that can be built another way when they cross
+    the surface: ``alts`` are callables that append the part anew and return True (False:
+    nothing added). ``parent``: the part being rebuilt when this one was made (removing a
+    part removes what was rebuilt inside it)."""
+
+    __slots__ = ("start", "end", "alts", "parent", "alive")
+
+    def __init__(self, start, end, alts, parent):
+        self.start, self.end, self.alts, self.parent, self.alive = start, end, list(alts), parent, True
+
+
+class _Grow:
+    """A growing (n, 3) array: rows pushed at the end, dropped from the end."""
+
+    def __init__(self, dtype):
+        self._a = np.empty((4096, 3), dtype=dtype)
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def push(self, rows) -> None:
+        rows = np.asarray(rows, dtype=self._a.dtype).reshape(-1, 3)
+        need = self._n + len(rows)
+        if need > len(self._a):
+            grown = np.empty((max(need, 2 * len(self._a)), 3), dtype=self._a.dtype)
+            grown[:self._n] = self._a[:self._n]
+            self._a = grown
+        self._a[self._n:need] = rows
+        self._n = need
+
+    def truncate(self, n: int) -> None:
+        self._n = min(self._n, n)
+
+    def view(self) -> np.ndarray:
+        return self._a[:self._n]
+
+
+class _Builder:
+    """Vertices and faces of one block of the surface, with its parts. ``base`` (N, 3): the
+    input contours' points, which come first (ids 0 .. N-1)."""
+
+    def __init__(self, base=None):
+        self.verts = _Grow(np.float64)
+        self.faces = _Grow(np.int64)
+        if base is not None and len(base):
+            self.verts.push(base)
+        self.parts: list[_Part] = []
+        self._parent = None  # the part whose rebuild is running
+
+    def part(self, start: int, alts) -> None:
+        """Register faces ``[start, end)`` as a part with alternatives; the parts registered
+        inside it become its children (rebuilding it removes them)."""
+        if alts:
+            new = _Part(start, len(self.faces), alts, self._parent)
+            for q in reversed(self.parts):
+                if q.start < start:
+                    break
+                if q.parent is self._parent:
+                    q.parent = new
+            self.parts.append(new)
+
+    def add(self, pts3) -> list[int]:
+        start = len(self.verts)
+        self.verts.push(pts3)
+        return list(range(start, len(self.verts)))
+
+    def xyz(self, ids) -> np.ndarray:
+        return self.verts.view()[np.asarray(ids, dtype=np.int64)]
+
+
+def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None) -> list:
+    """Merge two loops at their closest points into one composite loop, with a small saddle
+    patch: the loops' edges (x_i, x_i+1) and (y_j, y_j+1) are replaced by the bridge
+    x_i → S → y_j+1 ... y_j → S' → x_i+1, where S and S' are new vertices over the bridge
+    (the e1 singular point), and four triangles close the gap between the old and new edges.
+    No vertex appears twice in the composite, so its band is a manifold.
+
+    ``slices``: ``(this slice's contours, the other slice's contours)``; then the bridge is
+    the one among the 64 closest pairs that runs most where the other slice already has what
+    the join makes (material between two joining siblings, void where a hole opens), plus a
+    twentieth of its length: the junction follows the other slice instead of cutting across
+    it."""
+    px, py = b.xyz(lx)[:, :2], b.xyz(ly)[:, :2]
+    d = ((px[:, None, :] - py[None, :, :]) ** 2).sum(-1)
+    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    if slices is not None:
+        order = np.argsort(d, axis=None)[:64]
+        ii, jj = np.unravel_index(order, d.shape)
+        s = (np.arange(8) + 0.5) / 8
+        pts = px[ii, None, :] + s[None, :, None] * (py[jj] - px[ii])[:, None, :]  # (k, 8, 2)
+        here = inside_region(pts.reshape(-1, 2), slices[0]).reshape(pts.shape[:2])
+        there = inside_region(pts.reshape(-1, 2), slices[1]).reshape(pts.shape[:2])
+        length = np.sqrt(d[ii, jj])
+        score = (here == there).mean(axis=1) * length + 0.05 * length
+        k = int(np.argmin(score))
+        i, j = int(ii[k]), int(jj[k])
+    nx, ny = len(lx), len(ly)
+    xi, xi1 = lx[i], lx[(i + 1) % nx]
+    yj, yj1 = ly[j], ly[(j + 1) % ny]
+    pa, pb = b.xyz([xi, yj1])[:, :2], b.xyz([yj, xi1])[:, :2]
+    s, s2 = b.add([[*(0.5 * (pa[0] + pa[1])), z], [*(0.5 * (pb[0] + pb[1])), z]])
+    patch = [(xi, xi1, s2), (xi, s2, s), (yj, yj1, s), (yj, s, s2)]
+    if upper_side:  # the band uses the upper composite's edges the other way round
+        patch = [(a, c, b_) for a, b_, c in patch]
+    b.faces.push(patch)
+    x_run = [lx[(i + 1 + k) % nx] for k in range(nx)]  # x_i+1 ... x_i
+    y_run = [ly[(j + 1 + k) % ny] for k in range(ny)]  # y_j+1 ... y_j
+    return x_run + [s] + y_run + [s2]
+
+
+_BRIDGE_WAYS = tuple((pick, how, lift) for lift in (1.0, 0.25) for pick in ("free", "closest")
+                     for how in ("area", "sheared"))
+
+
+def _bridged(b: _Builder, lower: list, upper: list, loops_lo: list, loops_up: list, join_pts: dict, zl: float,
+             zu: float, slice_xy: tuple, pick: str = "free", how: str = "area", lift: float = 1.0) -> bool:
+    """A component with joins, SPEC §7: on each side its contours are merged in the
+    candidate's join order into one composite loop (:func:`_bridge`, at the closest points
+    with ``pick="closest"``, else where the other slice agrees; the side's singular points
+    spaced evenly from the slice toward the middle, ``lift`` times as far), and the two
+    composites are tiled as a band (``how``, see :func:`_band`). The other ways are the
+    repair's alternatives."""
+    start = len(b.faces)
+    h = zu - zl
+    composite = {}
+    for side, members, loops_row, z0, sign in (("lower", lower, loops_lo, zl, 1.0), ("upper", upper, loops_up, zu, -1.0)):
+        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
+        loop_of = {j: list(loops_row[j]) for j in members}
+        key = {j: j for j in members}  # contour -> representative
+        here, there = slice_xy if side == "lower" else slice_xy[::-1]
+        for k, p in enumerate(mine, start=1):
+            ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
+            z = z0 + lift * (_e1_height(z0, sign, h, k, len(mine)) - z0)
+            loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, side == "upper",
+                                  slices=(here, there) if pick == "free" else None)
+            for j, r in key.items():
+                if r == rb:
+                    key[j] = ra
+        composite[side] = loop_of[key[members[0]]]
+    _band(b, composite["lower"], composite["upper"], how)
+    if b._parent is None:  # the first build: the other ways are its alternatives
+        b.part(start, [(lambda w=w: _bridged(b, lower, upper, loops_lo, loops_up, join_pts, zl, zu, slice_xy, *w))
+                       for w in _BRIDGE_WAYS if w != (pick, how, lift)])
+    return True
+
+
+def _centroid(xy: np.ndarray) -> np.ndarray:
+    """Area centroid of a polygon (the e0 singular point's position, SPEC §7)."""
+    q = xy - xy[0]
+    x, y = q[:, 0], q[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    w = x * y1 - x1 * y
+    a = w.sum()
+    if abs(a) < 1e-300:
+        return xy.mean(axis=0)
+    return xy[0] + np.array([((x + x1) * w).sum(), ((y + y1) * w).sum()]) / (3 * a)
+
+
+def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
+    pts = b.xyz(loop)
+    c = _centroid(pts[:, :2])
+    (apex,) = b.add([[c[0], c[1], z_apex]])
+    a = np.asarray(loop, dtype=np.int64)
+    c2 = np.roll(a, -1)
+    tip = np.full(len(a), apex, dtype=np.int64)
+    b.faces.push(np.c_[a, c2, tip] if upward else np.c_[tip, c2, a])
+
+
+def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
+    """``loop`` turned to run the same way round as the contour ``ref_ids``."""
+    a = signed_area(b.xyz(loop)[:, :2])
+    r = signed_area(b.xyz(ref_ids)[:, :2])
+    return loop if (a > 0) == (r > 0) else loop[::-1]
+
+
+def _sheared(lo_xyz: np.ndarray, up_xyz: np.ndarray) -> np.ndarray:
+    """The upper loop moved so that the two loops' area centroids are one above the other: a
+    band tiled there and sheared back (an affine map, which keeps faces apart) follows a
+    slanted tube instead of folding across it."""
+    shift = _centroid(lo_xyz[:, :2]) - _centroid(up_xyz[:, :2])
+    out = up_xyz.copy()
+    out[:, :2] += shift
+    return out
+
+
+def _band(b: _Builder, lo: list, up: list, how: str = "area", alts=()) -> bool:
+    """A band between two loops that run round the material the same way: ``"area"`` the
+    minimal-area band (Fuchs, Kedem, Uselton), ``"sheared"`` the same tiled with the loops'
+    centroids aligned, ``"stitch"`` the fast arc-length band for two loops close to each other.
+    ``alts``: the other ways to build it when it crosses the surface."""
+    start = len(b.faces)
+    lo_xyz, up_xyz = b.xyz(lo), b.xyz(up)
+    if how == "stitch":
+        faces = _core.stitch3(lo_xyz, up_xyz)
+    else:
+        faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
+    b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
+    b.part(start, alts)
+    return True
+
+
+def _band_alts(b: _Builder, lo: list, up: list, hows) -> list:
+    return [(lambda how=how: _band(b, lo, up, how)) for how in hows]
+
+
+def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
+           void: bool = False, align: bool = False, openings=(), neighbours=None, extractor: str = "auto") -> bool:
+    """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
+    (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
+    not material); False (nothing added) when the morph does not have the asked topology."""
+    from .morph import morph_part
+
+    lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
+    up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
+    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, openings=openings,
+                     neighbours=neighbours, extractor=extractor)
+    if res is None:
+        return False
+    v, f, lb, ub = res
+    v = v.copy()
+    if void:  # the morph's outside is the material
+        f = f[:, ::-1]
+    # the loops traced next to the contours move onto them (seen from above): the stitches
+    # are then upright ribbons, which cannot fold over
+    v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
+    ids = np.asarray(b.add(v))
+    b.faces.push(ids[f])
+    down = z1 < z0  # the part lies below the contours it starts from
+    for lp, contour in zip(lb, lower_loops):
+        mt = _oriented_like(b, ids[lp].tolist(), contour)
+        lo, up = (mt, contour) if down else (contour, mt)
+        _band(b, lo, up, "stitch", _band_alts(b, lo, up, ("area", "sheared")))
+    for lp, contour in zip(ub, upper_loops):
+        mt = _oriented_like(b, ids[lp].tolist(), contour)
+        _band(b, mt, contour, "stitch", _band_alts(b, mt, contour, ("area", "sheared")))
+    return True
+
+
+def _vanish(b: _Builder, loop: list, z0: float, z_apex: float, upward: bool, void: bool, morph: bool,
+            way: tuple | None = None) -> bool:
+    """Close a vanishing contour: a dome (the morph, ``morph``) or else a cone, up to
+    ``z_apex``. Lower domes and cones are the repair's alternatives (a dome that runs into a
+    neighbouring part)."""
+    ways = (("dome", 1.0), ("dome", 0.5), ("cone", 0.5), ("dome", 0.2), ("cone", 0.2)) if morph else \
+        (("cone", 1.0), ("cone", 0.5), ("cone", 0.2))
+    start = len(b.faces)
+    kind, frac = way or ways[0]
+    z = z0 + frac * (z_apex - z0)
+    if kind == "cone" or not _morph(b, [loop], [], z0, z, dome=True, void=void):
+        if kind == "dome" and way is not None:
+            return False  # the alternative dome does not exist; the next way is tried
+        _cone(b, loop, z, upward=upward)
+    if way is None:
+        b.part(start, [(lambda w=w: _vanish(b, loop, z0, z_apex, upward, void, morph, w)) for w in ways[1:]])
+    return True
+
+
+def _end_dome(b: _Builder, s, region: list, loops_row: list, depths: list, sgn: float, height: float,
+              way: float | None = None) -> bool:
+    """A smooth end cap over one material region of an end slice: a dome ``height`` high
+    (lower domes, then the flat cap, are the repair's alternatives)."""
+    ways = (1.0, 0.5, 0.2, 0.0)
+    start = len(b.faces)
+    frac = ways[0] if way is None else way
+    ok = frac > 0 and _morph(b, [loops_row[j] for j in region], [], s.z, s.z + sgn * frac * height, dome=True)
+    if not ok:
+        if way is not None and frac > 0:
+            return False
+        _flat_cap(b, s, loops_row, depths, top=sgn > 0, only=region)
+    if way is None:
+        b.part(start, [(lambda w=w: _end_dome(b, s, region, loops_row, depths, sgn, height, w)) for w in ways[1:]])
+    return True
+
+
+def _neighbours(stack, choices, i: int, lower: list, upper: list):
+    """For the component ``(lower, upper)`` of interspace ``i``: the contours it continues into
+    on the slices below and above (through the neighbouring interspaces' candidates), with the
+    spacings, for :func:`toposlice.mesh.morph.morph_part`; None when neither exists."""
+    sl = stack.slices
+    before, after = [], []
+    if i > 0:
+        for lo, up in choices[i - 1].components:
+            if set(up) & set(lower):
+                before.extend(sl[i - 1].contours[j] for j in lo)
+    if i + 2 < len(sl):
+        for lo, up in choices[i + 1].components:
+            if set(lo) & set(upper):
+                after.extend(sl[i + 2].contours[j] for j in up)
+    if not before and not after:
+        return None
+    h_before = sl[i].z - sl[i - 1].z if i > 0 else 1.0
+    h_after = sl[i + 2].z - sl[i + 1].z if i + 2 < len(sl) else 1.0
+    return before, h_before, after, h_after
+
+
+def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
+    """The ``e1_pc`` joins of one component for :func:`toposlice.mesh.morph.morph_part`:
+    ``(side, child, parent, t, void)`` with indices into the component's contour lists and
+    ``t`` the SPEC §7 height (the side's joins spaced evenly from its slice to the middle)."""
+    out = []
+    for side, members, sl, dep in (("lower", lower, it.lower, depths_lo), ("upper", upper, it.upper, depths_up)):
+        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
+        parents = sl.contour_tree()
+        for k, p in enumerate(mine, start=1):
+            if p.kind != "e1_pc":
+                continue
+            x, y = p.joined
+            pair = next(((a, c) for xs, ys in ((x, y), (y, x)) for a in xs for c in ys
+                         if parents[a] == c and a in members and c in members), None)
+            if pair is None:
+                continue
+            t = 0.5 * k / (len(mine) + 1)
+            out.append((side, members.index(pair[0]), members.index(pair[1]), t if side == "lower" else 1 - t,
+                        dep[pair[0]] % 2 == 0))
+    return out
+
+
+def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
+    """Move each loop's vertices (``(vertex ids, contour (n, 2))``) to their nearest contour
+    points in x and y, except where that would turn a face of the part over (a loop vertex
+    next to a nearly flat face at the slice): those vertices stay."""
+    out = v.copy()
+    moved = []
+    for lp, xy in loops:
+        out[lp, :2] = nearest_on_polygon(v[lp, :2], xy)[0]
+        moved.extend(lp)
+    if not moved:
+        return out
+    is_moved = np.zeros(len(v), dtype=bool)
+    is_moved[moved] = True
+    inc = f[is_moved[f].any(axis=1)]
+    n0 = np.cross(v[inc[:, 1]] - v[inc[:, 0]], v[inc[:, 2]] - v[inc[:, 0]])
+    for _ in range(8):
+        n1 = np.cross(out[inc[:, 1]] - out[inc[:, 0]], out[inc[:, 2]] - out[inc[:, 0]])
+        dot = (n0 * n1).sum(axis=1)
+        turned = dot <= 0.2 * np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
+        if not turned.any():
+            break
+        back = np.unique(inc[turned])
+        back = back[is_moved[back]]
+        if not len(back):
+            break
+        out[back] = v[back]
+        is_moved[back] = False
+    return out
+
+
+#: Fewer bands than this are tiled in the calling thread (a pool costs more than it saves).
+PARALLEL_BANDS = 2
+_POOL = None
+
+
+def _band_pool():
+    """One thread pool for the bands of every block (None on a single core); the core releases
+    the interpreter while it tiles."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    global _POOL
+    n = os.cpu_count() or 1
+    if n < 2:
+        return None
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="toposlice-bands")
+    return _POOL
+
+
+def _tile_bands(b: _Builder, jobs) -> None:
+    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, alts)`` jobs; the core
+    releases the interpreter, so the bands are tiled on every core."""
+    def tile(job):
+        return _core.tile3(job[2], job[3])[1]
+
+    pool = _band_pool() if len(jobs) >= PARALLEL_BANDS else None
+    results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
+    for (lo, up, _, _, alts), faces in zip(jobs, results):
+        start = len(b.faces)
+        b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
+        b.part(start, alts)
+
+
+def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:
+    """Close each material region of an end slice (or only the region ``only``) in its plane."""
+    earcut = require("mapbox_earcut", purpose="flat end caps", extra="mesh")
+    for region in ([only] if only is not None else slice_.regions()):
+        pts = np.vstack([slice_.contours[j] for j in region])
+        ends = np.cumsum([len(slice_.contours[j]) for j in region]).astype(np.uint32)
+        ids = np.concatenate([np.asarray(loops_row[j] if depths[j] % 2 == 1 else loops_row[j][::-1]) for j in region])
+        # loops_row holds material orientation (holes reversed): undo it so ids follow pts
+        tri = np.asarray(earcut.triangulate_float64(pts, ends), dtype=np.int64).reshape(-1, 3)
+        tri = _restore_skipped(tri, ends)
+        a, c, d = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+        up = (c[:, 0] - a[:, 0]) * (d[:, 1] - a[:, 1]) - (c[:, 1] - a[:, 1]) * (d[:, 0] - a[:, 0]) > 0
+        faces = ids[tri]
+        b.faces.push(np.where((up == top)[:, None], faces, faces[:, ::-1]))
+
+
+def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Earcut drops collinear ring vertices; fan them back into the triangle whose edge skips
+    them, so that every ring edge of the cap is an edge of the mesh."""
+    n = int(ends[-1])
+    starts = np.concatenate([[0], ends[:-1]]).astype(np.int64)
+    nxt = np.empty(n, dtype=np.int64)
+    for a, e in zip(starts, ends):
+        idx = np.arange(a, e)
+        nxt[idx] = np.roll(idx, -1)
+    prv = np.empty(n, dtype=np.int64)
+    prv[nxt] = np.arange(n)
+    used = np.zeros(n, dtype=bool)
+    used[tri.ravel()] = True
+    if used.all():
+        return tri
+    out = []
+    for t in tri.tolist():
+        done = False
+        for k in range(3):
+            u, w, x = t[k], t[(k + 1) % 3], t[(k + 2) % 3]
+            for step in (nxt, prv):
+                path, v = [], int(step[u])
+                while v != w and not used[v] and len(path) < n:
+                    path.append(v)
+                    v = int(step[v])
+                if path and v == w:
+                    chain = [u] + path + [w]
+                    out.extend([chain[q], chain[q + 1], x] for q in range(len(chain) - 1))
+                    used[path] = True
+                    done = True
+                    break
+            if done:
+                break
+        if not done:
+            out.append(t)
+    return np.asarray(out, dtype=np.int64)

@@ -1,0 +1,335 @@
+"""The surface pipeline, stage by stage, and its incremental rebuild.
+
+Stages (each a function of this module, in this order):
+
+1. :func:`choose_topology`: the candidate of every interspace (automatic, constrained, or
+   given), with the warnings the user should see.
+2. :func:`lay_out`: the input contours' points become the first vertices; each contour's
+   loop of vertex ids in material orientation (holes reversed); the depths.
+3. :func:`build_interspace`: the parts of one interspace (:mod:`toposlice.mesh.parts`), then
+   their repair and untangling (:mod:`toposlice.mesh.repair`), in a :class:`Block` of its
+   own. Faces of one interspace lie between its two planes, so blocks meet only along the
+   input contours and each is repaired on its own.
+4. :func:`build_end`: the end caps (domes or flat caps) below the first slice and above the
+   last, one block each.
+5. :func:`assemble` the blocks (input points, then each block's built vertices in order),
+   :func:`verify` the mesh against the chosen Reeb graph.
+6. Smoothing (:func:`smooth_block`, interpolating): each block refined on its own, with the
+   vertical tangents of the input points summed over the blocks.
+7. The last touches: vertices a file reader would merge are moved apart, the mesh report (on
+   what a file reader sees) and the crossings.
+
+Block ``i`` depends on the candidates of interspaces ``i - 1``, ``i`` and ``i + 1`` (the morph
+bends as the neighbouring slices go); its smoothing on blocks ``i - 1 .. i + 1`` (the
+tangents). :class:`State` keeps every block with what it was built from, so that
+:func:`rebuild` after a change of choices rebuilds only the blocks whose inputs changed; the
+result equals a full build with the same choices, vertex for vertex.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .parts import (
+    _Builder,
+    _band_alts,
+    _bridged,
+    _cone,
+    _e0_height,
+    _end_dome,
+    _flat_cap,
+    _morph,
+    _neighbours,
+    _openings,
+    _tile_bands,
+    _vanish,
+)
+from .repair import _apart, contour_edges, repair_parts, untangle
+
+__all__ = ["Layout", "Block", "State", "lay_out", "build_interspace", "build_end", "build_blocks", "assemble",
+           "smooth_block", "final_crossings", "block_slabs", "local_crossings"]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The input contours as the first vertices of the mesh.
+
+    Attributes
+    ----------
+    points : (N, 3) float64
+        Every contour's points, slice by slice, contour by contour (ids ``0 .. N-1``).
+    loops : list of list of list of int
+        Per slice, per contour: its vertex ids in material orientation (holes reversed).
+    depths : list of list of int
+        Per slice, the nesting depth of each contour (1: outermost).
+    protected : (E, 2) int64
+        The contours' edges (no flip or move may change them).
+    """
+
+    points: np.ndarray
+    loops: list
+    depths: list
+    protected: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.points)
+
+
+def lay_out(stack) -> Layout:
+    """Stage 2: the input contours' points and loops."""
+    pts, loops, depths = [], [], []
+    n = 0
+    for s in stack.slices:
+        d = s.depths()
+        depths.append(d)
+        row = []
+        for c, dep in zip(s.contours, d):
+            ids = list(range(n, n + len(c)))
+            n += len(c)
+            pts.append(np.c_[c, np.full(len(c), s.z)])
+            row.append(ids if dep % 2 == 1 else ids[::-1])
+        loops.append(row)
+    points = np.vstack(pts) if pts else np.zeros((0, 3))
+    return Layout(points=points, loops=loops, depths=depths, protected=contour_edges(loops))
+
+
+@dataclass
+class Block:
+    """The faces of one interspace (or one end) of the surface.
+
+    ``verts`` are the block's own vertices; face ids below ``Layout.n`` are input points, ids
+    from ``Layout.n`` on are ``verts`` (``Layout.n + k`` is ``verts[k]``). ``pairs``: crossing
+    face pairs left inside the block (its own face indices). ``key``: what it was built from.
+    """
+
+    key: tuple
+    verts: np.ndarray
+    faces: np.ndarray
+    pairs: list = field(default_factory=list)
+
+
+def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 100000) -> list:
+    """Crossing face pairs of ``f`` (see :func:`toposlice.mesh.check.self_intersections`),
+    with only the vertices the faces use handed to the core (a block uses few of the stack's
+    points)."""
+    from .check import written_crossings
+
+    if len(f) == 0:
+        return []
+    if len(v) > 4 * len(f):
+        used, inv = np.unique(f, return_inverse=True)
+        v, f = v[used], inv.reshape(f.shape)
+    return [(int(a), int(c)) for a, c in written_crossings(v, f, limit=limit, active=active)]
+
+
+def _finish(b: _Builder, lay: Layout, key) -> Block:
+    """Repair and untangle a block's parts, drop the vertices of rebuilt parts."""
+
+    v, f = b.verts.view().copy(), b.faces.view().copy()
+    pairs = local_crossings(v, f) if len(f) else []
+    if pairs and b.parts:
+        v, f, pairs = repair_parts(b, pairs)
+    if pairs:
+        v, f, pairs = untangle(v, f, pairs, lay.n, lay.protected)
+    used = np.zeros(len(v), dtype=bool)
+    used[f.ravel()] = True
+    used[:lay.n] = True
+    remap = np.cumsum(used) - 1
+    return Block(key=key, verts=v[lay.n:][used[lay.n:]], faces=remap[f], pairs=[(int(a), int(c)) for a, c in pairs])
+
+
+def candidate_key(c) -> tuple:
+    """What a block takes from a candidate (two candidates with one key build alike)."""
+    return (c.components, c.lower_e0, c.upper_e0, tuple((p.kind, p.side, p.joined) for p in c.singular_points))
+
+
+def _interspace_key(choices, i: int, joins: str) -> tuple:
+    before = choices[i - 1].components if i > 0 else None
+    after = choices[i + 1].components if i + 1 < len(choices) else None
+    return ("interspace", i, joins, candidate_key(choices[i]), before, after)
+
+
+def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
+    """Stage 3: the parts of interspace ``i`` for its candidate (SPEC §7), repaired."""
+    it, cand = stack.interspaces[i], choices[i]
+    loops, depths = lay.loops, lay.depths
+    b = _Builder(lay.points)
+    h, zl, zu = it.spacing, it.lower.z, it.upper.z
+    loop_of = {"lower": loops[i], "upper": loops[i + 1]}
+    join_pts = {side: [p for p in cand.singular_points if p.side == side and p.kind != "e0"]
+                for side in ("lower", "upper")}
+    band_jobs: list = []  # the minimal-area bands, tiled together
+    for lower, upper in cand.components:
+        if not lower or not upper:
+            continue
+        if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
+            void = min(depths[i][j] for j in lower) % 2 == 0
+            lo_loops, up_loops = [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper]
+            # the morph bent as the neighbouring slices go (cubic), else straight: it often has
+            # the asked topology already (a hole near the outer contour opens by itself); else
+            # the e1_pc joins are opened by corridors
+            nb = _neighbours(stack, choices, i, lower, upper)
+            if nb is not None and _morph(b, lo_loops, up_loops, zl, zu, void=void, neighbours=nb):
+                continue
+            if _morph(b, lo_loops, up_loops, zl, zu, void=void):
+                continue
+            openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
+            if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
+                continue
+            # branches far apart: each contour moves toward its share of the other side
+            if _morph(b, lo_loops, up_loops, zl, zu, void=void, align="parts"):
+                continue
+        if len(lower) > 1 or len(upper) > 1:
+            _bridged(b, lower, upper, loops[i], loops[i + 1], join_pts, zl, zu,
+                     (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
+            continue
+        lo, up = loops[i][lower[0]], loops[i + 1][upper[0]]
+        alts = _band_alts(b, lo, up, ("sheared",))
+        if joins == "morph":
+            void = depths[i][lower[0]] % 2 == 0
+            alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
+                        _morph(b, [lo], [up], zl, zu, void=void, align=True))
+        band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), alts))
+    for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
+                                    ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
+        if not e0:
+            continue
+        top = min(dep[j] for j in e0)
+        for j in e0:
+            _vanish(b, loop_of[side][j], z0, _e0_height(z0, sgn, h, dep[j] - top), sgn > 0, dep[j] % 2 == 0,
+                    joins == "morph")
+    _tile_bands(b, band_jobs)
+    return _finish(b, lay, _interspace_key(choices, i, joins))
+
+
+def build_end(stack, lay: Layout, top: bool, end_caps: str, joins: str) -> Block:
+    """Stage 4: the cap below the first slice (``top=False``) or above the last."""
+    key = ("end", top, end_caps, joins)
+    b = _Builder(lay.points)
+    its = stack.interspaces
+    idx = len(stack.slices) - 1 if top else 0
+    s, sgn = stack.slices[idx], (1.0 if top else -1.0)
+    if end_caps == "flat":
+        _flat_cap(b, s, lay.loops[idx], lay.depths[idx], top=top)
+    elif end_caps == "smooth":
+        hh = 0.5 * ((its[-1] if top else its[0]).spacing if its else 1.0)
+        if joins == "morph":  # a dome over each material region (flat where the dome fails)
+            for region in s.regions():
+                _end_dome(b, s, region, lay.loops[idx], lay.depths[idx], sgn, hh)
+        else:  # SPEC §7 contour by contour: a cone over each
+            for j, dep in enumerate(lay.depths[idx]):
+                _cone(b, lay.loops[idx][j], s.z + sgn * hh / dep, upward=top)
+    return _finish(b, lay, key)
+
+
+def assemble(lay: Layout, blocks) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stage 5: ``(vertices, faces, face offsets)``: the input points, then each block's own
+    vertices in order; ``offsets[k]`` is the first face of block ``k`` (and the last entry
+    the number of faces)."""
+    verts = [lay.points]
+    faces = []
+    nv = lay.n
+    for blk in blocks:
+        f = blk.faces.copy()
+        f[f >= lay.n] += nv - lay.n
+        faces.append(f)
+        verts.append(blk.verts)
+        nv += len(blk.verts)
+    offsets = np.cumsum([0] + [len(f) for f in faces])
+    v = np.vstack(verts) if verts else np.zeros((0, 3))
+    f = np.vstack(faces) if faces else np.zeros((0, 3), np.int64)
+    return v, np.ascontiguousarray(f, dtype=np.int64), offsets
+
+
+def smooth_block(lay: Layout, blk: Block, T: np.ndarray) -> Block:
+    """Stage 6: a block refined through Hermite midpoints of its band edges (interpolating
+    smoothing, :mod:`toposlice.mesh.smoothing`) with the input points' tangents ``T``."""
+    from .smoothing import _hermite_bands
+
+    v = np.vstack([lay.points, blk.verts])
+    fixed = np.zeros(len(v), dtype=bool)
+    fixed[:lay.n] = True
+    sv, sf, pairs = _hermite_bands(v, blk.faces, fixed, base_pairs=blk.pairs, T=T)
+    pairs = blk.pairs if pairs is None else [(int(a), int(c)) for a, c in pairs]
+    return Block(key=blk.key, verts=sv[lay.n:], faces=sf, pairs=pairs)
+
+
+@dataclass
+class State:
+    """Everything a rebuild reuses: the layout, the blocks (interspaces in order, then the
+    bottom and top ends) unsmoothed and smoothed, their tangent sums and the tangents."""
+
+    options: dict
+    layout: Layout
+    blocks: list
+    sums: list | None
+    smoothed: list | None
+    T: np.ndarray | None = None
+
+
+def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None = None, progress=None):
+    """Stages 3 and 4 for every block, reusing the blocks of ``old`` built from the same
+    inputs. Returns the blocks and which were rebuilt."""
+    n_its = len(stack.interspaces)
+    blocks, rebuilt = [], []
+    joins, end_caps = options["joins"], options["end_caps"]
+    for i in range(n_its):
+        key = _interspace_key(choices, i, joins)
+        if progress is not None:
+            progress(i, n_its + 2, "interspaces")
+        if old is not None and old.blocks[i].key == key:
+            blocks.append(old.blocks[i])
+            rebuilt.append(False)
+        else:
+            blocks.append(build_interspace(stack, lay, choices, i, joins))
+            rebuilt.append(True)
+    for k, top in enumerate((False, True)):
+        if end_caps == "none":
+            blk = Block(key=("end", top, "none", joins), verts=np.zeros((0, 3)), faces=np.zeros((0, 3), np.int64))
+            blocks.append(blk)
+            rebuilt.append(old is None)
+            continue
+        if old is not None and old.blocks[n_its + k].key == ("end", top, end_caps, joins):
+            blocks.append(old.blocks[n_its + k])
+            rebuilt.append(False)
+        else:
+            blocks.append(build_end(stack, lay, top, end_caps, joins))
+            rebuilt.append(True)
+    return blocks, rebuilt
+
+
+def block_slabs(stack, n_blocks: int) -> list:
+    """The z range each block's faces must keep to: interspace ``i`` between its planes, the
+    bottom end below the first plane, the top end above the last."""
+    z = stack.z
+    out = [(float(z[i]), float(z[i + 1])) for i in range(len(z) - 1)]
+    out += [(-np.inf, float(z[0])), (float(z[-1]), np.inf)]
+    return out[:n_blocks]
+
+
+def final_crossings(lay: Layout, v, f, offsets, blocks, slabs, touched) -> list:
+    """The crossing face pairs of the final mesh as a file reader sees it (float32
+    coordinates), from the blocks' own.
+
+    Faces of different blocks lie on the two sides of a plane (each block keeps to its slab,
+    ``slabs``) and meet only along the input contours, which is contact, not a crossing; so the
+    pairs are each block's own, plus those of the faces the last touch moved (``touched``) and
+    of any block whose vertices left its slab, found in the whole mesh."""
+    from ..geometry.predicates import WELD_DTYPE
+
+    out = set()
+    check = touched.copy()
+    for k, blk in enumerate(blocks):
+        off = int(offsets[k])
+        out.update((a + off, c + off) for a, c in blk.pairs)
+        if len(blk.verts) and k < len(slabs):
+            lo, hi = slabs[k]
+            z = blk.verts[:, 2]
+            if z.min() < lo or z.max() > hi:
+                check[off:int(offsets[k + 1])] = True
+    if check.any():
+        out.update(local_crossings(v.astype(WELD_DTYPE).astype(np.float64), f, active=check))
+    return sorted(out)
