@@ -4,6 +4,7 @@
 //! crossing face pairs, in one pass.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::meshcheck::{graph_components, self_intersections_among};
 
@@ -34,6 +35,28 @@ pub struct MeshTopology {
     pub degenerate_faces: usize,
 }
 
+/// A fast hash for the float32 keys (multiply-rotate, as rustc's FxHasher); the keys are
+/// not adversarial.
+#[derive(Default)]
+struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(x as u64);
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 /// The float32 key of a position (−0 is +0).
 fn key(p: &V3) -> [u32; 3] {
     let k = |x: f64| {
@@ -46,7 +69,8 @@ fn key(p: &V3) -> [u32; 3] {
 /// Merges vertices of equal float32 position: the merged positions (float32 values, in order
 /// of first appearance) and the new index of each vertex.
 pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
-    let mut index: HashMap<[u32; 3], usize> = HashMap::with_capacity(vertices.len());
+    let mut index: HashMap<[u32; 3], usize, BuildHasherDefault<FxHasher>> =
+        HashMap::with_capacity_and_hasher(vertices.len(), Default::default());
     let mut out = Vec::new();
     let map = vertices
         .iter()
@@ -87,18 +111,38 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     }
     let nf = f.len();
     let nv = wv.len() as u64;
-    // half-edges: (undirected key, directed key, face, position in face)
-    let mut half: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(3 * nf);
-    for (t, g) in f.iter().enumerate() {
+    // half-edges: (undirected key, directed key, face, position in face), grouped by their
+    // smaller vertex (a counting sort, linear), then sorted within each small group
+    let mut count = vec![0usize; wv.len() + 1];
+    for g in &f {
         for k in 0..3 {
-            let (a, b) = (g[k] as u64, g[(k + 1) % 3] as u64);
-            half.push((a.min(b) * nv + a.max(b), a * nv + b, t, k));
+            count[g[k].min(g[(k + 1) % 3]) + 1] += 1;
         }
     }
-    half.sort_unstable();
-    let mut directed: Vec<u64> = half.iter().map(|h| h.1).collect();
-    directed.sort_unstable();
-    let oriented = directed.windows(2).all(|w| w[0] != w[1]);
+    for x in 1..count.len() {
+        count[x] += count[x - 1];
+    }
+    let mut half: Vec<(u64, u64, usize, usize)> = vec![(0, 0, 0, 0); 3 * nf];
+    {
+        let mut next = count.clone();
+        for (t, g) in f.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (g[k] as u64, g[(k + 1) % 3] as u64);
+                let lo = a.min(b) as usize;
+                half[next[lo]] = (a.min(b) * nv + a.max(b), a * nv + b, t, k);
+                next[lo] += 1;
+            }
+        }
+    }
+    for x in 0..wv.len() {
+        let group = &mut half[count[x]..count[x + 1]];
+        if group.len() > 1 {
+            group.sort_unstable();
+        }
+    }
+    // oriented: no directed edge twice (the half-edges of one edge are consecutive, and sorted
+    // by their directed key within it)
+    let mut oriented = true;
     let (mut edges, mut boundary_edges, mut all_two) = (0usize, 0usize, true);
     let (mut fa, mut fb) = (Vec::new(), Vec::new());
     let (mut ca, mut cb) = (Vec::new(), Vec::new());
@@ -109,6 +153,9 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
             j += 1;
         }
         edges += 1;
+        if half[i..j].windows(2).any(|w| w[0].1 == w[1].1) {
+            oriented = false;
+        }
         match j - i {
             1 => {
                 boundary_edges += 1;

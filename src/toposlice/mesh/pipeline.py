@@ -109,6 +109,13 @@ class Block:
     verts: np.ndarray
     faces: np.ndarray
     pairs: list = field(default_factory=list)
+    _fixed: np.ndarray | None = field(default=None, repr=False)
+
+    def fixed_ids(self, n: int) -> np.ndarray:
+        """The input points (ids below ``n``) the block's faces use, ascending."""
+        if self._fixed is None:
+            self._fixed = np.unique(self.faces[self.faces < n]) if len(self.faces) else np.zeros(0, np.int64)
+        return self._fixed
 
 
 def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 100000) -> list:
@@ -147,9 +154,22 @@ def candidate_key(c) -> tuple:
 
 
 def _interspace_key(choices, i: int, joins: str) -> tuple:
-    before = choices[i - 1].components if i > 0 else None
-    after = choices[i + 1].components if i + 1 < len(choices) else None
-    return ("interspace", i, joins, candidate_key(choices[i]), before, after)
+    """What block ``i`` is built from: its candidate and, for the morph of each component with
+    joins, the contours it continues into on the slices below and above (through the
+    neighbouring candidates; see :func:`toposlice.mesh.parts._neighbours`)."""
+    cand = choices[i]
+    bends = ()
+    if joins == "morph":
+        out = []
+        for lower, upper in cand.components:
+            if len(lower) > 1 or len(upper) > 1:
+                before = sorted(j for lo, up in choices[i - 1].components if set(up) & set(lower) for j in lo) \
+                    if i > 0 else []
+                after = sorted(j for lo, up in choices[i + 1].components if set(lo) & set(upper) for j in up) \
+                    if i + 1 < len(choices) else []
+                out.append((tuple(before), tuple(after)))
+        bends = tuple(out)
+    return ("interspace", i, joins, candidate_key(cand), bends)
 
 
 def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:

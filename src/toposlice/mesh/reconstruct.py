@@ -435,27 +435,25 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     blocks, rebuilt = build_blocks(stack, lay, choices, options, old, progress)
     if progress is not None:
         progress(len(its), total, "checking")
-    v, f, offsets = assemble(lay, blocks)
-    va = _apart(v, f, lay.n)
-    rep = check_mesh(va, f, crossings=0)  # the crossings are counted on the final mesh
+    v = f = offsets = None
+    if options["smoothing"] != "interpolating":  # else assembled only if the smoothed mesh is refused
+        v, f, offsets = assemble(lay, blocks)
     end_caps, smoothing = options["end_caps"], options["smoothing"]
+    predicted = None
     if end_caps != "none" and its:
-        # the mesh must be the surface the chosen Reeb graph predicts: fail loudly if not
-        from ..errors import InternalError
+        # the mesh must be the surface the chosen Reeb graph predicts (checked below)
         from ..topology.stack_topology import surface_summary
 
         regions = None
         if end_caps == "flat" or options["joins"] == "morph":
             regions = (stack.slices[0].regions(), stack.slices[-1].regions())
         k, _, g = surface_summary([len(s) for s in stack.slices], [c.components for c in choices], regions)
-        if not rep.ok or (rep.components, rep.genus) != (k, g):
-            err = InternalError(
-                f"the reconstructed mesh is not the predicted surface (closed={rep.closed}, oriented="
-                f"{rep.oriented}, manifold={rep.vertex_manifold}, components {rep.components} vs {k}, "
-                f"genus {rep.genus} vs {g}); please report this input")
-            err.choices = choices
-            raise err
-    final = (va, v, f, offsets, blocks)
+        predicted = (k, g)
+
+    def is_predicted(report) -> bool:
+        return predicted is None or (report.ok and (report.components, report.genus) == predicted)
+
+    final = rep = None
     sums = T = smoothed = None
     if smoothing != "none":
         if progress is not None:
@@ -467,7 +465,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
             T = tangents(lay.points, lay.n, sums)
             smoothed = []
             for k, blk in enumerate(blocks):
-                ids = np.unique(blk.faces[blk.faces < lay.n]) if len(blk.faces) else np.zeros(0, np.int64)
+                ids = blk.fixed_ids(lay.n)
                 if (old is not None and old.smoothed is not None and not rebuilt[k]
                         and np.array_equal(T[ids], old.T[ids])):
                     smoothed.append(old.smoothed[k])
@@ -485,13 +483,33 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
             soffsets = np.array([0, len(sf)])
             s_blocks = [Block(key=("loop",), verts=sv[lay.n:], faces=sf, pairs=local_crossings(sv, sf))]
         sva = _apart(sv, sf, lay.n)
-        srep = check_mesh(sva, sf, crossings=0)
-        if srep.ok or not rep.ok:
+        srep = check_mesh(sva, sf, crossings=0)  # the crossings are counted on the final mesh
+        if is_predicted(srep):  # refining keeps the surface: the unrefined one needs no check
             final, rep = (sva, sv, sf, soffsets, s_blocks), srep
-        else:  # smoothing must not break what a file reader sees: keep the unsmoothed mesh
-            notes.append(f"{smoothing} smoothing was not applied: the smoothed mesh would not be closed and manifold "
-                         f"once written ({srep.merged_vertices} merged vertices, {srep.degenerate_faces} zero-area faces)")
-            smoothing = "none"
+    if final is None:
+        if v is None:
+            v, f, offsets = assemble(lay, blocks)
+        va = _apart(v, f, lay.n)
+        rep = check_mesh(va, f, crossings=0)
+        if not is_predicted(rep):
+            from ..errors import InternalError
+
+            err = InternalError(
+                f"the reconstructed mesh is not the predicted surface (closed={rep.closed}, oriented="
+                f"{rep.oriented}, manifold={rep.vertex_manifold}, components {rep.components} vs {predicted[0]}, "
+                f"genus {rep.genus} vs {predicted[1]}); please report this input")
+            err.choices = choices
+            raise err
+        if smoothing != "none":
+            if srep.ok or not rep.ok:
+                final, rep = (sva, sv, sf, soffsets, s_blocks), srep
+            else:  # smoothing must not break what a file reader sees: keep the unsmoothed mesh
+                notes.append(f"{smoothing} smoothing was not applied: the smoothed mesh would not be closed and "
+                             f"manifold once written ({srep.merged_vertices} merged vertices, "
+                             f"{srep.degenerate_faces} zero-area faces)")
+                smoothing = "none"
+        if final is None:
+            final = (va, v, f, offsets, blocks)
     fv, raw_v, ff, foffsets, fblocks = final
     touched = (fv != raw_v).any(axis=1)[ff].any(axis=1) if len(ff) else np.zeros(0, dtype=bool)
     slabs = block_slabs(stack, len(fblocks)) if len(fblocks) == len(blocks) else []
