@@ -144,8 +144,8 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     // by their directed key within it)
     let mut oriented = true;
     let (mut edges, mut boundary_edges, mut all_two) = (0usize, 0usize, true);
-    let (mut fa, mut fb) = (Vec::new(), Vec::new());
-    let (mut ca, mut cb) = (Vec::new(), Vec::new());
+    let (mut fa, mut fb) = (Vec::with_capacity(half.len() / 2 + 1), Vec::with_capacity(half.len() / 2 + 1));
+    let (mut ca, mut cb) = (Vec::with_capacity(half.len() + 1), Vec::with_capacity(half.len() + 1));
     let mut i = 0;
     while i < half.len() {
         let mut j = i + 1;
@@ -192,8 +192,7 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
         let lab = graph_components(n, a, b);
         (0..n).filter(|&x| lab[x] == x).count()
     };
-    let components = count(nf, &fa, &fb);
-    let fans = count(3 * nf, &ca, &cb);
+    let (components, fans) = rayon::join(|| count(nf, &fa, &fb), || count(3 * nf, &ca, &cb));
     let vertex_manifold = fans == used;
     let genus = if closed && oriented && vertex_manifold && (2 * components as i64 - euler) % 2 == 0 {
         Some(components as i64 - euler / 2)

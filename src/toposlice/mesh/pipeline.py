@@ -288,6 +288,7 @@ class State:
     sums: list | None
     smoothed: list | None
     T: np.ndarray | None = None
+    places: dict = field(default_factory=dict)
 
 
 def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None = None, progress=None):

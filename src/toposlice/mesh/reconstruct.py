@@ -396,6 +396,13 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     return _build(stack, choices, dict(joins=joins, end_caps=end_caps, smoothing=smoothing), notes, progress, _old)
 
 
+class _OneInterspace:
+    """A stack seen through one of its interspaces (for :func:`singular_point_places`)."""
+
+    def __init__(self, stack, i: int):
+        self.interspaces = [stack.interspaces[i]]
+
+
 def _checked_choices(stack, topology) -> tuple:
     """One candidate of each interspace, checked to belong to it."""
     from ..errors import ArgumentError, ToposliceError
@@ -516,7 +523,17 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     pairs = final_crossings(lay, fv, ff, foffsets, fblocks, slabs, touched)
     rep = replace(rep, self_intersections=min(len(pairs), 1000))
     state = State(options=options, layout=lay, blocks=blocks, sums=sums, smoothed=smoothed, T=T)
-    places = singular_point_places(stack, choices)
+    from .pipeline import candidate_key
+
+    cache = old.places if old is not None else {}
+    per = []
+    for it, c in zip(its, choices):  # the SPEC §7 places of each interspace's singular points
+        key = (it.index, candidate_key(c))
+        if key not in cache:
+            cache[key] = singular_point_places(_OneInterspace(stack, it.index), [c])
+        per.append(cache[key])
+    state.places = {key: cache[key] for key in ((it.index, candidate_key(c)) for it, c in zip(its, choices))}
+    places = tuple(p for group in per for p in group)
     frame = stack_frame(stack)
     if frame is not None:  # planes that are not axial: back to patient coordinates (a rotation)
         fv = to_patient(fv, frame)
