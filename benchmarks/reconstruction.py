@@ -6,8 +6,9 @@ For each structure: load + automatic topology + build + checks (``toposlice.load
 costs far more). VTK needs integer slice indices and samples the plane on a grid of its
 own: the contours are given in units of ``--vtk-xy`` mm (default 0.5 mm, finer than the
 contours' own point spacing) and slice indices, and the output is scaled back
-(``SetSpacing``). Also: the volumes against the planning system's, peak RSS, and the analytic
-sphere cut by 20 planes.
+(``SetSpacing``). Also: the volumes against the planning system's, the incremental rebuild
+(one interspace's choice changed on Lt Lung, median over the interspaces that have a second
+candidate), peak RSS, and the analytic sphere cut by 20 planes.
 
     .venv/bin/python benchmarks/reconstruction.py [--json] [--vtk-xy MM]
 
@@ -88,6 +89,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--vtk-xy", type=float, default=0.5, help="VTK's in-plane sampling, mm (default 0.5)")
+    ap.add_argument("--changes", type=int, default=40, help="interspace changes timed for the rebuild (default 40)")
     args = ap.parse_args()
     try:
         import vtk  # noqa: F401
@@ -118,6 +120,21 @@ def main():
         r = toposlice.reconstruct(sphere, smoothing=sm)  # smooth end caps: domes
         rows[f"sphere_{sm}"] = {"volume_error_pct": 100 * (r.volume / (4 / 3 * np.pi) - 1),
                                 "area_error_pct": 100 * (r.area / (4 * np.pi) - 1), "closed_manifold": r.report.ok}
+    # the incremental rebuild: one interspace's choice changed, on Lt Lung
+    path = SHARED / "dicompyler-breast-rtss.dcm"
+    if path.exists():
+        import statistics
+
+        st = toposlice.load(path, structure="Lt Lung")
+        r = toposlice.reconstruct(st)
+        changes = [(it.index, it.ranked(2).candidates[1]) for it in st.interspaces if len(it.ranked(2).candidates) > 1]
+        times = []
+        for i, cand in changes[:args.changes]:
+            t0 = time.perf_counter()
+            r.rechoose(i, cand)
+            times.append(time.perf_counter() - t0)
+        rows["rechoose"] = {"changes": len(times), "median_ms": 1e3 * statistics.median(times),
+                            "max_ms": 1e3 * max(times), "full_ms": 1e3 * rows.get("Lt Lung", {}).get("seconds", float("nan"))}
     rows["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     command = "python benchmarks/reconstruction.py" + (f" --vtk-xy {args.vtk_xy}" if args.vtk_xy != 0.5 else "")
     if args.json:
@@ -138,6 +155,10 @@ def main():
         x = rows[f"sphere_{sm}"]
         print(f"sphere, 20 planes, smoothing {sm:13s}: volume {x['volume_error_pct']:+.2f}%, area {x['area_error_pct']:+.2f}%, "
               f"closed manifold {x['closed_manifold']}")
+    if "rechoose" in rows:
+        x = rows["rechoose"]
+        print(f"Lt Lung, one interspace's choice changed (Reconstruction.rechoose, {x['changes']} changes): median "
+              f"{x['median_ms']:.0f} ms, max {x['max_ms']:.0f} ms (full build {x['full_ms']:.0f} ms)")
     print(f"peak RSS {rows['peak_rss_mb']:.0f} MB")
     print(f"command: {command}")
 

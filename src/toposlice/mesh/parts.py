@@ -407,7 +407,10 @@ def _tile_bands(b: _Builder, jobs) -> None:
     def tile(job):
         return _core.tile3(job[2], job[3])[1]
 
-    pool = _band_pool() if len(jobs) >= PARALLEL_BANDS else None
+    import threading
+
+    in_block_pool = threading.current_thread().name.startswith("toposlice-blocks")
+    pool = _band_pool() if len(jobs) >= PARALLEL_BANDS and not in_block_pool else None
     results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
     for (lo, up, _, _, alts), faces in zip(jobs, results):
         start = len(b.faces)

@@ -293,33 +293,68 @@ class State:
 
 def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None = None, progress=None):
     """Stages 3 and 4 for every block, reusing the blocks of ``old`` built from the same
-    inputs. Returns the blocks and which were rebuilt."""
+    inputs; the others are built on every core (they share nothing but the read-only layout,
+    and the core releases the interpreter). Returns the blocks and which were rebuilt."""
     n_its = len(stack.interspaces)
-    blocks, rebuilt = [], []
     joins, end_caps = options["joins"], options["end_caps"]
+    blocks: list = [None] * (n_its + 2)
+    jobs = []
     for i in range(n_its):
         key = _interspace_key(choices, i, joins)
-        if progress is not None:
-            progress(i, n_its + 2, "interspaces")
         if old is not None and old.blocks[i].key == key:
-            blocks.append(old.blocks[i])
-            rebuilt.append(False)
+            blocks[i] = old.blocks[i]
         else:
-            blocks.append(build_interspace(stack, lay, choices, i, joins))
-            rebuilt.append(True)
+            jobs.append((i, lambda i=i: build_interspace(stack, lay, choices, i, joins)))
     for k, top in enumerate((False, True)):
-        if end_caps == "none":
-            blk = Block(key=("end", top, "none", joins), verts=np.zeros((0, 3)), faces=np.zeros((0, 3), np.int64))
-            blocks.append(blk)
-            rebuilt.append(old is None)
-            continue
-        if old is not None and old.blocks[n_its + k].key == ("end", top, end_caps, joins):
-            blocks.append(old.blocks[n_its + k])
-            rebuilt.append(False)
+        key = ("end", top, end_caps, joins)
+        if old is not None and old.blocks[n_its + k].key == key:
+            blocks[n_its + k] = old.blocks[n_its + k]
+        elif end_caps == "none":
+            blocks[n_its + k] = Block(key=key, verts=np.zeros((0, 3)), faces=np.zeros((0, 3), np.int64))
         else:
-            blocks.append(build_end(stack, lay, top, end_caps, joins))
-            rebuilt.append(True)
+            jobs.append((n_its + k, lambda top=top: build_end(stack, lay, top, end_caps, joins)))
+    rebuilt = [b is None for b in blocks]
+    pool = _block_pool() if len(jobs) >= PARALLEL_BLOCKS else None
+    if pool is None:
+        for done, (k, job) in enumerate(jobs):
+            if progress is not None:
+                progress(done, len(jobs) + 2, "interspaces")
+            blocks[k] = job()
+    else:
+        futures = {k: pool.submit(job) for k, job in jobs}
+        for done, (k, fut) in enumerate(futures.items()):
+            blocks[k] = fut.result()
+            if progress is not None:
+                progress(done, len(jobs) + 2, "interspaces")
     return blocks, rebuilt
+
+
+#: Fewer blocks than this are built in the calling thread (a rebuild after one change).
+PARALLEL_BLOCKS = 4
+_BLOCK_POOL = None
+
+
+def in_parallel(jobs: list) -> list:
+    """The results of ``jobs`` (callables), in order, on the block threads when there are
+    enough of them."""
+    pool = _block_pool() if len(jobs) >= PARALLEL_BLOCKS else None
+    if pool is None:
+        return [job() for job in jobs]
+    return [fut.result() for fut in [pool.submit(job) for job in jobs]]
+
+
+def _block_pool():
+    """The threads that build blocks (None on a single core)."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    global _BLOCK_POOL
+    n = os.cpu_count() or 1
+    if n < 2:
+        return None
+    if _BLOCK_POOL is None:
+        _BLOCK_POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="toposlice-blocks")
+    return _BLOCK_POOL
 
 
 def block_slabs(stack, n_blocks: int) -> list:

@@ -384,11 +384,15 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                                           caps=caps, singularities=split or None,
                                           time_limit=search_time).topology.choices
         else:
+            from .pipeline import in_parallel
+
+            if progress is not None:
+                progress(0, len(its) + 2, "ranking")
+            # the core releases the interpreter while it ranks: every interspace on every core
+            ranked = in_parallel([lambda it=it: it.ranked(1, objective=objective, singularities=split.get(it.index),
+                                                          time_limit=search_time) for it in its])
             choices = []
-            for it in its:
-                if progress is not None:
-                    progress(it.index, len(its) + 2, "ranking")
-                r = it.ranked(1, objective=objective, singularities=split.get(it.index), time_limit=search_time)
+            for it, r in zip(its, ranked):
                 if not r.exhaustive:
                     notes.append(inexact_note(it, r, search_time))
                 choices.append(r.best)
@@ -430,7 +434,16 @@ def _checked_choices(stack, topology) -> tuple:
 def _build(stack, choices, options: dict, notes: list, progress=None, old=None) -> Reconstruction:
     """Stages 2 to 7 (:mod:`toposlice.mesh.pipeline`) for the chosen topology, reusing the
     blocks of ``old`` (a previous build's state) that the change does not touch."""
-    from .pipeline import State, assemble, block_slabs, build_blocks, final_crossings, lay_out, smooth_block
+    from .pipeline import (
+        State,
+        assemble,
+        block_slabs,
+        build_blocks,
+        final_crossings,
+        in_parallel,
+        lay_out,
+        smooth_block,
+    )
     from .repair import _apart
     from .smoothing import tangent_sums, tangents
 
@@ -470,14 +483,17 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
                     else tangent_sums(np.vstack([lay.points, blk.verts]), blk.faces, lay.n)
                     for k, blk in enumerate(blocks)]
             T = tangents(lay.points, lay.n, sums)
-            smoothed = []
+            smoothed, todo = [], []
             for k, blk in enumerate(blocks):
                 ids = blk.fixed_ids(lay.n)
                 if (old is not None and old.smoothed is not None and not rebuilt[k]
                         and np.array_equal(T[ids], old.T[ids])):
                     smoothed.append(old.smoothed[k])
                 else:
-                    smoothed.append(smooth_block(lay, blk, T))
+                    smoothed.append(None)
+                    todo.append(k)
+            for k, sb in zip(todo, in_parallel([lambda blk=blocks[k]: smooth_block(lay, blk, T) for k in todo])):
+                smoothed[k] = sb
             sv, sf, soffsets = assemble(lay, smoothed)
             s_blocks = smoothed
         else:  # Loop subdivision, of the whole mesh
