@@ -74,6 +74,22 @@ def vtk_volume(poly) -> float:
     return mp.GetVolume()
 
 
+RSS_PROBE = """
+import resource, sys, toposlice
+toposlice.reconstruct(toposlice.load(sys.argv[1], structure=sys.argv[2]))
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+"""
+
+
+def peak_rss_mb(path, name) -> float:
+    """Peak RSS (MB) of a fresh interpreter that loads and reconstructs one structure."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", RSS_PROBE, str(path), name], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
 def best_of(fn, n=3):
     fn()  # warm
     best = None
@@ -107,7 +123,7 @@ def main():
         row = {"seconds": t, "volume_cc": r.volume / 1000, "planning_cc": ref,
                "error_pct": None if ref is None else 100 * (r.volume / 1000 / ref - 1), "closed_manifold": r.report.ok,
                "components": r.report.components, "genus": r.report.genus, "faces": len(r.faces),
-               "self_intersections": r.report.self_intersections}
+               "self_intersections": r.report.self_intersections, "peak_rss_mb": peak_rss_mb(path, name)}
         if have_vtk:
             tv, poly = best_of(lambda: vtk_surface(st, args.vtk_xy))
             row.update(vtk_seconds=tv, vtk_volume_cc=vtk_volume(poly) / 1000, vtk_faces=poly.GetNumberOfCells(),
@@ -147,7 +163,7 @@ def main():
         ref = "" if x["planning_cc"] is None else f" vs {x['planning_cc']} ({x['error_pct']:+.2f}%)"
         print(f"{name:10s} toposlice {x['seconds'] * 1e3:7.0f} ms, {x['volume_cc']:8.2f} cc{ref}; closed manifold "
               f"{x['closed_manifold']}, {x['components']} component(s), genus {x['genus']}, {x['faces']} faces, "
-              f"{x['self_intersections']} crossing face pairs")
+              f"{x['self_intersections']} crossing face pairs; peak RSS {x['peak_rss_mb']:.0f} MB (alone)")
         if "vtk_seconds" in x:
             print(f"{'':10s} VTK voxel contours {x['vtk_seconds'] * 1e3:6.0f} ms, {x['vtk_volume_cc']:8.2f} cc, "
                   f"{x['vtk_faces']} faces; toposlice / VTK = {x['ratio']:.2f}x")
@@ -159,7 +175,7 @@ def main():
         x = rows["rechoose"]
         print(f"Lt Lung, one interspace's choice changed (Reconstruction.rechoose, {x['changes']} changes): median "
               f"{x['median_ms']:.0f} ms, max {x['max_ms']:.0f} ms (full build {x['full_ms']:.0f} ms)")
-    print(f"peak RSS {rows['peak_rss_mb']:.0f} MB")
+    print(f"peak RSS of this whole run (toposlice and VTK, every structure) {rows['peak_rss_mb']:.0f} MB")
     print(f"command: {command}")
 
 
