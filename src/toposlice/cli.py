@@ -22,7 +22,9 @@ from .topology import (
     minimum_singularities,
 )
 from .limits import MAX_TOP
-from .mesh.reconstruct import GAPS
+from .io import FORMATS
+from .mesh.reconstruct import END_CAPS, GAPS, JOINS
+from .mesh.smoothing import SMOOTHING
 from .topology.paper import TABLES
 from .topology.ranking import OBJECTIVES, SEARCH_TIME_LIMIT, inexact_note
 
@@ -587,7 +589,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="label of a label volume")
         q.add_argument("--every", type=_int_in(1, 10**6, "--every"), metavar="K",
                        help="label volumes: keep every K-th slice")
-        q.add_argument("--format", choices=("json", "rtstruct", "seg", "labels", "csl", "vtp"),
+        q.add_argument("--format", choices=FORMATS,
                        help="input format (default: from the file)")
         q.add_argument("--repair", action="store_true",
                        help="make invalid contours valid (GEOS; overlaps of one structure by the even-odd rule) "
@@ -637,12 +639,12 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--topology", metavar="FILE", help="replay the per-interspace choices of a topology file")
     q.add_argument("--save-topology", metavar="FILE", help="write the choices used, to replay them later")
     q.add_argument("--objective", default="overlap", choices=OBJECTIVES)
-    q.add_argument("--smoothing", default="interpolating", choices=("interpolating", "loop", "none"),
+    q.add_argument("--smoothing", default="interpolating", choices=SMOOTHING,
                    help="interpolating (default) keeps the surface on the input contours")
-    q.add_argument("--end-caps", default="smooth", choices=("smooth", "flat", "none"), dest="end_caps",
+    q.add_argument("--end-caps", default="smooth", choices=END_CAPS, dest="end_caps",
                    help="smooth: a dome over each end region; flat: each end region closed in its "
                    "plane (a ring stays a ring either way); none: open")
-    q.add_argument("--joins", default="morph", choices=("morph", "bridge"),
+    q.add_argument("--joins", default="morph", choices=JOINS,
                    help="morph (default): joins, vanishing contours and domes follow a morph of the "
                    "component's signed distances; bridge: SPEC section 7 literally (closest-point bridges)")
     q.add_argument("--progress", default="auto", choices=("auto", "on", "off"),

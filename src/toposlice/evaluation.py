@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .unionfind import UnionFind
+
 __all__ = ["SlabTruth", "MeshSlices", "slice_mesh"]
 
 Component = tuple[tuple[int, ...], tuple[int, ...]]
@@ -51,25 +53,6 @@ class MeshSlices:
         from .stack import ContourStack
 
         return ContourStack.from_slices(list(zip(self.heights.tolist(), self.contours)), **kw)
-
-
-class _UF:
-    def __init__(self, n):
-        self.p = np.arange(n)
-
-    def find(self, x):
-        p = self.p
-        root = x
-        while p[root] != root:
-            root = p[root]
-        while p[x] != root:
-            p[x], x = root, p[x]
-        return root
-
-    def union(self, a, b):
-        ra, rb = self.find(a), self.find(b)
-        if ra != rb:
-            self.p[rb] = ra
 
 
 def _planes(z, n, margin=0.0):
@@ -174,7 +157,7 @@ def _section(v, uv, z, f, edges, face_edges, h):
 def _slab(k, z, f, edges, face_edges, a, b, loops_a, loops_b) -> SlabTruth:
     nv, ne = len(z), len(edges)
     # points: vertices [0, nv), crossings of plane a [nv, nv+ne), of plane b [nv+ne, nv+2ne)
-    uf = _UF(nv + 2 * ne)
+    uf = UnionFind(nv + 2 * ne)
     inside = (z > a) & (z < b)
     ez = z[edges]
     cross_a = (ez[:, 0] - a) * (ez[:, 1] - a) < 0

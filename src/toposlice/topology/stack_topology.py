@@ -22,6 +22,8 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from ..unionfind import UnionFind
+
 __all__ = ["CAPS", "StackTopology", "end_regions", "k_best_topologies", "surface_summary"]
 
 CAPS = ("regions", "contours")
@@ -67,23 +69,14 @@ def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Seque
     offset = [0]
     for n in slice_sizes:
         offset.append(offset[-1] + n)
-    parent = list(range(offset[-1]))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    uf = UnionFind(offset[-1])
     chi = 0
     for i, comps in enumerate(components_per_interspace):
         for lower, upper in comps:
             nodes = [offset[i] + j for j in lower] + [offset[i + 1] + j for j in upper]
             chi += 2 - len(nodes)
             for x in nodes[1:]:
-                ra, rb = find(nodes[0]), find(x)
-                if ra != rb:
-                    parent[rb] = ra
+                uf.union(nodes[0], x)
     if slice_sizes and end_regions is None:
         chi += slice_sizes[0] + (slice_sizes[-1] if len(slice_sizes) > 1 else 0)
     elif slice_sizes:
@@ -93,10 +86,8 @@ def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Seque
                 chi += 2 - len(region)
                 nodes = [offset[s_idx] + j for j in region]
                 for x in nodes[1:]:
-                    ra, rb = find(nodes[0]), find(x)
-                    if ra != rb:
-                        parent[rb] = ra
-    pieces = len({find(x) for x in range(offset[-1])})
+                    uf.union(nodes[0], x)
+    pieces = uf.count()
     genus = pieces - chi // 2
     return pieces, chi, genus
 
@@ -159,27 +150,15 @@ def k_best_topologies(slice_sizes, rankings, k: int, regions=None) -> list[Stack
 def _transition(labels: tuple, comps, n_upper: int):
     """Connectivity after an interspace: (upper labels, pieces closed, components added)."""
     r = max(labels) + 1 if labels else 0
-    parent = list(range(r + n_upper))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    def union(a, b):
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[rb] = ra
-
+    uf = UnionFind(r + n_upper)
     for lower, upper in comps:
         nodes = [labels[j] for j in lower] + [r + j for j in upper]
         for x in nodes[1:]:
-            union(nodes[0], x)
-    up_roots = {find(r + j) for j in range(n_upper)}
-    closed = len({find(c) for c in range(r)} - up_roots)
+            uf.union(nodes[0], x)
+    up_roots = {uf.find(r + j) for j in range(n_upper)}
+    closed = len({uf.find(c) for c in range(r)} - up_roots)
     relabel: dict[int, int] = {}
-    new = tuple(relabel.setdefault(find(r + j), len(relabel)) for j in range(n_upper))
+    new = tuple(relabel.setdefault(uf.find(r + j), len(relabel)) for j in range(n_upper))
     return new, closed, len(comps)
 
 
@@ -420,20 +399,11 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, reg
 
 def _merged_count(labels, groups) -> int:
     """Distinct pieces once the contours of each group (end region) are joined."""
-    parent = {x: x for x in labels}
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    uf = UnionFind(labels)
     first: dict = {}
     for lab, g in zip(labels, groups):
         if g in first:
-            ra, rb = find(first[g]), find(lab)
-            if ra != rb:
-                parent[rb] = ra
+            uf.union(first[g], lab)
         else:
             first[g] = lab
-    return len({find(x) for x in labels})
+    return uf.count(labels)
