@@ -20,18 +20,6 @@ from .. import _core
 from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
 from ..io._common import require
 
-def _e1_height(z0: float, sign: float, h: float, k: int, m: int) -> float:
-    """SPEC §7: the k-th of a component's m joins on a side, spaced evenly from the slice at
-    ``z0`` toward the middle of the interspace (``sign`` +1 upward, spacing ``h``)."""
-    return z0 + sign * 0.5 * h * k / (m + 1)
-
-
-def _e0_height(z0: float, sign: float, h: float, below: int) -> float:
-    """SPEC §7: a vanishing contour closes half the spacing from its slice; one nested
-    ``below`` levels inside another vanishing contour closes nearer (E0 in operator order)."""
-    return z0 + sign * 0.5 * h / (1 + below)
-
-
 class _Part:
     """Faces ``[start, end)`` of the builder that can be built another way when they cross
     the surface: ``alts`` are callables that append the part anew and return True (False:
@@ -148,34 +136,33 @@ _BRIDGE_WAYS = tuple((pick, how, lift) for lift in (1.0, 0.25) for pick in ("fre
                      for how in ("area", "sheared"))
 
 
-def _bridged(b: _Builder, lower: list, upper: list, loops_lo: list, loops_up: list, join_pts: dict, zl: float,
-             zu: float, slice_xy: tuple, pick: str = "free", how: str = "area", lift: float = 1.0) -> bool:
-    """A component with joins, SPEC §7: on each side its contours are merged in the
-    candidate's join order into one composite loop (:func:`_bridge`, at the closest points
-    with ``pick="closest"``, else where the other slice agrees; the side's singular points
-    spaced evenly from the slice toward the middle, ``lift`` times as far), and the two
-    composites are tiled as a band (``how``, see :func:`_band`). The other ways are the
-    repair's alternatives."""
+def _bridged(b: _Builder, frame, slice_xy: tuple, pick: str = "free", how: str = "area", lift: float = 1.0,
+             first: bool = True) -> bool:
+    """A component with joins, SPEC §7 (``frame``: its :class:`~toposlice.mesh.frames.ComponentFrame`):
+    on each side its contours are merged in the candidate's join order into one composite loop
+    (:func:`_bridge`, at the closest points with ``pick="closest"``, else where the other slice
+    agrees; the side's singular points at their SPEC §7 heights, ``lift`` times as far from
+    the slice), and the two composites are tiled as a band (``how``, see :func:`_band`). The
+    first build registers the other ways (:data:`_BRIDGE_WAYS`) as the repair's
+    alternatives."""
     start = len(b.faces)
-    h = zu - zl
     composite = {}
-    for side, members, loops_row, z0, sign in (("lower", lower, loops_lo, zl, 1.0), ("upper", upper, loops_up, zu, -1.0)):
-        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
-        loop_of = {j: list(loops_row[j]) for j in members}
-        key = {j: j for j in members}  # contour -> representative
-        here, there = slice_xy if side == "lower" else slice_xy[::-1]
-        for k, p in enumerate(mine, start=1):
+    for sf in (frame.lower, frame.upper):
+        loop_of = {j: list(lp) for j, lp in zip(sf.members, sf.loops)}
+        key = {j: j for j in sf.members}  # contour -> representative
+        here, there = slice_xy if sf.side == "lower" else slice_xy[::-1]
+        for k, p in enumerate(sf.joins, start=1):
             ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
-            z = z0 + lift * (_e1_height(z0, sign, h, k, len(mine)) - z0)
-            loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, side == "upper",
+            z = sf.z + lift * (sf.join_height(k, frame.h) - sf.z)
+            loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, sf.side == "upper",
                                   slices=(here, there) if pick == "free" else None)
             for j, r in key.items():
                 if r == rb:
                     key[j] = ra
-        composite[side] = loop_of[key[members[0]]]
+        composite[sf.side] = loop_of[key[sf.members[0]]]
     _band(b, composite["lower"], composite["upper"], how)
-    if b._parent is None:  # the first build: the other ways are its alternatives
-        b.part(start, [(lambda w=w: _bridged(b, lower, upper, loops_lo, loops_up, join_pts, zl, zu, slice_xy, *w))
+    if first:
+        b.part(start, [(lambda w=w: _bridged(b, frame, slice_xy, *w, first=False))
                        for w in _BRIDGE_WAYS if w != (pick, how, lift)])
     return True
 
@@ -327,28 +314,6 @@ def _neighbours(stack, choices, i: int, lower: list, upper: list):
     h_before = sl[i].z - sl[i - 1].z if i > 0 else 1.0
     h_after = sl[i + 2].z - sl[i + 1].z if i + 2 < len(sl) else 1.0
     return before, h_before, after, h_after
-
-
-def _openings(it, lower: list, upper: list, join_pts: dict, depths_lo: list, depths_up: list) -> list:
-    """The ``e1_pc`` joins of one component for :func:`toposlice.mesh.morph.morph_part`:
-    ``(side, child, parent, t, void)`` with indices into the component's contour lists and
-    ``t`` the SPEC §7 height (the side's joins spaced evenly from its slice to the middle)."""
-    out = []
-    for side, members, sl, dep in (("lower", lower, it.lower, depths_lo), ("upper", upper, it.upper, depths_up)):
-        mine = [p for p in join_pts[side] if p.joined[0][0] in members]
-        parents = sl.contour_tree()
-        for k, p in enumerate(mine, start=1):
-            if p.kind != "e1_pc":
-                continue
-            x, y = p.joined
-            pair = next(((a, c) for xs, ys in ((x, y), (y, x)) for a in xs for c in ys
-                         if parents[a] == c and a in members and c in members), None)
-            if pair is None:
-                continue
-            t = 0.5 * k / (len(mine) + 1)
-            out.append((side, members.index(pair[0]), members.index(pair[1]), t if side == "lower" else 1 - t,
-                        dep[pair[0]] % 2 == 0))
-    return out
 
 
 def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:

@@ -32,17 +32,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .frames import component_frames, e0_height, openings
 from .parts import (
     _Builder,
     _band_alts,
     _bridged,
     _cone,
-    _e0_height,
     _end_dome,
     _flat_cap,
     _morph,
     _neighbours,
-    _openings,
     _tile_bands,
     _vanish,
 )
@@ -179,38 +178,32 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
     b = _Builder(lay.points)
     h, zl, zu = it.spacing, it.lower.z, it.upper.z
     loop_of = {"lower": loops[i], "upper": loops[i + 1]}
-    join_pts = {side: [p for p in cand.singular_points if p.side == side and p.kind != "e0"]
-                for side in ("lower", "upper")}
     band_jobs: list = []  # the minimal-area bands, tiled together
-    for lower, upper in cand.components:
-        if not lower or not upper:
-            continue
-        if (len(lower) > 1 or len(upper) > 1) and joins == "morph":
-            void = min(depths[i][j] for j in lower) % 2 == 0
-            lo_loops, up_loops = [loops[i][j] for j in lower], [loops[i + 1][j] for j in upper]
+    for fr in component_frames(it, cand, loops, depths):
+        lower, upper = list(fr.lower.members), list(fr.upper.members)
+        lo_loops, up_loops = list(fr.lower.loops), list(fr.upper.loops)
+        if not fr.is_band and joins == "morph":
             # the morph bent as the neighbouring slices go (cubic), else straight: it often has
             # the asked topology already (a hole near the outer contour opens by itself); else
             # the e1_pc joins are opened by corridors
             nb = _neighbours(stack, choices, i, lower, upper)
-            if nb is not None and _morph(b, lo_loops, up_loops, zl, zu, void=void, neighbours=nb):
+            if nb is not None and _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, neighbours=nb):
                 continue
-            if _morph(b, lo_loops, up_loops, zl, zu, void=void):
+            if _morph(b, lo_loops, up_loops, zl, zu, void=fr.void):
                 continue
-            openings = _openings(it, lower, upper, join_pts, depths[i], depths[i + 1])
-            if openings and _morph(b, lo_loops, up_loops, zl, zu, void=void, openings=openings):
+            corridors = openings(it, fr)
+            if corridors and _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, openings=corridors):
                 continue
             # branches far apart: each contour moves toward its share of the other side
-            if _morph(b, lo_loops, up_loops, zl, zu, void=void, align="parts"):
+            if _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, align="parts"):
                 continue
-        if len(lower) > 1 or len(upper) > 1:
-            _bridged(b, lower, upper, loops[i], loops[i + 1], join_pts, zl, zu,
-                     (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
+        if not fr.is_band:
+            _bridged(b, fr, (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
             continue
-        lo, up = loops[i][lower[0]], loops[i + 1][upper[0]]
+        lo, up = lo_loops[0], up_loops[0]
         alts = _band_alts(b, lo, up, ("sheared",))
         if joins == "morph":
-            void = depths[i][lower[0]] % 2 == 0
-            alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=void:
+            alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=fr.void:
                         _morph(b, [lo], [up], zl, zu, void=void, align=True))
         band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), alts))
     for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
@@ -219,7 +212,7 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
             continue
         top = min(dep[j] for j in e0)
         for j in e0:
-            _vanish(b, loop_of[side][j], z0, _e0_height(z0, sgn, h, dep[j] - top), sgn > 0, dep[j] % 2 == 0,
+            _vanish(b, loop_of[side][j], z0, e0_height(z0, sgn, h, dep[j] - top), sgn > 0, dep[j] % 2 == 0,
                     joins == "morph")
     _tile_bands(b, band_jobs)
     return _finish(b, lay, _interspace_key(choices, i, joins))

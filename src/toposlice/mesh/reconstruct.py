@@ -42,7 +42,7 @@ from ..geometry.frame import stack_frame, to_patient
 from ..geometry.predicates import nearest_on_polygon
 from ..topology.ranking import inexact_note
 from .check import MeshReport, check_mesh, mesh_area, mesh_volume
-from .parts import _centroid, _e0_height, _e1_height
+from .parts import _centroid
 
 __all__ = ["Reconstruction", "PlacedSingularPoint", "reconstruct", "singular_point_places", "END_CAPS", "JOINS"]
 
@@ -95,23 +95,23 @@ def singular_point_places(stack, choices) -> tuple:
     >>> p.kind, p.side, p.position.tolist()
     ('e1_si', 'lower', [2.5, 1.0, 1.0])
     """
+    from .frames import component_frames, e0_height
+
     out = []
     for it, cand in zip(stack.interspaces, choices):
         h = it.spacing
         for side, sl, z0, sgn, e0 in (("lower", it.lower, it.lower.z, 1.0, cand.lower_e0),
                                       ("upper", it.upper, it.upper.z, -1.0, cand.upper_e0)):
-            dep = sl.depths()
             if e0:
+                dep = sl.depths()
                 top = min(dep[j] for j in e0)
                 for j in e0:
                     c = _centroid(np.asarray(sl.contours[j]))
-                    z = _e0_height(z0, sgn, h, dep[j] - top)
+                    z = e0_height(z0, sgn, h, dep[j] - top)
                     out.append(PlacedSingularPoint(it.index, "e0", side, (j,), np.array([c[0], c[1], z])))
-            joins = [p for p in cand.singular_points if p.side == side and p.kind != "e0"]
-            for lower, upper in cand.components:
-                members = lower if side == "lower" else upper
-                mine = [p for p in joins if p.joined[0][0] in members]
-                for k, p in enumerate(mine, start=1):
+            for fr in component_frames(it, cand):
+                sf = fr.lower if side == "lower" else fr.upper
+                for k, p in enumerate(sf.joins, start=1):
                     best = None
                     for a in p.joined[0]:
                         for b in p.joined[1]:
@@ -120,9 +120,8 @@ def singular_point_places(stack, choices) -> tuple:
                                 m = int(np.argmin(d))
                                 if best is None or d[m] < best[0]:
                                     best = (float(d[m]), 0.5 * (np.asarray(sl.contours[x])[m] + q[m]))
-                    z = _e1_height(z0, sgn, h, k, len(mine))
                     out.append(PlacedSingularPoint(it.index, p.kind, side, p.contours,
-                                                   np.array([best[1][0], best[1][1], z])))
+                                                   np.array([best[1][0], best[1][1], sf.join_height(k, h)])))
     return tuple(out)
 
 
