@@ -4,8 +4,8 @@ A part is a group of faces built for one piece of the chosen topology: a one-to-
 between two contours, a component with joins (a morph, or contours bridged at their closest
 points), a vanishing contour (a dome or a cone), an end region (a dome or a flat cap). Each
 builder appends its faces to the builder and registers the other ways to build the same part
-(``alts``, in order), which the repair (:mod:`toposlice.mesh.repair`) walks when the part
-crosses the surface.
+(:class:`Way`, named, in order), which the repair (:mod:`toposlice.mesh.repair`) walks when the
+part crosses the surface.
 
 Vertex ids: the builder starts with the input contours' points (the stack's layout,
 :mod:`toposlice.mesh.pipeline`); every id below that count is an input point, which never
@@ -14,22 +14,35 @@ moves.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from contextlib import contextmanager
+from typing import NamedTuple
+
 import numpy as np
 
 from .. import _core
 from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
 from ..io._common import require
 
+class Way(NamedTuple):
+    """One way to build a part: ``build()`` appends the part to the builder and returns True,
+    or adds nothing and returns False (that way cannot make it)."""
+
+    name: str
+    build: Callable[[], bool]
+
+
 class _Part:
-    """Faces ``[start, end)`` of the builder that can be built another way when they cross
-    the surface: ``alts`` are callables that append the part anew and return True (False:
-    nothing added). ``parent``: the part being rebuilt when this one was made (removing a
-    part removes what was rebuilt inside it)."""
+    """Faces ``[start, end)`` of the builder that make one part of kind ``kind`` (``"band"``,
+    ``"stitch"``, ``"join"``, ``"vanish"``, ``"end"``), with the other ``ways`` to build it,
+    in the order the repair tries them when the part crosses the surface. ``parent``: the part
+    being rebuilt when this one was made (removing a part removes what was rebuilt inside it)."""
 
-    __slots__ = ("start", "end", "alts", "parent", "alive")
+    __slots__ = ("kind", "start", "end", "ways", "parent", "alive")
 
-    def __init__(self, start, end, alts, parent):
-        self.start, self.end, self.alts, self.parent, self.alive = start, end, list(alts), parent, True
+    def __init__(self, kind, start, end, ways, parent):
+        self.kind, self.start, self.end, self.ways = kind, start, end, list(ways)
+        self.parent, self.alive = parent, True
 
 
 class _Grow:
@@ -69,19 +82,30 @@ class _Builder:
         if base is not None and len(base):
             self.verts.push(base)
         self.parts: list[_Part] = []
-        self._parent = None  # the part whose rebuild is running
+        self._inside = None  # the part whose rebuild is running (see inside())
 
-    def part(self, start: int, alts) -> None:
-        """Register faces ``[start, end)`` as a part with alternatives; the parts registered
-        inside it become its children (rebuilding it removes them)."""
-        if alts:
-            new = _Part(start, len(self.faces), alts, self._parent)
+    def part(self, kind: str, start: int, ways) -> None:
+        """Register faces ``[start, end)`` as a part of ``kind`` with its other ``ways``; the
+        parts registered while it was built become its children (rebuilding it removes
+        them)."""
+        if ways:
+            new = _Part(kind, start, len(self.faces), ways, self._inside)
             for q in reversed(self.parts):
                 if q.start < start:
                     break
-                if q.parent is self._parent:
+                if q.parent is self._inside:
                     q.parent = new
             self.parts.append(new)
+
+    @contextmanager
+    def inside(self, part: _Part):
+        """While a part is rebuilt (by the repair): the parts registered meanwhile are its
+        children."""
+        outer, self._inside = self._inside, part
+        try:
+            yield part
+        finally:
+            self._inside = outer
 
     def add(self, pts3) -> list[int]:
         start = len(self.verts)
@@ -162,8 +186,8 @@ def _bridged(b: _Builder, frame, slice_xy: tuple, pick: str = "free", how: str =
         composite[sf.side] = loop_of[key[sf.members[0]]]
     _band(b, composite["lower"], composite["upper"], how)
     if first:
-        b.part(start, [(lambda w=w: _bridged(b, frame, slice_xy, *w, first=False))
-                       for w in _BRIDGE_WAYS if w != (pick, how, lift)])
+        b.part("join", start, [Way(f"bridge {'/'.join(map(str, w))}", lambda w=w: _bridged(b, frame, slice_xy, *w, first=False))
+                               for w in _BRIDGE_WAYS if w != (pick, how, lift)])
     return True
 
 
@@ -206,11 +230,11 @@ def _sheared(lo_xyz: np.ndarray, up_xyz: np.ndarray) -> np.ndarray:
     return out
 
 
-def _band(b: _Builder, lo: list, up: list, how: str = "area", alts=()) -> bool:
+def _band(b: _Builder, lo: list, up: list, how: str = "area", ways=(), kind: str = "band") -> bool:
     """A band between two loops that run round the material the same way: ``"area"`` the
     minimal-area band (Fuchs, Kedem, Uselton), ``"sheared"`` the same tiled with the loops'
     centroids aligned, ``"stitch"`` the fast arc-length band for two loops close to each other.
-    ``alts``: the other ways to build it when it crosses the surface."""
+    ``ways``: the other ways to build it when it crosses the surface."""
     start = len(b.faces)
     lo_xyz, up_xyz = b.xyz(lo), b.xyz(up)
     if how == "stitch":
@@ -218,12 +242,13 @@ def _band(b: _Builder, lo: list, up: list, how: str = "area", alts=()) -> bool:
     else:
         faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
     b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
-    b.part(start, alts)
+    b.part(kind, start, ways)
     return True
 
 
-def _band_alts(b: _Builder, lo: list, up: list, hows) -> list:
-    return [(lambda how=how: _band(b, lo, up, how)) for how in hows]
+def _band_ways(b: _Builder, lo: list, up: list, hows) -> list:
+    """The band between ``lo`` and ``up`` built each of ``hows`` (see :func:`_band`)."""
+    return [Way(f"band {how}", lambda how=how: _band(b, lo, up, how)) for how in hows]
 
 
 def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: float, dome: bool = False,
@@ -252,10 +277,10 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     for lp, contour in zip(lb, lower_loops):
         mt = _oriented_like(b, ids[lp].tolist(), contour)
         lo, up = (mt, contour) if down else (contour, mt)
-        _band(b, lo, up, "stitch", _band_alts(b, lo, up, ("area", "sheared")))
+        _band(b, lo, up, "stitch", _band_ways(b, lo, up, ("area", "sheared")), kind="stitch")
     for lp, contour in zip(ub, upper_loops):
         mt = _oriented_like(b, ids[lp].tolist(), contour)
-        _band(b, mt, contour, "stitch", _band_alts(b, mt, contour, ("area", "sheared")))
+        _band(b, mt, contour, "stitch", _band_ways(b, mt, contour, ("area", "sheared")), kind="stitch")
     return True
 
 
@@ -274,7 +299,8 @@ def _vanish(b: _Builder, loop: list, z0: float, z_apex: float, upward: bool, voi
             return False  # the alternative dome does not exist; the next way is tried
         _cone(b, loop, z, upward=upward)
     if way is None:
-        b.part(start, [(lambda w=w: _vanish(b, loop, z0, z_apex, upward, void, morph, w)) for w in ways[1:]])
+        b.part("vanish", start, [Way(f"{w[0]} {w[1]}", lambda w=w: _vanish(b, loop, z0, z_apex, upward, void, morph, w))
+                                 for w in ways[1:]])
     return True
 
 
@@ -291,7 +317,8 @@ def _end_dome(b: _Builder, s, region: list, loops_row: list, depths: list, sgn: 
             return False
         _flat_cap(b, s, loops_row, depths, top=sgn > 0, only=region)
     if way is None:
-        b.part(start, [(lambda w=w: _end_dome(b, s, region, loops_row, depths, sgn, height, w)) for w in ways[1:]])
+        b.part("end", start, [Way(f"dome {w}" if w else "flat", lambda w=w: _end_dome(b, s, region, loops_row, depths, sgn,
+                                                                                  height, w)) for w in ways[1:]])
     return True
 
 
@@ -367,7 +394,7 @@ def _band_pool():
 
 
 def _tile_bands(b: _Builder, jobs) -> None:
-    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, alts)`` jobs; the core
+    """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, ways)`` jobs; the core
     releases the interpreter, so the bands are tiled on every core."""
     def tile(job):
         return _core.tile3(job[2], job[3])[1]
@@ -377,10 +404,10 @@ def _tile_bands(b: _Builder, jobs) -> None:
     in_block_pool = threading.current_thread().name.startswith("toposlice-blocks")
     pool = _band_pool() if len(jobs) >= PARALLEL_BANDS and not in_block_pool else None
     results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
-    for (lo, up, _, _, alts), faces in zip(jobs, results):
+    for (lo, up, _, _, ways), faces in zip(jobs, results):
         start = len(b.faces)
         b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
-        b.part(start, alts)
+        b.part("band", start, ways)
 
 
 def _flat_cap(b: _Builder, slice_, loops_row, depths, top: bool, only=None) -> None:

@@ -35,7 +35,8 @@ import numpy as np
 from .frames import component_frames, e0_height, openings
 from .parts import (
     _Builder,
-    _band_alts,
+    Way,
+    _band_ways,
     _bridged,
     _cone,
     _end_dome,
@@ -48,7 +49,7 @@ from .parts import (
 from .repair import _apart, contour_edges, repair_parts, untangle
 
 __all__ = ["Layout", "Block", "State", "lay_out", "build_interspace", "build_end", "build_blocks", "assemble",
-           "smooth_block", "final_crossings", "block_slabs", "local_crossings"]
+           "smooth_block", "block_tangent_sums", "final_crossings", "block_slabs", "local_crossings"]
 
 
 @dataclass(frozen=True)
@@ -201,11 +202,11 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
             _bridged(b, fr, (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
             continue
         lo, up = lo_loops[0], up_loops[0]
-        alts = _band_alts(b, lo, up, ("sheared",))
+        ways = _band_ways(b, lo, up, ("sheared",))
         if joins == "morph":
-            alts.append(lambda lo=lo, up=up, zl=zl, zu=zu, void=fr.void:
-                        _morph(b, [lo], [up], zl, zu, void=void, align=True))
-        band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), alts))
+            ways.append(Way("morph aligned", lambda lo=lo, up=up, zl=zl, zu=zu, void=fr.void:
+                            _morph(b, [lo], [up], zl, zu, void=void, align=True)))
+        band_jobs.append((lo, up, b.xyz(lo), b.xyz(up), ways))
     for side, e0, z0, sgn, dep in (("lower", cand.lower_e0, zl, 1.0, depths[i]),
                                     ("upper", cand.upper_e0, zu, -1.0, depths[i + 1])):
         if not e0:
@@ -257,17 +258,45 @@ def assemble(lay: Layout, blocks) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return v, np.ascontiguousarray(f, dtype=np.int64), offsets
 
 
+def compact(lay: Layout, blk: Block):
+    """The vertices a block uses, input points first: ``(ids, n_fixed, vertices, faces)``
+    with ``ids`` their ids in the block's numbering (ascending), ``n_fixed`` how many are
+    input points, and the faces in the compact numbering."""
+    ids = np.unique(blk.faces) if len(blk.faces) else np.zeros(0, np.int64)
+    n_fixed = int(np.searchsorted(ids, lay.n))
+    v = np.empty((len(ids), 3))
+    v[:n_fixed] = lay.points[ids[:n_fixed]]
+    v[n_fixed:] = blk.verts[ids[n_fixed:] - lay.n]
+    return ids, n_fixed, v, np.searchsorted(ids, blk.faces)
+
+
+def block_tangent_sums(lay: Layout, blk: Block):
+    """:func:`toposlice.mesh.smoothing.tangent_sums` of a block, by input point id."""
+    from .smoothing import tangent_sums
+
+    ids, n_fixed, v, f = compact(lay, blk)
+    if len(f) == 0:
+        return tangent_sums(np.zeros((0, 3)), np.zeros((0, 3), np.int64), 0)
+    local, *sums = tangent_sums(v, f, n_fixed)
+    return (ids[local], *sums)
+
+
 def smooth_block(lay: Layout, blk: Block, T: np.ndarray) -> Block:
     """Stage 6: a block refined through Hermite midpoints of its band edges (interpolating
-    smoothing, :mod:`toposlice.mesh.smoothing`) with the input points' tangents ``T``."""
+    smoothing, :mod:`toposlice.mesh.smoothing`) with the input points' tangents ``T``, on
+    the vertices the block uses only."""
     from .smoothing import _hermite_bands
 
-    v = np.vstack([lay.points, blk.verts])
+    if len(blk.faces) == 0:
+        return blk
+    ids, n_fixed, v, f = compact(lay, blk)
     fixed = np.zeros(len(v), dtype=bool)
-    fixed[:lay.n] = True
-    sv, sf, pairs = _hermite_bands(v, blk.faces, fixed, base_pairs=blk.pairs, T=T)
+    fixed[:n_fixed] = True
+    sv, sf, pairs = _hermite_bands(v, f, fixed, base_pairs=blk.pairs, T=T[ids[:n_fixed]])
     pairs = blk.pairs if pairs is None else [(int(a), int(c)) for a, c in pairs]
-    return Block(key=blk.key, verts=sv[lay.n:], faces=sf, pairs=pairs)
+    own = sv[n_fixed:]  # the block's own vertices (in their order), then the midpoints kept
+    back = np.concatenate([ids[:n_fixed], lay.n + np.arange(len(own))])
+    return Block(key=blk.key, verts=own, faces=back[sf], pairs=pairs)
 
 
 @dataclass

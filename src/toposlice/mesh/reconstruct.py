@@ -437,6 +437,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
         State,
         assemble,
         block_slabs,
+        block_tangent_sums,
         build_blocks,
         final_crossings,
         in_parallel,
@@ -444,7 +445,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
         smooth_block,
     )
     from .repair import _apart
-    from .smoothing import tangent_sums, tangents
+    from .smoothing import tangents
 
     its = stack.interspaces
     if old is not None and (old.options != options or len(old.blocks) != len(its) + 2):
@@ -479,7 +480,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
             progress(len(its) + 1, total, "smoothing")
         if smoothing == "interpolating":
             sums = [old.sums[k] if old is not None and old.sums is not None and not rebuilt[k]
-                    else tangent_sums(np.vstack([lay.points, blk.verts]), blk.faces, lay.n)
+                    else block_tangent_sums(lay, blk)
                     for k, blk in enumerate(blocks)]
             T = tangents(lay.points, lay.n, sums)
             smoothed, todo = [], []

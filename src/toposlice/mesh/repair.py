@@ -52,7 +52,7 @@ def repair_parts(b: _Builder, pairs, rounds: int = 4):
         grow()
         bad = np.zeros(len(b.faces), dtype=bool)
         bad[np.asarray(pairs, dtype=np.int64).ravel()] = True
-        todo = [p for p in b.parts if p.alive and p.alts and bad[p.start:p.end].any()]
+        todo = [p for p in b.parts if p.alive and p.ways and bad[p.start:p.end].any()]
         # the outermost parts only (a part rebuilt inside one that is rebuilt goes with it)
         ids = {id(p) for p in todo}
         todo = [p for p in todo if not any(id(a) in ids for a in _ancestors(p))]
@@ -61,13 +61,10 @@ def repair_parts(b: _Builder, pairs, rounds: int = 4):
         n_before = len(b.faces)
         tried = []  # (old part, its faces mask, new range, new part records)
         for p in todo:
-            alt = p.alts.pop(0)
+            way = p.ways.pop(0)
             start, n_parts = len(b.faces), len(b.parts)
-            b._parent = new = _Part(start, start, p.alts, p.parent)
-            try:
-                ok = alt()
-            finally:
-                b._parent = None
+            with b.inside(_Part(p.kind, start, start, p.ways, p.parent)) as new:
+                ok = way.build()
             if not ok:
                 b.faces.truncate(start)
                 del b.parts[n_parts:]

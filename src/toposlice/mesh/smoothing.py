@@ -117,7 +117,8 @@ def _hermite_bands(v, f, fixed, base_pairs=None, T=None):
     all_e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     key_all = all_e[:, 0].astype(np.int64) * len(v) + all_e[:, 1]
     key_u = uk[:, 0].astype(np.int64) * len(v) + uk[:, 1]
-    n_all = np.searchsorted(np.sort(key_all), key_u, side="right") - np.searchsorted(np.sort(key_all), key_u, side="left")
+    key_all = np.sort(key_all)
+    n_all = np.searchsorted(key_all, key_u, side="right") - np.searchsorted(key_all, key_u, side="left")
     n_band = np.bincount(inv, minlength=n_e)
     split &= n_all == n_band
     from .check import written_crossings
