@@ -139,11 +139,17 @@ def untangle(v: np.ndarray, f: np.ndarray, pairs, n_fixed: int, protected: np.nd
 
     if not pairs:
         return v, f, []
+    from ..geometry.predicates import WELD_DTYPE
+
     movable = np.zeros(len(v), dtype=bool)
     movable[n_fixed:] = True
-    v, f, left = _core.untangle_by_flips(np.ascontiguousarray(v), np.ascontiguousarray(f), protected, movable, 32,
+    # the built vertices as a file will hold them (float32), so that the core sees the
+    # crossings that only the rounding makes; input points stay exact
+    v = np.array(v, dtype=np.float64)
+    v[n_fixed:] = v[n_fixed:].astype(WELD_DTYPE)
+    v, f, left = _core.untangle_by_flips(v, np.ascontiguousarray(f), protected, movable, 32,
                                          [(int(x), int(y)) for x, y in pairs])
-    return v, f, written_crossings(v, f, limit=100000)  # the core counts in float64: count as written
+    return v, f, written_crossings(v, f, limit=100000)
 
 
 def _apart(v: np.ndarray, f: np.ndarray, n_fixed: int) -> np.ndarray:
