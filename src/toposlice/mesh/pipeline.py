@@ -136,6 +136,10 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
     """Repair and untangle a block's parts, drop the vertices of rebuilt parts."""
 
     v, f = b.verts.view().copy(), b.faces.view().copy()
+    if len(f):  # built vertices a file reader would merge move apart first, so the repair sees that
+        ids = np.unique(f)
+        n_fixed = int(np.searchsorted(ids, lay.n))
+        v[ids] = _apart(v[ids], np.searchsorted(ids, f), n_fixed)
     pairs = local_crossings(v, f) if len(f) else []
     if pairs and b.parts:
         v, f, pairs = repair_parts(b, pairs)
