@@ -75,9 +75,10 @@ def vtk_volume(poly) -> float:
 
 
 RSS_PROBE = """
-import resource, sys, toposlice
+import sys, toposlice
 toposlice.reconstruct(toposlice.load(sys.argv[1], structure=sys.argv[2]))
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+# VmHWM: this process's own peak (getrusage's maxrss would include the forked parent's)
+print(next(int(ln.split()[1]) for ln in open("/proc/self/status") if ln.startswith("VmHWM")) / 1024)
 """
 
 

@@ -61,3 +61,12 @@ def test_self_intersections_limited_to_active_faces_are_the_full_ones_that_touch
         act = rng.random(len(f)) < frac
         sub = set(self_intersections(v, f, limit=10**6, active=act))
         assert sub == {p for p in full if act[p[0]] or act[p[1]]}
+
+
+def test_tolerances_are_one_object_mirrored_by_the_core():
+    from toposlice import _core
+    from toposlice.geometry.predicates import MIN_TOL, REL_TOL, TOLERANCES, TOUCH_SEPARATION
+
+    for name, value in _core.TOLERANCES.items():
+        assert getattr(TOLERANCES, name) == value, name
+    assert (REL_TOL, MIN_TOL, TOUCH_SEPARATION) == (TOLERANCES.rel, TOLERANCES.min_abs, TOLERANCES.touch_separation)

@@ -4,6 +4,14 @@
 
 type V3 = [f64; 3];
 
+/// Distances below this fraction of two triangles' size are contact, not a crossing.
+pub const CONTACT_REL: f64 = 1e-9;
+/// With a shared vertex, a meeting point within this fraction of the triangles' size from it
+/// is their contact there.
+pub const SHARED_VERTEX_REL: f64 = 1e-6;
+/// A crossing point must lie this far inside a triangle (barycentric, relative).
+pub const INSIDE_REL: f64 = 1e-9;
+
 fn sub(a: V3, b: V3) -> V3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
@@ -32,7 +40,7 @@ fn segment_hit_point(p: V3, q: V3, a: V3, b: V3, c: V3, tol: f64) -> Option<V3> 
     let t = dp / (dp - dq);
     let x = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]), p[2] + t * (q[2] - p[2])];
     // barycentric coordinates of x (signed sub-areas over the whole)
-    let eps = 1e-9;
+    let eps = INSIDE_REL;
     let nn2 = nn * nn;
     for (u, v) in [(a, b), (b, c), (c, a)] {
         let w = dot(cross(sub(v, u), sub(x, u)), n) / nn2;
@@ -52,7 +60,7 @@ fn size(t: &[V3; 3]) -> f64 {
 /// there, not a crossing.
 fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
     let scale = size(&t1).max(size(&t2));
-    let tol = 1e-9 * scale;
+    let tol = CONTACT_REL * scale;
     // quick rejection: one triangle strictly on one side of the other's plane
     let side_apart = |a: &[V3; 3], b: &[V3; 3]| -> bool {
         let n = cross(sub(a[1], a[0]), sub(a[2], a[0]));
@@ -74,7 +82,7 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
     if side_apart(&t1, &t2) || side_apart(&t2, &t1) {
         return false;
     }
-    let near_shared = 1e-6 * scale;
+    let near_shared = SHARED_VERTEX_REL * scale;
     let counts = |x: Option<V3>| match (x, shared) {
         (Some(pt), Some(sv)) => dot(sub(pt, sv), sub(pt, sv)).sqrt() > near_shared,
         (Some(_), None) => true,

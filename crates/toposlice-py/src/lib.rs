@@ -56,6 +56,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBJECTIVES", toposlice_core::rank::OBJECTIVES.to_vec())?;
     m.add("WEIGHTS", toposlice_core::rank::WEIGHTS.to_vec())?;
+    // the core's tolerances, mirrored by toposlice.geometry.predicates.TOLERANCES (a test checks)
+    let tol = pyo3::types::PyDict::new(m.py());
+    tol.set_item("rel", toposlice_core::geometry::REL_TOL)?;
+    tol.set_item("min_abs", toposlice_core::geometry::MIN_TOL)?;
+    tol.set_item("contact_rel", toposlice_core::meshcheck::CONTACT_REL)?;
+    tol.set_item("shared_vertex_rel", toposlice_core::meshcheck::SHARED_VERTEX_REL)?;
+    tol.set_item("inside_rel", toposlice_core::meshcheck::INSIDE_REL)?;
+    m.add("TOLERANCES", tol)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(trees::validate_tree, m)?)?;
     m.add_function(wrap_pyfunction!(trees::count, m)?)?;

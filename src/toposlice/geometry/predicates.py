@@ -10,6 +10,7 @@ extent: 0.5 nm for a 500 mm field of view). The kernels are in the Rust core
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,19 +28,71 @@ __all__ = [
     "separate_touching",
     "TOUCH_SEPARATION",
     "WELD_DTYPE",
+    "Tolerances",
+    "TOLERANCES",
 ]
 
-#: Relative distance tolerance (times the extent of the coordinates).
+#: Relative distance tolerance (times the extent of the coordinates); ``TOLERANCES.rel``.
 REL_TOL = 1e-9
-#: Smallest absolute distance tolerance.
+#: Smallest absolute distance tolerance; ``TOLERANCES.min_abs``.
 MIN_TOL = 1e-12
 #: Contours of one slice that touch at a shared point are moved apart there by this fraction
 #: of the shorter neighbouring edge (each into its own region), so that the mesh does not
 #: pinch once a file reader merges vertices by position.
-TOUCH_SEPARATION = 1e-3
+TOUCH_SEPARATION = 1e-3  # TOLERANCES.touch_separation
 #: Mesh files store coordinates as float32 (STL): the checks merge vertices whose float32
 #: coordinates are equal, as a file reader would.
 WELD_DTYPE = np.float32
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Every tolerance of toposlice, in one place (the core's are mirrored: ``rel``,
+    ``min_abs``, ``contact_rel``, ``shared_vertex_rel`` and ``inside_rel`` equal
+    ``toposlice._core.TOLERANCES``, which a test checks).
+
+    Attributes
+    ----------
+    rel, min_abs : float
+        A slice's distance tolerance is ``rel * max(1, largest coordinate)``, at least
+        ``min_abs`` (:func:`tolerance_for`).
+    contact_rel, shared_vertex_rel, inside_rel : float
+        Mesh crossings (core ``meshcheck``): distances below ``contact_rel`` times the
+        triangles' size are contact; with a shared vertex, a meeting within
+        ``shared_vertex_rel`` of it is contact there; a crossing point lies ``inside_rel``
+        inside a triangle.
+    touch_separation : float
+        Contours that share a point move apart by this fraction of the shorter edge there.
+    field_zero_rel : float
+        A morph field value within this fraction of the field's largest is moved off zero (no
+        extracted vertex exactly on a grid node).
+    field_off_node : float
+        The morph's zero set is kept this fraction of a grid step (and of the thinnest
+        contour's width) off the grid nodes.
+    dome_close_rel : float
+        A dome's field closes this fraction of its inradius below zero at its apex.
+    level_rel : float
+        Two heights within this fraction of the stack's extent are one level (morph grids,
+        loops on a slice).
+    voxel_plane_rel : float
+        Voxel centres are kept this fraction of a voxel off the contour planes.
+    """
+
+    rel: float = 1e-9
+    min_abs: float = 1e-12
+    contact_rel: float = 1e-9
+    shared_vertex_rel: float = 1e-6
+    inside_rel: float = 1e-9
+    touch_separation: float = 1e-3
+    field_zero_rel: float = 1e-9
+    field_off_node: float = 0.02
+    dome_close_rel: float = 1e-6
+    level_rel: float = 1e-9
+    voxel_plane_rel: float = 1e-7
+
+
+#: The tolerances in use.
+TOLERANCES = Tolerances()
 
 
 def tolerance_for(contours: Sequence[np.ndarray]) -> float:

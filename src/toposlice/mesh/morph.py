@@ -31,7 +31,15 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import _pack, inside_region, mean_width, nearest_on_polygon, perimeter, signed_area
+from ..geometry.predicates import (
+    TOLERANCES,
+    _pack,
+    inside_region,
+    mean_width,
+    nearest_on_polygon,
+    perimeter,
+    signed_area,
+)
 
 __all__ = ["morph_part"]
 
@@ -61,7 +69,8 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
     xs, ys, zs = (np.asarray(a, dtype=np.float64) for a in (xs, ys, zs))
     nx, ny, nz = phi.shape
     scale = max(float(np.abs(phi).max()), 1e-300)
-    phi = np.where(np.abs(phi) < 1e-9 * scale, -1e-9 * scale, phi)  # no vertex exactly on the set
+    z = TOLERANCES.field_zero_rel * scale
+    phi = np.where(np.abs(phi) < z, -z, phi)  # no vertex exactly on the set
     N = nx * ny * nz
     ii, jj, kk = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), np.arange(nz - 1), indexing="ij")
     base = np.stack([ii.ravel(), jj.ravel(), kk.ravel()], axis=1)  # (C, 3)
@@ -247,7 +256,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
                 n_l = int(min(48, np.ceil((c_hi - c_lo) / max(width / 3, 1e-12 * extent)) + 1))
                 ax.append(np.linspace(c_lo, c_hi, max(n_l, 5)))
         ax = np.unique(np.concatenate(ax))
-        keep = np.concatenate([[True], np.diff(ax) > 1e-9 * extent])
+        keep = np.concatenate([[True], np.diff(ax) > TOLERANCES.level_rel * extent])
         axes.append(ax[keep])
     xs, ys = axes
     nx, ny = len(xs), len(ys)
@@ -274,7 +283,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
             return None
         ts = np.concatenate([[0.2 / K], mid])
         levels = [dA - r * t * t for t in ts]
-        levels.append(np.minimum(dA - r, -1e-6 * r))  # closes at t = 1
+        levels.append(np.minimum(dA - r, -TOLERANCES.dome_close_rel * r))  # closes at t = 1
         ts = np.append(ts, 1.0)
     else:
         dB = field(upper)
@@ -316,7 +325,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     phi = np.stack(levels, axis=2)
     # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
     # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
-    delta = min(0.02 * step, 0.02 * min(mean_width(c) for c in allc))
+    delta = TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
     phi = np.where(np.abs(phi) < delta, -delta, phi)
     zs = z0 + ts * (z1 - z0)
     for extract in (EXTRACTORS if extractor == "auto" else (marching_tetrahedra,)):
@@ -509,7 +518,7 @@ def _checked(v, f, zs, lower, upper, dome):
         return None
     # match loops to contours: bottom loops to `lower`, top loops to `upper`
     zb, zt = zs[0], zs[-1]
-    tol = 1e-9 * max(1.0, abs(zb), abs(zt))
+    tol = TOLERANCES.level_rel * max(1.0, abs(zb), abs(zt))
     bottom = [lp for lp in loops if abs(v[lp[0], 2] - zb) <= tol]
     top = [lp for lp in loops if abs(v[lp[0], 2] - zt) <= tol] if not dome else []
     if len(bottom) + len(top) != len(loops):

@@ -8,6 +8,7 @@ import os
 import numpy as np
 
 from ..errors import ToposliceError
+from ..geometry.predicates import TOLERANCES
 from ..io._common import require
 
 __all__ = ["voxel_mask", "write_mask"]
@@ -65,8 +66,8 @@ def voxel_mask(vertices, faces, spacing, origin=None, shape=None):
         if h <= z.min() or h >= z.max():
             continue
         # nudge the plane off vertices
-        while np.min(np.abs(z - h)) < 1e-9 * max(sp[2], 1e-12):
-            h += 1e-7 * sp[2]
+        while np.min(np.abs(z - h)) < TOLERANCES.level_rel * max(sp[2], TOLERANCES.min_abs):
+            h += TOLERANCES.voxel_plane_rel * sp[2]
         loops, _ = _section(v, uv, z, f, edges, face_edges, h)
         layer = np.zeros(n[:2], dtype=bool)
         for c in loops:
