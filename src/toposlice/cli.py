@@ -227,6 +227,25 @@ def _is_multi(args) -> bool:
     return _kind(args) in ("rtstruct", "vtm")
 
 
+def _listing(args, what: str, choose: str, items, columns) -> int:
+    """``info`` on a file of several structures (segments, labels): a table, or JSON.
+    ``columns``: (title, width (negative: left-aligned; 0: last, free), attribute)."""
+    if args.json:
+        print(json.dumps({"path": str(args.input), what: [{attr: getattr(x, attr) for _, _, attr in columns}
+                                                          for x in items]}))
+        return 0
+    print(f"{args.input}: {len(items)} {what} (choose one with {choose})")
+
+    def row(cells):
+        return "  " + "  ".join(f"{c:<{-w}}" if w < 0 else (f"{c:>{w}}" if w else f"{c}")
+                                for c, (_, w, _) in zip(cells, columns))
+
+    print(row([t for t, _, _ in columns]))
+    for x in items:
+        print(row([getattr(x, attr) for _, _, attr in columns]))
+    return 0
+
+
 def _cmd_info(args) -> int:
     from .io import list_structures
 
@@ -248,28 +267,15 @@ def _cmd_info(args) -> int:
 
         segments = list_segments(args.input)
         if len(segments) != 1:
-            if args.json:
-                print(json.dumps({"path": str(args.input), "segments": [
-                    {"number": s.number, "label": s.label, "frames": s.frames, "kind": s.kind} for s in segments]}))
-                return 0
-            print(f"{args.input}: {len(segments)} segments (choose one with --label NUMBER or --structure LABEL)")
-            print(f"  {'number':>6}  {'frames':>6}  {'type':<10}  label")
-            for s in segments:
-                print(f"  {s.number:>6}  {s.frames:>6}  {s.kind:<10}  {s.label}")
-            return 0
+            return _listing(args, "segments", "--label NUMBER or --structure LABEL", segments,
+                            [("number", 6, "number"), ("frames", 6, "frames"), ("type", -10, "kind"),
+                             ("label", 0, "label")])
     if args.structure is None and _is_multi(args):
         infos = list_structures(args.input, format=args.format)
         if len(infos) != 1:
-            if args.json:
-                print(json.dumps({"path": str(args.input), "structures": [
-                    {"number": i.number, "name": i.name, "slices": i.slices, "contours": i.contours}
-                    for i in infos]}))
-                return 0
-            print(f"{args.input}: {len(infos)} structures (choose one with --structure NAME)")
-            print(f"  {'number':>6}  {'slices':>6}  {'contours':>8}  name")
-            for i in infos:
-                print(f"  {i.number:>6}  {i.slices:>6}  {i.contours:>8}  {i.name}")
-            return 0
+            return _listing(args, "structures", "--structure NAME", infos,
+                            [("number", 6, "number"), ("slices", 6, "slices"), ("contours", 8, "contours"),
+                             ("name", 0, "name")])
     stack = _load_input(args)
     rows = []
     for it in stack.interspaces:

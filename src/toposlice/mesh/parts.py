@@ -375,22 +375,21 @@ def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
 
 #: Fewer bands than this are tiled in the calling thread (a pool costs more than it saves).
 PARALLEL_BANDS = 2
-_POOL = None
+_POOLS: dict = {}
 
 
-def _band_pool():
-    """One thread pool for the bands of every block (None on a single core); the core releases
-    the interpreter while it tiles."""
+def thread_pool(name: str):
+    """The process's thread pool ``name`` (one thread a core), or None on a single core; the
+    core releases the interpreter while it works, so the threads run at once."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
-    global _POOL
     n = os.cpu_count() or 1
     if n < 2:
         return None
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="toposlice-bands")
-    return _POOL
+    if name not in _POOLS:
+        _POOLS[name] = ThreadPoolExecutor(max_workers=n, thread_name_prefix=f"toposlice-{name}")
+    return _POOLS[name]
 
 
 def _tile_bands(b: _Builder, jobs) -> None:
@@ -402,7 +401,7 @@ def _tile_bands(b: _Builder, jobs) -> None:
     import threading
 
     in_block_pool = threading.current_thread().name.startswith("toposlice-blocks")
-    pool = _band_pool() if len(jobs) >= PARALLEL_BANDS and not in_block_pool else None
+    pool = thread_pool("bands") if len(jobs) >= PARALLEL_BANDS and not in_block_pool else None
     results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
     for (lo, up, _, _, ways), faces in zip(jobs, results):
         start = len(b.faces)

@@ -45,6 +45,7 @@ from .parts import (
     _neighbours,
     _tile_bands,
     _vanish,
+    thread_pool,
 )
 from .repair import _apart, contour_edges, repair_parts, untangle
 
@@ -340,7 +341,7 @@ def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None =
         else:
             jobs.append((n_its + k, lambda top=top: build_end(stack, lay, top, end_caps, joins)))
     rebuilt = [b is None for b in blocks]
-    pool = _block_pool() if len(jobs) >= PARALLEL_BLOCKS else None
+    pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS else None
     if pool is None:
         for done, (k, job) in enumerate(jobs):
             if progress is not None:
@@ -357,30 +358,15 @@ def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None =
 
 #: Fewer blocks than this are built in the calling thread (a rebuild after one change).
 PARALLEL_BLOCKS = 4
-_BLOCK_POOL = None
 
 
 def in_parallel(jobs: list) -> list:
     """The results of ``jobs`` (callables), in order, on the block threads when there are
     enough of them."""
-    pool = _block_pool() if len(jobs) >= PARALLEL_BLOCKS else None
+    pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS else None
     if pool is None:
         return [job() for job in jobs]
     return [fut.result() for fut in [pool.submit(job) for job in jobs]]
-
-
-def _block_pool():
-    """The threads that build blocks (None on a single core)."""
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    global _BLOCK_POOL
-    n = os.cpu_count() or 1
-    if n < 2:
-        return None
-    if _BLOCK_POOL is None:
-        _BLOCK_POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="toposlice-blocks")
-    return _BLOCK_POOL
 
 
 def block_slabs(stack, n_blocks: int) -> list:
