@@ -152,6 +152,24 @@ def test_marching_tetrahedra_gives_closed_manifolds_of_the_right_genus():
     assert _euler(f)[0] == -1 and len(lb) == 2 and len(ub) == 1
 
 
+def test_core_marching_tetrahedra_equals_the_numpy_reference():
+    from oracle import marching_tetrahedra_reference
+
+    from toposlice.mesh.morph import marching_tetrahedra
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        nx, ny, nz = rng.integers(2, 10, 3)
+        xs, ys = np.cumsum(rng.uniform(0.2, 2.0, nx)), np.cumsum(rng.uniform(0.2, 2.0, ny))
+        zs = np.sort(rng.uniform(0, 1, nz)) + np.arange(nz)
+        phi = rng.normal(size=(nx, ny, nz))
+        phi[rng.random(phi.shape) < 0.05] = 0.0  # values on the set are moved outside
+        v1, f1 = marching_tetrahedra_reference(phi, xs, ys, zs)
+        v2, f2 = marching_tetrahedra(phi, xs, ys, zs)
+        np.testing.assert_array_equal(v1, v2)
+        np.testing.assert_array_equal(f1, f2)
+
+
 def test_the_cubic_morph_follows_a_branching_tube_closer_than_the_straight_one():
     # a Y-shaped tube cut coarsely: at the junction interspace, the morph bent by the
     # neighbouring slices (Catmull-Rom slopes) lies closer to the true surface

@@ -18,6 +18,7 @@ pub mod enumerate;
 pub mod error;
 pub mod geometry;
 pub mod meshcheck;
+pub mod marching;
 pub mod meshtopo;
 pub mod rank;
 pub mod shape;

@@ -181,6 +181,21 @@ def written_crossings(vertices, faces, limit: int = 1000, active=None) -> list[t
     return self_intersections(v, faces, limit=limit, active=active)
 
 
+def written_degenerate(vertices, faces, active=None) -> np.ndarray:
+    """Faces (indices, ascending) that a file holding float32 coordinates makes degenerate:
+    two corners at one position, or zero area (``active``: only among these faces)."""
+    from ..geometry.predicates import WELD_DTYPE
+
+    f = np.asarray(faces, dtype=np.int64)
+    idx = np.arange(len(f)) if active is None else np.flatnonzero(active)
+    if len(idx) == 0:
+        return idx
+    q = np.asarray(vertices, dtype=np.float64)[f[idx]].astype(WELD_DTYPE).astype(np.float64)  # (k, 3, 3)
+    same = ((q[:, 0] == q[:, 1]).all(1) | (q[:, 1] == q[:, 2]).all(1) | (q[:, 0] == q[:, 2]).all(1))
+    flat = (np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]) == 0).all(1)
+    return idx[same | flat]
+
+
 def mesh_volume(vertices, faces) -> float:
     """Signed volume enclosed by a closed oriented mesh (positive for outward normals)."""
     v = np.asarray(vertices, dtype=np.float64)

@@ -43,106 +43,14 @@ from ..geometry.predicates import (
 
 __all__ = ["morph_part"]
 
-# Freudenthal split of the unit cube: 6 tetrahedra along the main diagonal (corner bits x, y, z)
-_PERMS = ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0))
-
-
-def _tets() -> np.ndarray:
-    out = []
-    for p in _PERMS:
-        c = [0, 0, 0]
-        t = [tuple(c)]
-        for ax in p:
-            c[ax] = 1
-            t.append(tuple(c))
-        out.append(t)
-    return np.array(out)  # (6, 4, 3)
-
-
-_TETS = _tets()
-
-
 def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
     """Zero set of ``phi (nx, ny, nz)`` (positive inside), sampled at ``(xs[i], ys[j], zs[k])``,
     as ``(vertices (V, 3), faces (F, 3))``, faces oriented from positive to negative
-    (outward)."""
-    xs, ys, zs = (np.asarray(a, dtype=np.float64) for a in (xs, ys, zs))
-    nx, ny, nz = phi.shape
-    scale = max(float(np.abs(phi).max()), 1e-300)
-    z = TOLERANCES.field_zero_rel * scale
-    phi = np.where(np.abs(phi) < z, -z, phi)  # no vertex exactly on the set
-    N = nx * ny * nz
-    ii, jj, kk = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), np.arange(nz - 1), indexing="ij")
-    base = np.stack([ii.ravel(), jj.ravel(), kk.ravel()], axis=1)  # (C, 3)
-    flat = phi.ravel()
-    inside_node = flat > 0
-    # keep only cubes with a sign change
-    corner = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
-    cidx = ((base[:, None, 0] + corner[None, :, 0]) * ny + base[:, None, 1] + corner[None, :, 1]) * nz + base[:, None, 2] + corner[None, :, 2]
-    ins = inside_node[cidx]
-    mixed = ins.any(axis=1) & ~ins.all(axis=1)
-    base = base[mixed]
-    if len(base) == 0:
-        return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
-    tv = base[:, None, None, :] + _TETS[None, :, :, :]  # (C, 6, 4, 3)
-    tv = tv.reshape(-1, 4, 3)
-    nid = (tv[..., 0] * ny + tv[..., 1]) * nz + tv[..., 2]  # (T, 4)
-    val = flat[nid]
-    inside = val > 0
-    cnt = inside.sum(axis=1)
-    tris = []  # (T', 3, 2) node pairs per triangle vertex, plus the reference direction
-    refs = []
-    pos = np.stack([xs[tv[..., 0]], ys[tv[..., 1]], zs[tv[..., 2]]], axis=-1)  # (T, 4, 3)
-    # one vertex apart (1 or 3 inside)
-    for c in (1, 3):
-        m = cnt == c
-        if not m.any():
-            continue
-        odd = np.argmax(inside[m] if c == 1 else ~inside[m], axis=1)
-        others = np.array([[k for k in range(4) if k != o] for o in range(4)])[odd]  # (n, 3)
-        n_ = nid[m]
-        a = n_[np.arange(len(odd)), odd]
-        e = np.stack([np.stack([a, n_[np.arange(len(odd)), others[:, q]]], axis=1) for q in range(3)], axis=1)
-        tris.append(e)
-        ins_c = np.where(inside[m][..., None], pos[m], 0).sum(1) / c
-        out_c = np.where(~inside[m][..., None], pos[m], 0).sum(1) / (4 - c)
-        refs.append(out_c - ins_c)
-    m = cnt == 2
-    if m.any():
-        order = np.argsort(~inside[m], axis=1, kind="stable")  # inside first
-        n_ = nid[m][np.arange(m.sum())[:, None], order]
-        a, b, c_, d = n_[:, 0], n_[:, 1], n_[:, 2], n_[:, 3]
-        ac, ad, bd, bc = (np.stack(x, axis=1) for x in ((a, c_), (a, d), (b, d), (b, c_)))
-        ins_c = np.where(inside[m][..., None], pos[m], 0).sum(1) / 2
-        out_c = np.where(~inside[m][..., None], pos[m], 0).sum(1) / 2
-        r = out_c - ins_c
-        tris.append(np.stack([ac, ad, bd], axis=1))
-        refs.append(r)
-        tris.append(np.stack([ac, bd, bc], axis=1))
-        refs.append(r)
-    E = np.concatenate(tris)  # (F, 3, 2) node pairs
-    R = np.concatenate(refs)
-    lo = np.minimum(E[..., 0], E[..., 1])
-    hi = np.maximum(E[..., 0], E[..., 1])
-    key = lo.astype(np.int64) * N + hi
-    ukey, inv = np.unique(key.ravel(), return_inverse=True)
-    p, q = ukey // N, ukey % N
-    fp, fq = flat[p], flat[q]
-    t = fp / (fp - fq)
-
-    def xyz(n):
-        i = n // (ny * nz)
-        j = (n // nz) % ny
-        k = n % nz
-        return np.stack([xs[i], ys[j], zs[k]], axis=1)
-
-    verts = xyz(p) + t[:, None] * (xyz(q) - xyz(p))
-    faces = inv.reshape(-1, 3).astype(np.int64)
-    a, b, c = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
-    nrm = np.cross(b - a, c - a)
-    flip = (nrm * R).sum(axis=1) < 0
-    faces[flip] = faces[flip][:, ::-1]
-    return verts, faces
+    (outward): six tetrahedra a cube, the same split in every cube (Rust core,
+    ``marching.rs``; ``tests/oracle.py`` holds the numpy reference it equals)."""
+    phi = np.ascontiguousarray(phi, dtype=np.float64)
+    return _core.marching_tetrahedra(phi, [float(x) for x in xs], [float(y) for y in ys], [float(z) for z in zs],
+                                     TOLERANCES.field_zero_rel)
 
 
 def _boundary_loops(faces: np.ndarray) -> list[list[int]] | None:

@@ -141,9 +141,14 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
         ids = np.unique(f)
         n_fixed = int(np.searchsorted(ids, lay.n))
         v[ids] = _apart(v[ids], np.searchsorted(ids, f), n_fixed)
+    from .check import written_degenerate
+
     pairs = local_crossings(v, f) if len(f) else []
+    flat = written_degenerate(v, f) if len(f) else []
+    pairs += [(int(x), int(x)) for x in flat]  # a degenerate face is rebuilt like a crossing one
     if pairs and b.parts:
         v, f, pairs = repair_parts(b, pairs)
+    pairs = [(x, y) for x, y in pairs if x != y]  # the crossings left (degenerate faces: the report)
     if pairs:
         v, f, pairs = untangle(v, f, pairs, lay.n, lay.protected)
     used = np.zeros(len(v), dtype=bool)

@@ -15,11 +15,14 @@ import numpy as np
 from .. import _core
 from .parts import _Builder, _Part
 
+
 def repair_parts(b: _Builder, pairs, rounds: int = 4):
     """Rebuild the parts whose faces cross the surface another way, each alternative in turn
     (see :class:`_Part`): a rebuilt part is kept only when it crosses less than the part it
-    replaces. Returns the vertices, the kept faces and their crossing pairs."""
-    from .check import written_crossings
+    replaces. ``pairs``: the crossing face pairs, and ``(x, x)`` for a face that a file makes
+    degenerate (rebuilt the same way). Returns the vertices, the kept faces and their pairs
+    left (of both kinds)."""
+    from .check import written_crossings, written_degenerate
 
     removed = np.zeros(len(b.faces), dtype=bool)
 
@@ -42,11 +45,14 @@ def repair_parts(b: _Builder, pairs, rounds: int = 4):
                 kill(q)
 
     def crossings(active):
+        """Crossing pairs among the kept faces with an active one, and each active kept face
+        that a file would make degenerate as a pair with itself (the repair rebuilds both)."""
         keep = ~removed
         v, f = b.verts.view(), b.faces.view()
         kept = np.flatnonzero(keep)
         sub = written_crossings(v, f[keep], limit=1_000_000, active=active[keep])
-        return [(int(kept[x]), int(kept[y])) for x, y in sub]
+        flat = written_degenerate(v, f[keep], active=active[keep])
+        return [(int(kept[x]), int(kept[y])) for x, y in sub] + [(int(kept[x]), int(kept[x])) for x in flat]
 
     for _ in range(rounds):
         grow()
