@@ -1,4 +1,8 @@
-"""From a stack and a chosen topology to a closed triangle mesh (SPEC §7).
+"""From a stack and a chosen topology to a closed triangle mesh (SPEC §7): the public
+:func:`reconstruct` and :class:`Reconstruction`. The stages are in :mod:`toposlice.mesh.pipeline`
+(topology, layout, one block per interspace and per end, assembly and verification,
+smoothing, last touches), the parts and their ways in :mod:`toposlice.mesh.parts`, the component
+frames in :mod:`toposlice.mesh.frames`, the repair and untangling in :mod:`toposlice.mesh.repair`.
 
 - Every input contour's points are mesh vertices (they come first, in stack order, and
   never move); contours run counter-clockwise around material (holes, at even depth, are
