@@ -7,6 +7,7 @@ from collections.abc import Iterator
 __version__: str
 OBJECTIVES: list[str]
 WEIGHTS: list[str]
+TOLERANCES: dict[str, float]
 
 RawPoint = tuple[str, str, list[int], list[int]]
 RawCandidate = tuple[list[int], list[int], list[int], list[int], list[int], list[RawPoint]]
