@@ -10,7 +10,8 @@ from toposlice import ContourStack, _core
 from toposlice.errors import OutOfRangeError
 from toposlice.geometry.predicates import _pack
 from toposlice.mesh.check import check_mesh
-from toposlice.mesh.morph import _euler, morph_part
+from toposlice.mesh.check import euler_characteristic as _euler
+from toposlice.mesh.morph import morph_part
 from toposlice.mesh.reconstruct import reconstruct
 from toposlice.topology.stack_topology import _dp, end_regions, surface_summary
 

@@ -1,8 +1,11 @@
-"""Checks of triangle meshes: closed, oriented, manifold, components, genus, volume.
+"""Triangle meshes: their topology and checks, in one module.
 
-Used to verify reconstructions (issue 5): a surface must be closed, consistently oriented,
-edge- and vertex-manifold, and have the genus and number of components that its Reeb graph
-predicts.
+Closed, oriented, manifold, components, genus, volume (:func:`check_mesh`, one core call on
+what a file reader sees); crossings (:func:`self_intersections`, :func:`written_crossings`);
+edges, boundary loops, Euler characteristic and components of small meshes
+(:func:`boundary_loops`, :func:`euler_characteristic`, :func:`vertex_components`,
+:func:`graph_labels`). A reconstruction must be closed, consistently oriented, edge- and
+vertex-manifold, and have the genus and number of components that its Reeb graph predicts.
 """
 
 from __future__ import annotations
@@ -194,6 +197,52 @@ def written_degenerate(vertices, faces, active=None) -> np.ndarray:
     same = ((q[:, 0] == q[:, 1]).all(1) | (q[:, 1] == q[:, 2]).all(1) | (q[:, 0] == q[:, 2]).all(1))
     flat = (np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]) == 0).all(1)
     return idx[same | flat]
+
+
+def boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
+    """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    n = np.int64(faces.max()) + 1
+    fwd = e[:, 0] * n + e[:, 1]
+    rev = e[:, 1] * n + e[:, 0]
+    srt = np.sort(fwd)
+    pos = np.searchsorted(srt, rev)
+    has_twin = (pos < len(srt)) & (srt[np.minimum(pos, len(srt) - 1)] == rev)
+    bnd = e[~has_twin]
+    if len(bnd) == 0:
+        return []
+    if len(np.unique(bnd[:, 0])) != len(bnd):
+        return None  # a vertex on the boundary twice: not a simple boundary
+    nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist()))
+    loops, seen = [], set()
+    for s in nxt:
+        if s in seen:
+            continue
+        loop, v = [], s
+        while v not in seen:
+            seen.add(v)
+            loop.append(v)
+            v = nxt.get(v)
+            if v is None:
+                return None
+        if v != s:
+            return None
+        loops.append(loop)
+    return loops
+
+
+def euler_characteristic(faces: np.ndarray) -> tuple[int, int]:
+    """``(V - E + F, V)`` over the vertices the faces use."""
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    ne = len(np.unique(e[:, 0].astype(np.int64) * (faces.max() + 1) + e[:, 1]))
+    nv = len(np.unique(faces))
+    return nv - ne + len(faces), nv
+
+
+def vertex_components(faces: np.ndarray) -> np.ndarray:
+    """Connected-component label of every vertex (through the faces' edges)."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]]])
+    return graph_labels(int(faces.max()) + 1, e[:, 0], e[:, 1])
 
 
 def mesh_volume(vertices, faces) -> float:

@@ -41,6 +41,8 @@ from ..geometry.predicates import (
     signed_area,
 )
 
+from .check import boundary_loops, euler_characteristic, vertex_components
+
 __all__ = ["morph_part"]
 
 def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
@@ -51,53 +53,6 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
     phi = np.ascontiguousarray(phi, dtype=np.float64)
     return _core.marching_tetrahedra(phi, [float(x) for x in xs], [float(y) for y in ys], [float(z) for z in zs],
                                      TOLERANCES.field_zero_rel)
-
-
-def _boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
-    """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
-    n = np.int64(faces.max()) + 1
-    fwd = e[:, 0] * n + e[:, 1]
-    rev = e[:, 1] * n + e[:, 0]
-    srt = np.sort(fwd)
-    pos = np.searchsorted(srt, rev)
-    has_twin = (pos < len(srt)) & (srt[np.minimum(pos, len(srt) - 1)] == rev)
-    bnd = e[~has_twin]
-    if len(bnd) == 0:
-        return []
-    if len(np.unique(bnd[:, 0])) != len(bnd):
-        return None  # a vertex on the boundary twice: not a simple boundary
-    nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist()))
-    loops, seen = [], set()
-    for s in nxt:
-        if s in seen:
-            continue
-        loop, v = [], s
-        while v not in seen:
-            seen.add(v)
-            loop.append(v)
-            v = nxt.get(v)
-            if v is None:
-                return None
-        if v != s:
-            return None
-        loops.append(loop)
-    return loops
-
-
-def _euler(faces: np.ndarray) -> tuple[int, int]:
-    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    ne = len(np.unique(e[:, 0].astype(np.int64) * (faces.max() + 1) + e[:, 1]))
-    nv = len(np.unique(faces))
-    return nv - ne + len(faces), nv
-
-
-def _vertex_labels(faces: np.ndarray) -> np.ndarray:
-    """Connected-component label of every vertex (through the faces' edges)."""
-    from .check import graph_labels
-
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]]])
-    return graph_labels(int(faces.max()) + 1, e[:, 0], e[:, 1])
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
@@ -411,7 +366,7 @@ def _checked(v, f, zs, lower, upper, dome):
     one asked (see the module's notes)."""
     # the grid may cut a thin tip off as a separate small piece: keep the largest piece when
     # the others are small (the final checks still decide)
-    lab = _vertex_labels(f)[f[:, 0]]
+    lab = vertex_components(f)[f[:, 0]]
     ids, counts = np.unique(lab, return_counts=True)
     if len(ids) > 1:
         if counts.max() < 0.9 * len(f):
@@ -421,7 +376,7 @@ def _checked(v, f, zs, lower, upper, dome):
         remap = np.full(len(v), -1, dtype=np.int64)
         remap[used] = np.arange(len(used))
         v, f = v[used], remap[f]
-    loops = _boundary_loops(f)
+    loops = boundary_loops(f)
     if loops is None:
         return None
     # match loops to contours: bottom loops to `lower`, top loops to `upper`
@@ -471,7 +426,7 @@ def _checked(v, f, zs, lower, upper, dome):
             cap_f.extend((lp[(k + 1) % len(lp)], lp[k], c) for k in range(len(lp)))
         v = np.vstack([v, np.array(cap_v)])
         f = np.vstack([f, np.array(cap_f, dtype=np.int64)])
-    chi, _ = _euler(f)
+    chi, _ = euler_characteristic(f)
     if chi != 2 - (len(lower) + len(upper)):
         return None
     return v, f, lb, ub
