@@ -46,20 +46,26 @@ pub fn points3_of(a: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]
     Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
 }
 
-/// (F, 3) int64 → faces, every index below `nv`.
-pub fn faces_of(a: &numpy::PyReadonlyArray2<'_, i64>, nv: usize) -> PyResult<Vec<[usize; 3]>> {
-    let f = a.as_array();
-    if f.ncols() != 3 {
-        return Err(argument("faces must have shape (F, 3)"));
+/// (n, K) int64 → rows of vertex indices, every one below `nv` (`what`: "face", "edge", for
+/// the messages).
+pub fn index_rows<const K: usize>(a: &numpy::PyReadonlyArray2<'_, i64>, nv: usize, what: &str) -> PyResult<Vec<[usize; K]>> {
+    let m = a.as_array();
+    if m.ncols() != K {
+        return Err(argument(format!("{what}s must have shape (n, {K})")));
     }
-    let mut out = Vec::with_capacity(f.nrows());
-    for r in f.rows() {
+    let mut out = Vec::with_capacity(m.nrows());
+    for r in m.rows() {
         if r.iter().any(|&x| x < 0 || x as usize >= nv) {
-            return Err(argument("a face refers to a vertex that does not exist"));
+            return Err(argument(format!("a {what} refers to a vertex that does not exist")));
         }
-        out.push([r[0] as usize, r[1] as usize, r[2] as usize]);
+        out.push(std::array::from_fn(|k| r[k] as usize));
     }
     Ok(out)
+}
+
+/// (F, 3) int64 → faces, every index below `nv`.
+pub fn faces_of(a: &numpy::PyReadonlyArray2<'_, i64>, nv: usize) -> PyResult<Vec<[usize; 3]>> {
+    index_rows::<3>(a, nv, "face")
 }
 
 /// Checks that `offsets` cut `npts` points into contours (ascending, within the points).

@@ -6,7 +6,7 @@ use toposlice_core::meshcheck;
 use toposlice_core::meshtopo;
 use toposlice_core::CoreError;
 
-use crate::convert::{array2, faces_of, points3_of, points_of};
+use crate::convert::{array2, faces_of, index_rows, points3_of, points_of};
 use crate::errors::{argument, out_of_range};
 use crate::guarded;
 
@@ -122,17 +122,7 @@ pub fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2
     }
     let nv = verts.len();
     let fs = faces_of(&faces, nv)?;
-    let pr = protected.as_array();
-    if pr.ncols() != 2 {
-        return Err(argument("protected must have shape (E, 2)"));
-    }
-    let mut prot = Vec::with_capacity(pr.nrows());
-    for r in pr.rows() {
-        if r.iter().any(|&x| x < 0 || x as usize >= nv) {
-            return Err(argument("a protected edge refers to a vertex that does not exist"));
-        }
-        prot.push((r[0] as usize, r[1] as usize));
-    }
+    let prot: Vec<(usize, usize)> = index_rows::<2>(&protected, nv, "protected edge")?.into_iter().map(|[a, b]| (a, b)).collect();
     let (verts, fs, left) = guarded(py, move || {
         let (mut verts, mut fs) = (verts, fs);
         if let Some(k) = &known {
