@@ -210,7 +210,7 @@ def test_frame_survives_json_and_a_bad_frame_is_refused(tmp_path, capsys):
 def ct_series(shape, spacing, rot, origin):
     """Blank CT slices (pydicom datasets) on the planes of ``rot`` (columns: row direction,
     column direction, normal)."""
-    pydicom = pytest.importorskip("pydicom")
+    pytest.importorskip("pydicom")
     from pydicom.dataset import Dataset, FileMetaDataset
     from pydicom.uid import CTImageStorage, ExplicitVRLittleEndian, generate_uid
 

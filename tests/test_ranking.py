@@ -6,7 +6,6 @@ import random
 
 import pytest
 
-import toposlice
 from toposlice.cli import main
 from toposlice.errors import InfeasibleSingularitiesError, OutOfRangeError
 from toposlice.stack import ContourStack

@@ -3,7 +3,6 @@ item, on the real file where there is one)."""
 
 from __future__ import annotations
 
-import gzip
 import json
 import math
 import os

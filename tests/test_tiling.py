@@ -1,6 +1,5 @@
 """The optimal band tiling (issue 5 groundwork)."""
 
-import itertools
 
 import numpy as np
 import pytest

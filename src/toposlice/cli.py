@@ -439,7 +439,7 @@ def _progress_bar(mode: str):
 
 
 def _cmd_reconstruct(args) -> int:
-    from .io.mesh_files import MESH_FORMATS, write_mesh
+    from .io.mesh_files import write_mesh
     from .mesh.reconstruct import reconstruct
     from .topology.topology_file import save_topology
 
