@@ -34,6 +34,8 @@ from ._common import StructureInfo, check_tolerance, group_by_height, require
 __all__ = ["load", "load_all", "list_structures"]
 
 CLOSED = "CLOSED_PLANAR"
+#: Contours within this distance (mm) of a plane lie on it (the readers' ``z_tolerance``).
+Z_TOLERANCE = 0.01
 
 
 def _read(path):
@@ -105,7 +107,7 @@ def list_structures(path) -> list[StructureInfo]:
                 parsed.append(pts)
         planes = 0
         if parsed:
-            normal, tol = _planes_normal(parsed, 0.01)
+            normal, tol = _planes_normal(parsed, Z_TOLERANCE)
             n = np.array([0.0, 0.0, 1.0]) if normal is None else normal
             planes = len({round(float(np.median(pts @ n)), 2) for pts in parsed})
         out.append(StructureInfo(number=number, name=name, slices=planes, contours=len(items),
@@ -137,7 +139,7 @@ def _select(path, names, structure):
     raise FormatError(f"{p}: no structure named {s!r}; the structures are: {listing}")
 
 
-def load_all(path, *, z_tolerance: float = 0.01, skip_empty: bool = True) -> dict:
+def load_all(path, *, z_tolerance: float = Z_TOLERANCE, skip_empty: bool = True) -> dict:
     """Every ROI of an RTSTRUCT, reading the file once.
 
     Returns
@@ -157,7 +159,7 @@ def load_all(path, *, z_tolerance: float = 0.01, skip_empty: bool = True) -> dic
     return out
 
 
-def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = False) -> ContourStack:
+def load(path, *, structure=None, z_tolerance: float = Z_TOLERANCE, repair: bool = False) -> ContourStack:
     """Read one ROI of an RTSTRUCT as a contour stack.
 
     Parameters
@@ -185,7 +187,7 @@ def load(path, *, structure=None, z_tolerance: float = 0.01, repair: bool = Fals
     return _stack(p, number, names[number], contours.get(number, []), z_tolerance, contours, repair)
 
 
-def _plane_spacing(contours, normal=None, tol: float = 0.01) -> float | None:
+def _plane_spacing(contours, normal=None, tol: float = Z_TOLERANCE) -> float | None:
     """The usual spacing of the contour planes of every ROI of the file (the median gap between
     neighbouring planes, along ``normal``, default z; contours not in planes normal to it are
     left out), the thickness of a structure drawn on a single plane; None when the file has

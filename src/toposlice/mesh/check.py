@@ -148,11 +148,6 @@ def coincident_vertices(vertices) -> list[np.ndarray]:
     return [order[starts[g]:starts[g + 1]] for g in dup]
 
 
-def _count_components(n: int, a: np.ndarray, b: np.ndarray) -> int:
-    """Connected components of a graph on n nodes with edges (a[k], b[k])."""
-    return len(np.unique(graph_labels(n, a, b))) if n else 0
-
-
 def graph_labels(n: int, a, b) -> np.ndarray:
     """Component label of each of ``n`` nodes (the smallest node of its component) in the
     graph with edges ``(a[k], b[k])`` (union-find in the Rust core)."""

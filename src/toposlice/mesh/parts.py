@@ -82,6 +82,7 @@ class _Builder:
         if base is not None and len(base):
             self.verts.push(base)
         self.parts: list[_Part] = []
+        self.bridged: set = set()  # pairs of input points joined by a bridge (see _bridge)
         self._inside = None  # the part whose rebuild is running (see inside())
 
     def part(self, kind: str, start: int, ways) -> None:
@@ -116,7 +117,7 @@ class _Builder:
         return self.verts.view()[np.asarray(ids, dtype=np.int64)]
 
 
-def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None) -> list:
+def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None, avoid=frozenset()) -> list:
     """Merge two loops at their closest points into one composite loop, with a small saddle
     patch: the loops' edges (x_i, x_i+1) and (y_j, y_j+1) are replaced by the bridge
     x_i → S → y_j+1 ... y_j → S' → x_i+1, where S and S' are new vertices over the bridge
@@ -127,12 +128,24 @@ def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=
     the one among the 64 closest pairs that runs most where the other slice already has what
     the join makes (material between two joining siblings, void where a hole opens), plus a
     twentieth of its length: the junction follows the other slice instead of cutting across
-    it."""
+    it.
+
+    ``avoid``: pairs of input points (frozensets) that the block on the other side of this
+    slice bridges already; a bridge through the same pair would give both blocks the edge
+    between them (not a manifold), so such pairs are not taken. The pairs this bridge uses are
+    added to ``b.bridged``."""
     px, py = b.xyz(lx)[:, :2], b.xyz(ly)[:, :2]
     d = ((px[:, None, :] - py[None, :, :]) ** 2).sum(-1)
+    nx, ny = len(lx), len(ly)
+    if avoid:
+        for i in range(nx):
+            for j in range(ny):
+                if frozenset((lx[i], ly[(j + 1) % ny])) in avoid or frozenset((ly[j], lx[(i + 1) % nx])) in avoid:
+                    d[i, j] = np.inf
     i, j = np.unravel_index(int(np.argmin(d)), d.shape)
     if slices is not None:
         order = np.argsort(d, axis=None)[:64]
+        order = order[np.isfinite(d.ravel()[order])]
         ii, jj = np.unravel_index(order, d.shape)
         s = (np.arange(8) + 0.5) / 8
         pts = px[ii, None, :] + s[None, :, None] * (py[jj] - px[ii])[:, None, :]  # (k, 8, 2)
@@ -142,11 +155,11 @@ def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=
         score = (here == there).mean(axis=1) * length + 0.05 * length
         k = int(np.argmin(score))
         i, j = int(ii[k]), int(jj[k])
-    nx, ny = len(lx), len(ly)
     xi, xi1 = lx[i], lx[(i + 1) % nx]
     yj, yj1 = ly[j], ly[(j + 1) % ny]
     pa, pb = b.xyz([xi, yj1])[:, :2], b.xyz([yj, xi1])[:, :2]
     s, s2 = b.add([[*(0.5 * (pa[0] + pa[1])), z], [*(0.5 * (pb[0] + pb[1])), z]])
+    b.bridged.update((frozenset((xi, yj1)), frozenset((yj, xi1))))
     patch = [(xi, xi1, s2), (xi, s2, s), (yj, yj1, s), (yj, s, s2)]
     if upper_side:  # the band uses the upper composite's edges the other way round
         patch = [(a, c, b_) for a, b_, c in patch]
@@ -161,14 +174,14 @@ _BRIDGE_WAYS = tuple((pick, how, lift) for lift in (1.0, 0.25) for pick in ("fre
 
 
 def _bridged(b: _Builder, frame, slice_xy: tuple, pick: str = "free", how: str = "area", lift: float = 1.0,
-             first: bool = True) -> bool:
+             first: bool = True, avoid=frozenset()) -> bool:
     """A component with joins, SPEC §7 (``frame``: its :class:`~toposlice.mesh.frames.ComponentFrame`):
     on each side its contours are merged in the candidate's join order into one composite loop
     (:func:`_bridge`, at the closest points with ``pick="closest"``, else where the other slice
     agrees; the side's singular points at their SPEC §7 heights, ``lift`` times as far from
     the slice), and the two composites are tiled as a band (``how``, see :func:`_band`). The
     first build registers the other ways (:data:`_BRIDGE_WAYS`) as the repair's
-    alternatives."""
+    alternatives. ``avoid``: see :func:`_bridge`."""
     start = len(b.faces)
     composite = {}
     for sf in (frame.lower, frame.upper):
@@ -179,14 +192,15 @@ def _bridged(b: _Builder, frame, slice_xy: tuple, pick: str = "free", how: str =
             ra, rb = key[p.joined[0][0]], key[p.joined[1][0]]
             z = sf.z + lift * (sf.join_height(k, frame.h) - sf.z)
             loop_of[ra] = _bridge(b, loop_of[ra], loop_of[rb], z, sf.side == "upper",
-                                  slices=(here, there) if pick == "free" else None)
+                                  slices=(here, there) if pick == "free" else None, avoid=avoid)
             for j, r in key.items():
                 if r == rb:
                     key[j] = ra
         composite[sf.side] = loop_of[key[sf.members[0]]]
     _band(b, composite["lower"], composite["upper"], how)
     if first:
-        b.part("join", start, [Way(f"bridge {'/'.join(map(str, w))}", lambda w=w: _bridged(b, frame, slice_xy, *w, first=False))
+        b.part("join", start, [Way(f"bridge {'/'.join(map(str, w))}",
+                                   lambda w=w: _bridged(b, frame, slice_xy, *w, first=False, avoid=avoid))
                                for w in _BRIDGE_WAYS if w != (pick, how, lift)])
     return True
 
@@ -322,22 +336,32 @@ def _end_dome(b: _Builder, s, region: list, loops_row: list, depths: list, sgn: 
     return True
 
 
-def _neighbours(stack, choices, i: int, lower: list, upper: list):
+def neighbour_ids(choices, i: int, lower, upper, n_slices: int) -> tuple[list, list]:
     """For the component ``(lower, upper)`` of interspace ``i``: the contours it continues into
-    on the slices below and above (through the neighbouring interspaces' candidates), with the
-    spacings, for :func:`toposlice.mesh.morph.morph_part`; None when neither exists."""
-    sl = stack.slices
+    on slice ``i - 1`` and on slice ``i + 2`` (indices, through the neighbouring interspaces'
+    candidates)."""
     before, after = [], []
     if i > 0:
         for lo, up in choices[i - 1].components:
             if set(up) & set(lower):
-                before.extend(sl[i - 1].contours[j] for j in lo)
-    if i + 2 < len(sl):
+                before.extend(lo)
+    if i + 2 < n_slices:
         for lo, up in choices[i + 1].components:
             if set(lo) & set(upper):
-                after.extend(sl[i + 2].contours[j] for j in up)
-    if not before and not after:
+                after.extend(up)
+    return before, after
+
+
+def _neighbours(stack, choices, i: int, lower: list, upper: list):
+    """For the component ``(lower, upper)`` of interspace ``i``: the contours it continues into
+    on the slices below and above (:func:`neighbour_ids`), with the spacings, for
+    :func:`toposlice.mesh.morph.morph_part`; None when neither exists."""
+    sl = stack.slices
+    before_ids, after_ids = neighbour_ids(choices, i, lower, upper, len(sl))
+    if not before_ids and not after_ids:
         return None
+    before = [sl[i - 1].contours[j] for j in before_ids]
+    after = [sl[i + 2].contours[j] for j in after_ids]
     h_before = sl[i].z - sl[i - 1].z if i > 0 else 1.0
     h_after = sl[i + 2].z - sl[i + 1].z if i + 2 < len(sl) else 1.0
     return before, h_before, after, h_after

@@ -1,8 +1,9 @@
 """The surface pipeline, stage by stage, and its incremental rebuild.
 
-Stages (each a function of this module, in this order):
+Stages, in this order (the first and the last are run by
+:func:`toposlice.mesh.reconstruct.reconstruct`, the others are functions of this module):
 
-1. :func:`choose_topology`: the candidate of every interspace (automatic, constrained, or
+1. Choose the topology: the candidate of every interspace (automatic, constrained, or
    given), with the warnings the user should see.
 2. :func:`lay_out`: the input contours' points become the first vertices; each contour's
    loop of vertex ids in material orientation (holes reversed); the depths.
@@ -12,18 +13,18 @@ Stages (each a function of this module, in this order):
    input contours and each is repaired on its own.
 4. :func:`build_end`: the end caps (domes or flat caps) below the first slice and above the
    last, one block each.
-5. :func:`assemble` the blocks (input points, then each block's built vertices in order),
-   :func:`verify` the mesh against the chosen Reeb graph.
-6. Smoothing (:func:`smooth_block`, interpolating): each block refined on its own, with the
+5. :func:`assemble` the blocks (input points, then each block's built vertices in order)
+   and verify the mesh against the chosen Reeb graph.
+6. Smoothing (:func:`smooth_blocks`, interpolating): each block refined on its own, with the
    vertical tangents of the input points summed over the blocks.
 7. The last touches: vertices a file reader would merge are moved apart, the mesh report (on
-   what a file reader sees) and the crossings.
+   what a file reader sees) and the crossings (:func:`final_crossings`).
 
 Block ``i`` depends on the candidates of interspaces ``i - 1``, ``i`` and ``i + 1`` (the morph
 bends as the neighbouring slices go); its smoothing on blocks ``i - 1 .. i + 1`` (the
-tangents). :class:`State` keeps every block with what it was built from, so that
-:func:`rebuild` after a change of choices rebuilds only the blocks whose inputs changed; the
-result equals a full build with the same choices, vertex for vertex.
+tangents). :class:`State` keeps every block with what it was built from, so that a rebuild
+after a change of choices (``Reconstruction.rechoose``) builds only the blocks whose inputs
+changed; the result equals a full build with the same choices, vertex for vertex.
 """
 
 from __future__ import annotations
@@ -45,12 +46,14 @@ from .parts import (
     _neighbours,
     _tile_bands,
     _vanish,
+    neighbour_ids,
     thread_pool,
 )
 from .repair import _apart, contour_edges, repair_parts, untangle
 
 __all__ = ["Layout", "Block", "State", "lay_out", "build_interspace", "build_end", "build_blocks", "assemble",
-           "smooth_block", "block_tangent_sums", "final_crossings", "block_slabs", "local_crossings"]
+           "smooth_block", "smooth_blocks", "block_tangent_sums", "final_crossings", "block_slabs",
+           "local_crossings", "in_parallel"]
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,8 @@ class Block:
     verts: np.ndarray
     faces: np.ndarray
     pairs: list = field(default_factory=list)
+    #: pairs of input points its bridges join (frozensets); two blocks must not share one
+    bridged: frozenset = frozenset()
     _fixed: np.ndarray | None = field(default=None, repr=False)
 
     def fixed_ids(self, n: int) -> np.ndarray:
@@ -135,17 +140,16 @@ def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 1000
 
 def _finish(b: _Builder, lay: Layout, key) -> Block:
     """Repair and untangle a block's parts, drop the vertices of rebuilt parts."""
+    from .check import written_degenerate
 
     v, f = b.verts.view().copy(), b.faces.view().copy()
     if len(f):  # built vertices a file reader would merge move apart first, so the repair sees that
         ids = np.unique(f)
         n_fixed = int(np.searchsorted(ids, lay.n))
         v[ids] = _apart(v[ids], np.searchsorted(ids, f), n_fixed)
-    from .check import written_degenerate
-
-    pairs = local_crossings(v, f) if len(f) else []
-    flat = written_degenerate(v, f) if len(f) else []
-    pairs += [(int(x), int(x)) for x in flat]  # a degenerate face is rebuilt like a crossing one
+    pairs = local_crossings(v, f)
+    # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
+    pairs += [(int(x), int(x)) for x in written_degenerate(v, f)]
     if pairs and b.parts:
         v, f, pairs = repair_parts(b, pairs)
     pairs = [(x, y) for x, y in pairs if x != y]  # the crossings left (degenerate faces: the report)
@@ -155,7 +159,8 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
     used[f.ravel()] = True
     used[:lay.n] = True
     remap = np.cumsum(used) - 1
-    return Block(key=key, verts=v[lay.n:][used[lay.n:]], faces=remap[f], pairs=[(int(a), int(c)) for a, c in pairs])
+    return Block(key=key, verts=v[lay.n:][used[lay.n:]], faces=remap[f], pairs=[(int(a), int(c)) for a, c in pairs],
+                 bridged=frozenset(b.bridged))
 
 
 def candidate_key(c) -> tuple:
@@ -163,27 +168,22 @@ def candidate_key(c) -> tuple:
     return (c.components, c.lower_e0, c.upper_e0, tuple((p.kind, p.side, p.joined) for p in c.singular_points))
 
 
-def _interspace_key(choices, i: int, joins: str) -> tuple:
+def _interspace_key(choices, i: int, joins: str, avoid=frozenset()) -> tuple:
     """What block ``i`` is built from: its candidate and, for the morph of each component with
-    joins, the contours it continues into on the slices below and above (through the
-    neighbouring candidates; see :func:`toposlice.mesh.parts._neighbours`)."""
+    joins, the contours it continues into on the slices below and above
+    (:func:`toposlice.mesh.parts.neighbour_ids`)."""
     cand = choices[i]
     bends = ()
     if joins == "morph":
-        out = []
-        for lower, upper in cand.components:
-            if len(lower) > 1 or len(upper) > 1:
-                before = sorted(j for lo, up in choices[i - 1].components if set(up) & set(lower) for j in lo) \
-                    if i > 0 else []
-                after = sorted(j for lo, up in choices[i + 1].components if set(lo) & set(upper) for j in up) \
-                    if i + 1 < len(choices) else []
-                out.append((tuple(before), tuple(after)))
-        bends = tuple(out)
-    return ("interspace", i, joins, candidate_key(cand), bends)
+        n_slices = len(choices) + 1
+        bends = tuple(tuple(map(tuple, neighbour_ids(choices, i, lower, upper, n_slices)))
+                      for lower, upper in cand.components if len(lower) > 1 or len(upper) > 1)
+    return ("interspace", i, joins, candidate_key(cand), bends, avoid)
 
 
-def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
-    """Stage 3: the parts of interspace ``i`` for its candidate (SPEC §7), repaired."""
+def build_interspace(stack, lay: Layout, choices, i: int, joins: str, avoid=frozenset()) -> Block:
+    """Stage 3: the parts of interspace ``i`` for its candidate (SPEC §7), repaired; its
+    bridges do not take the pairs of input points in ``avoid`` (those of the block below)."""
     it, cand = stack.interspaces[i], choices[i]
     loops, depths = lay.loops, lay.depths
     b = _Builder(lay.points)
@@ -209,7 +209,8 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
             if _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, align="parts"):
                 continue
         if not fr.is_band:
-            _bridged(b, fr, (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest")
+            _bridged(b, fr, (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest",
+                     avoid=avoid)
             continue
         lo, up = lo_loops[0], up_loops[0]
         ways = _band_ways(b, lo, up, ("sheared",))
@@ -226,7 +227,7 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str) -> Block:
             _vanish(b, loop_of[side][j], z0, e0_height(z0, sgn, h, dep[j] - top), sgn > 0, dep[j] % 2 == 0,
                     joins == "morph")
     _tile_bands(b, band_jobs)
-    return _finish(b, lay, _interspace_key(choices, i, joins))
+    return _finish(b, lay, _interspace_key(choices, i, joins, avoid))
 
 
 def build_end(stack, lay: Layout, top: bool, end_caps: str, joins: str) -> Block:
@@ -309,6 +310,24 @@ def smooth_block(lay: Layout, blk: Block, T: np.ndarray) -> Block:
     return Block(key=blk.key, verts=own, faces=back[sf], pairs=pairs)
 
 
+def smooth_blocks(lay: Layout, blocks: list, rebuilt: list, old: "State | None"):
+    """Stage 6 for every block: ``(smoothed blocks, tangent sums, tangents)``. A block's sums
+    are reused when the block is; its smoothing when, besides, the tangents of the input
+    points it uses are unchanged."""
+    from .smoothing import tangents
+
+    reuse = old is not None and old.sums is not None
+    sums = [old.sums[k] if reuse and not rebuilt[k] else block_tangent_sums(lay, blk) for k, blk in enumerate(blocks)]
+    T = tangents(lay.points, lay.n, sums)
+    smoothed = [old.smoothed[k] if reuse and not rebuilt[k] and np.array_equal(T[blk.fixed_ids(lay.n)],
+                                                                              old.T[blk.fixed_ids(lay.n)])
+                else None for k, blk in enumerate(blocks)]
+    todo = [k for k, sb in enumerate(smoothed) if sb is None]
+    for k, sb in zip(todo, in_parallel([lambda blk=blocks[k]: smooth_block(lay, blk, T) for k in todo])):
+        smoothed[k] = sb
+    return smoothed, sums, T
+
+
 @dataclass
 class State:
     """Everything a rebuild reuses: the layout, the blocks (interspaces in order, then the
@@ -346,18 +365,25 @@ def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None =
         else:
             jobs.append((n_its + k, lambda top=top: build_end(stack, lay, top, end_caps, joins)))
     rebuilt = [b is None for b in blocks]
-    pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS else None
-    if pool is None:
-        for done, (k, job) in enumerate(jobs):
-            if progress is not None:
-                progress(done, len(jobs) + 2, "interspaces")
-            blocks[k] = job()
-    else:
-        futures = {k: pool.submit(job) for k, job in jobs}
-        for done, (k, fut) in enumerate(futures.items()):
-            blocks[k] = fut.result()
-            if progress is not None:
-                progress(done, len(jobs) + 2, "interspaces")
+
+    def done(n):
+        if progress is not None:
+            progress(n, len(jobs) + 2, "interspaces")
+
+    for (k, _), blk in zip(jobs, in_parallel([job for _, job in jobs], done=done)):
+        blocks[k] = blk
+    # two blocks that bridge the same pair of input points on their common slice would both
+    # hold the edge between them: the upper block is built again without those pairs
+    for i in range(1, n_its):
+        avoid = blocks[i - 1].bridged
+        if not blocks[i].bridged & avoid:
+            continue
+        key = _interspace_key(choices, i, joins, avoid)
+        if old is not None and old.blocks[i].key == key:
+            blocks[i] = old.blocks[i]
+        else:
+            blocks[i] = build_interspace(stack, lay, choices, i, joins, avoid)
+            rebuilt[i] = True
     return blocks, rebuilt
 
 
@@ -365,13 +391,17 @@ def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None =
 PARALLEL_BLOCKS = 4
 
 
-def in_parallel(jobs: list) -> list:
+def in_parallel(jobs: list, done=None) -> list:
     """The results of ``jobs`` (callables), in order, on the block threads when there are
-    enough of them."""
+    enough of them; ``done(n)`` is called in this thread as the n-th result (from 0) arrives."""
     pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS else None
-    if pool is None:
-        return [job() for job in jobs]
-    return [fut.result() for fut in [pool.submit(job) for job in jobs]]
+    pending = [pool.submit(job) for job in jobs] if pool is not None else jobs
+    out = []
+    for n, item in enumerate(pending):
+        if done is not None:
+            done(n)
+        out.append(item.result() if pool is not None else item())
+    return out
 
 
 def block_slabs(stack, n_blocks: int) -> list:
@@ -383,7 +413,7 @@ def block_slabs(stack, n_blocks: int) -> list:
     return out[:n_blocks]
 
 
-def final_crossings(lay: Layout, v, f, offsets, blocks, slabs, touched) -> list:
+def final_crossings(v, f, offsets, blocks, slabs, touched) -> list:
     """The crossing face pairs of the final mesh as a file reader sees it (float32
     coordinates), from the blocks' own.
 
@@ -391,8 +421,6 @@ def final_crossings(lay: Layout, v, f, offsets, blocks, slabs, touched) -> list:
     ``slabs``) and meet only along the input contours, which is contact, not a crossing; so the
     pairs are each block's own, plus those of the faces the last touch moved (``touched``) and
     of any block whose vertices left its slab, found in the whole mesh."""
-    from ..geometry.predicates import WELD_DTYPE
-
     out = set()
     check = touched.copy()
     for k, blk in enumerate(blocks):
@@ -404,5 +432,5 @@ def final_crossings(lay: Layout, v, f, offsets, blocks, slabs, touched) -> list:
             if z.min() < lo or z.max() > hi:
                 check[off:int(offsets[k + 1])] = True
     if check.any():
-        out.update(local_crossings(v.astype(WELD_DTYPE).astype(np.float64), f, active=check))
+        out.update(local_crossings(v, f, active=check))
     return sorted(out)

@@ -84,7 +84,6 @@ class PlacedSingularPoint:
     position: np.ndarray
 
 
-
 def singular_point_places(stack, choices) -> tuple:
     """SPEC §7 places of every singular point of ``choices`` (one candidate per interspace):
     a tuple of :class:`PlacedSingularPoint`. ``joins="bridge"`` builds its saddles and cones
@@ -99,33 +98,39 @@ def singular_point_places(stack, choices) -> tuple:
     >>> p.kind, p.side, p.position.tolist()
     ('e1_si', 'lower', [2.5, 1.0, 1.0])
     """
+    return tuple(p for it, cand in zip(stack.interspaces, choices) for p in interspace_places(it, cand))
+
+
+def interspace_places(it, cand) -> tuple:
+    """The :class:`PlacedSingularPoint` s of one interspace's candidate (see
+    :func:`singular_point_places`)."""
     from .frames import component_frames, e0_height
 
     out = []
-    for it, cand in zip(stack.interspaces, choices):
-        h = it.spacing
-        for side, sl, z0, sgn, e0 in (("lower", it.lower, it.lower.z, 1.0, cand.lower_e0),
-                                      ("upper", it.upper, it.upper.z, -1.0, cand.upper_e0)):
-            if e0:
-                dep = sl.depths()
-                top = min(dep[j] for j in e0)
-                for j in e0:
-                    c = _centroid(np.asarray(sl.contours[j]))
-                    z = e0_height(z0, sgn, h, dep[j] - top)
-                    out.append(PlacedSingularPoint(it.index, "e0", side, (j,), np.array([c[0], c[1], z])))
-            for fr in component_frames(it, cand):
-                sf = fr.lower if side == "lower" else fr.upper
-                for k, p in enumerate(sf.joins, start=1):
-                    best = None
-                    for a in p.joined[0]:
-                        for b in p.joined[1]:
-                            for x, y in ((a, b), (b, a)):  # the closest pair, from either side
-                                q, d = nearest_on_polygon(sl.contours[x], sl.contours[y])
-                                m = int(np.argmin(d))
-                                if best is None or d[m] < best[0]:
-                                    best = (float(d[m]), 0.5 * (np.asarray(sl.contours[x])[m] + q[m]))
-                    out.append(PlacedSingularPoint(it.index, p.kind, side, p.contours,
-                                                   np.array([best[1][0], best[1][1], sf.join_height(k, h)])))
+    h = it.spacing
+    frames = component_frames(it, cand)
+    for side, sl, z0, sgn, e0 in (("lower", it.lower, it.lower.z, 1.0, cand.lower_e0),
+                                  ("upper", it.upper, it.upper.z, -1.0, cand.upper_e0)):
+        if e0:
+            dep = sl.depths()
+            top = min(dep[j] for j in e0)
+            for j in e0:
+                c = _centroid(np.asarray(sl.contours[j]))
+                z = e0_height(z0, sgn, h, dep[j] - top)
+                out.append(PlacedSingularPoint(it.index, "e0", side, (j,), np.array([c[0], c[1], z])))
+        for fr in frames:
+            sf = fr.lower if side == "lower" else fr.upper
+            for k, p in enumerate(sf.joins, start=1):
+                best = None
+                for a in p.joined[0]:
+                    for b in p.joined[1]:
+                        for x, y in ((a, b), (b, a)):  # the closest pair, from either side
+                            q, d = nearest_on_polygon(sl.contours[x], sl.contours[y])
+                            m = int(np.argmin(d))
+                            if best is None or d[m] < best[0]:
+                                best = (float(d[m]), 0.5 * (np.asarray(sl.contours[x])[m] + q[m]))
+                out.append(PlacedSingularPoint(it.index, p.kind, side, p.contours,
+                                               np.array([best[1][0], best[1][1], sf.join_height(k, h)])))
     return tuple(out)
 
 
@@ -403,13 +408,6 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     return _build(stack, choices, dict(joins=joins, end_caps=end_caps, smoothing=smoothing), notes, progress, _old)
 
 
-class _OneInterspace:
-    """A stack seen through one of its interspaces (for :func:`singular_point_places`)."""
-
-    def __init__(self, stack, i: int):
-        self.interspaces = [stack.interspaces[i]]
-
-
 def _checked_choices(stack, topology) -> tuple:
     """One candidate of each interspace, checked to belong to it."""
     from ..errors import ArgumentError, ToposliceError
@@ -441,15 +439,13 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
         State,
         assemble,
         block_slabs,
-        block_tangent_sums,
         build_blocks,
+        candidate_key,
         final_crossings,
-        in_parallel,
         lay_out,
-        smooth_block,
+        smooth_blocks,
     )
     from .repair import _apart
-    from .smoothing import tangents
 
     its = stack.interspaces
     if old is not None and (old.options != options or len(old.blocks) != len(its) + 2):
@@ -459,9 +455,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     blocks, rebuilt = build_blocks(stack, lay, choices, options, old, progress)
     if progress is not None:
         progress(len(its), total, "checking")
-    v = f = offsets = None
-    if options["smoothing"] != "interpolating":  # else assembled only if the smoothed mesh is refused
-        v, f, offsets = assemble(lay, blocks)
+    v = f = offsets = None  # the unsmoothed mesh, assembled where it is needed
     end_caps, smoothing = options["end_caps"], options["smoothing"]
     predicted = None
     if end_caps != "none" and its:
@@ -483,27 +477,14 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
         if progress is not None:
             progress(len(its) + 1, total, "smoothing")
         if smoothing == "interpolating":
-            sums = [old.sums[k] if old is not None and old.sums is not None and not rebuilt[k]
-                    else block_tangent_sums(lay, blk)
-                    for k, blk in enumerate(blocks)]
-            T = tangents(lay.points, lay.n, sums)
-            smoothed, todo = [], []
-            for k, blk in enumerate(blocks):
-                ids = blk.fixed_ids(lay.n)
-                if (old is not None and old.smoothed is not None and not rebuilt[k]
-                        and np.array_equal(T[ids], old.T[ids])):
-                    smoothed.append(old.smoothed[k])
-                else:
-                    smoothed.append(None)
-                    todo.append(k)
-            for k, sb in zip(todo, in_parallel([lambda blk=blocks[k]: smooth_block(lay, blk, T) for k in todo])):
-                smoothed[k] = sb
+            smoothed, sums, T = smooth_blocks(lay, blocks, rebuilt, old)
             sv, sf, soffsets = assemble(lay, smoothed)
             s_blocks = smoothed
         else:  # Loop subdivision, of the whole mesh
             from .pipeline import Block, local_crossings
             from .smoothing import _smooth
 
+            v, f, offsets = assemble(lay, blocks)
             fixed = np.zeros(len(v), dtype=bool)
             fixed[:lay.n] = True
             sv, sf, _ = _smooth(v, f, fixed, smoothing)
@@ -540,20 +521,14 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     fv, raw_v, ff, foffsets, fblocks = final
     touched = (fv != raw_v).any(axis=1)[ff].any(axis=1) if len(ff) else np.zeros(0, dtype=bool)
     slabs = block_slabs(stack, len(fblocks)) if len(fblocks) == len(blocks) else []
-    pairs = final_crossings(lay, fv, ff, foffsets, fblocks, slabs, touched)
+    pairs = final_crossings(fv, ff, foffsets, fblocks, slabs, touched)
     rep = replace(rep, self_intersections=min(len(pairs), 1000))
-    state = State(options=options, layout=lay, blocks=blocks, sums=sums, smoothed=smoothed, T=T)
-    from .pipeline import candidate_key
-
+    # the SPEC §7 places of each interspace's singular points, reused for unchanged choices
     cache = old.places if old is not None else {}
-    per = []
-    for it, c in zip(its, choices):  # the SPEC §7 places of each interspace's singular points
-        key = (it.index, candidate_key(c))
-        if key not in cache:
-            cache[key] = singular_point_places(_OneInterspace(stack, it.index), [c])
-        per.append(cache[key])
-    state.places = {key: cache[key] for key in ((it.index, candidate_key(c)) for it, c in zip(its, choices))}
-    places = tuple(p for group in per for p in group)
+    keys = [(it.index, candidate_key(c)) for it, c in zip(its, choices)]
+    placed = {key: cache[key] if key in cache else interspace_places(it, c) for key, it, c in zip(keys, its, choices)}
+    places = tuple(p for key in keys for p in placed[key])
+    state = State(options=options, layout=lay, blocks=blocks, sums=sums, smoothed=smoothed, T=T, places=placed)
     frame = stack_frame(stack)
     if frame is not None:  # planes that are not axial: back to patient coordinates (a rotation)
         fv = to_patient(fv, frame)
