@@ -488,6 +488,40 @@ def _cmd_reconstruct(args) -> int:
     return 0
 
 
+def default_topology_path(args, stack) -> str:
+    """Where ``select`` saves without ``--save-topology``: the current directory, named after
+    the input and the structure (or label)."""
+    stem = os.path.basename(os.path.normpath(str(args.input)))
+    for ext in (".nii.gz", ".json", ".dcm", ".nii", ".nrrd", ".mha", ".mhd", ".vtp", ".vtm", ".csl"):
+        if stem.lower().endswith(ext):
+            stem = stem[: -len(ext)]
+            break
+    what = args.structure if args.structure is not None else (f"label{args.label}" if args.label is not None else "")
+    name = f"{stem}-{what}" if what else stem
+    name = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "stack"
+    return os.path.join(os.getcwd(), f"{name}.topology.json")
+
+
+def _cmd_select(args) -> int:
+    from .io._common import check_output
+    from .web.server import _require_server, serve
+    from .web.session import SelectorSession
+
+    _require_server()  # before any work: a missing extra is one line
+    if args.topology and not os.path.isfile(args.topology):
+        raise ToposliceError(f"--topology {args.topology}: no such file")
+    stack = _load_input(args)
+    if len(stack.slices) < 2:
+        raise ToposliceError(f"{args.input}: the selector needs at least two slices; this stack has {len(stack.slices)}")
+    save = args.save_topology or default_topology_path(args, stack)
+    check_output(save, "json", inputs=(args.input,), option="--save-topology")
+    _warn("building the surface of the automatic topology ..." if not args.topology else "building the surface ...")
+    session = SelectorSession(stack, args.topology or "auto", save_path=save, objective=args.objective,
+                              search_time=args.search_time)
+    return serve(session, port=args.port, open_browser=not args.no_browser,
+                 announce=lambda line: print(line, flush=True))
+
+
 def _cmd_demo(args) -> int:
     from .demo import sample_stacks
     from .io.mesh_files import write_mesh
@@ -669,6 +703,23 @@ def _build_parser() -> argparse.ArgumentParser:
                    "the surface is closed on both sides of the gap), bridge (joined across it), error (refuse)")
     search(q)
     q.set_defaults(func=_cmd_reconstruct)
+
+    q = sub.add_parser("select", help="choose the topology in the browser (a local page)",
+                       description="Start the topology selector: a local web page listing every "
+                       "interspace's ranked candidates, the slice pair, the Reeb graph and the 3D surface, "
+                       "rebuilt after each choice. Prints its address first, opens it in the default "
+                       "browser and serves until Ctrl-C. Save writes the topology file, which "
+                       "'toposlice reconstruct --topology FILE' replays.")
+    source(q)
+    q.add_argument("--topology", metavar="FILE", help="start from the choices of a topology file")
+    q.add_argument("--save-topology", metavar="FILE", help="where Save writes the topology file (default: "
+                   "INPUT-STRUCTURE.topology.json in the current directory)")
+    q.add_argument("--port", type=_int_in(0, 65535, "--port"), default=0, metavar="P",
+                   help="port on 127.0.0.1 (default 0: a free one)")
+    q.add_argument("--no-browser", action="store_true", dest="no_browser", help="do not open a browser")
+    q.add_argument("--objective", default="overlap", choices=OBJECTIVES)
+    search(q)
+    q.set_defaults(func=_cmd_select)
 
     q = sub.add_parser("demo", help="reconstruct the embedded samples (no download)",
                        description="Reconstruct the samples the project generates itself (a branching "
