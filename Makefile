@@ -4,7 +4,7 @@ PY      := $(VENV)/bin/python
 export VIRTUAL_ENV := $(abspath $(VENV))
 PYTEST_FLAGS ?= -q
 
-.PHONY: all build demo test test-rust test-python bench clean
+.PHONY: all build web demo test test-rust test-python test-web bench clean
 
 all: build
 
@@ -14,8 +14,22 @@ $(VENV)/.deps: requirements-dev.txt
 	$(PY) -m pip install -q -r requirements-dev.txt
 	touch $@
 
-# Builds the Rust extension (release) and installs the package into .venv (editable).
-build: $(VENV)/.deps
+# The selector's page (web/, TypeScript + Vite) built into the package; npm ci only when the
+# lock file changes.
+STATIC  := src/toposlice/web/static/index.html
+WEB_SRC := $(wildcard web/src/*.ts web/src/*.css) web/index.html web/vite.config.ts web/tsconfig.json
+
+web/node_modules/.stamp: web/package.json web/package-lock.json
+	cd web && npm ci --no-audit --no-fund --loglevel=error
+	touch $@
+
+$(STATIC): web/node_modules/.stamp $(WEB_SRC)
+	cd web && npx tsc --noEmit && npx vite build --logLevel warn
+
+web: $(STATIC)
+
+# Builds the Rust extension (release) and the page, and installs the package into .venv (editable).
+build: $(VENV)/.deps $(STATIC)
 	$(VENV)/bin/maturin develop --release -q
 
 demo: build
@@ -29,7 +43,10 @@ test-rust:
 test-python: build
 	$(PY) -m pytest $(PYTEST_FLAGS)
 
-test: test-rust test-python
+test-web: web/node_modules/.stamp
+	cd web && npx vitest run
+
+test: test-rust test-web test-python
 
 $(VENV)/.bench-deps: benchmarks/requirements.txt $(VENV)/.deps
 	$(PY) -m pip install -q -r benchmarks/requirements.txt
@@ -45,4 +62,4 @@ bench: build $(VENV)/.bench-deps
 	cd benchmarks && ../$(PY) surface_accuracy.py && ../$(PY) surface_sweep.py
 
 clean:
-	rm -rf target $(VENV) src/toposlice/*.so
+	rm -rf target $(VENV) src/toposlice/*.so web/node_modules src/toposlice/web/static

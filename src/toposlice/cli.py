@@ -515,11 +515,14 @@ def _cmd_select(args) -> int:
         raise ToposliceError(f"{args.input}: the selector needs at least two slices; this stack has {len(stack.slices)}")
     save = args.save_topology or default_topology_path(args, stack)
     check_output(save, "json", inputs=(args.input,), option="--save-topology")
-    _warn("building the surface of the automatic topology ..." if not args.topology else "building the surface ...")
+    print("toposlice: building the surface of the " + ("automatic topology" if not args.topology else "topology file")
+          + " ...", file=sys.stderr, flush=True)
     session = SelectorSession(stack, args.topology or "auto", save_path=save, objective=args.objective,
                               search_time=args.search_time)
-    return serve(session, port=args.port, open_browser=not args.no_browser,
+    code = serve(session, port=args.port, open_browser=not args.no_browser,
                  announce=lambda line: print(line, flush=True))
+    print("toposlice selector: stopped", file=sys.stderr)
+    return code
 
 
 def _cmd_demo(args) -> int:

@@ -346,6 +346,8 @@ def serve(session, *, port: int = 0, open_browser: bool = True, token: str | Non
         threading.Thread(target=notify, daemon=True).start()
     try:
         server.run(sockets=[sock])
+    except KeyboardInterrupt:  # Ctrl-C is how the selector ends (uvicorn re-raises it after shutting down)
+        pass
     finally:
         sock.close()
     return 0
