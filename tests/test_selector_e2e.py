@@ -157,3 +157,17 @@ def test_an_impossible_constraint_shows_the_engines_message(page, lung):
         st.best_topology(components=1, genus=400)
     assert msg == str(e.value)
     assert api(page, "/api/state")["version"] == v
+
+
+def test_switching_between_the_smoothed_and_the_initial_mesh(page, lung):
+    _, _, session = lung
+    page.wait_for_function("() => window.__toposlice.meshKind === 'smoothed'")
+    smoothed = page.evaluate("() => window.__toposlice.meshVertices")
+    assert smoothed == len(session.reconstruction.vertices)
+    page.select_option("[data-testid=mesh-kind]", "initial")
+    page.wait_for_function("() => window.__toposlice.meshKind === 'initial'", timeout=120000)
+    initial = page.evaluate("() => window.__toposlice.meshVertices")
+    assert initial == len(session.mesh("initial")[0]) and initial < smoothed
+    page.wait_for_function("() => !document.querySelector('[data-testid=status]').classList.contains('working')")
+    page.select_option("[data-testid=mesh-kind]", "smoothed")
+    page.wait_for_function("() => window.__toposlice.meshKind === 'smoothed'")

@@ -12,6 +12,7 @@ import { drawReeb } from "./reeb";
 import { View3D } from "./view3d";
 
 interface Timings {
+  /** ms from the navigation's start to this script's start, and to the first 3D frame. */
   start: number;
   firstFrameMs: number | null;
   updates: number[];
@@ -20,6 +21,9 @@ interface Timings {
   candidatesMs: number[];
   version: number;
   ready: boolean;
+  /** The kind and vertex count of the surface on screen. */
+  meshKind: string;
+  meshVertices: number;
 }
 
 declare global {
@@ -28,7 +32,7 @@ declare global {
   }
 }
 
-const timings: Timings = { start: performance.now(), firstFrameMs: null, updates: [], breakdown: null, candidatesMs: [], version: -1, ready: false };
+const timings: Timings = { start: performance.now(), firstFrameMs: null, updates: [], breakdown: null, candidatesMs: [], version: -1, ready: false, meshKind: "", meshVertices: 0 };
 window.__toposlice = timings;
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
@@ -79,7 +83,7 @@ function renderInterspaces(): void {
     const ambiguous = state.ambiguous[i];
     if (ambiguous) amb++;
     li.className = (ambiguous ? "ambiguous " : "") + (i === current ? "current" : "");
-    const z = `${it.z[0].toFixed(1)}–${it.z[1].toFixed(1)}`;
+    const z = `${it.z[0].toFixed(1)} to ${it.z[1].toFixed(1)}`;
     li.textContent = `${i}  z ${z}  ${it.lower}→${it.upper}  ${shortCount(it.count)} cand.  #${rank === null ? "?" : rank + 1}`;
     li.title = `interspace ${i}: ${it.lower} lower, ${it.upper} upper contours; ${it.count ?? "?"} candidates; chosen rank ${
       rank === null ? "beyond the 50 best" : rank + 1}` + (it.close_call ? "; the best two costs are close" : "")
@@ -180,6 +184,8 @@ async function refreshMesh(t0: number | null): Promise<void> {
   meshMs = performance.now() - tm;
   if (mesh.version < meshVersionShown) return;
   meshVersionShown = mesh.version;
+  timings.meshKind = kind;
+  timings.meshVertices = mesh.positions.length / 3;
   pendingUpdate = t0;
   view.setMesh(mesh);
   const it = stack.interspaces[current];
@@ -306,7 +312,7 @@ async function main(): Promise<void> {
   view = new View3D($("view3d"));
   view.onFrame = () => {
     if (timings.firstFrameMs === null && meshVersionShown >= 0) {
-      timings.firstFrameMs = performance.now() - timings.start;
+      timings.firstFrameMs = performance.now(); // since the navigation started
       timings.ready = true;
     }
     if (pendingUpdate !== null) {
