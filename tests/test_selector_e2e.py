@@ -171,3 +171,31 @@ def test_switching_between_the_smoothed_and_the_initial_mesh(page, lung):
     page.wait_for_function("() => !document.querySelector('[data-testid=status]').classList.contains('working')")
     page.select_option("[data-testid=mesh-kind]", "smoothed")
     page.wait_for_function("() => window.__toposlice.meshKind === 'smoothed'")
+
+
+def test_clicking_a_reeb_graph_edge_goes_to_its_interspace(page):
+    cur = page.locator("[data-testid=interspace].current").get_attribute("data-index")
+    edge = page.locator(f"[data-testid=reeb] line.reeb-edge:not([data-interspace='{cur}'])").nth(0)
+    target = edge.get_attribute("data-interspace")
+    edge.dispatch_event("click")
+    page.wait_for_function("(i) => document.querySelector('[data-testid=interspace].current').dataset.index == i",
+                           arg=target)
+    assert page.locator("#pair-title").inner_text().startswith(f"Slice pair — interspace {target} ")
+
+
+def test_a_whole_stack_topology_can_be_applied(page, lung):
+    _, st, _ = lung
+    page.locator("[data-testid=topologies]").click()
+    page.wait_for_selector("[data-testid=topology]")
+    items = page.locator("[data-testid=topology]")
+    want = st.topologies(5)
+    assert items.count() == len(want)
+    for k, t in enumerate(want):
+        assert f"{t.components} component" in items.nth(k).inner_text() and f"genus {t.genus}" in items.nth(k).inner_text()
+    n = page.evaluate("() => window.__toposlice.updates.length")
+    items.nth(1).locator("button").click()
+    wait_updates(page, n + 1, timeout_ms=120000)
+    state = api(page, "/api/state")
+    assert [c["components"] for c in state["chosen"]] == [[[list(a), list(b)] for a, b in c.components]
+                                                          for c in want[1].choices]
+    assert (state["components"], state["genus"]) == (want[1].components, want[1].genus)
