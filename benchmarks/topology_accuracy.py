@@ -7,6 +7,15 @@ top-1 and top-5 hit rates with the number of singular points given (as the paper
 automatically. A hit: the candidate's components equal the true ones.
 
     .venv/bin/python benchmarks/topology_accuracy.py [--planes 10,15,20,30] [--json]
+    .venv/bin/python benchmarks/topology_accuracy.py --cross-validate [--json]
+
+``--cross-validate`` (issue 13): leave one mesh out. For each mesh in turn (the aorta's surface
+and level set count as one), the objective's weights, the whole-stack prices and the
+confidence's calibration are fitted on the other meshes only (see ``topology_cv.py``), and
+the held-out mesh is scored, cut along x, y and z by 10, 12, 15, 20, 25 and 30 planes: top-1
+and top-5 with the number of singular points chosen automatically (the exact ranking with the
+fitted weights), the whole-stack (components, genus) against the truth, and the confidence's
+reliability. Last, everything is fitted on all meshes: the values to ship.
 """
 
 from __future__ import annotations
@@ -71,11 +80,131 @@ def evaluate(meshes, plane_counts):
     return rows, skipped
 
 
+#: Where each fold's search starts: every weight 1 (nothing learnt from any mesh).
+START_WEIGHTS = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
+                 "distance": 1.0, "cover_radius": 1.0}
+#: The weights shipped before the cross-validation (session 2, tuned on 3holes, fertility and the
+#: aorta), scored beside the fitted ones for comparison only.
+PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried": 3.0, "join": 0.2, "vanish": 0.5,
+                    "distance": 0.5, "cover_radius": 1.0}
+BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
+
+
+def cross_validate(meshes, planes, log):
+    import topology_cv as cv
+    from toposlice.topology.stack_topology import _priced_dp, end_regions, surface_summary
+
+    t0 = time.perf_counter()
+    cuts = cv.collect(meshes, planes)
+    log(f"collected {len(cuts)} cuts, {sum(1 for c in cuts for x in c.items if x)} interspaces in the model "
+        f"in {time.perf_counter() - t0:.0f} s")
+    groups = sorted({c.mesh for c in cuts})
+    per, calib_rows = {}, []
+
+    def fit(train_cuts_idx):
+        items = [x for ci in train_cuts_idx for x in cuts[ci].items if x is not None]
+        w = cv.fit_weights(items, START_WEIGHTS)
+        graphs = {ci: cv.PricedGraph(cuts[ci].stack, cv.pool_rankings(cuts[ci].items, w))
+                  for ci in train_cuts_idx if cuts[ci].truth_cg is not None}
+        prices = cv.fit_prices(cuts, graphs)
+        ranks, margins = [], []
+        for x, lst in zip(items, cv.pool_rankings(items, w, k=2)):
+            ranks.append(frozenset(lst[0][1]) == x.truth)
+            margins.append(lst[1][0] - lst[0][0] if len(lst) > 1 else 50.0)
+        beta = cv.fit_logistic(cv.calibration_features(np.array(margins)), np.array(ranks, dtype=float))
+        return w, prices, beta
+
+    for g in groups:
+        train = [ci for ci, c in enumerate(cuts) if c.mesh != g]
+        test = [ci for ci, c in enumerate(cuts) if c.mesh == g]
+        t1 = time.perf_counter()
+        w, prices, beta = fit(train)
+        row = dict(n=0, top1=0, top5=0, cuts=0, whole=0, local=0, top1_default=0, top5_default=0,
+                   weights=w, prices=prices, calibration=beta.tolist())
+        for ci in test:
+            cut = cuts[ci]
+            items = [x for x in cut.items if x is not None]
+            scored = cv.exact_scores(items, w)
+            dflt = cv.exact_scores(items, PREVIOUS_WEIGHTS)
+            for (h1, h5, m, _), (d1, d5, _, _) in zip(scored, dflt):
+                row["n"] += 1
+                row["top1"] += h1
+                row["top5"] += h5
+                row["top1_default"] += d1
+                row["top5_default"] += d5
+                p = float(cv.probability([m], beta)[0])
+                calib_rows.append((p, h1, m))
+            if cut.truth_cg is not None:
+                st = cut.stack
+                sizes = [len(s) for s in st.slices]
+                lists = [[(c.cost, c.components) for c in it.ranked(20, weights=w).candidates] for it in st.interspaces]
+                _, idx, _ = _priced_dp(sizes, lists, prices["handle"], prices["component"], end_regions(st))
+                k, _, gg = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(idx)], end_regions(st))
+                kl, _, gl = surface_summary(sizes, [lst[0][1] for lst in lists], end_regions(st))
+                row["cuts"] += 1
+                row["whole"] += (k, gg) == cut.truth_cg
+                row["local"] += (kl, gl) == cut.truth_cg
+        per[g] = row
+        log(f"held out {g}: {row['n']} interspaces, top-1 {100 * row['top1'] / max(row['n'], 1):.1f}% "
+            f"(previous weights {100 * row['top1_default'] / max(row['n'], 1):.1f}%), top-5 {100 * row['top5'] / max(row['n'], 1):.1f}%, "
+            f"whole stack {row['whole']}/{row['cuts']} (local {row['local']}/{row['cuts']}), "
+            f"prices {prices}, {time.perf_counter() - t1:.0f} s")
+    w_all, prices_all, beta_all = fit(list(range(len(cuts))))
+    table = []
+    ps = np.array([r[0] for r in calib_rows])
+    hs = np.array([r[1] for r in calib_rows], dtype=float)
+    for lo, hi in zip(BINS[:-1], BINS[1:]):
+        sel = (ps >= lo) & (ps < hi)
+        table.append(dict(lo=lo, hi=min(hi, 1.0), n=int(sel.sum()), mean_p=float(ps[sel].mean()) if sel.any() else None,
+                          top1=float(hs[sel].mean()) if sel.any() else None))
+    hi_sel = ps >= 0.9
+    return dict(per_mesh=per, reliability=table,
+                confident=dict(n=int(hi_sel.sum()), top1=float(hs[hi_sel].mean()) if hi_sel.any() else None,
+                               share=float(hi_sel.mean())),
+                shipped=dict(weights=w_all, prices=prices_all, calibration=beta_all.tolist()),
+                seconds=time.perf_counter() - t0)
+
+
+def print_cv(out):
+    per = out["per_mesh"]
+    tot = {k: sum(r[k] for r in per.values()) for k in ("n", "top1", "top5", "cuts", "whole", "local",
+                                                         "top1_default", "top5_default")}
+    print("leave-one-mesh-out cross-validation (fitted on the other meshes, scored on the held-out one)")
+    print(f"{'held out':10s} {'interspaces':>11s} {'top-1':>7s} {'top-5':>7s} {'top-1 prev':>10s} {'whole (C,G)':>12s} {'local (C,G)':>12s}  prices")
+    for g, r in list(per.items()) + [("overall", tot)]:
+        n = max(r["n"], 1)
+        c = max(r["cuts"], 1)
+        pr = r.get("prices", "")
+        print(f"{g:10s} {r['n']:11d} {100 * r['top1'] / n:6.1f}% {100 * r['top5'] / n:6.1f}% {100 * r['top1_default'] / n:9.1f}% "
+              f"{100 * r['whole'] / c:5.1f}% ({r['whole']}/{r['cuts']}) {100 * r['local'] / c:5.1f}% ({r['local']}/{r['cuts']})  {pr}")
+    print("reliability of the confidence (held out): bin, interspaces, mean confidence, top-1 right")
+    for b in out["reliability"]:
+        if b["n"]:
+            print(f"  [{b['lo']:.2f}, {b['hi']:.2f}) {b['n']:6d}  {b['mean_p']:.3f}  {b['top1']:.3f}")
+    cf = out["confident"]
+    print(f"confidence >= 0.9: {cf['n']} interspaces ({100 * cf['share']:.1f}%), top-1 right {100 * (cf['top1'] or 0):.2f}%")
+    print(f"fitted on all meshes (to ship): {out['shipped']}")
+    print(f"{out['seconds']:.0f} s; command: python benchmarks/topology_accuracy.py --cross-validate")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--planes", default="10,15,20,30")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--cross-validate", action="store_true", dest="cv")
     args = ap.parse_args()
+    if args.cv:
+        import sys
+
+        sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+        import topology_cv as cv
+
+        out = cross_validate(load_meshes(), cv.PLANES, log=(lambda m: None) if args.json else print)
+        if args.json:
+            print(json.dumps(out, default=str))
+        else:
+            print_cv(out)
+        return
     counts = [int(x) for x in args.planes.split(",")]
     t0 = time.perf_counter()
     meshes = load_meshes()

@@ -23,7 +23,7 @@ from .topology import (
 )
 from .limits import MAX_TOP
 from .io import FORMATS
-from .mesh.reconstruct import END_CAPS, GAPS, JOINS
+from .mesh.reconstruct import END_CAPS, GAPS, JOINS, TOPOLOGY_MODES, WHOLE_STACK_LIMIT, WHOLE_STACK_START
 from .mesh.smoothing import SMOOTHING
 from .topology.paper import TABLES
 from .topology.ranking import OBJECTIVES, SEARCH_TIME_LIMIT, inexact_note
@@ -285,9 +285,13 @@ def _cmd_info(args) -> int:
             s = it.minimum_singularities()
             row["minimum_singularities"] = s
             row["count"] = it.count(singularities=s)
+            r = it.ranked(2, time_limit=args.search_time)
+            row["confidence"] = {"margin": None if r.margin in (None, float("inf")) else r.margin,
+                                 "probability": r.confidence}
         except ToposliceError as e:
             row["minimum_singularities"] = None
             row["count"] = None
+            row["confidence"] = None
             row["error"] = str(e)
         rows.append(row)
     depths = [s.max_depth for s in stack.slices]
@@ -316,20 +320,25 @@ def _cmd_info(args) -> int:
     else:
         print("  no slices")
         return 0
-    print(f"  {'Id':>4}  {'#Contours':>9}  {'#Singularities':>14}  {'#Candidates':>14}   (upper-lower, as the paper)")
+    print(f"  {'Id':>4}  {'#Contours':>9}  {'#Singularities':>14}  {'#Candidates':>14}  {'Confidence':>10}   "
+          "(upper-lower, as the paper)")
     huge = 0
     for r in rows:
         cnt = "too large" if r["count"] is None else _digits(r["count"])
         big = r["count"] is None or r["count"] > LARGE_COUNT
         huge += big
         sing = "-" if r["minimum_singularities"] is None else str(r["minimum_singularities"])
+        p = (r.get("confidence") or {}).get("probability")
+        conf = "-" if p is None else f"{p:.3f}"
         print(f"  {r['index']:>4}  {str(r['upper_contours']) + '-' + str(r['lower_contours']):>9}  {sing:>14}  {cnt:>14}"
-              + ("  *" if big else ""))
+              f"  {conf:>10}" + ("  *" if big else ""))
     if huge:
         print(f"  * {huge} interspace(s) with more than 10^{round(math.log10(LARGE_COUNT))} candidates: the exact "
               "ranking of one interspace stops after --search-time SECONDS (default "
               f"{SEARCH_TIME_LIMIT:g}) and then ranks clusters of nearby contours (not exact); --min-area AREA "
               "drops small islands")
+    print("  Confidence: the calibrated probability that the best-ranked candidate is the right one "
+          "(benchmarks/RESULTS.md)")
     if stack.describe_gaps():
         print(f"  {stack.describe_gaps()} (reconstruct --gaps split|bridge|error)")
     return 0
@@ -352,10 +361,12 @@ def _cmd_enumerate(args) -> int:
     if stack.describe_gaps():
         _warn(stack.describe_gaps())
     bar = _progress_bar(getattr(args, "progress", "auto"))
+    whole = args.topology == "auto" and args.singularities is None and args.interspace is None
+    depth = max(args.top, 2, WHOLE_STACK_START if whole else 0)
     for n_done, it in enumerate(chosen):
         if bar is not None:
             bar(n_done, len(chosen), "ranking")
-        r = it.ranked(args.top, singularities=args.singularities, objective=args.objective,
+        r = it.ranked(depth, singularities=args.singularities, objective=args.objective,
                       time_limit=args.search_time)
         if not r.exhaustive:
             _warn(inexact_note(it, r, args.search_time))
@@ -364,28 +375,60 @@ def _cmd_enumerate(args) -> int:
         out.append((it, r, s, count))
     if bar is not None:
         bar(None, None)
+    summary, picks = None, [None] * len(out)
+    if whole:
+        from .topology.stack_topology import best_priced
+
+        res = best_priced(stack, objective=args.objective, time_limit=args.search_time,
+                          rankings=[r for _, r, _, _ in out], limit=WHOLE_STACK_LIMIT)
+        topo = res.topology
+        summary = {"mode": "auto", "components": topo.components, "genus": topo.genus, "cost": topo.cost,
+                   "exact": res.exact}
+        for k, ((it, r, _, _), c) in enumerate(zip(out, topo.choices)):
+            key = tuple(c.components)
+            rank = next((x.rank for x in r.candidates if tuple(x.components) == key), None)
+            picks[k] = (rank, c)
+
+    def conf(r):
+        return {"margin": None if r.margin is None or r.margin == float("inf") else r.margin,
+                "probability": r.confidence}
+
     if args.json:
         doc = {"source": {k: v for k, v in stack.source.items() if isinstance(v, (str, int, float))},
                "objective": args.objective,
-               "interspaces": [{
+               "topology": summary or {"mode": "local" if args.singularities is None else "given singularities"},
+               "interspaces": [dict({
                    "index": it.index, "lower_contours": len(it.lower), "upper_contours": len(it.upper),
                    "singularities": s, "count": _json_int(count),
-                   "exhaustive": r.exhaustive, "method": r.method,
+                   "exhaustive": r.exhaustive, "method": r.method, "confidence": conf(r),
                    "candidates": [{"rank": c.rank, "cost": c.cost, "singularities": c.singularities,
                                    "components": [[list(a), list(b)] for a, b in c.components],
                                    "singular_points": [{"kind": p.kind, "side": p.side, "contours": list(p.contours)}
-                                                       for p in c.singular_points]} for c in r.candidates],
-               } for it, r, s, count in out]}
+                                                       for p in c.singular_points]} for c in r.candidates[:args.top]],
+               }, **({"chosen": {"rank": pick[0], "cost": pick[1].cost, "singularities": pick[1].singularities,
+                                 "components": [[list(a), list(b)] for a, b in pick[1].components]}}
+                     if pick is not None else {})) for (it, r, s, count), pick in zip(out, picks)]}
         print(json.dumps(doc))
         return 0
-    for it, r, s, count in out:
+    if summary is not None:
+        print(f"whole-stack choice (prices per handle and per extra component): {summary['components']} component(s), "
+              f"genus {summary['genus']}, cost {summary['cost']:.4f}" + ("" if summary["exact"] else
+                                                                         " (not proved optimal beyond the lists)"))
+    for (it, r, s, count), pick in zip(out, picks):
         how = "given" if args.singularities is not None else "chosen by the objective"
+        p = r.confidence
         print(f"interspace {it.index} (z {it.lower.z:.6g} -> {it.upper.z:.6g}): {len(it.upper)}-{len(it.lower)} contours, "
-              f"{s} singular points ({how}), {count} candidates; top {len(r)} by {args.objective}"
-              + ("" if r.exhaustive else " (search stopped early: not exact)"))
-        for c in r.candidates:
+              f"{s} singular points ({how}), {count} candidates; top {min(len(r), args.top)} by {args.objective}"
+              + ("" if r.exhaustive else " (search stopped early: not exact)")
+              + ("" if p is None else f"; confidence {p:.3f}"))
+        for c in r.candidates[:args.top]:
             comps = "  ".join(f"{list(lo) if lo else '-'}~{list(up) if up else '-'}" for lo, up in c.components)
-            print(f"  #{c.rank:<3} cost {c.cost:8.4f}  s={c.singularities}  {comps}")
+            mark = "  <- whole-stack choice" if pick is not None and pick[0] == c.rank and c.rank != 0 else ""
+            print(f"  #{c.rank:<3} cost {c.cost:8.4f}  s={c.singularities}  {comps}{mark}")
+        if pick is not None and (pick[0] is None or pick[0] >= args.top):
+            comps = "  ".join(f"{list(lo) if lo else '-'}~{list(up) if up else '-'}" for lo, up in pick[1].components)
+            print(f"  whole-stack choice: rank {pick[0] if pick[0] is not None else '>' + str(len(r) - 1)} "
+                  f"cost {pick[1].cost:8.4f}  {comps}")
     return 0
 
 
@@ -670,6 +713,9 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="whole stack: the best topology whose surface has C connected components")
     q.add_argument("--genus", type=_int_in(0, 10**6, "--genus"), metavar="G",
                    help="whole stack: the best topology of total genus G")
+    q.add_argument("--topology", default="auto", choices=TOPOLOGY_MODES,
+                   help="auto (default): also mark the whole-stack choice (interspace costs plus a price per handle "
+                   "and per extra component); local: each interspace alone")
     search(q)
     q.add_argument("--json", action="store_true", help="machine-readable output")
     q.set_defaults(func=_cmd_enumerate)

@@ -98,7 +98,8 @@ impl Objective {
         Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0 }
     }
     pub fn overlap() -> Self {
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0 }
+        // fitted on all shared meshes by benchmarks/topology_accuracy.py --cross-validate (issue 13)
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.714, w_overlap: 1.68, w_join: 0.15, w_vanish: 0.35, w_dist: 0.1, w_cover: 1.02, cover_radius: 2.0, w_buried: 16.0 }
     }
 }
 
@@ -365,6 +366,31 @@ pub fn canonical_cost(model: &Model, parts: &[(Vec<usize>, Vec<usize>)], e0: &[V
         }
     }
     cost
+}
+
+/// The terms of the overlap objective that its weights multiply, in this order (the weight
+/// `cover_radius` is not a multiplier: it shapes the `cover` term).
+pub const TERMS: [&str; 7] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance"];
+
+/// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius`: its
+/// cost under weights `w` is `Σ w[k] · terms[k]` (used to fit the weights).
+pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> [f64; 7] {
+    let mut out = [0.0; 7];
+    for (k, name) in TERMS.iter().enumerate() {
+        let mut obj = Objective { kind: ObjectiveKind::Overlap, w_sing: 0.0, w_overlap: 0.0, w_join: 0.0, w_vanish: 0.0,
+                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0 };
+        match *name {
+            "singular_point" => obj.w_sing = 1.0,
+            "overlap" => obj.w_overlap = 1.0,
+            "cover" => obj.w_cover = 1.0,
+            "buried" => obj.w_buried = 1.0,
+            "join" => obj.w_join = 1.0,
+            "vanish" => obj.w_vanish = 1.0,
+            _ => obj.w_dist = 1.0,
+        }
+        out[k] = canonical_cost(&Model { f, obj }, parts, e0);
+    }
+    out
 }
 
 /// Checks the block partition of one side (as a fold, see [`crate::transform`]) and returns the

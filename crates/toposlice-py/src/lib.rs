@@ -56,6 +56,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBJECTIVES", toposlice_core::rank::OBJECTIVES.to_vec())?;
     m.add("WEIGHTS", toposlice_core::rank::WEIGHTS.to_vec())?;
+    m.add("TERMS", toposlice_core::rank::TERMS.to_vec())?;
     // the core's tolerances, mirrored by toposlice.geometry.predicates.TOLERANCES (a test checks)
     let tol = pyo3::types::PyDict::new(m.py());
     tol.set_item("rel", toposlice_core::geometry::REL_TOL)?;
@@ -78,6 +79,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(slices::signed_distance_grid, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::rank, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::candidate_from_components, m)?)?;
+    m.add_function(wrap_pyfunction!(ranking::candidate_terms, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::tile, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::tile3, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::stitch3, m)?)?;

@@ -96,3 +96,59 @@ pub fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_
         Ok((r.cost, r.singularities, lf, lp, uf, up, matching, pts))
     })
 }
+
+/// candidate_terms(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets,
+///                 upper_parents, spacing, cover_radius, candidates) -> list of 7-tuples
+///
+/// The overlap objective's terms (`toposlice_core::rank::TERMS`) of each candidate, given by
+/// its components (lower contours, upper contours); a candidate's cost under weights `w` is
+/// the dot product (for fitting the weights).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn candidate_terms(
+    py: Python<'_>,
+    lower_points: numpy::PyReadonlyArray2<'_, f64>,
+    lower_offsets: Vec<usize>,
+    lower_parents: Vec<i64>,
+    upper_points: numpy::PyReadonlyArray2<'_, f64>,
+    upper_offsets: Vec<usize>,
+    upper_parents: Vec<i64>,
+    spacing: f64,
+    cover_radius: f64,
+    candidates: Vec<Vec<(Vec<usize>, Vec<usize>)>>,
+) -> PyResult<Vec<[f64; 7]>> {
+    if !(cover_radius.is_finite() && cover_radius >= 0.0) {
+        return Err(out_of_range(format!("cover_radius must be a finite number >= 0, got {cover_radius}")));
+    }
+    let lc = contours(&lower_points, &lower_offsets)?;
+    let uc = contours(&upper_points, &upper_offsets)?;
+    guarded(py, move || {
+        let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
+        let f = ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?;
+        let mut out = Vec::with_capacity(candidates.len());
+        for comps in &candidates {
+            // validated as a candidate of these trees, then split into parts and vanishing contours
+            components::candidate_from_components(&lt, &ut, comps)?;
+            let mut parts = Vec::new();
+            let mut e0: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+            for (a, b) in comps {
+                match (a.is_empty(), b.is_empty()) {
+                    (false, false) => {
+                        let (mut a, mut b) = (a.clone(), b.clone());
+                        a.sort_unstable();
+                        b.sort_unstable();
+                        parts.push((a, b));
+                    }
+                    (false, true) => e0[0].extend(a),
+                    (true, false) => e0[1].extend(b),
+                    (true, true) => {}
+                }
+            }
+            parts.sort();
+            e0[0].sort_unstable();
+            e0[1].sort_unstable();
+            out.push(ranking::cost_terms(&f, cover_radius, &parts, &e0));
+        }
+        Ok(out)
+    })
+}

@@ -247,6 +247,13 @@ class Reconstruction:
         return reconstruct(stack, _checked_choices(stack, topology), **options, _old=session["state"])
 
 
+#: The ``topology`` strings: the whole-stack choice, or each interspace's own best.
+TOPOLOGY_MODES = ("auto", "local")
+#: How many candidates of each interspace the whole-stack choice lists first, and at most.
+WHOLE_STACK_START = 20
+WHOLE_STACK_LIMIT = 80
+
+
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None, progress=None, thickness: float | None = None,
@@ -256,10 +263,14 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     Parameters
     ----------
     stack : ContourStack
-    topology : "auto", sequence of Candidate, or path
-        ``"auto"``: the best topology by ``objective`` (under the ``components``/``genus``
-        constraints when given); a sequence: one candidate per interspace; a path: a topology
-        file written by ``--save-topology`` / :func:`toposlice.topology.topology_file.save_topology`.
+    topology : "auto", "local", sequence of Candidate, or path
+        ``"auto"``: the best whole-stack topology: the least sum of the interspaces' costs by
+        ``objective`` plus a price for each handle and each extra component
+        (:func:`toposlice.topology.stack_topology.best_priced`, prices
+        :data:`~toposlice.topology.stack_topology.PRICES`), or the cheapest under the
+        ``components``/``genus`` constraints when given; ``"local"``: each interspace's own
+        best candidate; a sequence: one candidate per interspace; a path: a topology file
+        written by ``--save-topology`` / :func:`toposlice.topology.topology_file.save_topology`.
     objective : {"overlap", "paper"}
     end_caps : {"smooth", "flat", "none"}
         ``"smooth"``: a dome over each end region (an outer contour minus its holes; with
@@ -370,7 +381,8 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                                path=stack.source.get("path"), slice=gap_at[0], z=stack.slices[gap_at[0]].z)
         notes.append(f"{said}; " + ("the surface is closed on both sides of it (gaps='split'; 'bridge' joins "
                                     "across it)" if gaps == "split" else "joined across it (gaps='bridge')"))
-    choices = None if isinstance(topology, str) and topology == "auto" else topology
+    mode = topology if isinstance(topology, str) and topology in TOPOLOGY_MODES else None
+    choices = None if mode is not None else topology
     if isinstance(choices, (str, bytes)) or hasattr(choices, "__fspath__"):
         from ..topology.topology_file import load_topology
 
@@ -397,13 +409,28 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
             if progress is not None:
                 progress(0, len(its) + 2, "ranking")
             # the core releases the interpreter while it ranks: every interspace on every core
-            ranked = in_parallel([lambda it=it: it.ranked(1, objective=objective, singularities=split.get(it.index),
+            k = 1 if mode == "local" else WHOLE_STACK_START
+            ranked = in_parallel([lambda it=it: it.ranked(k, objective=objective, singularities=split.get(it.index),
                                                           time_limit=search_time) for it in its])
-            choices = []
             for it, r in zip(its, ranked):
                 if not r.exhaustive:
                     notes.append(inexact_note(it, r, search_time))
-                choices.append(r.best)
+            if mode == "local":
+                choices = [r.best for r in ranked]
+            else:
+                from ..topology.stack_topology import best_priced
+
+                caps = "contours" if (end_caps == "smooth" and joins == "bridge") else "regions"
+                chosen = best_priced(stack, singularities=split or None, objective=objective, caps=caps,
+                                     time_limit=search_time, rankings=ranked, limit=WHOLE_STACK_LIMIT)
+                if not chosen.exact:
+                    deep = [i for i, n in enumerate(chosen.candidates_considered) if n >= WHOLE_STACK_LIMIT]
+                    notes.append("whole-stack topology: the best over the "
+                                 f"{WHOLE_STACK_LIMIT} best candidates of interspace(s) "
+                                 f"{', '.join(map(str, deep[:8]))}{' ...' if len(deep) > 8 else ''}; not proved "
+                                 "optimal beyond them (topology='local' chooses each interspace alone)"
+                                 if deep else "whole-stack topology: a ranking was not exact, so neither is the choice")
+                choices = list(chosen.topology.choices)
     choices = _checked_choices(stack, choices)
     return _build(stack, choices, dict(joins=joins, end_caps=end_caps, smoothing=smoothing), notes, progress, _old)
 

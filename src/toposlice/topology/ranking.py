@@ -20,9 +20,10 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     slice covers with the same kind of region (material over a vanishing outer contour, void
     over a vanishing hole): a contour whose cap would run into the other slice's region is
     more likely joined than closed.
-    Default weights (tuned on the shared meshes, ``benchmarks/topology_accuracy.py``):
-    singular_point 0.6, cover 1, cover_radius 1, overlap 0, distance 0.5, join 0.2,
-    vanish 0.5, buried 3.
+    Default weights (fitted on all shared meshes by the leave-one-mesh-out protocol of
+    ``benchmarks/topology_accuracy.py --cross-validate``, whose held-out figures are in
+    ``benchmarks/RESULTS.md``): singular_point 0.714, cover 1.02, cover_radius 2, overlap 1.68,
+    distance 0.1, join 0.15, vanish 0.35, buried 16.
 
 ``"paper"``
     The paper's: fewer singular points first (``w_singular_point`` = 1000), then shorter
@@ -62,13 +63,17 @@ from ..errors import OutOfRangeError, TooLargeError
 from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
-__all__ = ["OBJECTIVES", "WEIGHTS", "Ranking", "rank_interspace", "inexact_note", "clusters"]
+__all__ = ["OBJECTIVES", "WEIGHTS", "TERMS", "CALIBRATION", "Ranking", "rank_interspace", "inexact_note", "clusters",
+           "cost_terms", "confidence_from_margin"]
 
 #: The objectives by name (defined in the core's ``rank`` module: adding one there adds it here,
 #: to the API's checks and to the CLI's choices).
 OBJECTIVES = tuple(_core.OBJECTIVES)
 #: The weights an objective takes by name (``weights={name: value}``).
 WEIGHTS = tuple(_core.WEIGHTS)
+#: The overlap objective's terms, in the order of :func:`cost_terms` (each multiplied by the
+#: weight of the same name).
+TERMS = tuple(_core.TERMS)
 DEFAULT_OBJECTIVE = "overlap"
 NODE_LIMIT = 200_000_000
 #: seconds the exact search of one interspace may take before the cluster fast path
@@ -77,6 +82,36 @@ SEARCH_TIME_LIMIT = 2.0
 CLUSTER_CONTOURS = 12
 #: an interspace with more contours than this (both slices) goes straight to the fast path
 EXACT_CONTOURS = 48
+#: The confidence of an interspace's top candidate, a logistic function of its margin ``m``
+#: over the second (``min(m, MARGIN_CAP)`` and ``log(m + 1e-3)``): ``p = σ(b0 + b1 m + b2 log(m +
+#: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
+#: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
+#: and weights with the number of singular points chosen by the objective.
+CALIBRATION = (2.478463178278759, 0.5117953291344159, 0.9216724911758389)
+MARGIN_CAP = 50.0
+
+
+def confidence_from_margin(margin: float) -> float:
+    """The calibrated probability that a top candidate is right, from its margin (see
+    :data:`CALIBRATION`); 1.0 for an interspace with a single candidate (``margin`` inf).
+
+    Examples
+    --------
+    >>> confidence_from_margin(float("inf"))
+    1.0
+    >>> 0.5 < confidence_from_margin(0.5) < confidence_from_margin(5.0) < 1.0
+    True
+    """
+    if margin == float("inf"):
+        return 1.0
+    b0, b1, b2 = CALIBRATION
+    m = min(max(float(margin), 0.0), MARGIN_CAP)
+    if b1 < 0 < b2:  # never less confident for a larger margin: stop at the curve's peak
+        m = min(m, -b2 / b1)
+    z = b0 + b1 * m + b2 * float(np.log(m + 1e-3))
+    return float(1.0 / (1.0 + np.exp(-z)))
+
+
 #: largest k (the core counts in 64 bits)
 MAX_K = 2**62
 
@@ -116,6 +151,7 @@ class Ranking:
     nodes: int
     trees: tuple = field(default=((), ()), repr=False)
     method: str = "exact"
+    custom_weights: bool = False
 
     @cached_property
     def total(self) -> int | None:
@@ -142,6 +178,27 @@ class Ranking:
         return self.candidates[i]
 
     @property
+    def margin(self) -> float | None:
+        """Cost of the second candidate minus the best's (inf with a single candidate; None when
+        the ranking holds one candidate of several, ``k=1``)."""
+        if len(self.candidates) >= 2:
+            return float(self.candidates[1].cost - self.candidates[0].cost)
+        if len(self.candidates) == 1 and self.total == 1:
+            return float("inf")
+        return None
+
+    @property
+    def confidence(self) -> float | None:
+        """Calibrated probability that the best candidate is the right one (from
+        :attr:`margin`, see :func:`confidence_from_margin`); None without a margin, or for
+        another objective, other weights or a fixed number of singular points (the
+        calibration holds for the defaults only)."""
+        m = self.margin
+        if m is None or self.objective != DEFAULT_OBJECTIVE or self.singularities is not None or self.custom_weights:
+            return None
+        return confidence_from_margin(m)
+
+    @property
     def best(self) -> Candidate | None:
         return self.candidates[0] if self.candidates else None
 
@@ -161,6 +218,15 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
     ``time_limit``: seconds for the exact search (default :data:`SEARCH_TIME_LIMIT`;
     ``math.inf`` for none); ``fast_path``: when it runs out, rank by clusters (module notes).
     """
+    import dataclasses
+
+    r = _rank_interspace(lower, upper, k=k, singularities=singularities, objective=objective, weights=weights,
+                         node_limit=node_limit, time_limit=time_limit, fast_path=fast_path, _brute=_brute)
+    return dataclasses.replace(r, custom_weights=bool(weights)) if weights else r
+
+
+def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node_limit, time_limit, fast_path,
+                     _brute) -> Ranking:
     check_objective(objective)
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
         raise OutOfRangeError(f"k must be a non-negative integer, got {k!r}")
@@ -197,6 +263,39 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
                        nodes=0, trees=v.trees, method="partial")
     return r
 
+
+
+def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarray:
+    """The overlap objective's terms of each candidate: ``(n, 7) float64`` in :data:`TERMS`
+    order, so that a candidate's cost under weights ``w`` is ``terms @ [w[t] for t in TERMS]``
+    (``cover_radius`` shapes the ``cover`` term and is not a multiplier).
+
+    Parameters
+    ----------
+    interspace : Interspace
+    candidates : sequence
+        Candidates, or their components (sequences of ``(lower contours, upper contours)``).
+
+    Examples
+    --------
+    >>> from toposlice.stack import ContourStack
+    >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+    >>> it = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(1, 3)])]).interspace(0)
+    >>> best = it.ranked(1).best
+    >>> t = cost_terms(it, [best])
+    >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5)
+    >>> bool(np.isclose(t[0] @ [w[n] for n in TERMS], best.cost))
+    True
+    """
+    lower, upper = interspace.lower, interspace.upper
+    comps = [[(list(a), list(b)) for a, b in (c.components if isinstance(c, Candidate) else c)] for c in candidates]
+    if not comps:
+        return np.zeros((0, len(TERMS)))
+    lp, lo = _pack(lower.contours)
+    up, uo = _pack(upper.contours)
+    raw = _core.candidate_terms(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
+                                float(upper.z - lower.z), float(cover_radius), comps)
+    return np.asarray(raw, dtype=np.float64).reshape(-1, len(TERMS))
 
 
 def inexact_note(it, r: Ranking, time_limit: float | None) -> str:

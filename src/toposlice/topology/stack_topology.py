@@ -18,13 +18,14 @@ components join, and the total genus is ``G = k − χ / 2`` (for a closed orien
 from __future__ import annotations
 
 import heapq
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..unionfind import UnionFind
 
-__all__ = ["CAPS", "StackTopology", "end_regions", "k_best_topologies", "surface_summary"]
+__all__ = ["CAPS", "PRICES", "StackTopology", "end_regions", "k_best_topologies", "surface_summary", "best_priced"]
 
 CAPS = ("regions", "contours")
 
@@ -302,6 +303,211 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
     topo = StackTopology.of(sizes, choice, regions)
     return ConstrainedChoice(topology=topo, exact=all(r.exhaustive for r in rankings),
                              candidates_considered=tuple(len(r) for r in rankings))
+
+
+#: What the whole-stack choice (:func:`best_priced`) adds to the sum of the interspace costs:
+#: ``handle`` for each unit of total genus, ``component`` for each connected piece beyond the
+#: first. Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
+PRICES = {"handle": 0.25, "component": 1.0}
+
+
+def _check_prices(prices) -> dict:
+    from ..errors import ArgumentError
+
+    out = dict(PRICES)
+    if prices is None:
+        return out
+    if not isinstance(prices, dict):
+        raise ArgumentError(f"prices must be a dict with keys {sorted(PRICES)}, got {type(prices).__name__}")
+    for k, v in prices.items():
+        if k not in PRICES:
+            raise ArgumentError(f"unknown price {k!r}; allowed: {', '.join(map(repr, PRICES))}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise ArgumentError(f"price {k!r} must be a finite number >= 0, got {v!r}")
+        out[k] = float(v)
+    return out
+
+
+def best_priced(stack, *, prices: dict | None = None, singularities: dict | None = None, objective: str = "overlap",
+                weights: dict | None = None, caps: str = "regions", time_limit: float | None = None,
+                start: int = 20, limit: int = 320, rankings=None) -> ConstrainedChoice:
+    """The whole-stack topology of least *priced* cost: the sum of its interspaces' costs plus
+    ``prices["handle"]`` per unit of total genus and ``prices["component"]`` per connected piece
+    beyond the first (defaults :data:`PRICES`).
+
+    Exact over every candidate of every interspace, with a certificate: a dynamic programme over
+    slices (its state, the connectivity of the current slice's contours through the surface
+    below; the prices are paid as the pieces close and the components open, and for the pieces
+    still open at the top) runs on each interspace's ranked list. Any topology that uses a
+    candidate beyond the list of interspace ``i`` costs at least the other interspaces' best
+    plus ``i``'s last listed cost (prices are never negative), so once that bound is no better
+    than the solution, no unlisted candidate can improve it; until then the lists grow (to
+    ``limit``). ``exact`` says whether the proof closed (it is False only when a list reached
+    ``limit`` or a ranking was not exhaustive).
+
+    Parameters
+    ----------
+    singularities : dict, optional
+        ``{interspace: s}`` fixed numbers of singular points.
+    rankings : sequence of Ranking, optional
+        Precomputed ranked lists (their length is the start; they grow as needed).
+
+    Examples
+    --------
+    >>> from toposlice.stack import ContourStack
+    >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+    >>> st = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(0, 4)]), (4.0, [sq(0, 4)])])
+    >>> c = best_priced(st)
+    >>> c.exact, c.topology.components, c.topology.genus
+    (True, 1, 0)
+    """
+    p = _check_prices(prices)
+    alpha, beta = p["handle"], p["component"]
+    its = stack.interspaces
+    sizes = [len(s) for s in stack.slices]
+    s_fixed = dict(singularities or {})
+    regions = end_regions(stack, caps)
+    const = sum(len(it.lower) + len(it.upper) for it in its) - sizes[0] - sizes[-1]
+    if regions is not None:  # a region of c contours is one disc with c - 1 holes: χ = 2 - c
+        const += 2 * (sizes[0] + sizes[-1]) - 2 * (len(regions[0]) + len(regions[1]))
+    # k - G = Σ components - const / 2 (χ = 2 Σ components - const), so the prices
+    # α G + β (k - 1) are at least β (Σ components - c0) and at least α (c0 - Σ components)
+    c0 = const / 2 + 1
+    totals = [None] * len(its)
+    ranked = list(rankings) if rankings is not None else [None] * len(its)
+    ks = [len(r.candidates) if r is not None else start for r in ranked]
+    while True:
+        for i, it in enumerate(its):
+            if ranked[i] is None or len(ranked[i].candidates) < ks[i] and (totals[i] is None or len(ranked[i].candidates) < totals[i]):
+                ranked[i] = it.ranked(ks[i], singularities=s_fixed.get(i), objective=objective, weights=weights,
+                                      time_limit=time_limit)
+        # a list shorter than asked holds every candidate
+        complete = [len(r.candidates) < max(ks[i], 1) or (totals[i] is not None and len(r.candidates) >= totals[i])
+                    for i, r in enumerate(ranked)]
+        for i, r in enumerate(ranked):
+            if not r.candidates:
+                from ..errors import InfeasibleConstraintError
+
+                raise InfeasibleConstraintError(f"interspace {i} has no candidate with {s_fixed.get(i)} singular points")
+        lists = [[(c.cost, c.components) for c in r.candidates] for r in ranked]
+        cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions)
+        # a topology using an unlisted candidate of interspace i first pays what every path pays
+        # before i, then at least i's last listed cost, then at least the best of each later one
+        suffix = [0.0] * (len(its) + 1)
+        for i in range(len(its) - 1, -1, -1):
+            suffix[i] = suffix[i + 1] + lists[i][0][0]
+        # the same with the prices charged per component (see c0 above): for each interspace the
+        # least cost + β·components (resp. - α·components) over its list, and for an unlisted
+        # candidate its last listed cost with 1 component (resp. with every contour its own)
+        def least(i, f, unlisted):
+            v = min(c + f(len(comps)) for c, comps in lists[i])
+            return v if complete[i] else min(v, lists[i][-1][0] + unlisted)
+
+        n_contours = [len(it.lower) + len(it.upper) for it in its]
+        mb = [least(i, lambda n: beta * n, beta) for i in range(len(its))]
+        ma = [least(i, lambda n: -alpha * n, -alpha * n_contours[i]) for i in range(len(its))]
+        sum_b, sum_a = sum(mb), sum(ma)
+
+        def bound(i):
+            b0 = prefix[i] + lists[i][-1][0] + suffix[i + 1]
+            bb = sum_b - mb[i] + lists[i][-1][0] + beta - beta * c0
+            ba = sum_a - ma[i] + lists[i][-1][0] - alpha * n_contours[i] + alpha * c0
+            return max(b0, bb, ba)
+
+        need = [i for i in range(len(its)) if not complete[i] and bound(i) < cost - 1e-9]
+        if not need:
+            exact = all(r.exhaustive for r in ranked)
+            break
+        grow = [i for i in need if ks[i] < limit]
+        if not grow:
+            exact = False
+            break
+        for i in grow:
+            if totals[i] is None:
+                it = its[i]
+                s = s_fixed.get(i)
+                totals[i] = it.count(singularities=s) if s is not None else sum(it.census().values())
+            ks[i] = min(limit, ks[i] * 4, totals[i])
+    choice = [ranked[i].candidates[j] for i, j in enumerate(idx)]
+    return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=exact,
+                             candidates_considered=tuple(len(r.candidates) for r in ranked))
+
+
+def _priced_step(labels: tuple, comps, n_upper: int):
+    """One interspace of the priced programme: (upper labels, pieces closed, handles made).
+
+    Genus is the cycle count of the Reeb graph (contours and components as nodes), so it only
+    grows along the sweep: a component's edge to a lower contour already connected to it
+    closes a cycle."""
+    new, closed, _ = _transition(labels, comps, n_upper)
+    r = max(labels) + 1 if labels else 0
+    uf = UnionFind(r + len(comps))
+    handles = 0
+    for c, (lower, _upper) in enumerate(comps):
+        node = r + c
+        for j in lower:
+            if uf.find(labels[j]) == uf.find(node):
+                handles += 1
+            else:
+                uf.union(labels[j], node)
+    return new, closed, handles
+
+
+def _top_caps(labels: tuple, last_group) -> tuple[int, int]:
+    """(pieces open at the top once capped, handles the caps close)."""
+    if last_group is None:
+        return (max(labels) + 1 if labels else 0), 0
+    r = max(labels) + 1 if labels else 0
+    groups = max(last_group) + 1 if last_group else 0
+    uf = UnionFind(r + groups)
+    handles = 0
+    for lab, g in zip(labels, last_group):
+        if uf.find(lab) == uf.find(r + g):
+            handles += 1
+        else:
+            uf.union(lab, r + g)
+    return len({uf.find(x) for x in range(r)}), handles
+
+
+def _priced_dp(sizes, lists, alpha, beta, regions):
+    """The cheapest priced path over the lists (see :func:`best_priced`): returns
+    ``(priced cost, candidate indices, prefix)`` where ``prefix[i]`` is the least priced cost of
+    any path over interspaces ``0 .. i-1`` (what every topology pays before interspace ``i``:
+    penalties only grow along the sweep)."""
+    start = list(range(sizes[0]))
+    if regions is not None:
+        for r_id, region in enumerate(regions[0]):
+            for j in region:
+                start[j] = r_id
+        relabel: dict = {}
+        start = [relabel.setdefault(x, len(relabel)) for x in start]
+    last_group = None
+    if regions is not None:
+        last_group = [0] * sizes[-1]
+        for r_id, region in enumerate(regions[1]):
+            for j in region:
+                last_group[j] = r_id
+    layer = {tuple(start): (0.0, ())}
+    prefix = []
+    for i, lst in enumerate(lists):
+        prefix.append(min(v[0] for v in layer.values()))
+        n_up = sizes[i + 1]
+        nxt: dict = {}
+        for labels, (cost, path) in layer.items():
+            for j, (c, comps) in enumerate(lst):
+                new, closed, handles = _priced_step(labels, comps, n_up)
+                val = cost + c + alpha * handles + beta * closed
+                old = nxt.get(new)
+                if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
+                    nxt[new] = (val, path + (j,))
+        layer = nxt
+    best = None
+    for labels, (cost, path) in layer.items():
+        open_pieces, handles = _top_caps(labels, last_group)
+        val = cost + alpha * handles + beta * (open_pieces - 1)
+        if best is None or val < best[0] - 1e-12 or (abs(val - best[0]) <= 1e-12 and path < best[1]):
+            best = (val, path)
+    return best[0], best[1], prefix
 
 
 #: States of one layer of the programme.

@@ -1,0 +1,324 @@
+"""Cross-validation of the automatic topology (issue 13): the data, the fitting, the scores.
+
+Used by ``topology_accuracy.py --cross-validate``. For every shared mesh, axis and plane count
+the cut is sliced (SPEC §8 ground truth). For fitting, each interspace in the model keeps a
+*pool* of candidates (the union of its top 20 under several weightings, and the true one) with
+the overlap objective's terms (``toposlice.topology.ranking.cost_terms``): a weighting's cost
+of a candidate is then one dot product, so a coordinate search over the weights scores the
+training meshes in milliseconds. The held-out mesh is always scored by the exact ranking with
+the fitted weights, never from a pool.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from toposlice.errors import ToposliceError
+from toposlice.evaluation import slice_mesh
+from toposlice.topology.ranking import TERMS, cost_terms
+
+#: Plane counts of the protocol (issue 13).
+PLANES = (10, 12, 15, 20, 25, 30)
+#: The meshes as the protocol names them: the aorta's surface and its level set are one shape.
+GROUPS = {"3holes.off": "3holes", "fertility.off": "fertility", "libigl-arm.obj": "arm",
+          "libigl-armadillo.obj": "armadillo", "vmtk-aorta-final-levelset.mha": "aorta",
+          "vmtk-aorta-surface.stl": "aorta"}
+#: cover_radius values the search tries (the cover term depends on it non-linearly).
+COVER_RADII = (0.5, 1.0, 2.0)
+#: Weightings whose top 20 make up each pool (besides the defaults).
+POOL_WEIGHTS = (
+    {},
+    {"singular_point": 0.2, "buried": 1.0},
+    {"singular_point": 1.5, "cover": 0.5},
+    {"overlap": 1.0, "cover": 0.3, "distance": 1.0},
+    {"vanish": 2.0, "join": 1.0},
+)
+POOL_K = 20
+
+
+@dataclasses.dataclass
+class Item:
+    """One interspace in the model, with its pool."""
+
+    mesh: str
+    cut: int
+    index: int
+    interspace: object
+    truth: frozenset
+    keys: list          # components of each pool candidate (frozensets)
+    terms: dict         # cover_radius -> (P, 7) array
+    truth_at: int       # index of the truth in the pool
+
+
+@dataclasses.dataclass
+class Cut:
+    mesh: str
+    axis: int
+    planes: int
+    stack: object
+    items: list         # Item per interspace (None where outside the model)
+    truth_cg: tuple | None  # true (components, genus) when every interspace is in the model
+
+
+def collect(meshes: dict, planes=PLANES, log=None) -> list:
+    """Every cut of every mesh, with pools."""
+    from toposlice.topology.stack_topology import end_regions, surface_summary
+
+    cuts = []
+    for name, (v, f) in meshes.items():
+        group = GROUPS.get(name, name)
+        for axis in range(3):
+            for n in planes:
+                t0 = time.perf_counter()
+                ms = slice_mesh(v, f, axis=axis, planes=n)
+                try:
+                    st = ms.stack()
+                except ToposliceError:
+                    continue
+                items = []
+                for t, it in zip(ms.truths, st.interspaces):
+                    items.append(_item(group, len(cuts), it, t) if t.in_model else None)
+                truth_cg = None
+                if all(x is not None for x in items):
+                    k, _, g = surface_summary([len(s) for s in st.slices], [x.truth for x in items], end_regions(st))
+                    truth_cg = (k, g)
+                cuts.append(Cut(group, axis, n, st, items, truth_cg))
+                if log:
+                    log(f"{name} axis {axis} {n} planes: {len(items)} interspaces, {time.perf_counter() - t0:.1f} s")
+    return cuts
+
+
+def _item(group, cut, it, truth) -> Item:
+    keys, seen = [], set()
+    for w in POOL_WEIGHTS:
+        r = it.ranked(POOL_K, weights=w or None)
+        for c in r.candidates:
+            key = frozenset(c.components)
+            if key not in seen:
+                seen.add(key)
+                keys.append(key)
+    if truth.components not in seen:
+        keys.append(truth.components)
+    comps = [sorted(k) for k in keys]
+    terms = {kappa: cost_terms(it, comps, cover_radius=kappa) for kappa in COVER_RADII}
+    return Item(group, cut, it.index, it, truth.components, keys, terms, keys.index(truth.components))
+
+
+def weight_vector(w: dict) -> np.ndarray:
+    return np.array([float(w.get(n, 0.0)) for n in TERMS])
+
+
+def pool_ranks(items, weights: dict) -> np.ndarray:
+    """The truth's rank (0-based) in each item's pool under ``weights`` (ties count against it)."""
+    wv = weight_vector(weights)
+    kappa = weights.get("cover_radius", 1.0)
+    out = np.empty(len(items), dtype=np.int64)
+    for k, x in enumerate(items):
+        c = x.terms[kappa] @ wv
+        ct = c[x.truth_at]
+        out[k] = int(np.sum(c < ct - 1e-9)) + int(np.sum(np.abs(c - ct) <= 1e-9)) - 1
+    return out
+
+
+#: Largest weight the search may give (a term beyond it would act as a hard rule).
+MAX_WEIGHT = 20.0
+
+
+def fit_weights(items, start: dict, *, rounds: int = 6, log=None) -> dict:
+    """A coordinate search on the training pools: maximise top-1 hits, then top-5 hits."""
+    def score(w):
+        r = pool_ranks(items, w)
+        return (int(np.sum(r == 0)), int(np.sum(r < 5)))
+
+    best = dict(start)
+    best_s = score(best)
+    names = [n for n in TERMS]
+    for _ in range(rounds):
+        improved = False
+        for n in names + ["cover_radius"]:
+            cur = best.get(n, 0.0 if n != "cover_radius" else 1.0)
+            if n == "cover_radius":
+                trial = [k for k in COVER_RADII if k != cur]
+            else:
+                trial = sorted(({round(cur * f, 4) for f in (0.0, 0.25, 0.5, 0.7, 0.85, 1.2, 1.4, 2.0, 4.0)}
+                                | {0.1, 0.3, 1.0}) - {cur})
+                trial = [t for t in trial if t <= MAX_WEIGHT]
+            for val in trial:
+                w = dict(best, **{n: val})
+                s = score(w)
+                if s > best_s:
+                    best, best_s, improved = w, s, True
+        if log:
+            log(f"  round: top-1 {best_s[0]}/{len(items)}, top-5 {best_s[1]}/{len(items)}")
+        if not improved:
+            break
+    return best
+
+
+def exact_scores(items, weights: dict):
+    """Top-1, top-5 hits and (margin, hit) of each item, ranked exactly with ``weights``."""
+    rows = []
+    for x in items:
+        r = x.interspace.ranked(5, weights=weights)
+        hits = [frozenset(c.components) == x.truth for c in r.candidates]
+        costs = [c.cost for c in r.candidates]
+        margin = costs[1] - costs[0] if len(costs) > 1 else math.inf
+        rows.append((bool(hits and hits[0]), any(hits), margin, r))
+    return rows
+
+
+def sigmoid(z):
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+def calibration_features(margin: np.ndarray) -> np.ndarray:
+    """What the confidence is a logistic function of: the margin (capped) and its log."""
+    m = np.minimum(np.asarray(margin, dtype=np.float64), 50.0)
+    return np.stack([np.ones_like(m), m, np.log(m + 1e-3)], axis=1)
+
+
+def fit_logistic(X: np.ndarray, y: np.ndarray, ridge: float = 1e-3, iters: int = 100) -> np.ndarray:
+    """Logistic regression by Newton's method (ridge on everything but the intercept)."""
+    b = np.zeros(X.shape[1])
+    reg = np.eye(X.shape[1]) * ridge
+    reg[0, 0] = 0.0
+    for _ in range(iters):
+        p = sigmoid(X @ b)
+        g = X.T @ (p - y) + reg @ b
+        H = (X * (p * (1 - p))[:, None]).T @ X + reg + 1e-9 * np.eye(X.shape[1])
+        step = np.linalg.solve(H, g)
+        b -= step
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    return b
+
+
+def pool_rankings(items, weights: dict, k: int = POOL_K):
+    """Per item, its pool's candidates in order of cost under ``weights``: [(cost, components)]."""
+    wv = weight_vector(weights)
+    kappa = weights.get("cover_radius", 1.0)
+    out = []
+    for x in items:
+        c = x.terms[kappa] @ wv
+        order = np.lexsort((np.arange(len(c)), c))[:k]
+        out.append([(float(c[j]), tuple(sorted(x.keys[j]))) for j in order])
+    return out
+
+
+class PricedGraph:
+    """The priced programme of one cut over fixed lists, its transitions computed once so that
+    many prices are scored quickly (the same programme as ``stack_topology._priced_dp``)."""
+
+    def __init__(self, stack, lists):
+        from toposlice.topology.stack_topology import _priced_step, _top_caps, end_regions
+
+        self.sizes = sizes = [len(s) for s in stack.slices]
+        regions = end_regions(stack)
+        start = list(range(sizes[0]))
+        if regions is not None:
+            for r_id, region in enumerate(regions[0]):
+                for j in region:
+                    start[j] = r_id
+            relabel: dict = {}
+            start = tuple(relabel.setdefault(x, len(relabel)) for x in start)
+        last = None
+        if regions is not None:
+            last = [0] * sizes[-1]
+            for r_id, region in enumerate(regions[1]):
+                for j in region:
+                    last[j] = r_id
+        self.lists = lists
+        self.start = tuple(start)
+        self.layers = []
+        states = {self.start}
+        for i, lst in enumerate(lists):
+            trans = {}
+            nxt = set()
+            for lab in states:
+                out = []
+                for j, (c, comps) in enumerate(lst):
+                    new, closed, handles = _priced_step(lab, comps, sizes[i + 1])
+                    out.append((new, c, closed, handles, j))
+                    nxt.add(new)
+                trans[lab] = out
+            self.layers.append(trans)
+            states = nxt
+        self.ends = {lab: _top_caps(lab, last) for lab in states}
+        self.regions = regions
+
+    def best(self, alpha: float, beta: float):
+        layer = {self.start: (0.0, ())}
+        for trans in self.layers:
+            nxt: dict = {}
+            for lab, (cost, path) in layer.items():
+                for new, c, closed, handles, j in trans[lab]:
+                    v = cost + c + alpha * handles + beta * closed
+                    old = nxt.get(new)
+                    if old is None or v < old[0] - 1e-12:
+                        nxt[new] = (v, path + (j,))
+            layer = nxt
+        best = None
+        for lab, (cost, path) in layer.items():
+            op, h = self.ends[lab]
+            v = cost + alpha * h + beta * (op - 1)
+            if best is None or v < best[0] - 1e-12:
+                best = (v, path)
+        return best[1]
+
+    def summary(self, path):
+        from toposlice.topology.stack_topology import surface_summary
+
+        comps = [self.lists[i][j][1] for i, j in enumerate(path)]
+        k, _, g = surface_summary(self.sizes, comps, self.regions)
+        return k, g
+
+
+def whole_stack_hits(cuts, graphs: dict, prices: dict) -> tuple[int, int]:
+    """(cuts whose priced whole-stack choice has the true (components, genus), cuts scored);
+    ``graphs`` maps cut indices to their :class:`PricedGraph`."""
+    hit = n = 0
+    for ci, g in graphs.items():
+        n += 1
+        hit += g.summary(g.best(prices["handle"], prices["component"])) == cuts[ci].truth_cg
+    return hit, n
+
+
+def local_hits(cuts, graphs: dict) -> tuple[int, int]:
+    """As :func:`whole_stack_hits` for the per-interspace choice (each list's first)."""
+    hit = n = 0
+    for ci, g in graphs.items():
+        n += 1
+        hit += g.summary(tuple(0 for _ in g.lists)) == cuts[ci].truth_cg
+    return hit, n
+
+
+PRICE_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
+
+
+def fit_prices(cuts, graphs: dict) -> dict:
+    """The grid point of (handle, component) prices with the most true (components, genus);
+    ties go to the smaller prices."""
+    best, best_h = {"handle": 0.0, "component": 0.0}, -1
+    for a in PRICE_GRID:
+        for b in PRICE_GRID:
+            p = {"handle": a, "component": b}
+            h, _ = whole_stack_hits(cuts, graphs, p)
+            if h > best_h:
+                best, best_h = p, h
+    return best
+
+
+def probability(margin, beta) -> np.ndarray:
+    """The confidence for margins under calibration ``beta`` (as
+    ``toposlice.topology.ranking.confidence_from_margin``: monotone in the margin, 1 for inf)."""
+    m = np.asarray(margin, dtype=np.float64)
+    inf = ~np.isfinite(m)
+    mm = np.minimum(np.where(inf, 0.0, np.maximum(m, 0.0)), 50.0)
+    if beta[1] < 0 < beta[2]:
+        mm = np.minimum(mm, -beta[2] / beta[1])
+    p = sigmoid(beta[0] + beta[1] * mm + beta[2] * np.log(mm + 1e-3))
+    return np.where(inf, 1.0, p)

@@ -1,0 +1,163 @@
+"""The whole-stack choice (priced optimum), the objective's terms and the confidence (issue 13)."""
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import toposlice
+from toposlice.cli import main
+from toposlice.demo import sample_stacks
+from toposlice.stack import ContourStack
+from toposlice.topology.ranking import CALIBRATION, TERMS, confidence_from_margin, cost_terms
+from toposlice.topology.stack_topology import PRICES, StackTopology, best_priced, end_regions
+
+from conftest import shared_file
+
+
+def circle(cx, cy, r, n=12):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.c_[cx + r * np.cos(t), cy + r * np.sin(t)]
+
+
+@st.composite
+def small_stacks(draw):
+    """3 or 4 slices of 1-3 disjoint circles each, jittered: few candidates per interspace."""
+    n_slices = draw(st.integers(3, 4))
+    slices = []
+    for k in range(n_slices):
+        m = draw(st.integers(1, 3))
+        cs = [circle(10 * j + draw(st.floats(-2, 2)), draw(st.floats(-2, 2)), draw(st.floats(1.5, 3.5))) for j in range(m)]
+        slices.append((2.0 * k, cs))
+    return ContourStack.from_slices(slices)
+
+
+def brute_priced(stack, prices):
+    """The least priced cost over every combination of every candidate (a brute-force oracle)."""
+    its = stack.interspaces
+    lists = [list(it.ranked(10_000).candidates) for it in its]
+    sizes = [len(s) for s in stack.slices]
+    regions = end_regions(stack)
+    best = math.inf
+    for combo in itertools.product(*lists):
+        t = StackTopology.of(sizes, list(combo), regions)
+        best = min(best, t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1))
+    return best
+
+
+@settings(max_examples=25, deadline=None)
+@given(small_stacks(), st.sampled_from([(0.0, 0.0), (1.0, 0.5), (3.0, 3.0), (0.0, 5.0)]))
+def test_best_priced_equals_the_brute_force_optimum(stack, ab):
+    prices = {"handle": ab[0], "component": ab[1]}
+    n = 1
+    for it in stack.interspaces:
+        n *= sum(it.census().values())
+    if n > 20_000:
+        return
+    got = best_priced(stack, prices=prices, start=2)  # short lists: the certificate must grow them
+    assert got.exact
+    t = got.topology
+    priced = t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1)
+    assert priced == pytest.approx(brute_priced(stack, prices), abs=1e-9)
+
+
+def test_prices_are_checked():
+    stack = sample_stacks()["ring"]
+    with pytest.raises(toposlice.ArgumentError, match="unknown price"):
+        best_priced(stack, prices={"holes": 1})
+    with pytest.raises(toposlice.ArgumentError, match=">= 0"):
+        best_priced(stack, prices={"handle": -1})
+    assert set(PRICES) == {"handle", "component"}
+
+
+def test_local_and_auto_topologies():
+    stack = sample_stacks()["ring"]
+    local = toposlice.reconstruct(stack, "local")
+    assert [c.components for c in local.choices] == [it.ranked(1).best.components for it in stack.interspaces]
+    auto = toposlice.reconstruct(stack)
+    want = best_priced(stack).topology
+    assert [c.components for c in auto.choices] == [c.components for c in want.choices]
+    assert (auto.report.components, auto.report.genus) == (want.components, want.genus)
+
+
+def test_the_whole_stack_choice_makes_the_nsclc_lungs_one_piece():
+    path = shared_file("rtstruct", "mirp-nsclc-lung1-001-rs.dcm")
+    for name in ("Lung-Left", "Lung-Right"):
+        stack = toposlice.load(path, structure=name)
+        local = best_priced(stack, prices={"handle": 0.0, "component": 0.0}).topology
+        auto = best_priced(stack).topology
+        assert local.components > 1
+        assert auto.components == 1
+        assert auto.genus <= local.genus
+
+
+@settings(max_examples=30, deadline=None)
+@given(small_stacks())
+def test_cost_terms_reproduce_the_costs(stack):
+    w = dict(zip(TERMS, np.random.default_rng(0).uniform(0.1, 3.0, len(TERMS))))
+    for kappa in (0.5, 2.0):
+        for it in stack.interspaces:
+            r = it.ranked(8, weights=dict(w, cover_radius=kappa))
+            t = cost_terms(it, r.candidates, cover_radius=kappa)
+            assert t.shape == (len(r.candidates), len(TERMS))
+            assert np.allclose(t @ [w[n] for n in TERMS], [c.cost for c in r.candidates], rtol=1e-9, atol=1e-9)
+
+
+def test_cost_terms_refuse_what_is_not_a_candidate():
+    stack = sample_stacks()["ring"]
+    it = stack.interspaces[0]
+    with pytest.raises(toposlice.ToposliceError):
+        cost_terms(it, [[((0,), (7,))]])
+    with pytest.raises(toposlice.OutOfRangeError):
+        cost_terms(it, [it.ranked(1).best], cover_radius=-1)
+    assert cost_terms(it, []).shape == (0, len(TERMS))
+
+
+def test_confidence_is_monotone_and_only_for_the_defaults():
+    ms = np.linspace(0, 60, 200)
+    ps = [confidence_from_margin(m) for m in ms]
+    assert all(0.0 < p < 1.0 for p in ps) and all(b >= a - 1e-12 for a, b in zip(ps, ps[1:]))
+    assert confidence_from_margin(math.inf) == 1.0
+    assert len(CALIBRATION) == 3
+    stack = sample_stacks()["ring"]
+    it = next(it for it in stack.interspaces if sum(it.census().values()) > 1)
+    r = it.ranked(2)
+    assert r.margin == pytest.approx(r.candidates[1].cost - r.candidates[0].cost)
+    assert r.confidence == pytest.approx(confidence_from_margin(r.margin))
+    assert it.ranked(1).margin is None and it.ranked(1).confidence is None
+    assert it.ranked(2, weights={"cover": 2.0}).confidence is None
+    assert it.ranked(2, objective="paper").confidence is None
+    assert it.ranked(2, singularities=it.ranked(1).best.singularities).confidence is None
+
+
+def test_enumerate_json_has_confidence_and_the_whole_stack_choice(capsys):
+    path = shared_file("rtstruct", "dicompyler-breast-rtss.dcm")
+    assert main(["enumerate", str(path), "--structure", "Heart", "--top", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["topology"]["mode"] == "auto" and doc["topology"]["components"] == 1
+    for row in doc["interspaces"]:
+        c = row["confidence"]
+        assert 0.0 < c["probability"] <= 1.0
+        assert row["chosen"]["components"] and "rank" in row["chosen"]
+    assert main(["enumerate", str(path), "--structure", "Heart", "--top", "2", "--json", "--topology", "local"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["topology"]["mode"] == "local" and "chosen" not in doc["interspaces"][0]
+
+
+def test_info_prints_the_confidence(capsys):
+    stack = sample_stacks()["ring"]
+    import tempfile, os  # noqa: E401
+
+    with tempfile.TemporaryDirectory() as d:
+        p = os.path.join(d, "ring.json")
+        stack.save(p)
+        assert main(["info", p]) == 0
+        out = capsys.readouterr().out
+        assert "Confidence" in out
+        assert main(["info", p, "--json"]) == 0
+        doc = json.loads(capsys.readouterr().out)
+    assert all(0.0 < r["confidence"]["probability"] <= 1.0 for r in doc["interspaces"])
