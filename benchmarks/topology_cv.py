@@ -29,13 +29,16 @@ GROUPS = {"3holes.off": "3holes", "fertility.off": "fertility", "libigl-arm.obj"
           "vmtk-aorta-surface.stl": "aorta"}
 #: cover_radius values the search tries (the cover term depends on it non-linearly).
 COVER_RADII = (0.5, 1.0, 2.0)
-#: Weightings whose top 20 make up each pool (besides the defaults).
+#: Weightings whose top 20 make up each pool: fixed here, never the shipped defaults (which
+#: are fitted on every mesh, the held-out one included).
+_ONES = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
+         "distance": 1.0, "cover_radius": 1.0}
 POOL_WEIGHTS = (
-    {},
-    {"singular_point": 0.2, "buried": 1.0},
-    {"singular_point": 1.5, "cover": 0.5},
-    {"overlap": 1.0, "cover": 0.3, "distance": 1.0},
-    {"vanish": 2.0, "join": 1.0},
+    _ONES,
+    dict(_ONES, singular_point=0.3, buried=4.0),
+    dict(_ONES, singular_point=2.0, cover=0.5),
+    dict(_ONES, overlap=2.0, cover=0.3, distance=3.0),
+    dict(_ONES, vanish=3.0, join=0.2, buried=10.0),
 )
 POOL_K = 20
 
@@ -95,7 +98,7 @@ def collect(meshes: dict, planes=PLANES, log=None) -> list:
 def _item(group, cut, it, truth) -> Item:
     keys, seen = [], set()
     for w in POOL_WEIGHTS:
-        r = it.ranked(POOL_K, weights=w or None)
+        r = it.ranked(POOL_K, weights=w)
         for c in r.candidates:
             key = frozenset(c.components)
             if key not in seen:
@@ -214,57 +217,47 @@ class PricedGraph:
     many prices are scored quickly (the same programme as ``stack_topology._priced_dp``)."""
 
     def __init__(self, stack, lists):
-        from toposlice.topology.stack_topology import _priced_step, _top_caps, end_regions
+        from toposlice.topology.stack_topology import (_last_group, _priced_step, _start_state, _top_caps,
+                                                       end_regions, significant_contours)
 
         self.sizes = sizes = [len(s) for s in stack.slices]
         regions = end_regions(stack)
-        start = list(range(sizes[0]))
-        if regions is not None:
-            for r_id, region in enumerate(regions[0]):
-                for j in region:
-                    start[j] = r_id
-            relabel: dict = {}
-            start = tuple(relabel.setdefault(x, len(relabel)) for x in start)
-        last = None
-        if regions is not None:
-            last = [0] * sizes[-1]
-            for r_id, region in enumerate(regions[1]):
-                for j in region:
-                    last[j] = r_id
+        sig = significant_contours(stack)
+        self.start = _start_state(sizes, regions, sig[0])
+        last = _last_group(sizes, regions)
         self.lists = lists
-        self.start = tuple(start)
         self.layers = []
         states = {self.start}
         for i, lst in enumerate(lists):
             trans = {}
             nxt = set()
-            for lab in states:
+            for st in states:
                 out = []
                 for j, (c, comps) in enumerate(lst):
-                    new, closed, handles = _priced_step(lab, comps, sizes[i + 1])
+                    new, closed, handles = _priced_step(st, comps, sizes[i + 1], sig[i + 1])
                     out.append((new, c, closed, handles, j))
                     nxt.add(new)
-                trans[lab] = out
+                trans[st] = out
             self.layers.append(trans)
             states = nxt
-        self.ends = {lab: _top_caps(lab, last) for lab in states}
+        self.ends = {st: (_top_caps(st, last), st[2]) for st in states}
         self.regions = regions
 
     def best(self, alpha: float, beta: float):
         layer = {self.start: (0.0, ())}
         for trans in self.layers:
             nxt: dict = {}
-            for lab, (cost, path) in layer.items():
-                for new, c, closed, handles, j in trans[lab]:
+            for st, (cost, path) in layer.items():
+                for new, c, closed, handles, j in trans[st]:
                     v = cost + c + alpha * handles + beta * closed
                     old = nxt.get(new)
                     if old is None or v < old[0] - 1e-12:
                         nxt[new] = (v, path + (j,))
             layer = nxt
         best = None
-        for lab, (cost, path) in layer.items():
-            op, h = self.ends[lab]
-            v = cost + alpha * h + beta * (op - 1)
+        for st, (cost, path) in layer.items():
+            (op, h), closed_any = self.ends[st]
+            v = cost + alpha * h + beta * (op - (1 if (op >= 1 or closed_any) else 0))
             if best is None or v < best[0] - 1e-12:
                 best = (v, path)
         return best[1]

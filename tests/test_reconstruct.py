@@ -187,7 +187,10 @@ def test_singular_points_are_placed_as_spec_section_7_says_and_bridge_mode_build
     # two branches join going up (e1_si on the lower side), a small island vanishes (e0)
     raw = [(0.0, [circ(-2.0, 1.5), circ(2.0, 1.5), circ(8.0, 0.8)]), (2.0, [circ(0.0, 3.2)])]
     st = ContourStack.from_slices(raw)
-    r = reconstruct(st, joins="bridge", smoothing="none")
+    # the topology of the comment, chosen explicitly (this test is about where its points go)
+    want = frozenset({((0, 1), (0,)), ((2,), ())})
+    choice = next(c for c in st.interspaces[0].ranked(50).candidates if frozenset(c.components) == want)
+    r = reconstruct(st, [choice], joins="bridge", smoothing="none")
     places = r.singular_points
     kinds = sorted(p.kind for p in places)
     assert kinds == ["e0", "e1_si"]
@@ -203,5 +206,5 @@ def test_singular_points_are_placed_as_spec_section_7_says_and_bridge_mode_build
     edge = 2 * np.pi * 1.5 / 40
     assert np.linalg.norm(near[:, :2] - e1.position[:2], axis=1).min() < edge
     # the default mode makes the same topology and reports the same places
-    r2 = reconstruct(st)
+    r2 = reconstruct(st, [choice])
     assert [(p.kind, p.contours) for p in r2.singular_points] == [(p.kind, p.contours) for p in places]

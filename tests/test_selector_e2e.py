@@ -63,7 +63,8 @@ def test_the_page_loads_every_view(page, lung):
     assert page.locator("[data-testid=reeb] svg line").count() > 0
     status = page.locator("[data-testid=status]").inner_text()
     auto = toposlice.reconstruct(st)
-    assert f"{auto.report.components} components" in status and f"genus {auto.report.genus}" in status
+    n = auto.report.components
+    assert f"{n} component{'' if n == 1 else 's'}" in status and f"genus {auto.report.genus}" in status
     # the 3D canvas really drew something (WebGL, not a blank canvas)
     drawn = page.evaluate("""() => {
         const c = document.querySelector('[data-testid=view3d] canvas');

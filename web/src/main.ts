@@ -84,7 +84,8 @@ function renderInterspaces(): void {
     if (ambiguous) amb++;
     li.className = (ambiguous ? "ambiguous " : "") + (i === current ? "current" : "");
     const z = `${it.z[0].toFixed(1)} to ${it.z[1].toFixed(1)}`;
-    li.textContent = `${i}  z ${z}  ${it.lower}→${it.upper}  ${shortCount(it.count)} cand.  #${rank === null ? "?" : rank + 1}`;
+    const conf = it.confidence === null ? "" : `  ${Math.round(100 * it.confidence)}%`;
+    li.textContent = `${i}  z ${z}  ${it.lower}→${it.upper}  ${shortCount(it.count)} cand.  #${rank === null ? "?" : rank + 1}${conf}`;
     li.title = `interspace ${i}: ${it.lower} lower, ${it.upper} upper contours; ${it.count ?? "?"} candidates; chosen rank ${
       rank === null ? "beyond the 50 best" : rank + 1}` + (it.close_call ? "; the best two costs are close" : "")
       + (rank !== 0 && rank !== null ? "; not the top-ranked" : "");

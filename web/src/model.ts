@@ -20,6 +20,7 @@ export interface InterspaceData {
   chosen_rank: number | null;
   best_costs: number[];
   close_call: boolean;
+  confidence: number | null;
   ambiguous: boolean;
 }
 

@@ -99,7 +99,7 @@ impl Objective {
     }
     pub fn overlap() -> Self {
         // fitted on all shared meshes by benchmarks/topology_accuracy.py --cross-validate (issue 13)
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.714, w_overlap: 1.68, w_join: 0.15, w_vanish: 0.35, w_dist: 0.1, w_cover: 1.02, cover_radius: 2.0, w_buried: 16.0 }
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.7, w_overlap: 1.2, w_join: 0.0131, w_vanish: 0.15, w_dist: 2.0, w_cover: 0.7369, cover_radius: 2.0, w_buried: 19.2 }
     }
 }
 
@@ -313,7 +313,9 @@ impl Model<'_> {
         match self.obj.kind {
             ObjectiveKind::Overlap => {
                 let r = (self.f.area[side][x] / std::f64::consts::PI).sqrt();
-                let buried = if self.obj.w_buried != 0.0 { self.obj.w_buried * self.buried(side, x) } else { 0.0 };
+                // scaled as the cover term is: a speck small against the spacing may close under the
+                // other slice's material within the interspace (it is below what the slices resolve)
+                let buried = if self.obj.w_buried != 0.0 { self.obj.w_buried * self.cover_scale(side, x) * self.buried(side, x) } else { 0.0 };
                 self.obj.w_sing + self.obj.w_vanish * r / self.f.h + buried
             }
             ObjectiveKind::Paper => self.obj.w_sing,

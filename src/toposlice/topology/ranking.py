@@ -15,15 +15,16 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     regions (0 when they overlap), and MST the weight of the minimum spanning tree of the
     boundary gaps between the contours of each block (the gaps its joins must bridge).
     vanishing contour ``x`` of area ``a``: ``w_singular_point + w_vanish r / h
-    + w_buried buried(x)`` with ``r = sqrt(a / pi)`` (a large contour closing within one
+    + w_buried f(x) buried(x)`` with ``r = sqrt(a / pi)`` (a large contour closing within one
     spacing is implausible) and ``buried(x)`` the fraction of ``x``'s interior that the other
     slice covers with the same kind of region (material over a vanishing outer contour, void
     over a vanishing hole): a contour whose cap would run into the other slice's region is
-    more likely joined than closed.
+    more likely joined than closed, unless it is small against the spacing (``f(x)`` as for
+    the cover: a speck of a planning system closes within the interspace).
     Default weights (fitted on all shared meshes by the leave-one-mesh-out protocol of
     ``benchmarks/topology_accuracy.py --cross-validate``, whose held-out figures are in
-    ``benchmarks/RESULTS.md``): singular_point 0.714, cover 1.02, cover_radius 2, overlap 1.68,
-    distance 0.1, join 0.15, vanish 0.35, buried 16.
+    ``benchmarks/RESULTS.md``): singular_point 0.7, cover 0.7369, cover_radius 2, overlap 1.2,
+    distance 2, join 0.0131, vanish 0.15, buried 19.2.
 
 ``"paper"``
     The paper's: fewer singular points first (``w_singular_point`` = 1000), then shorter
@@ -87,7 +88,7 @@ EXACT_CONTOURS = 48
 #: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
 #: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
 #: and weights with the number of singular points chosen by the objective.
-CALIBRATION = (2.478463178278759, 0.5117953291344159, 0.9216724911758389)
+CALIBRATION = (1.2237088964209686, 5.092851887627144, 0.2901734376198333)
 MARGIN_CAP = 50.0
 
 
@@ -281,9 +282,9 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
     >>> from toposlice.stack import ContourStack
     >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
     >>> it = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(1, 3)])]).interspace(0)
-    >>> best = it.ranked(1).best
-    >>> t = cost_terms(it, [best])
     >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5)
+    >>> best = it.ranked(1, weights=dict(w, cover_radius=1.0)).best
+    >>> t = cost_terms(it, [best])
     >>> bool(np.isclose(t[0] @ [w[n] for n in TERMS], best.cost))
     True
     """

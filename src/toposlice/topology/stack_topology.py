@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 from ..unionfind import UnionFind
 
-__all__ = ["CAPS", "PRICES", "StackTopology", "end_regions", "k_best_topologies", "surface_summary", "best_priced"]
+__all__ = ["CAPS", "PRICES", "PIECE_MIN_RADIUS", "StackTopology", "end_regions", "k_best_topologies", "surface_summary",
+           "best_priced", "significant_contours", "significant_pieces"]
 
 CAPS = ("regions", "contours")
 
@@ -308,7 +309,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 #: What the whole-stack choice (:func:`best_priced`) adds to the sum of the interspace costs:
 #: ``handle`` for each unit of total genus, ``component`` for each connected piece beyond the
 #: first. Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.25, "component": 1.0}
+PRICES = {"handle": 0.25, "component": 0.25}
 
 
 def _check_prices(prices) -> dict:
@@ -326,6 +327,51 @@ def _check_prices(prices) -> dict:
             raise ArgumentError(f"price {k!r} must be a finite number >= 0, got {v!r}")
         out[k] = float(v)
     return out
+
+
+#: A piece of the surface counts for the component price only when one of its contours is an
+#: outer boundary of material (odd depth) with an equivalent radius of at least this fraction
+#: of the median spacing. A sliver or a speck far smaller than the spacing (a planning system's
+#: stray 0.01 mm² contour) is no evidence of a piece, and joining it to the rest to save the
+#: price would build a join that the surface cannot resolve; a cavity (a piece bounded by holes
+#: only, a vessel's cross-sections that start and end inside a lung) is not a piece of the
+#: object either.
+PIECE_MIN_RADIUS = 0.25
+
+
+def significant_contours(stack) -> list:
+    """Per slice, whether each contour makes its piece count for the component price: an
+    outer boundary of material (odd depth) large against the spacing (:data:`PIECE_MIN_RADIUS`)."""
+    import numpy as np
+
+    z = stack.z
+    h = float(np.median(np.diff(z))) if len(z) > 1 else 1.0
+    r_min = PIECE_MIN_RADIUS * h
+    return [[bool(d % 2 == 1 and np.sqrt(abs(a) / np.pi) >= r_min) for a, d in zip(s.areas(), s.depths())]
+            for s in stack.slices]
+
+
+def significant_pieces(stack, choices) -> int:
+    """How many connected pieces of the surface of ``choices`` (one candidate per interspace)
+    count for the component price (the others are specks or cavities, see
+    :data:`PIECE_MIN_RADIUS`); end regions capped as ``caps="regions"``."""
+    sizes = [len(s) for s in stack.slices]
+    offset = [0]
+    for n in sizes:
+        offset.append(offset[-1] + n)
+    uf = UnionFind(offset[-1])
+    for i, c in enumerate(choices):
+        for lower, upper in c.components:
+            nodes = [offset[i] + j for j in lower] + [offset[i + 1] + j for j in upper]
+            for x in nodes[1:]:
+                uf.union(nodes[0], x)
+    regions = end_regions(stack)
+    for k, side in ((0, 0), (len(sizes) - 1, 1)):
+        for region in regions[side]:
+            for j in region[1:]:
+                uf.union(offset[k] + region[0], offset[k] + j)
+    sig = significant_contours(stack)
+    return len({uf.find(offset[k] + j) for k in range(len(sizes)) for j in range(sizes[k]) if sig[k][j]})
 
 
 def best_priced(stack, *, prices: dict | None = None, singularities: dict | None = None, objective: str = "overlap",
@@ -370,9 +416,10 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     const = sum(len(it.lower) + len(it.upper) for it in its) - sizes[0] - sizes[-1]
     if regions is not None:  # a region of c contours is one disc with c - 1 holes: χ = 2 - c
         const += 2 * (sizes[0] + sizes[-1]) - 2 * (len(regions[0]) + len(regions[1]))
-    # k - G = Σ components - const / 2 (χ = 2 Σ components - const), so the prices
-    # α G + β (k - 1) are at least β (Σ components - c0) and at least α (c0 - Σ components)
+    # k - G = Σ components - const / 2 (χ = 2 Σ components - const) and k >= 1, so the genus
+    # price α G is at least α (c0 - Σ components)
     c0 = const / 2 + 1
+    significant = significant_contours(stack)
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
     ks = [len(r.candidates) if r is not None else start for r in ranked]
@@ -390,7 +437,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
 
                 raise InfeasibleConstraintError(f"interspace {i} has no candidate with {s_fixed.get(i)} singular points")
         lists = [[(c.cost, c.components) for c in r.candidates] for r in ranked]
-        cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions)
+        cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions, significant)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
         suffix = [0.0] * (len(its) + 1)
@@ -404,15 +451,13 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             return v if complete[i] else min(v, lists[i][-1][0] + unlisted)
 
         n_contours = [len(it.lower) + len(it.upper) for it in its]
-        mb = [least(i, lambda n: beta * n, beta) for i in range(len(its))]
         ma = [least(i, lambda n: -alpha * n, -alpha * n_contours[i]) for i in range(len(its))]
-        sum_b, sum_a = sum(mb), sum(ma)
+        sum_a = sum(ma)
 
         def bound(i):
             b0 = prefix[i] + lists[i][-1][0] + suffix[i + 1]
-            bb = sum_b - mb[i] + lists[i][-1][0] + beta - beta * c0
             ba = sum_a - ma[i] + lists[i][-1][0] - alpha * n_contours[i] + alpha * c0
-            return max(b0, bb, ba)
+            return max(b0, ba)
 
         need = [i for i in range(len(its)) if not complete[i] and bound(i) < cost - 1e-9]
         if not need:
@@ -433,47 +478,66 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                              candidates_considered=tuple(len(r.candidates) for r in ranked))
 
 
-def _priced_step(labels: tuple, comps, n_upper: int):
-    """One interspace of the priced programme: (upper labels, pieces closed, handles made).
+def _priced_step(state, comps, n_upper: int, sig_upper=None):
+    """One interspace of the priced programme: ``(state after, significant pieces closed,
+    handles made)``. ``state``: ``(labels, flags, closed_any)``, the connectivity label of each
+    contour of the current slice through the surface below, whether each label's piece holds a
+    significant contour (see :data:`PIECE_MIN_RADIUS`), and whether a significant piece has
+    closed below. ``sig_upper``: which upper contours are significant (all when None).
 
     Genus is the cycle count of the Reeb graph (contours and components as nodes), so it only
     grows along the sweep: a component's edge to a lower contour already connected to it
     closes a cycle."""
-    new, closed, _ = _transition(labels, comps, n_upper)
-    r = max(labels) + 1 if labels else 0
-    uf = UnionFind(r + len(comps))
+    labels, flags, closed_any = state
+    r, nc = (max(labels) + 1 if labels else 0), len(comps)
+    uf = UnionFind(r + nc + n_upper)
     handles = 0
-    for c, (lower, _upper) in enumerate(comps):
+    for c, (lower, upper) in enumerate(comps):
         node = r + c
         for j in lower:
             if uf.find(labels[j]) == uf.find(node):
                 handles += 1
             else:
                 uf.union(labels[j], node)
-    return new, closed, handles
+        for j in upper:
+            uf.union(node, r + nc + j)
+    sig: dict = {}
+    for x in range(r):
+        if flags[x]:
+            sig[uf.find(x)] = True
+    for j in range(n_upper):
+        if sig_upper is None or sig_upper[j]:
+            sig[uf.find(r + nc + j)] = True
+    up_roots = {uf.find(r + nc + j) for j in range(n_upper)}
+    closed = sum(1 for root in {uf.find(x) for x in range(r)} - up_roots if sig.get(root, False))
+    relabel: dict = {}
+    new = tuple(relabel.setdefault(uf.find(r + nc + j), len(relabel)) for j in range(n_upper))
+    new_flags = [False] * len(relabel)
+    for root, lab in relabel.items():
+        new_flags[lab] = sig.get(root, False)
+    return (new, tuple(new_flags), closed_any or closed > 0), closed, handles
 
 
-def _top_caps(labels: tuple, last_group) -> tuple[int, int]:
-    """(pieces open at the top once capped, handles the caps close)."""
-    if last_group is None:
-        return (max(labels) + 1 if labels else 0), 0
+def _top_caps(state, last_group) -> tuple[int, int]:
+    """(significant pieces open at the top once capped, handles the caps close)."""
+    labels, flags, _ = state
     r = max(labels) + 1 if labels else 0
-    groups = max(last_group) + 1 if last_group else 0
+    groups = (max(last_group) + 1 if last_group else 0) if last_group is not None else 0
     uf = UnionFind(r + groups)
     handles = 0
-    for lab, g in zip(labels, last_group):
-        if uf.find(lab) == uf.find(r + g):
-            handles += 1
-        else:
-            uf.union(lab, r + g)
-    return len({uf.find(x) for x in range(r)}), handles
+    if last_group is not None:
+        for lab, g in zip(labels, last_group):
+            if uf.find(lab) == uf.find(r + g):
+                handles += 1
+            else:
+                uf.union(lab, r + g)
+    roots = {}
+    for x in range(r):
+        roots[uf.find(x)] = roots.get(uf.find(x), False) or flags[x]
+    return sum(roots.values()), handles
 
 
-def _priced_dp(sizes, lists, alpha, beta, regions):
-    """The cheapest priced path over the lists (see :func:`best_priced`): returns
-    ``(priced cost, candidate indices, prefix)`` where ``prefix[i]`` is the least priced cost of
-    any path over interspaces ``0 .. i-1`` (what every topology pays before interspace ``i``:
-    penalties only grow along the sweep)."""
+def _start_state(sizes, regions, sig_first):
     start = list(range(sizes[0]))
     if regions is not None:
         for r_id, region in enumerate(regions[0]):
@@ -481,30 +545,55 @@ def _priced_dp(sizes, lists, alpha, beta, regions):
                 start[j] = r_id
         relabel: dict = {}
         start = [relabel.setdefault(x, len(relabel)) for x in start]
-    last_group = None
-    if regions is not None:
-        last_group = [0] * sizes[-1]
-        for r_id, region in enumerate(regions[1]):
-            for j in region:
-                last_group[j] = r_id
-    layer = {tuple(start): (0.0, ())}
+    flags = [False] * (max(start) + 1 if start else 0)
+    for j, lab in enumerate(start):
+        flags[lab] = flags[lab] or sig_first is None or bool(sig_first[j])
+    return tuple(start), tuple(flags), False
+
+
+def _last_group(sizes, regions):
+    if regions is None:
+        return None
+    last = [0] * sizes[-1]
+    for r_id, region in enumerate(regions[1]):
+        for j in region:
+            last[j] = r_id
+    return last
+
+
+def _final_price(state, last_group, alpha, beta) -> float:
+    """What the top adds: the caps' handles, and β per significant piece open there, less β
+    for the first significant piece of the surface (when there is one)."""
+    open_sig, handles = _top_caps(state, last_group)
+    first = 1 if (open_sig >= 1 or state[2]) else 0
+    return alpha * handles + beta * (open_sig - first)
+
+
+def _priced_dp(sizes, lists, alpha, beta, regions, significant=None):
+    """The cheapest priced path over the lists (see :func:`best_priced`): returns
+    ``(priced cost, candidate indices, prefix)`` where ``prefix[i]`` is the least priced cost of
+    any path over interspaces ``0 .. i-1`` (what every topology pays before interspace ``i``:
+    the prices only grow along the sweep). ``significant[k][j]``: whether contour ``j`` of slice
+    ``k`` makes its piece count for the component price (every contour when None)."""
+    sig = significant or [None] * len(sizes)
+    layer = {_start_state(sizes, regions, sig[0]): (0.0, ())}
+    last = _last_group(sizes, regions)
     prefix = []
     for i, lst in enumerate(lists):
         prefix.append(min(v[0] for v in layer.values()))
         n_up = sizes[i + 1]
         nxt: dict = {}
-        for labels, (cost, path) in layer.items():
+        for state, (cost, path) in layer.items():
             for j, (c, comps) in enumerate(lst):
-                new, closed, handles = _priced_step(labels, comps, n_up)
+                new, closed, handles = _priced_step(state, comps, n_up, sig[i + 1])
                 val = cost + c + alpha * handles + beta * closed
                 old = nxt.get(new)
                 if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
                     nxt[new] = (val, path + (j,))
         layer = nxt
     best = None
-    for labels, (cost, path) in layer.items():
-        open_pieces, handles = _top_caps(labels, last_group)
-        val = cost + alpha * handles + beta * (open_pieces - 1)
+    for state, (cost, path) in layer.items():
+        val = cost + _final_price(state, last, alpha, beta)
         if best is None or val < best[0] - 1e-12 or (abs(val - best[0]) <= 1e-12 and path < best[1]):
             best = (val, path)
     return best[0], best[1], prefix

@@ -20,14 +20,17 @@ import numpy as np
 from ..errors import ArgumentError, OutOfRangeError
 
 __all__ = ["SelectorSession", "InterspaceSummary", "MESH_MAGIC", "MESH_HEADER", "MESH_KINDS",
-           "AMBIGUITY_MARGIN", "MAX_CANDIDATES", "describe_candidate", "encode_mesh"]
+           "AMBIGUITY_MARGIN", "CONFIDENCE_THRESHOLD", "MAX_CANDIDATES", "describe_candidate", "encode_mesh"]
 
 #: Which surface ``mesh()`` returns: the one built for the choices with the default smoothing
 #: (what ``toposlice reconstruct --topology`` writes), or the initial mesh (no smoothing).
 MESH_KINDS = ("smoothed", "initial")
 
-#: An interspace is ambiguous when its second-best candidate costs at most this fraction more
-#: than its best (``(c2 - c1) <= AMBIGUITY_MARGIN * |c2|``), or when the choice is not the best.
+#: An interspace is ambiguous (highlighted for checking) when the calibrated confidence that
+#: its best candidate is right (``Ranking.confidence``) is below this, or when the choice is not
+#: the best; with another objective (no calibration), when its second-best candidate costs at
+#: most :data:`AMBIGUITY_MARGIN` more than its best, relatively.
+CONFIDENCE_THRESHOLD = 0.9
 AMBIGUITY_MARGIN = 0.10
 
 #: Most candidates one request may list (the ranking is exact up to there).
@@ -137,6 +140,8 @@ class InterspaceSummary:
         Exact number of candidates over every feasible number of singular points.
     best_costs : tuple of float
         The costs of the best and the second-best candidate (one, or none, when there are fewer).
+    confidence : float or None
+        Calibrated probability that the best candidate is right (None without calibration).
     """
 
     index: int
@@ -145,10 +150,14 @@ class InterspaceSummary:
     upper: int
     count: int
     best_costs: tuple
+    confidence: float | None = None
 
     @property
     def close_call(self) -> bool:
-        """The best two costs are within :data:`AMBIGUITY_MARGIN` of each other."""
+        """The best candidate may well be wrong: confidence below :data:`CONFIDENCE_THRESHOLD`
+        (or, without a calibration, the best two costs within :data:`AMBIGUITY_MARGIN`)."""
+        if self.confidence is not None:
+            return self.confidence < CONFIDENCE_THRESHOLD
         if len(self.best_costs) < 2:
             return False
         c1, c2 = self.best_costs
@@ -234,7 +243,7 @@ class SelectorSession:
             except Exception:  # beyond exact counting: the ranking's own total, if any
                 total = r.total if r.total is not None else -1
             out.append(InterspaceSummary(it.index, (float(it.lower.z), float(it.upper.z)), len(it.lower),
-                                         len(it.upper), int(total), cs))
+                                         len(it.upper), int(total), cs, r.confidence))
         return out
 
     def _interspace(self, i) -> int:
@@ -384,7 +393,7 @@ class SelectorSession:
         for s, rank in zip(self._summaries, state["choices"]):
             its.append({"index": s.index, "z": list(s.z), "lower": s.lower, "upper": s.upper,
                         "count": str(s.count) if s.count >= 0 else None, "chosen_rank": rank,
-                        "best_costs": list(s.best_costs), "close_call": s.close_call,
+                        "best_costs": list(s.best_costs), "close_call": s.close_call, "confidence": s.confidence,
                         "ambiguous": self._ambiguous(s.index, rank)})
         return {"name": st.source.get("structure") or st.source.get("path") or "stack", "units": st.units,
                 "slices": slices, "interspaces": its, "options": {k: v for k, v in self.options.items()},
