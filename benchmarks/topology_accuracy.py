@@ -90,7 +90,7 @@ PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 
-def cross_validate(meshes, planes, log):
+def cross_validate(meshes, planes, log, fixed_weights=None):
     import topology_cv as cv
     from toposlice.topology.stack_topology import _priced_dp, end_regions, significant_contours, surface_summary
 
@@ -103,7 +103,7 @@ def cross_validate(meshes, planes, log):
 
     def fit(train_cuts_idx):
         items = [x for ci in train_cuts_idx for x in cuts[ci].items if x is not None]
-        w = cv.fit_weights(items, START_WEIGHTS)
+        w = dict(fixed_weights) if fixed_weights is not None else cv.fit_weights(items, START_WEIGHTS)
         graphs = {ci: cv.PricedGraph(cuts[ci].stack, cv.pool_rankings(cuts[ci].items, w))
                   for ci in train_cuts_idx if cuts[ci].truth_cg is not None}
         prices = cv.fit_prices(cuts, graphs)
@@ -163,7 +163,7 @@ def cross_validate(meshes, planes, log):
                 confident=dict(n=int(hi_sel.sum()), top1=float(hs[hi_sel].mean()) if hi_sel.any() else None,
                                share=float(hi_sel.mean())),
                 shipped=dict(weights=w_all, prices=prices_all, calibration=beta_all.tolist()),
-                seconds=time.perf_counter() - t0)
+                fixed_weights=fixed_weights is not None, seconds=time.perf_counter() - t0)
 
 
 def print_cv(out):
@@ -185,7 +185,8 @@ def print_cv(out):
     cf = out["confident"]
     print(f"confidence >= 0.9: {cf['n']} interspaces ({100 * cf['share']:.1f}%), top-1 right {100 * (cf['top1'] or 0):.2f}%")
     print(f"fitted on all meshes (to ship): {out['shipped']}")
-    print(f"{out['seconds']:.0f} s; command: python benchmarks/topology_accuracy.py --cross-validate")
+    print(f"{out['seconds']:.0f} s; command: python benchmarks/topology_accuracy.py --cross-validate"
+          + (" --fixed-weights" if out.get("fixed_weights") else ""))
 
 
 def main():
@@ -193,6 +194,8 @@ def main():
     ap.add_argument("--planes", default="10,15,20,30")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--cross-validate", action="store_true", dest="cv")
+    ap.add_argument("--fixed-weights", action="store_true",
+                    help="with --cross-validate: keep the previous weights (fit only the prices and the calibration)")
     args = ap.parse_args()
     if args.cv:
         import sys
@@ -200,7 +203,8 @@ def main():
         sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
         import topology_cv as cv
 
-        out = cross_validate(load_meshes(), cv.PLANES, log=(lambda m: None) if args.json else print)
+        out = cross_validate(load_meshes(), cv.PLANES, log=(lambda m: None) if args.json else print,
+                             fixed_weights=PREVIOUS_WEIGHTS if args.fixed_weights else None)
         if args.json:
             print(json.dumps(out, default=str))
         else:

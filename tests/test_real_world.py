@@ -95,9 +95,12 @@ def test_contours_touching_at_a_point_do_not_pinch():
     # two squares sharing a corner, on three slices
     a, b = square(0, 0, 4), [[4, 4], [8, 4], [8, 8], [4, 8]]
     st = ContourStack.from_slices([(z, [a, b]) for z in (0.0, 1.0, 2.0)])
-    r = toposlice.reconstruct(st)
+    r = toposlice.reconstruct(st, "local")  # two tubes side by side
     rep = check_mesh(r.vertices, r.faces)
     assert rep.ok and rep.merged_vertices == 0 and rep.components == 2
+    r = toposlice.reconstruct(st)  # the whole-stack choice may join them; no pinch either way
+    rep = check_mesh(r.vertices, r.faces)
+    assert rep.ok and rep.merged_vertices == 0 and rep.components == r.report.components
 
 
 @pytest.mark.parametrize("name,opts", [("labels/dcmqi-liver-seg.nrrd", {}),

@@ -84,15 +84,16 @@ def test_local_and_auto_topologies():
     assert (auto.report.components, auto.report.genus) == (want.components, want.genus)
 
 
-def test_the_whole_stack_choice_has_fewer_pieces_on_the_nsclc_lungs():
-    """The prices make fewer pieces than the per-interspace choice (specks far smaller than the
-    spacing and cavities do not count), and no more handles."""
+def test_the_whole_stack_choice_makes_each_nsclc_lung_one_piece():
+    """A lung is one piece: the prices make one where the per-interspace choice has several
+    (specks far smaller than the spacing and cavities do not count), with no more handles."""
     path = shared_file("rtstruct", "mirp-nsclc-lung1-001-rs.dcm")
     for name in ("Lung-Left", "Lung-Right"):
         stack = toposlice.load(path, structure=name)
         local = best_priced(stack, prices={"handle": 0.0, "component": 0.0}).topology
         auto = best_priced(stack).topology
-        assert significant_pieces(stack, auto.choices) < significant_pieces(stack, local.choices)
+        assert significant_pieces(stack, local.choices) > 1
+        assert significant_pieces(stack, auto.choices) == 1
         assert auto.genus <= local.genus
         assert auto.components < local.components
 

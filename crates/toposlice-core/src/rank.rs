@@ -98,8 +98,9 @@ impl Objective {
         Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0 }
     }
     pub fn overlap() -> Self {
-        // fitted on all shared meshes by benchmarks/topology_accuracy.py --cross-validate (issue 13)
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.7, w_overlap: 1.2, w_join: 0.0131, w_vanish: 0.15, w_dist: 2.0, w_cover: 0.7369, cover_radius: 2.0, w_buried: 19.2 }
+        // session 2's weights: the ones the cross-validation fits (issue 13) make the exact search
+        // several times slower (joins nearly free weaken its bound), see benchmarks/RESULTS.md
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0 }
     }
 }
 

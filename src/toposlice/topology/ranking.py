@@ -21,10 +21,10 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     over a vanishing hole): a contour whose cap would run into the other slice's region is
     more likely joined than closed, unless it is small against the spacing (``f(x)`` as for
     the cover: a speck of a planning system closes within the interspace).
-    Default weights (fitted on all shared meshes by the leave-one-mesh-out protocol of
-    ``benchmarks/topology_accuracy.py --cross-validate``, whose held-out figures are in
-    ``benchmarks/RESULTS.md``): singular_point 0.7, cover 0.7369, cover_radius 2, overlap 1.2,
-    distance 2, join 0.0131, vanish 0.15, buried 19.2.
+    Default weights (session 2, tuned on the shared meshes): singular_point 0.6, cover 1,
+    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3. The weights that the
+    leave-one-mesh-out protocol of ``benchmarks/topology_accuracy.py --cross-validate`` fits
+    score better held out but make the exact search several times slower (``benchmarks/RESULTS.md``).
 
 ``"paper"``
     The paper's: fewer singular points first (``w_singular_point`` = 1000), then shorter
@@ -88,7 +88,7 @@ EXACT_CONTOURS = 48
 #: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
 #: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
 #: and weights with the number of singular points chosen by the objective.
-CALIBRATION = (1.2237088964209686, 5.092851887627144, 0.2901734376198333)
+CALIBRATION = (0.4554871859617001, 1.9471010262858013, 0.4073749169596027)
 MARGIN_CAP = 50.0
 
 

@@ -309,7 +309,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 #: What the whole-stack choice (:func:`best_priced`) adds to the sum of the interspace costs:
 #: ``handle`` for each unit of total genus, ``component`` for each connected piece beyond the
 #: first. Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.25, "component": 0.25}
+PRICES = {"handle": 0.25, "component": 2.0}
 
 
 def _check_prices(prices) -> dict:
