@@ -420,6 +420,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     # price α G is at least α (c0 - Σ components)
     c0 = const / 2 + 1
     significant = significant_contours(stack)
+    memo: dict = {}
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
     ks = [len(r.candidates) if r is not None else start for r in ranked]
@@ -437,7 +438,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
 
                 raise InfeasibleConstraintError(f"interspace {i} has no candidate with {s_fixed.get(i)} singular points")
         lists = [[(c.cost, c.components) for c in r.candidates] for r in ranked]
-        cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions, significant)
+        cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions, significant, memo)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
         suffix = [0.0] * (len(its) + 1)
@@ -490,31 +491,44 @@ def _priced_step(state, comps, n_upper: int, sig_upper=None):
     closes a cycle."""
     labels, flags, closed_any = state
     r, nc = (max(labels) + 1 if labels else 0), len(comps)
-    uf = UnionFind(r + nc + n_upper)
+    parent = list(range(r + nc + n_upper))
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
     handles = 0
+    base = r + nc
     for c, (lower, upper) in enumerate(comps):
         node = r + c
         for j in lower:
-            if uf.find(labels[j]) == uf.find(node):
+            a, b = find(labels[j]), find(node)
+            if a == b:
                 handles += 1
             else:
-                uf.union(labels[j], node)
+                parent[a] = b
+        rn = find(node)
         for j in upper:
-            uf.union(node, r + nc + j)
-    sig: dict = {}
+            parent[base + j] = rn  # upper contours are fresh nodes
+    sig = set()
     for x in range(r):
         if flags[x]:
-            sig[uf.find(x)] = True
+            sig.add(find(x))
+    up_roots = []
     for j in range(n_upper):
+        root = find(base + j)
+        up_roots.append(root)
         if sig_upper is None or sig_upper[j]:
-            sig[uf.find(r + nc + j)] = True
-    up_roots = {uf.find(r + nc + j) for j in range(n_upper)}
-    closed = sum(1 for root in {uf.find(x) for x in range(r)} - up_roots if sig.get(root, False))
+            sig.add(root)
+    ups = set(up_roots)
+    closed = sum(1 for root in {find(x) for x in range(r)} if root not in ups and root in sig)
     relabel: dict = {}
-    new = tuple(relabel.setdefault(uf.find(r + nc + j), len(relabel)) for j in range(n_upper))
+    new = tuple(relabel.setdefault(root, len(relabel)) for root in up_roots)
     new_flags = [False] * len(relabel)
     for root, lab in relabel.items():
-        new_flags[lab] = sig.get(root, False)
+        new_flags[lab] = root in sig
     return (new, tuple(new_flags), closed_any or closed > 0), closed, handles
 
 
@@ -569,13 +583,15 @@ def _final_price(state, last_group, alpha, beta) -> float:
     return alpha * handles + beta * (open_sig - first)
 
 
-def _priced_dp(sizes, lists, alpha, beta, regions, significant=None):
+def _priced_dp(sizes, lists, alpha, beta, regions, significant=None, memo=None):
     """The cheapest priced path over the lists (see :func:`best_priced`): returns
     ``(priced cost, candidate indices, prefix)`` where ``prefix[i]`` is the least priced cost of
     any path over interspaces ``0 .. i-1`` (what every topology pays before interspace ``i``:
     the prices only grow along the sweep). ``significant[k][j]``: whether contour ``j`` of slice
-    ``k`` makes its piece count for the component price (every contour when None)."""
+    ``k`` makes its piece count for the component price (every contour when None). ``memo``: a
+    dict that keeps the transitions between calls on growing lists."""
     sig = significant or [None] * len(sizes)
+    memo = {} if memo is None else memo
     layer = {_start_state(sizes, regions, sig[0]): (0.0, ())}
     last = _last_group(sizes, regions)
     prefix = []
@@ -585,7 +601,11 @@ def _priced_dp(sizes, lists, alpha, beta, regions, significant=None):
         nxt: dict = {}
         for state, (cost, path) in layer.items():
             for j, (c, comps) in enumerate(lst):
-                new, closed, handles = _priced_step(state, comps, n_up, sig[i + 1])
+                key = (i, state, comps)
+                step = memo.get(key)
+                if step is None:
+                    step = memo[key] = _priced_step(state, comps, n_up, sig[i + 1])
+                new, closed, handles = step
                 val = cost + c + alpha * handles + beta * closed
                 old = nxt.get(new)
                 if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
