@@ -83,9 +83,9 @@ function renderInterspaces(): void {
     const ambiguous = state.ambiguous[i];
     if (ambiguous) amb++;
     li.className = (ambiguous ? "ambiguous " : "") + (i === current ? "current" : "");
-    const z = `${it.z[0].toFixed(1)} to ${it.z[1].toFixed(1)}`;
-    const conf = it.confidence === null ? "" : `  ${Math.round(100 * it.confidence)}%`;
-    li.textContent = `${i}  z ${z}  ${it.lower}→${it.upper}  ${shortCount(it.count)} cand.  #${rank === null ? "?" : rank + 1}${conf}`;
+    const z = `${it.z[0].toFixed(1)}…${it.z[1].toFixed(1)}`;
+    const conf = it.confidence === null ? "" : ` ${Math.round(100 * it.confidence)}%`;
+    li.textContent = `${String(i).padStart(3)} ${z} ${it.lower}→${it.upper} ${shortCount(it.count)} #${rank === null ? "?" : rank + 1}${conf}`;
     li.title = `interspace ${i}: ${it.lower} lower, ${it.upper} upper contours; ${it.count ?? "?"} candidates; chosen rank ${
       rank === null ? "beyond the 50 best" : rank + 1}` + (it.close_call ? "; the best two costs are close" : "")
       + (rank !== 0 && rank !== null ? "; not the top-ranked" : "");
