@@ -193,8 +193,24 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str, avoid=froz
     for fr in component_frames(it, cand, loops, depths):
         lower, upper = list(fr.lower.members), list(fr.upper.members)
         lo_loops, up_loops = list(fr.lower.loops), list(fr.upper.loops)
+        if not fr.is_band and joins == "morph":
+            # the morph bent as the neighbouring slices go (cubic), else straight: it often has
+            # the asked topology already (a hole near the outer contour opens by itself); else
+            # the e1_pc joins are opened by corridors
+            nb = _neighbours(stack, choices, i, lower, upper)
+            if nb is not None and _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, neighbours=nb):
+                continue
+            if _morph(b, lo_loops, up_loops, zl, zu, void=fr.void):
+                continue
+            corridors = openings(it, fr)
+            if corridors and _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, openings=corridors):
+                continue
+            # branches far apart: each contour moves toward its share of the other side
+            if _morph(b, lo_loops, up_loops, zl, zu, void=fr.void, align="parts"):
+                continue
         if not fr.is_band:
-            _join(b, stack, it, fr, choices, i, joins, avoid, lo_loops, up_loops, lower, upper)
+            _bridged(b, fr, (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest",
+                     avoid=avoid)
             continue
         lo, up = lo_loops[0], up_loops[0]
         ways = _band_ways(b, lo, up, ("sheared",))
@@ -212,41 +228,6 @@ def build_interspace(stack, lay: Layout, choices, i: int, joins: str, avoid=froz
                     joins == "morph")
     _tile_bands(b, band_jobs)
     return _finish(b, lay, _interspace_key(choices, i, joins, avoid))
-
-
-def _join(b: _Builder, stack, it, fr, choices, i, joins, avoid, lo_loops, up_loops, lower, upper) -> None:
-    """A component that is not a one-to-one band, built the first of its ways that makes it:
-    with ``joins="morph"``, the morph bent as the neighbouring slices go (cubic), else
-    straight (it often has the asked topology already: a hole near the outer contour opens by
-    itself), else with its e1_pc joins opened by corridors, else with each contour moved
-    toward its share of the other side (branches far apart); last (and with
-    ``joins="bridge"``), SPEC §7's bridges. The ways after the one used are the repair's
-    alternatives when the part crosses the surface (a morph that cannot resolve a sliver of a
-    contour: the bridges can)."""
-    zl, zu, void = it.lower.z, it.upper.z, fr.void
-    ways = []
-    if joins == "morph":
-        nb = _neighbours(stack, choices, i, lower, upper)
-        if nb is not None:
-            ways.append(Way("morph bent", lambda: _morph(b, lo_loops, up_loops, zl, zu, void=void, neighbours=nb)))
-        ways.append(Way("morph", lambda: _morph(b, lo_loops, up_loops, zl, zu, void=void)))
-        corridors = openings(it, fr)
-        if corridors:
-            ways.append(Way("morph corridors", lambda: _morph(b, lo_loops, up_loops, zl, zu, void=void,
-                                                             openings=corridors)))
-        ways.append(Way("morph parts", lambda: _morph(b, lo_loops, up_loops, zl, zu, void=void, align="parts")))
-
-    def bridged() -> bool:
-        _bridged(b, fr, (it.lower.contours, it.upper.contours), "free" if joins == "morph" else "closest",
-                 avoid=avoid)
-        return True
-
-    ways.append(Way("bridged", bridged))
-    start = len(b.faces)
-    for k, way in enumerate(ways):
-        if way.build():
-            b.part("join", start, ways[k + 1:])
-            return
 
 
 def build_end(stack, lay: Layout, top: bool, end_caps: str, joins: str) -> Block:
