@@ -133,6 +133,9 @@ def test_keyboard_moves_between_interspaces_and_candidates(page):
     page.locator("body").press("ArrowUp")
     page.wait_for_function("(i) => document.querySelector('[data-testid=interspace].current').dataset.index == i",
                            arg=str(cur))
+    # the list of this interspace (not the one before it) is drawn
+    page.wait_for_function("(i) => document.querySelector('[data-testid=candidates]').dataset.interspace == i",
+                           arg=str(cur))
     page.wait_for_selector("[data-testid=candidate].chosen")
     chosen = int(page.locator("[data-testid=candidate].chosen").get_attribute("data-rank"))
     count = page.locator("[data-testid=candidate]").count()

@@ -285,9 +285,11 @@ def _cmd_info(args) -> int:
             s = it.minimum_singularities()
             row["minimum_singularities"] = s
             row["count"] = it.count(singularities=s)
-            r = it.ranked(2, time_limit=args.search_time)
-            row["confidence"] = {"margin": None if r.margin in (None, float("inf")) else r.margin,
-                                 "probability": r.confidence}
+            row["confidence"] = None
+            if row["count"] <= LARGE_COUNT:  # beyond, the ranking is a search of seconds: info stays quick
+                r = it.ranked(2, time_limit=args.search_time)
+                row["confidence"] = {"margin": None if r.margin in (None, float("inf")) else r.margin,
+                                     "probability": r.confidence}
         except ToposliceError as e:
             row["minimum_singularities"] = None
             row["count"] = None

@@ -125,6 +125,7 @@ function renderCandidates(): void {
     return li;
   });
   ol.replaceChildren(...items);
+  ol.dataset.interspace = String(list.interspace);
   $("cand-info").textContent = `${list.candidates.length} of ${list.total}${list.exhaustive ? "" : " (not exact)"}`;
   const sel = $<HTMLSelectElement>("sing");
   const want = ["", ...list.feasible_singularities.map(String)];

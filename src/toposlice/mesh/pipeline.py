@@ -155,12 +155,54 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
     pairs = [(x, y) for x, y in pairs if x != y]  # the crossings left (degenerate faces: the report)
     if pairs:
         v, f, pairs = untangle(v, f, pairs, lay.n, lay.protected)
+    flat = written_degenerate(v, f)
+    if len(flat):  # what the repair left: a built corner in line with the other two moves off the line
+        v, moved = _off_the_line(v, f, flat, lay.n)
+        if moved:
+            pairs = local_crossings(v, f)
     used = np.zeros(len(v), dtype=bool)
     used[f.ravel()] = True
     used[:lay.n] = True
     remap = np.cumsum(used) - 1
     return Block(key=key, verts=v[lay.n:][used[lay.n:]], faces=remap[f], pairs=[(int(a), int(c)) for a, c in pairs],
                  bridged=frozenset(b.bridged))
+
+
+#: How far a built vertex in line with the other two corners of its face moves off the line,
+#: in units of that face's longest edge (enough to survive float32 rounding, far below the
+#: surface's accuracy).
+OFF_THE_LINE = 1e-3
+
+
+def _off_the_line(v, f, flat, n_fixed):
+    """Move, for each zero-area face in ``flat``, a built corner (id >= ``n_fixed``) off the
+    line of the other two, toward the mean of its neighbours across the line; returns the
+    vertices and whether any moved (faces whose corners are all input points stay)."""
+    v = v.copy()
+    moved = False
+    for x in flat:
+        ids = f[int(x)]
+        free = [k for k in range(3) if ids[k] >= n_fixed]
+        if not free:
+            continue
+        k = free[0]
+        p, a, b = v[ids[k]], v[ids[(k + 1) % 3]], v[ids[(k + 2) % 3]]
+        ab = b - a
+        L = float(np.linalg.norm(ab))
+        if L == 0.0:
+            continue
+        u = ab / L
+        ring = np.unique(f[np.any(f == ids[k], axis=1)])
+        ring = ring[ring != ids[k]]
+        d = v[ring].mean(axis=0) - p if len(ring) else np.zeros(3)
+        d = d - np.dot(d, u) * u
+        if np.linalg.norm(d) < 1e-12 * L:
+            d = np.cross(u, [0.0, 0.0, 1.0])
+            if np.linalg.norm(d) < 1e-12:
+                d = np.cross(u, [1.0, 0.0, 0.0])
+        v[ids[k]] = p + OFF_THE_LINE * L * d / np.linalg.norm(d)
+        moved = True
+    return v, moved
 
 
 def candidate_key(c) -> tuple:

@@ -250,7 +250,7 @@ class Reconstruction:
 #: The ``topology`` strings: the whole-stack choice, or each interspace's own best.
 TOPOLOGY_MODES = ("auto", "local")
 #: How many candidates of each interspace the whole-stack choice lists first, and at most.
-WHOLE_STACK_START = 20
+WHOLE_STACK_START = 5
 WHOLE_STACK_LIMIT = 80
 
 

@@ -407,6 +407,8 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     >>> c.exact, c.topology.components, c.topology.genus
     (True, 1, 0)
     """
+    from ..errors import ToposliceError
+
     p = _check_prices(prices)
     alpha, beta = p["handle"], p["component"]
     its = stack.interspaces
@@ -464,7 +466,8 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         if not need:
             exact = all(r.exhaustive for r in ranked)
             break
-        grow = [i for i in need if ks[i] < limit]
+        # a list that is not exact (the budget ran out) cannot certify by growing
+        grow = [i for i in need if ks[i] < limit and ranked[i].exhaustive]
         if not grow:
             exact = False
             break
@@ -472,7 +475,10 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             if totals[i] is None:
                 it = its[i]
                 s = s_fixed.get(i)
-                totals[i] = it.count(singularities=s) if s is not None else sum(it.census().values())
+                try:
+                    totals[i] = it.count(singularities=s) if s is not None else sum(it.census().values())
+                except ToposliceError:  # beyond exact counting: grow to the limit
+                    totals[i] = limit
             ks[i] = min(limit, ks[i] * 4, totals[i])
     choice = [ranked[i].candidates[j] for i, j in enumerate(idx)]
     return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=exact,
