@@ -1,0 +1,150 @@
+"""The exact top-20 on several layout families, several seeds each (issue 13, item 5).
+
+Families (circles of 32 points, slices 5 apart unless said):
+- ``random``: 12 (or 7 / 6) disjoint circles placed at random in a 100 × 100 field on each
+  slice, independently (partners need not overlap);
+- ``jittered``: the upper slice a jittered copy of the lower (``benchmarks/ranking.py``'s
+  geometry, spacing 3);
+- ``clustered``: circles around three random centres on each slice;
+- ``mixed``: radii from 1 to 15;
+- ``nested``: concentric rings (each contour inside the previous), shifted a little between
+  the slices;
+- ``lung``: the breast Lt Lung's interspaces with the most contours (its real geometry).
+
+For each case: the time of ``ranked(20, singularities=s)`` (s = 4 for 12-12, 3 for 7-6) with the
+default objective, with a budget of ``--budget`` seconds (past it the result is not exact and
+the time is reported as "> budget").
+
+    .venv/bin/python benchmarks/ranking_families.py [--seeds 5] [--budget 10] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import random
+import statistics
+import sys
+import time
+
+import toposlice
+from toposlice.stack import ContourStack
+
+DATA = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtstruct" / "dicompyler-breast-rtss.dcm"
+
+
+def circle(c, r, n=32):
+    return [[c[0] + r * math.cos(2 * math.pi * k / n), c[1] + r * math.sin(2 * math.pi * k / n)] for k in range(n)]
+
+
+def disjoint(rng, n, centre, radius):
+    out, tries = [], 0
+    while len(out) < n and tries < 100_000:
+        tries += 1
+        c, r = centre(rng), radius(rng)
+        if all(math.dist(c, d) > r + s + 0.5 for d, s in out):
+            out.append((c, r))
+    return out
+
+
+def layout(family: str, m: int, n: int, seed: int):
+    rng = random.Random(seed)
+    h = 5.0
+    if family == "random":
+        f = lambda k: disjoint(rng, k, lambda g: (100 * g.random(), 100 * g.random()), lambda g: 3 + 4 * g.random())
+        lo, up = f(m), f(n)
+    elif family == "jittered":
+        h = 3.0
+        lo = disjoint(rng, m, lambda g: (100 * g.random(), 100 * g.random()), lambda g: 3 + 4 * g.random())
+        up = []
+        for k in range(n):
+            if k < len(lo):
+                (cx, cy), r = lo[k]
+                cand = ((cx + 6 * (rng.random() - 0.5), cy + 6 * (rng.random() - 0.5)), r * (0.8 + 0.4 * rng.random()))
+            else:
+                cand = ((100 * rng.random(), 100 * rng.random()), 3 + 4 * rng.random())
+            if all(math.dist(cand[0], d) > cand[1] + s + 0.5 for d, s in up):
+                up.append(cand)
+        while len(up) < n:
+            up += disjoint(rng, 1, lambda g: (100 * g.random(), 100 * g.random()), lambda g: 3 + 4 * g.random())
+            up = [c for i, c in enumerate(up) if all(math.dist(c[0], d[0]) > c[1] + d[1] + 0.5 for d in up[:i])]
+    elif family == "clustered":
+        centres = [(100 * rng.random(), 100 * rng.random()) for _ in range(3)]
+
+        def near(g):
+            cx, cy = centres[g.randrange(3)]
+            return cx + 25 * (g.random() - 0.5), cy + 25 * (g.random() - 0.5)
+        lo = disjoint(rng, m, near, lambda g: 2 + 3 * g.random())
+        up = disjoint(rng, n, near, lambda g: 2 + 3 * g.random())
+    elif family == "mixed":
+        f = lambda k: disjoint(rng, k, lambda g: (140 * g.random(), 140 * g.random()), lambda g: 1 + 14 * g.random() ** 2)
+        lo, up = f(m), f(n)
+    elif family == "nested":
+        def rings(k, shift):
+            c = (50 + shift * (rng.random() - 0.5), 50 + shift * (rng.random() - 0.5))
+            return [(c, 4 + 3.5 * j) for j in range(k)]
+        lo, up = rings(m, 0.0), rings(n, 2.0)
+    else:
+        raise ValueError(family)
+    if len(lo) < m or len(up) < n:
+        return None
+    st = ContourStack.from_slices([(0.0, [circle(c, r) for c, r in lo]), (h, [circle(c, r) for c, r in up])])
+    return st.interspace(0)
+
+
+def timed(it, s, budget):
+    t0 = time.perf_counter()
+    r = it.ranked(20, singularities=s, time_limit=budget)
+    dt = time.perf_counter() - t0
+    return dt, bool(r.exhaustive)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--budget", type=float, default=10.0)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    rows = []
+    for family in ("jittered", "random", "clustered", "mixed", "nested"):
+        for (m, n, s) in ((7, 6, 3), (12, 12, 4)):
+            times, exact = [], 0
+            for seed in range(args.seeds):
+                it = layout(family, m, n, 1000 * seed + 17)
+                if it is None:
+                    continue
+                s_use = s
+                if family == "nested":  # nested trees: the minimum may exceed s
+                    s_use = max(s, it.minimum_singularities())
+                dt, ex = timed(it, s_use, args.budget)
+                times.append(dt)
+                exact += ex
+            rows.append(dict(family=family, case=f"{m}-{n} s={s}", n=len(times), exact=exact,
+                             median_ms=1000 * statistics.median(times), max_ms=1000 * max(times)))
+    if DATA.exists():
+        st = toposlice.load(DATA, structure="Lt Lung")
+        its = sorted(st.interspaces, key=lambda it: -(len(it.lower) + len(it.upper)))[:args.seeds]
+        times, exact = [], 0
+        for it in its:
+            dt, ex = timed(it, None, args.budget)
+            times.append(dt)
+            exact += ex
+        rows.append(dict(family="lung", case=f"Lt Lung's {len(its)} largest, s chosen", n=len(times), exact=exact,
+                         median_ms=1000 * statistics.median(times), max_ms=1000 * max(times)))
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    print(f"exact top-20, budget {args.budget:g} s ({args.seeds} seeds a family)")
+    print(f"{'family':10s} {'case':28s} {'exact':>7s} {'median':>10s} {'max':>10s}")
+    for r in rows:
+        over = r["exact"] < r["n"]
+        print(f"{r['family']:10s} {r['case']:28s} {r['exact']:>3d}/{r['n']:<3d} {r['median_ms']:9.1f}ms "
+              f"{r['max_ms']:9.1f}ms" + ("  (some hit the budget: not exact)" if over else ""))
+    print("command: python benchmarks/ranking_families.py " + " ".join(sys.argv[1:]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
