@@ -165,3 +165,14 @@ def test_info_prints_the_confidence(capsys):
         assert main(["info", p, "--json"]) == 0
         doc = json.loads(capsys.readouterr().out)
     assert all(0.0 < r["confidence"]["probability"] <= 1.0 for r in doc["interspaces"])
+
+
+def test_reconstruct_cli_takes_local_and_auto(tmp_path, capsys):
+    p = tmp_path / "ring.json"
+    sample_stacks()["ring"].save(p)
+    for mode in ("local", "auto"):
+        out = tmp_path / f"{mode}.stl"
+        assert main(["reconstruct", str(p), "--topology", mode, "-o", str(out)]) == 0
+        assert out.exists()
+    assert main(["reconstruct", str(p), "--topology", "nonsense", "-o", str(tmp_path / "x.stl")]) == 2
+    assert "local" in capsys.readouterr().err

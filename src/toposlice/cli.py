@@ -490,13 +490,14 @@ def _cmd_reconstruct(args) -> int:
 
     from .io._common import check_output
 
-    check_output(args.output, "mesh", inputs=(args.input, args.topology))
+    mode = args.topology in TOPOLOGY_MODES and not os.path.isfile(args.topology or "")
+    check_output(args.output, "mesh", inputs=(args.input, None if mode else args.topology))
     if args.save_topology:
         check_output(args.save_topology, "json", inputs=(args.input,), option="--save-topology")
     if args.mask:
         check_output(args.mask, "mask", inputs=(args.input,), option="--mask")
-    if args.topology and not os.path.isfile(args.topology):
-        raise ToposliceError(f"--topology {args.topology}: no such file")
+    if args.topology and not mode and not os.path.isfile(args.topology):
+        raise ToposliceError(f"--topology {args.topology}: no such file (or one of {', '.join(TOPOLOGY_MODES)})")
     stack = _load_input(args)
     bar = _progress_bar(args.progress)
     try:
@@ -727,7 +728,9 @@ def _build_parser() -> argparse.ArgumentParser:
                        "file written by --save-topology) and build the closed surface.")
     source(q)
     q.add_argument("-o", "--output", required=True, metavar="OUT.{stl,obj,ply}", help="mesh file to write")
-    q.add_argument("--topology", metavar="FILE", help="replay the per-interspace choices of a topology file")
+    q.add_argument("--topology", metavar="FILE", help="replay the per-interspace choices of a topology file; or "
+                   "auto (default: the whole-stack choice, interspace costs plus a price per handle and per extra "
+                   "piece) or local (each interspace's own best)")
     q.add_argument("--save-topology", metavar="FILE", help="write the choices used, to replay them later")
     q.add_argument("--objective", default="overlap", choices=OBJECTIVES)
     q.add_argument("--smoothing", default="interpolating", choices=SMOOTHING,
