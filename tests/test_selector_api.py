@@ -438,3 +438,14 @@ def test_select_serves_until_interrupted(tmp_path):
         out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
     assert "Traceback" not in err
+
+
+def test_interspaces_to_check_follow_the_confidence(ring_session):
+    from toposlice.web.session import CONFIDENCE_THRESHOLD
+
+    doc = client(ring_session).get("/api/stack", headers=AUTH).json()
+    for it, raw in zip(doc["interspaces"], ring_session.stack.interspaces):
+        want = raw.ranked(20).confidence
+        assert it["confidence"] == pytest.approx(want)
+        assert it["close_call"] == (want is not None and want < CONFIDENCE_THRESHOLD)
+        assert it["ambiguous"] == (it["close_call"] or it["chosen_rank"] != 0)
