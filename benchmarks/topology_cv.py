@@ -180,7 +180,9 @@ def sigmoid(z):
 
 def calibration_features(margin: np.ndarray) -> np.ndarray:
     """What the confidence is a logistic function of: the margin (capped) and its log."""
-    m = np.minimum(np.asarray(margin, dtype=np.float64), 50.0)
+    from toposlice.topology.ranking import MARGIN_CAP
+
+    m = np.minimum(np.asarray(margin, dtype=np.float64), MARGIN_CAP)
     return np.stack([np.ones_like(m), m, np.log(m + 1e-3)], axis=1)
 
 
@@ -305,13 +307,10 @@ def fit_prices(cuts, graphs: dict) -> dict:
     return best
 
 
+
 def probability(margin, beta) -> np.ndarray:
-    """The confidence for margins under calibration ``beta`` (as
-    ``toposlice.topology.ranking.confidence_from_margin``: monotone in the margin, 1 for inf)."""
-    m = np.asarray(margin, dtype=np.float64)
-    inf = ~np.isfinite(m)
-    mm = np.minimum(np.where(inf, 0.0, np.maximum(m, 0.0)), 50.0)
-    if beta[1] < 0 < beta[2]:
-        mm = np.minimum(mm, -beta[2] / beta[1])
-    p = sigmoid(beta[0] + beta[1] * mm + beta[2] * np.log(mm + 1e-3))
-    return np.where(inf, 1.0, p)
+    """The confidence for margins under calibration ``beta`` (the shipped formula,
+    ``toposlice.topology.ranking.confidence_from_margin``)."""
+    from toposlice.topology.ranking import confidence_from_margin
+
+    return np.array([confidence_from_margin(m, tuple(beta)) for m in np.atleast_1d(margin)])

@@ -35,3 +35,11 @@ def shared_file(*parts) -> pathlib.Path:
 
 def square(x, y, s):
     return [[x, y], [x + s, y], [x + s, y + s], [x, y + s]]
+
+
+def circle(cx, cy, r, n=12):
+    """A regular n-gon of radius r around (cx, cy), counter-clockwise: (n, 2) float64."""
+    import numpy as np
+
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.c_[cx + r * np.cos(t), cy + r * np.sin(t)]

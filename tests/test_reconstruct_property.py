@@ -12,10 +12,8 @@ from toposlice.mesh.reconstruct import reconstruct
 from toposlice.stack import ContourStack
 from toposlice.topology.stack_topology import surface_summary
 
+from conftest import circle
 
-def circle(cx, cy, r, n):
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    return np.c_[cx + r * np.cos(t), cy + r * np.sin(t)]
 
 
 @st.composite

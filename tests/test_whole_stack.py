@@ -16,12 +16,8 @@ from toposlice.stack import ContourStack
 from toposlice.topology.ranking import CALIBRATION, TERMS, confidence_from_margin, cost_terms
 from toposlice.topology.stack_topology import PRICES, StackTopology, best_priced, end_regions, significant_pieces
 
-from conftest import shared_file
+from conftest import circle, shared_file
 
-
-def circle(cx, cy, r, n=12):
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    return np.c_[cx + r * np.cos(t), cy + r * np.sin(t)]
 
 
 @st.composite

@@ -92,9 +92,10 @@ CALIBRATION = (0.4554871859617001, 1.9471010262858013, 0.4073749169596027)
 MARGIN_CAP = 50.0
 
 
-def confidence_from_margin(margin: float) -> float:
+def confidence_from_margin(margin: float, calibration=CALIBRATION) -> float:
     """The calibrated probability that a top candidate is right, from its margin (see
-    :data:`CALIBRATION`); 1.0 for an interspace with a single candidate (``margin`` inf).
+    :data:`CALIBRATION`; the cross-validation passes each fold's own ``calibration``); 1.0
+    for an interspace with a single candidate (``margin`` inf).
 
     Examples
     --------
@@ -105,7 +106,7 @@ def confidence_from_margin(margin: float) -> float:
     """
     if margin == float("inf"):
         return 1.0
-    b0, b1, b2 = CALIBRATION
+    b0, b1, b2 = calibration
     m = min(max(float(margin), 0.0), MARGIN_CAP)
     if b1 < 0 < b2:  # never less confident for a larger margin: stop at the curve's peak
         m = min(m, -b2 / b1)

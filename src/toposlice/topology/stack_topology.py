@@ -557,7 +557,9 @@ def _top_caps(state, last_group) -> tuple[int, int]:
     return sum(roots.values()), handles
 
 
-def _start_state(sizes, regions, sig_first):
+def _start_labels(sizes, regions) -> list:
+    """The connectivity label of each contour of the first slice: its own, or its end region's
+    (the region's cap joins its contours), numbered in order."""
     start = list(range(sizes[0]))
     if regions is not None:
         for r_id, region in enumerate(regions[0]):
@@ -565,6 +567,11 @@ def _start_state(sizes, regions, sig_first):
                 start[j] = r_id
         relabel: dict = {}
         start = [relabel.setdefault(x, len(relabel)) for x in start]
+    return start
+
+
+def _start_state(sizes, regions, sig_first):
+    start = _start_labels(sizes, regions)
     flags = [False] * (max(start) + 1 if start else 0)
     for j, lab in enumerate(start):
         flags[lab] = flags[lab] or sig_first is None or bool(sig_first[j])
@@ -649,19 +656,8 @@ def _dp(sizes, lists, const, components, genus, *, wild: dict | None = None, reg
     track_closed = components is not None
     track_genus = genus is not None
     FREE = None  # the genus term after a wildcard
-    start = list(range(sizes[0]))
-    if regions is not None:
-        for r_id, region in enumerate(regions[0]):
-            for j in region:
-                start[j] = r_id
-        relabel: dict = {}
-        start = [relabel.setdefault(x, len(relabel)) for x in start]
-    last_group = None
-    if regions is not None:
-        last_group = [0] * sizes[-1]
-        for r_id, region in enumerate(regions[1]):
-            for j in region:
-                last_group[j] = r_id
+    start = _start_labels(sizes, regions)
+    last_group = _last_group(sizes, regions)
     layer = {(tuple(start), 0, 0, False): (0.0, ())}  # labels, closed, genus term, relaxed
     cache: dict = {}
 

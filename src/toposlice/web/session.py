@@ -72,17 +72,12 @@ def encode_mesh(vertices, faces, version: int) -> bytes:
 
     v = np.ascontiguousarray(vertices, dtype="<f4").reshape(-1, 3)
     f = np.ascontiguousarray(faces, dtype="<u4").reshape(-1, 3)
-    lab = np.zeros(len(v), dtype=np.int64)
+    comp = np.zeros(len(v), dtype=np.int64)  # a vertex no face uses: 0
+    n_comp = 0
     if len(f):
-        raw = np.asarray(vertex_components(np.asarray(faces, dtype=np.int64)))
-        lab = np.asarray(raw, dtype=np.int64).reshape(-1)
-        if len(lab) < len(v):
-            lab = np.concatenate([lab, np.arange(len(lab), len(v))])
-        lab = lab[: len(v)]
-    _, comp = np.unique(lab, return_inverse=True)
-    used = np.zeros(len(v), dtype=bool)
-    used[f.reshape(-1)] = True
-    n_comp = int(comp[used].max()) + 1 if used.any() else 0
+        used = np.unique(f)
+        roots, comp[used] = np.unique(vertex_components(f.astype(np.int64))[used], return_inverse=True)
+        n_comp = len(roots)
     head = MESH_HEADER.pack(MESH_MAGIC, int(version), len(v), len(f), n_comp)
     return head + v.tobytes() + f.tobytes() + np.ascontiguousarray(comp, dtype="<u4").tobytes()
 
@@ -201,6 +196,7 @@ class SelectorSession:
         self.objective = self.options.get("objective", "overlap")
         self._lock = threading.RLock()
         self._rankings: dict = {}
+        self._censuses: dict = {}
         self.version = 0
         r = reconstruct(stack, topology, **self.options)
         self._built = {"smoothed": r, "initial": None}
@@ -239,12 +235,22 @@ class SelectorSession:
         for it, r in zip(its, ranked):
             cs = tuple(float(c.cost) for c in r.candidates[:2])
             try:
-                total = sum(it.census().values())
+                total = sum(self._census(it.index).values())
             except Exception:  # beyond exact counting: the ranking's own total, if any
                 total = r.total if r.total is not None else -1
             out.append(InterspaceSummary(it.index, (float(it.lower.z), float(it.upper.z)), len(it.lower),
                                          len(it.upper), int(total), cs, r.confidence))
         return out
+
+    def _census(self, i: int) -> dict:
+        """Interspace ``i``'s count per number of singular points (computed once)."""
+        with self._lock:
+            have = self._censuses.get(i)
+        if have is None:
+            have = self.stack.interspaces[i].census()
+            with self._lock:
+                self._censuses[i] = have
+        return have
 
     def _interspace(self, i) -> int:
         n = len(self.stack.slices) - 1
@@ -419,7 +425,7 @@ class SelectorSession:
                                              "joined": [list(p.joined[0]), list(p.joined[1])]}
                                             for p in c.singular_points],
                         "places": places, "words": words, "chosen": _key(c) == cur})
-        census = it.census()
+        census = self._census(i)
         return {"interspace": i, "k": int(k), "singularities": singularities, "exhaustive": bool(r.exhaustive),
                 "method": r.method, "total": str(sum(census.values())) if singularities is None
                 else str(census.get(int(singularities), 0)),
