@@ -254,6 +254,13 @@ WHOLE_STACK_START = 5
 WHOLE_STACK_LIMIT = 80
 
 
+def counted_caps(end_caps: str = "smooth", joins: str = "morph") -> str:
+    """How the whole-stack programmes should count the end caps that these options build:
+    ``"contours"`` for SPEC §7's cone over each end contour (smooth caps with bridges), else
+    ``"regions"`` (one cap per material region)."""
+    return "contours" if (end_caps == "smooth" and joins == "bridge") else "regions"
+
+
 def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps: str = "smooth",
                 smoothing: str = "interpolating", joins: str = "morph", components: int | None = None,
                 genus: int | None = None, progress=None, thickness: float | None = None,
@@ -398,8 +405,8 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
     its = stack.interspaces
     split = {g: len(its[g].lower) + len(its[g].upper) for g in gap_at} if gaps == "split" else {}
     if choices is None:
+        caps = counted_caps(end_caps, joins)
         if components is not None or genus is not None:
-            caps = "contours" if (end_caps == "smooth" and joins == "bridge") else "regions"
             choices = stack.best_topology(components=components, genus=genus, objective=objective,
                                           caps=caps, singularities=split or None,
                                           time_limit=search_time).topology.choices
@@ -420,7 +427,6 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
             else:
                 from ..topology.stack_topology import best_priced
 
-                caps = "contours" if (end_caps == "smooth" and joins == "bridge") else "regions"
                 chosen = best_priced(stack, singularities=split or None, objective=objective, caps=caps,
                                      time_limit=search_time, rankings=ranked, limit=WHOLE_STACK_LIMIT)
                 if not chosen.exact:

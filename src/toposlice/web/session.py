@@ -316,8 +316,9 @@ class SelectorSession:
                                     f"integer or null, got {v!r}")
         if components is None and genus is None:
             raise ArgumentError("give components, genus or both")
-        caps = "contours" if (self.options.get("end_caps", "smooth") == "smooth"
-                              and self.options.get("joins", "morph") == "bridge") else "regions"
+        from ..mesh.reconstruct import counted_caps
+
+        caps = counted_caps(self.options.get("end_caps", "smooth"), self.options.get("joins", "morph"))
         best = self.stack.best_topology(components=components, genus=genus, objective=self.objective, caps=caps,
                                         time_limit=self.options.get("search_time"))
         return self.apply_topology(best.topology.choices)
