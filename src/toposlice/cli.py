@@ -496,6 +496,15 @@ def _cmd_reconstruct(args) -> int:
         check_output(args.save_topology, "json", inputs=(args.input,), option="--save-topology")
     if args.mask:
         check_output(args.mask, "mask", inputs=(args.input,), option="--mask")
+    grid = None
+    if args.reference is not None:
+        if not args.mask:
+            raise ToposliceError("--reference gives the grid of the --mask; give --mask OUT.nii.gz as well")
+        from .io.reference import read_grid
+
+        if args.voxel is not None:
+            raise ToposliceError("--voxel and --reference both set the mask's grid; give one of them")
+        grid = read_grid(args.reference)  # before the work: a bad reference is refused at once
     if args.topology and not mode and not os.path.isfile(args.topology):
         raise ToposliceError(f"--topology {args.topology}: no such file (or one of {', '.join(TOPOLOGY_MODES)})")
     stack = _load_input(args)
@@ -514,16 +523,22 @@ def _cmd_reconstruct(args) -> int:
                              f"(closed={r.report.closed}, manifold={r.report.vertex_manifold}, "
                              f"{r.report.degenerate_faces} zero-area faces); nothing was written")
     if args.mask:  # before any file is written: a mask too large is refused here
-        m, origin = r.mask(args.voxel)
+        if grid is None:
+            from .mesh.voxelize import ImageGrid
+
+            grid = ImageGrid.covering(r.vertices, args.voxel or 1.0)
+        m = r.mask_on(grid)
     write_mesh(args.output, r.vertices, r.faces)
     if args.save_topology:
         save_topology(args.save_topology, r.choices, r.singular_points)
     if args.mask:
         from .mesh.voxelize import write_mask
 
-        write_mask(args.mask, m, origin, args.voxel)
-        print(f"wrote {args.mask}: {m.shape[0]}x{m.shape[1]}x{m.shape[2]} voxels of {args.voxel} {stack.units}, "
-              f"{int(m.sum())} inside ({m.sum() * args.voxel ** 3:.6g} {stack.units}^3)")
+        write_mask(args.mask, m, grid=grid)
+        size = "x".join(f"{x:.4g}" for x in grid.spacing)
+        print(f"wrote {args.mask}: {m.shape[0]}x{m.shape[1]}x{m.shape[2]} voxels of {size} {stack.units}"
+              + (f" (the grid of {args.reference})" if args.reference else "")
+              + f", {int(m.sum())} inside ({m.sum() * grid.voxel_volume:.6g} {stack.units}^3)")
     rep = r.report
     state = ("closed, oriented, manifold" + (f", {rep.self_intersections} crossing face pairs" if rep.self_intersections
              else ", no self-intersection")) if rep.ok else (
@@ -746,9 +761,13 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--components", type=_int_in(1, 10**6, "--components"), metavar="C",
                    help="ask for C connected components")
     q.add_argument("--genus", type=_int_in(0, 10**6, "--genus"), metavar="G", help="ask for total genus G")
-    q.add_argument("--mask", metavar="OUT.nii.gz", help="also write a voxel mask of the surface (NIfTI)")
-    q.add_argument("--voxel", type=_float_in(0, 1e6, "--voxel", open_low=True), default=1.0, metavar="SIZE",
-                   help="voxel size of --mask (default 1)")
+    q.add_argument("--mask", metavar="OUT.nii.gz", help="also write a voxel mask of the surface (.nii, .nii.gz, "
+                   ".nrrd, .mha)")
+    q.add_argument("--reference", metavar="IMAGE", help="the mask on this image's grid (origin, spacing, "
+                   "direction): a .nii[.gz], .nrrd, .mha or a DICOM series folder (default: an axis-aligned "
+                   "grid of --voxel)")
+    q.add_argument("--voxel", type=_float_in(0, 1e6, "--voxel", open_low=True), default=None, metavar="SIZE",
+                   help="voxel size of --mask without --reference (default 1)")
     q.add_argument("--thickness", type=_float_in(0, 1e6, "--thickness", open_low=True), metavar="MM",
                    help="a structure on a single plane: the thickness of its slab (default: the voxel size of a "
                    "label volume, the plane spacing of an RTSTRUCT's other structures)")

@@ -10,7 +10,8 @@
 //! - [`rank`]: the objectives and the exact k-best search; [`components`]: candidates from
 //!   their components.
 //! - [`geometry`]: planar predicates and tolerances; [`tiling`]: bands between contours;
-//!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh.
+//!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh;
+//!   [`voxelize`]: voxel masks of closed meshes.
 
 pub mod components;
 pub mod count;
@@ -25,6 +26,7 @@ pub mod shape;
 pub mod tiling;
 pub mod transform;
 pub mod tree;
+pub mod voxelize;
 
 pub use count::{census, count, count_with_blocks, min_singularities};
 pub use enumerate::{Candidate, CandidateStream};

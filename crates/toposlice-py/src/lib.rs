@@ -89,5 +89,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::untangle_by_flips, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::graph_components, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::marching_tetrahedra, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::voxelize, m)?)?;
     Ok(())
 }

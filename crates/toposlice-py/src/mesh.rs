@@ -176,3 +176,17 @@ pub fn marching_tetrahedra<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_
     Ok((array2(py, v.into_iter().flatten().collect(), nv, 3)?,
         array2(py, f.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), nf, 3)?))
 }
+
+/// voxelize(vertices (V, 3) float64 in index coordinates, faces (F, 3) int64, shape (3,)) ->
+/// mask (nx, ny, nz) uint8: 1 where the winding number of the closed, outward mesh is
+/// positive at the voxel centre (voxel (i, j, k) centred at (i, j, k); the core's `voxelize`).
+#[pyfunction]
+pub fn voxelize<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                     shape: [usize; 3]) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+    let v = points3_of(&vertices)?;
+    let f = faces_of(&faces, v.len())?;
+    let flat = guarded(py, move || toposlice_core::voxelize::voxelize(&v, &f, shape))?;
+    let a = numpy::ndarray::Array3::from_shape_vec(shape, flat)
+        .map_err(|e| argument(format!("mask of shape {shape:?}: {e}")))?;
+    Ok(numpy::PyArray3::from_owned_array(py, a))
+}

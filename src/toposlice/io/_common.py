@@ -100,7 +100,7 @@ def inside_folder(base_file: str, target: str) -> bool:
 OUTPUT_KINDS = {
     "mesh": (".stl", ".obj", ".ply"),
     "json": (".json",),
-    "mask": (".nii", ".nii.gz"),
+    "mask": (".nii", ".nii.gz", ".nrrd", ".mha"),
 }
 
 

@@ -192,6 +192,14 @@ class Reconstruction:
 
         return voxel_mask(self.vertices, self.faces, spacing, origin, shape)
 
+    def mask_on(self, grid) -> np.ndarray:
+        """Voxel mask of the surface on an image grid: ``(I, J, K) bool`` (see
+        :func:`toposlice.mesh.voxelize.mask_on_grid`; a CT's grid comes from
+        :func:`toposlice.io.reference.read_grid`)."""
+        from .voxelize import mask_on_grid
+
+        return mask_on_grid(self.vertices, self.faces, grid)
+
     def rechoose(self, interspace: int, candidate) -> "Reconstruction":
         """The surface with interspace ``interspace`` built for ``candidate`` instead, every
         other choice kept.
