@@ -586,6 +586,98 @@ def _cmd_select(args) -> int:
     return code
 
 
+def _cmd_batch(args) -> int:
+    from .batch import MESH_EXTENSIONS, expand_jobs, read_manifest, run_batch
+
+    one_input = args.all or args.structure is not None or args.label is not None
+    if one_input:
+        if not os.path.isfile(args.source):
+            raise ToposliceError(f"{args.source}: no such input")
+        row = {"input": os.path.abspath(args.source), "where": os.path.basename(args.source)}
+        if args.all:
+            if args.structure is not None or args.label is not None:
+                raise ToposliceError("--all and --structure / --label exclude each other")
+            row["all"] = True
+        elif args.structure is not None:
+            row["structure"] = args.structure
+        else:
+            row["label"] = args.label
+        rows, base = [row], os.getcwd()
+    else:
+        low = str(args.source).lower()
+        if not low.endswith((".csv", ".json")) and os.path.isfile(args.source):
+            raise ToposliceError(f"{args.source}: a manifest is a .csv or .json file; to run every structure of "
+                                 "this input, add --all")
+        rows, base = read_manifest(args.source), os.path.dirname(os.path.abspath(args.source))
+    defaults = {k: getattr(args, k) for k in ("objective", "smoothing", "end_caps", "joins", "topology", "search_time",
+                                              "format", "every", "min_area", "reference", "voxel")
+                if getattr(args, k, None) is not None}
+    if args.repair:
+        defaults["repair"] = True
+    if args.mask:
+        defaults["mask"] = True
+    if args.mesh_format:
+        defaults["mesh"] = args.mesh_format
+    if args.reference is not None:
+        defaults["reference"] = os.path.abspath(args.reference)
+    jobs = expand_jobs(rows, base_dir=base, defaults=defaults)
+    print(f"toposlice batch: {len(jobs)} job(s) -> {os.path.abspath(args.out)} "
+          f"(scheduler {args.scheduler}{f', {args.workers} workers' if args.workers else ''})", file=sys.stderr)
+    bar = _batch_progress(args.progress, len(jobs))
+    try:
+        res = run_batch(jobs, args.out, scheduler=args.scheduler, workers=args.workers, retries=args.retries,
+                        force=args.force, threads=args.threads, dashboard=args.dashboard, progress=bar)
+    finally:
+        if bar is not None:
+            bar(None, None, None)
+    _print_batch_table(res)
+    return 0 if res.ok else 1
+
+
+def _batch_progress(mode: str, total: int):
+    """A tqdm bar over the jobs on standard error (a plain line each when tqdm is missing)."""
+    if mode == "off" or (mode == "auto" and not sys.stderr.isatty()):
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        def plain(done, n, res):
+            if done is not None:
+                print(f"[{done}/{n}] {res.job.name}: {res.status}", file=sys.stderr)
+        return plain
+    t = tqdm(total=total, unit="job", file=sys.stderr, dynamic_ncols=True)
+
+    def bar(done, n, res):
+        if done is None:
+            t.close()
+            return
+        t.set_postfix_str(f"{res.job.name}: {res.status}", refresh=False)
+        t.update(done - t.n)
+
+    return bar
+
+
+def _print_batch_table(res) -> None:
+    rows = [("job", "status", "volume", "comp", "genus", "seconds", "message")]
+    for r in res.results:
+        rep = r.report or {}
+        vol = rep.get("volume_cc")
+        vol = f"{vol:.2f} cc" if vol is not None else (f"{rep['volume']:.6g}" if rep.get("volume") is not None else "")
+        secs = (rep.get("timings") or {}).get("total")
+        msg = (r.message or "").replace("\n", " ")
+        rows.append((r.job.name, r.status + (f" ({r.attempts} tries)" if r.attempts > 1 else ""), vol,
+                     str(rep.get("components", "")), "" if rep.get("genus") is None else str(rep["genus"]),
+                     "" if secs is None else f"{secs:.2f}", msg[:100] + ("..." if len(msg) > 100 else "")))
+    widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]) - 1)]
+    for row in rows:
+        print("  ".join(x.ljust(w) for x, w in zip(row, widths)) + "  " + row[-1])
+    n_ok = sum(r.status == "ok" for r in res.results)
+    n_skip = sum(r.status == "skipped" for r in res.results)
+    n_bad = len(res.results) - n_ok - n_skip
+    print(f"{len(res.results)} job(s): {n_ok} done, {n_skip} already done (skipped), {n_bad} failed; "
+          f"{res.seconds:.1f} s; summary in {res.summary}")
+
+
 def _cmd_demo(args) -> int:
     from .demo import sample_stacks
     from .io.mesh_files import write_mesh
@@ -793,6 +885,54 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--objective", default="overlap", choices=OBJECTIVES)
     search(q)
     q.set_defaults(func=_cmd_select)
+
+    q = sub.add_parser("batch", help="reconstruct many structures (a manifest, or every one of an input) on Dask",
+                       description="Run the jobs of a manifest (CSV or JSON: one row per job, with input and "
+                       "structure, label or all, and any reconstruct option) or every structure of one input "
+                       "(INPUT --all), on a local Dask cluster or a running one. Each job writes its mesh, "
+                       "topology file and JSON report to DIR; DIR/summary.csv lists them all. Jobs already done "
+                       "with the same inputs and options are skipped. Exit status 0 when every job succeeded, "
+                       "1 when some failed, 2 for a bad manifest or option.")
+    q.add_argument("source", metavar="MANIFEST|INPUT", help="a .csv or .json manifest; or an input with --all, "
+                   "--structure or --label")
+    q.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    q.add_argument("--all", action="store_true", help="every non-empty structure or label of INPUT")
+    q.add_argument("--structure", metavar="NAME", help="one structure of INPUT")
+    q.add_argument("--label", type=_int_in(-2**63, 2**63 - 1, "--label"), metavar="N", help="one label of INPUT")
+    q.add_argument("--scheduler", default="local", metavar="local|serial|ADDRESS",
+                   help="local (default): a Dask LocalCluster on this machine; ADDRESS (tcp://host:8786): a running "
+                   "Dask scheduler; serial: one job after another in this process, without Dask")
+    q.add_argument("--workers", type=_int_in(1, 4096, "--workers"), metavar="N",
+                   help="worker processes of the local cluster (default: one a core)")
+    q.add_argument("--retries", type=_int_in(0, 100, "--retries"), default=2, metavar="K",
+                   help="tries after the first for a job whose worker crashed or that failed unexpectedly "
+                   "(default 2; an error of the input is not retried)")
+    q.add_argument("--force", action="store_true", help="run every job again, even where its outputs exist")
+    q.add_argument("--threads", type=_int_in(1, 1024, "--threads"), default=1, metavar="N",
+                   help="threads of each worker (OMP, OpenBLAS, MKL, Rayon; default 1)")
+    q.add_argument("--dashboard", action="store_true", help="serve the local cluster's dashboard on 127.0.0.1:8787")
+    q.add_argument("--progress", default="auto", choices=("auto", "on", "off"),
+                   help="a progress bar over the jobs (auto: on a terminal)")
+    g = q.add_argument_group("defaults for every job (a manifest's columns override them)")
+    g.add_argument("--format", choices=FORMATS, help="input format (default: from the extension or the content)")
+    g.add_argument("--every", type=_int_in(1, 10**6, "--every"), metavar="K", help="label volumes: every K-th plane")
+    g.add_argument("--repair", action="store_true", help="repair invalid contours")
+    g.add_argument("--min-area", type=_float_in(0, math.inf, "--min-area"), dest="min_area", metavar="AREA",
+                   help="drop contours enclosing less than AREA")
+    g.add_argument("--topology", choices=TOPOLOGY_MODES, help="auto (default) or local")
+    g.add_argument("--objective", choices=OBJECTIVES)
+    g.add_argument("--smoothing", choices=SMOOTHING)
+    g.add_argument("--end-caps", choices=END_CAPS, dest="end_caps")
+    g.add_argument("--joins", choices=JOINS)
+    g.add_argument("--search-time", type=_float_in(0, 1e6, "--search-time", open_low=True), dest="search_time",
+                   metavar="SECONDS")
+    g.add_argument("--mesh-format", choices=("stl", "obj", "ply", "vtp"), dest="mesh_format",
+                   help="the mesh files written (default stl)")
+    g.add_argument("--mask", action="store_true", help="also write NAME.mask.nii.gz")
+    g.add_argument("--reference", metavar="IMAGE", help="the masks on this image's grid")
+    g.add_argument("--voxel", type=_float_in(0, 1e6, "--voxel", open_low=True), metavar="SIZE",
+                   help="voxel size of the masks without --reference (default 1)")
+    q.set_defaults(func=_cmd_batch)
 
     q = sub.add_parser("demo", help="reconstruct the embedded samples (no download)",
                        description="Reconstruct the samples the project generates itself (a branching "

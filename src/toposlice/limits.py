@@ -28,3 +28,17 @@ MAX_SLICE_CONTOURS = 5_000
 MAX_JSON_DEPTH = 64
 #: Candidates a ranking may return at once (``k``, ``--top``).
 MAX_TOP = 100_000
+
+
+def thread_count() -> int:
+    """The threads toposlice's own pools use: ``RAYON_NUM_THREADS`` when it is set (the core's
+    pool follows it too; a batch worker sets it to 1), else the cores this process may use."""
+    import os
+
+    env = os.environ.get("RAYON_NUM_THREADS", "").strip()
+    if env.isdigit() and int(env) > 0:
+        return int(env)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1

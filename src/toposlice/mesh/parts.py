@@ -403,12 +403,14 @@ _POOLS: dict = {}
 
 
 def thread_pool(name: str):
-    """The process's thread pool ``name`` (one thread a core), or None on a single core; the
-    core releases the interpreter while it works, so the threads run at once."""
-    import os
+    """The process's thread pool ``name`` (one thread a core, or ``RAYON_NUM_THREADS`` when
+    set, as on a batch worker), or None for a single thread; the core releases the interpreter
+    while it works, so the threads run at once."""
     from concurrent.futures import ThreadPoolExecutor
 
-    n = os.cpu_count() or 1
+    from ..limits import thread_count
+
+    n = thread_count()
     if n < 2:
         return None
     if name not in _POOLS:
