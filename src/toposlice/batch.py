@@ -734,19 +734,9 @@ def run_batch(jobs, out_dir, *, scheduler: str = "local", workers: int | None = 
     elif todo:
         client, cluster = _client(scheduler, workers, threads, dashboard)
         try:
-            from distributed import as_completed
-
-            pending = {}
-
-            def submit(k, job, key, attempt):
-                f = client.submit(run_job, job.spec(), out, key, attempt, pure=False,
-                                  key=f"toposlice-{job.name}-{key[:12]}-{attempt}")
-                pending[f.key] = (k, job, key, attempt)
-                return f
-
             with client.as_current():
-                _collect(as_completed([submit(k, job, key, 1) for k, job, key in todo]), pending, submit, retries,
-                         give_up, lambda k, job, attempt, rep: finished(k, outcome(k, job, attempt, rep)))
+                _on_dask(client, todo, out, retries, give_up,
+                         lambda k, job, attempt, rep: finished(k, outcome(k, job, attempt, rep)))
         finally:
             client.close()
             if cluster is not None:
@@ -755,22 +745,50 @@ def run_batch(jobs, out_dir, *, scheduler: str = "local", workers: int | None = 
     return BatchResult(results=tuple(results), summary=summary, seconds=time.perf_counter() - t0)
 
 
-def _collect(futures, pending, submit, retries, give_up, done) -> None:
-    """Take the results as they come; a job whose future raised (its worker died, or an
+def _on_dask(client, todo, out, retries, give_up, done) -> None:
+    """Run ``todo`` on the cluster, as many jobs at once as it has worker threads (a worker
+    holds one job at a time: one that dies loses only the job it was running, and the jobs
+    spread over workers that join late). A job whose future raised (its worker died, or an
     unexpected error) is submitted again until its tries are spent."""
-    for fut in futures:
+    from collections import deque
+
+    from distributed import as_completed
+
+    waiting = deque((k, job, key, 1) for k, job, key in todo)
+    pending: dict = {}
+    running = as_completed()
+
+    def capacity() -> int:
+        try:
+            return max(1, sum(client.nthreads().values()))
+        except Exception:  # the scheduler is going away: one at a time
+            return 1
+
+    def fill():
+        n = capacity()
+        while waiting and len(pending) < n:
+            k, job, key, attempt = waiting.popleft()
+            f = client.submit(run_job, job.spec(), out, key, attempt, pure=False,
+                              key=f"toposlice-{job.name}-{key[:12]}-{attempt}")
+            pending[f.key] = (k, job, key, attempt)
+            running.add(f)
+
+    fill()
+    for fut in running:
         k, job, key, attempt = pending.pop(fut.key)
         try:
             rep = fut.result()
         except Exception as e:  # the worker died, or an unexpected error on it
             if attempt <= retries:
-                futures.add(submit(k, job, key, attempt + 1))
+                waiting.appendleft((k, job, key, attempt + 1))
             else:
                 give_up(k, job, key, attempt, _failure_message(e))
-            continue
+            rep = None
         finally:
             fut.release()
-        done(k, job, attempt, rep)
+        if rep is not None:
+            done(k, job, attempt, rep)
+        fill()
 
 
 SUMMARY_COLUMNS = ("job", "status", "attempts", "input", "structure", "label", "volume", "volume_cc", "components",
