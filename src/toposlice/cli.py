@@ -834,7 +834,8 @@ def _build_parser() -> argparse.ArgumentParser:
                        description="Choose the topology (automatically, under constraints, or from a "
                        "file written by --save-topology) and build the closed surface.")
     source(q)
-    q.add_argument("-o", "--output", required=True, metavar="OUT.{stl,obj,ply}", help="mesh file to write")
+    q.add_argument("-o", "--output", required=True, metavar="OUT.{stl,obj,ply,vtp}", help="mesh file to write (binary STL, OBJ, binary PLY or "
+                   "VTK PolyData; OBJ, PLY and VTP with vertex normals)")
     q.add_argument("--topology", metavar="FILE", help="replay the per-interspace choices of a topology file; or "
                    "auto (default: the whole-stack choice, interspace costs plus a price per handle and per extra "
                    "piece) or local (each interspace's own best)")

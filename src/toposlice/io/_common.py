@@ -98,7 +98,7 @@ def inside_folder(base_file: str, target: str) -> bool:
 
 #: Extensions that each kind of output may have.
 OUTPUT_KINDS = {
-    "mesh": (".stl", ".obj", ".ply"),
+    "mesh": (".stl", ".obj", ".ply", ".vtp"),
     "json": (".json",),
     "mask": (".nii", ".nii.gz", ".nrrd", ".mha"),
 }

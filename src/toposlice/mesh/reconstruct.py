@@ -192,6 +192,53 @@ class Reconstruction:
 
         return voxel_mask(self.vertices, self.faces, spacing, origin, shape)
 
+    def vertex_normals(self) -> np.ndarray:
+        """(V, 3) float64: unit outward normals of the vertices (angle-weighted, see
+        :func:`toposlice.io.mesh_files.vertex_normals`)."""
+        from ..io.mesh_files import vertex_normals
+
+        return vertex_normals(self.vertices, self.faces)
+
+    def to_trimesh(self):
+        """The surface as a :class:`trimesh.Trimesh` (needs ``trimesh``), vertices and faces
+        as they are (not merged or reordered), with the vertex normals."""
+        from ..io._common import require
+
+        trimesh = require("trimesh", purpose="Reconstruction.to_trimesh", extra="mesh")
+        return trimesh.Trimesh(vertices=self.vertices.copy(), faces=self.faces.copy(),
+                               vertex_normals=self.vertex_normals(), process=False, validate=False)
+
+    def to_pyvista(self):
+        """The surface as a :class:`pyvista.PolyData` (needs ``pyvista``), with the vertex
+        normals as the point data ``"Normals"`` and the component of each face as the cell
+        data ``"component"``."""
+        from ..io._common import require
+
+        pv = require("pyvista", purpose="Reconstruction.to_pyvista", extra="pyvista")
+        f = np.hstack([np.full((len(self.faces), 1), 3, dtype=np.int64), self.faces]).reshape(-1)
+        mesh = pv.PolyData(self.vertices.copy(), f)
+        mesh.point_data["Normals"] = self.vertex_normals()
+        mesh.point_data.active_normals_name = "Normals"
+        mesh.cell_data["component"] = self.face_components()
+        return mesh
+
+    def face_components(self) -> np.ndarray:
+        """(F,) int64: the connected component of each face, numbered 0, 1, ... in the order of
+        their first faces; faces meet through the vertices of the written (float32-welded)
+        mesh, as :attr:`report` counts them."""
+        from .. import _core
+        from .check import vertex_components
+
+        if len(self.faces) == 0:
+            return np.zeros(0, dtype=np.int64)
+        _, inv = _core.weld_float32(np.ascontiguousarray(self.vertices, dtype=np.float64))
+        f = np.asarray(inv, dtype=np.int64)[self.faces]
+        lab = vertex_components(f)[f[:, 0]]
+        _, first, inverse = np.unique(lab, return_index=True, return_inverse=True)
+        rank = np.empty(len(first), dtype=np.int64)
+        rank[np.argsort(first)] = np.arange(len(first))
+        return rank[inverse]
+
     def mask_on(self, grid) -> np.ndarray:
         """Voxel mask of the surface on an image grid: ``(I, J, K) bool`` (see
         :func:`toposlice.mesh.voxelize.mask_on_grid`; a CT's grid comes from
