@@ -43,8 +43,8 @@ def vertex_normals(vertices, faces) -> np.ndarray:
     >>> import numpy as np
     >>> v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     >>> f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
-    >>> np.round(vertex_normals(v, f)[3], 3).tolist()
-    [0.0, 0.0, 1.0]
+    >>> np.round(vertex_normals(v, f)[0], 3).tolist()  # the corner at the origin
+    [-0.577, -0.577, -0.577]
     """
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
