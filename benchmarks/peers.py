@@ -244,7 +244,9 @@ def measure(v, f, truth_v, truth_f, rng, diag):
     from toposlice.mesh import check_mesh, mesh_volume
 
     rep = check_mesh(v, f)
-    out = {"watertight": bool(rep.ok), "components": rep.components, "genus": rep.genus,
+    # watertight: closed, oriented, manifold once written; zero-area faces are counted apart
+    out = {"watertight": bool(rep.closed and rep.oriented and rep.vertex_manifold),
+           "degenerate_faces": int(rep.degenerate_faces), "components": rep.components, "genus": rep.genus,
            "volume": abs(mesh_volume(v, f)), "faces": int(len(f))}
     if truth_v is not None:
         mean, haus = distances(v, f, truth_v, truth_f, rng, n=30000, dense=300000)
@@ -260,6 +262,8 @@ def main():
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--no-real", action="store_true", help="skip the real structure sets")
     ap.add_argument("--json", metavar="FILE", help="also write every row as JSON")
+    ap.add_argument("--reuse", metavar="DIR", help="measure again the meshes and timings an earlier run left in DIR "
+                    "(its working folder, printed at the start) instead of running the methods")
     args = ap.parse_args()
     sys.path.insert(0, str(HERE))
     from topology_accuracy import load_meshes
@@ -270,7 +274,7 @@ def main():
 
     methods = args.methods.split(",")
     rng = np.random.default_rng(0)
-    tmp = tempfile.mkdtemp(prefix="peers-")
+    tmp = args.reuse or tempfile.mkdtemp(prefix="peers-")
     cases = []  # (label, stack path, grid step, truth (v, f) in the stack's frame or None, truth info)
     for name, (v, f) in load_meshes().items():
         if name.endswith(".mha"):
@@ -280,9 +284,9 @@ def main():
             a = "xyz".index(axis)
             vf = v[:, [(a + 1) % 3, (a + 2) % 3, a]]
             for n in map(int, args.planes.split(",")):
-                st = slice_mesh(v, f, axis=a, planes=n).stack()
                 path = os.path.join(tmp, f"{name}-{axis}{n}.json")
-                st.save(path)
+                if not args.reuse:
+                    slice_mesh(v, f, axis=a, planes=n).stack().save(path)
                 diag = float(np.linalg.norm(vf.max(axis=0) - vf.min(axis=0)))
                 cases.append({"case": f"{name} {axis} {n}", "kind": "mesh", "path": path, "step": None,
                               "truth": (vf, f), "diag": diag, "true_components": rep.components,
@@ -292,18 +296,25 @@ def main():
             p = SHARED / rel
             if not p.exists():
                 continue
-            st = toposlice.load(p, structure=structure)
             path = os.path.join(tmp, f"{structure}.json")
-            st.save(path)
+            if not args.reuse:
+                toposlice.load(p, structure=structure).save(path)
             # voxel peers on a 1 mm grid (a CT's in-plane resolution) for the real structures
             cases.append({"case": f"{p.name.split('-')[0]} {structure}", "kind": "real", "path": path, "step": 1.0,
                           "truth": None, "planning_cc": planning})
-    print(f"{len(cases)} stacks x {len(methods)} methods ...", file=sys.stderr, flush=True)
+    print(f"{len(cases)} stacks x {len(methods)} methods, in {tmp} ...", file=sys.stderr, flush=True)
     per_method = {}
     for m in methods:
+        record = os.path.join(tmp, f"{m}.records.json")
+        if args.reuse:
+            with open(record) as fh:
+                per_method[m] = json.load(fh)
+            continue
         t0 = time.perf_counter()
         jobs = [(c["path"], c["step"], os.path.join(tmp, f"{k}-{m}.npz")) for k, c in enumerate(cases)]
         per_method[m] = run_method(m, jobs, args.runs, tmp)
+        with open(record, "w") as fh:
+            json.dump(per_method[m], fh)
         print(f"  {m}: {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     rows = []
     for k, c in enumerate(cases):
@@ -337,16 +348,17 @@ def report(rows, methods, args):
     print(f"\nShared meshes cut along {args.axes} by {args.planes} planes: {len(mesh_rows)} stacks "
           "(distances in % of the mesh's bounding-box diagonal)\n")
     print("| method | median time | median peak RSS | mean distance (mean) | Hausdorff (median) | watertight | "
-          "components and genus right | failed |")
-    print("|---|---|---|---|---|---|---|---|")
+          "no zero-area face | components and genus right | failed |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for m in methods:
         ok = [r[m] for r in mesh_rows if r[m]["error"] is None]
         failed = len(mesh_rows) - len(ok)
         wt = sum(x["watertight"] for x in ok)
         topo = sum(bool(x.get("topology_right")) for x in ok)
+        clean = sum(x["degenerate_faces"] == 0 for x in ok)
         print(f"| {m} | {1e3 * agg(m, 'seconds'):.0f} ms | {agg(m, 'peak_rss_mb'):.0f} MB | "
               f"{agg(m, 'mean_pct', np.mean):.3f}% | {agg(m, 'hausdorff_pct'):.2f}% | {wt}/{len(mesh_rows)} | "
-              f"{topo}/{len(mesh_rows)} | {failed} |")
+              f"{clean}/{len(mesh_rows)} | {topo}/{len(mesh_rows)} | {failed} |")
     if real_rows:
         print("\nReal structure sets (voxel peers on a 1 mm grid; volume error against the planning system's "
               "where known)\n")

@@ -300,3 +300,16 @@ def test_a_worker_killed_mid_job_fails_only_that_try(tmp_path, cluster):
     (only,) = box["res"].results
     assert only.status == "failed" and "worker running it died" in only.message
     assert json.loads((tmp_path / "out2" / "once.report.json").read_text())["status"] == "failed"
+
+
+def test_thread_count_follows_rayon(monkeypatch):
+    from toposlice.limits import thread_count
+
+    monkeypatch.setenv("RAYON_NUM_THREADS", "1")
+    assert thread_count() == 1
+    monkeypatch.setenv("RAYON_NUM_THREADS", "3")
+    assert thread_count() == 3
+    monkeypatch.setenv("RAYON_NUM_THREADS", "lots")
+    assert thread_count() >= 1
+    monkeypatch.delenv("RAYON_NUM_THREADS")
+    assert thread_count() == len(os.sched_getaffinity(0))

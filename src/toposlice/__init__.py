@@ -26,6 +26,8 @@ from .errors import (
 )
 from .io import list_structures, load, save
 from .mesh.reconstruct import PlacedSingularPoint, Reconstruction, reconstruct
+from .mesh.voxelize import ImageGrid
+from .io.reference import read_grid
 from .stack import ContourStack, Interspace, Slice
 from .topology import (
     Candidate,
@@ -45,6 +47,8 @@ __all__ = [
     "reconstruct",
     "Reconstruction",
     "PlacedSingularPoint",
+    "ImageGrid",
+    "read_grid",
     "Slice",
     "Interspace",
     "Candidate",
