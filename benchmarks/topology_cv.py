@@ -218,13 +218,13 @@ class PricedGraph:
     """The priced programme of one cut over fixed lists, its transitions computed once so that
     many prices are scored quickly (the same programme as ``stack_topology._priced_dp``)."""
 
-    def __init__(self, stack, lists):
+    def __init__(self, stack, lists, min_radius=None):
         from toposlice.topology.stack_topology import (_last_group, _priced_step, _start_state, _top_caps,
                                                        end_regions, significant_contours)
 
         self.sizes = sizes = [len(s) for s in stack.slices]
         regions = end_regions(stack)
-        sig = significant_contours(stack)
+        sig = significant_contours(stack, min_radius)
         self.start = _start_state(sizes, regions, sig[0])
         last = _last_group(sizes, regions)
         self.lists = lists
@@ -294,9 +294,9 @@ def local_hits(cuts, graphs: dict) -> tuple[int, int]:
 PRICE_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
 
 
-def fit_prices(cuts, graphs: dict) -> dict:
+def fit_prices(cuts, graphs: dict, with_hits: bool = False):
     """The grid point of (handle, component) prices with the most true (components, genus);
-    ties go to the smaller prices."""
+    ties go to the smaller prices. With ``with_hits``: ``(prices, hits)``."""
     best, best_h = {"handle": 0.0, "component": 0.0}, -1
     for a in PRICE_GRID:
         for b in PRICE_GRID:
@@ -304,7 +304,25 @@ def fit_prices(cuts, graphs: dict) -> dict:
             h, _ = whole_stack_hits(cuts, graphs, p)
             if h > best_h:
                 best, best_h = p, h
-    return best
+    return (best, best_h) if with_hits else best
+
+
+#: The piece radii (fractions of the spacing, ``stack_topology.PIECE_MIN_RADIUS``) tried
+#: with the prices; ties go to the larger radius (fewer pieces priced).
+RADIUS_GRID = (0.5, 0.25, 0.125, 0.0)
+
+
+def fit_pieces_and_prices(cuts, train, lists_of) -> tuple[float, dict]:
+    """The piece radius and the prices with the most true (components, genus) on ``train``
+    (cut indices); ``lists_of(ci)`` gives a cut's pool rankings."""
+    best = None
+    lists = {ci: lists_of(ci) for ci in train if cuts[ci].truth_cg is not None}
+    for radius in RADIUS_GRID:
+        graphs = {ci: PricedGraph(cuts[ci].stack, lst, radius) for ci, lst in lists.items()}
+        prices, hits = fit_prices(cuts, graphs, with_hits=True)
+        if best is None or hits > best[2]:
+            best = (radius, prices, hits)
+    return best[0], best[1]
 
 
 

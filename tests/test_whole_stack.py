@@ -61,6 +61,41 @@ def test_best_priced_equals_the_brute_force_optimum(stack, ab):
     assert priced == pytest.approx(brute_priced(stack, prices), abs=1e-9)
 
 
+@settings(max_examples=20, deadline=None)
+@given(small_stacks(), st.integers(0, 2))
+def test_excluded_candidates_are_avoided_exactly(stack, pick):
+    """``exclude`` takes a candidate out of one interspace: the result is the brute-force
+    optimum over the others, still with its certificate."""
+    prices = dict(PRICES)
+    n = 1
+    for it in stack.interspaces:
+        n *= sum(it.census().values())
+    if n > 20_000:
+        return
+    first = best_priced(stack, prices=prices)
+    i = pick % len(stack.interspaces)
+    banned = first.topology.choices[i].components
+    if sum(stack.interspaces[i].census().values()) < 2:
+        return
+    got = best_priced(stack, prices=prices, start=2, exclude={i: {banned}})
+    assert got.exact and got.topology.choices[i].components != banned
+    its = stack.interspaces
+    lists = [[c for c in it.ranked(10_000).candidates if k != i or c.components != banned] for k, it in enumerate(its)]
+    sizes = [len(s) for s in stack.slices]
+    regions = end_regions(stack)
+    want = min(t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1)
+               for t in (StackTopology.of(sizes, list(combo), regions) for combo in itertools.product(*lists)))
+    t = got.topology
+    assert t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1) == pytest.approx(want, abs=1e-9)
+
+
+def test_excluding_every_candidate_is_an_error():
+    stack = ContourStack.from_slices([(0.0, [circle(0, 0, 2)]), (2.0, [circle(0, 0, 2)])])
+    only = [c.components for c in stack.interspaces[0].ranked(100).candidates]
+    with pytest.raises(toposlice.InfeasibleConstraintError, match="excluded"):
+        best_priced(stack, exclude={0: set(only)})
+
+
 def test_prices_are_checked():
     stack = sample_stacks()["ring"]
     with pytest.raises(toposlice.ArgumentError, match="unknown price"):

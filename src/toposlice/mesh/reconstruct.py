@@ -492,8 +492,58 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                                  "optimal beyond them (topology='local' chooses each interspace alone)"
                                  if deep else "whole-stack topology: a ranking was not exact, so neither is the choice")
                 choices = list(chosen.topology.choices)
+                choices = _checked_choices(stack, choices)
+                options = dict(joins=joins, end_caps=end_caps, smoothing=smoothing)
+                r = _build(stack, choices, options, notes, progress, _old)
+                return _buildable(stack, r, ranked, options, notes, progress,
+                                  dict(singularities=split or None, objective=objective, caps=caps,
+                                       time_limit=search_time, limit=WHOLE_STACK_LIMIT))
     choices = _checked_choices(stack, choices)
     return _build(stack, choices, dict(joins=joins, end_caps=end_caps, smoothing=smoothing), notes, progress, _old)
+
+
+#: Times the automatic topology is chosen again when its surface crosses itself (see
+#: :func:`_buildable`).
+BUILDABLE_TRIES = 3
+
+
+def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, progress, search: dict) -> Reconstruction:
+    """The automatic whole-stack topology, made buildable: where the surface crosses itself in
+    an interspace whose whole-stack choice is not that interspace's own best (a join or a piece
+    the prices asked for), the choice is excluded there and the whole stack is chosen again,
+    exactly, over the others (up to :data:`BUILDABLE_TRIES` times, rebuilding only the touched
+    blocks). The surface with the fewest crossing pairs is kept, and a warning says what was
+    changed."""
+    from ..errors import ToposliceError
+    from ..topology.stack_topology import best_priced
+
+    its = stack.interspaces
+    excluded: dict = {}
+    best = r
+    for _ in range(BUILDABLE_TRIES):
+        if not best.report.self_intersections:
+            break
+        bad = [i for i in best._session["crossing_blocks"] if i < len(its)
+               and best.choices[i].components != ranked[i].best.components]
+        if not bad:
+            break
+        for i in bad:
+            excluded.setdefault(i, set()).add(best.choices[i].components)
+        try:
+            chosen = best_priced(stack, rankings=ranked, exclude=excluded, **search)
+        except ToposliceError:
+            break
+        choices = _checked_choices(stack, list(chosen.topology.choices))
+        r2 = _build(stack, choices, options, list(notes), progress, best._session["state"])
+        if r2.report.self_intersections >= best.report.self_intersections:
+            break
+        best = r2
+    if best is not r:
+        changed = sorted(i for i in range(len(its)) if best.choices[i].components != r.choices[i].components)
+        best = _with_warning(best, "whole-stack topology: the cheapest choice's surface crossed itself at interspace(s) "
+                                   f"{', '.join(map(str, sorted(excluded)))}; the cheapest one that builds with fewer "
+                                   f"crossings was taken (changed: {', '.join(map(str, changed))})")
+    return best
 
 
 def _checked_choices(stack, topology) -> tuple:
@@ -611,6 +661,9 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     slabs = block_slabs(stack, len(fblocks)) if len(fblocks) == len(blocks) else []
     pairs = final_crossings(fv, ff, foffsets, fblocks, slabs, touched)
     rep = replace(rep, self_intersections=min(len(pairs), 1000))
+    # the blocks (interspaces in order, then the two ends) that hold a crossing face
+    crossing_blocks = sorted({int(b) for b in np.searchsorted(np.asarray(foffsets), np.asarray(pairs).reshape(-1),
+                                                               side="right") - 1}) if pairs else []
     # the SPEC §7 places of each interspace's singular points, reused for unchanged choices
     cache = old.places if old is not None else {}
     keys = [(it.index, candidate_key(c)) for it, c in zip(its, choices)]
@@ -626,7 +679,8 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
         progress(total, total, "done")
     return Reconstruction(vertices=fv, faces=ff, choices=tuple(choices), report=rep, smoothing=smoothing,
                           singular_points=places, warnings=tuple(notes), joins=options["joins"],
-                          end_caps=end_caps, _session={"stack": stack, "state": state, "options": None})
+                          end_caps=end_caps, _session={"stack": stack, "state": state, "options": None,
+                                                       "crossing_blocks": crossing_blocks})
 
 
 def _name(stack) -> str:

@@ -331,22 +331,24 @@ def _check_prices(prices) -> dict:
 
 #: A piece of the surface counts for the component price only when one of its contours is an
 #: outer boundary of material (odd depth) with an equivalent radius of at least this fraction
-#: of the median spacing. A sliver or a speck far smaller than the spacing (a planning system's
-#: stray 0.01 mm² contour) is no evidence of a piece, and joining it to the rest to save the
-#: price would build a join that the surface cannot resolve; a cavity (a piece bounded by holes
-#: only, a vessel's cross-sections that start and end inside a lung) is not a piece of the
-#: object either.
-PIECE_MIN_RADIUS = 0.25
+#: of the median spacing. A cavity (a piece bounded by holes only, a vessel's cross-sections
+#: that start and end inside a lung) is not a piece of the object. The fraction is fitted with
+#: the prices in the cross-validation (``benchmarks/topology_cv.RADIUS_GRID``): every held-out
+#: fold chose 0, so every outer contour counts; a join that the price asks for and that the
+#: surface cannot resolve (a speck beside a large contour) is excluded when the surface is
+#: built (``reconstruct``: the whole stack is chosen again without it).
+PIECE_MIN_RADIUS = 0.0
 
 
-def significant_contours(stack) -> list:
+def significant_contours(stack, min_radius: float | None = None) -> list:
     """Per slice, whether each contour makes its piece count for the component price: an
-    outer boundary of material (odd depth) large against the spacing (:data:`PIECE_MIN_RADIUS`)."""
+    outer boundary of material (odd depth) with an equivalent radius of at least
+    ``min_radius`` (default :data:`PIECE_MIN_RADIUS`) times the median spacing."""
     import numpy as np
 
     z = stack.z
     h = float(np.median(np.diff(z))) if len(z) > 1 else 1.0
-    r_min = PIECE_MIN_RADIUS * h
+    r_min = (PIECE_MIN_RADIUS if min_radius is None else min_radius) * h
     return [[bool(d % 2 == 1 and np.sqrt(abs(a) / np.pi) >= r_min) for a, d in zip(s.areas(), s.depths())]
             for s in stack.slices]
 
@@ -376,7 +378,7 @@ def significant_pieces(stack, choices) -> int:
 
 def best_priced(stack, *, prices: dict | None = None, singularities: dict | None = None, objective: str = "overlap",
                 weights: dict | None = None, caps: str = "regions", time_limit: float | None = None,
-                start: int = 20, limit: int = 320, rankings=None) -> ConstrainedChoice:
+                start: int = 20, limit: int = 320, rankings=None, exclude: dict | None = None) -> ConstrainedChoice:
     """The whole-stack topology of least *priced* cost: the sum of its interspaces' costs plus
     ``prices["handle"]`` per unit of total genus and ``prices["component"]`` per connected piece
     beyond the first (defaults :data:`PRICES`).
@@ -397,6 +399,10 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         ``{interspace: s}`` fixed numbers of singular points.
     rankings : sequence of Ranking, optional
         Precomputed ranked lists (their length is the start; they grow as needed).
+    exclude : dict, optional
+        ``{interspace: set of components}``: candidates (by their ``components``) that the
+        topology may not use there (e.g. one whose surface could not be built without
+        crossings); the search stays exact over the others.
 
     Examples
     --------
@@ -422,6 +428,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     # price α G is at least α (c0 - Σ components)
     c0 = const / 2 + 1
     significant = significant_contours(stack)
+    banned = {int(i): {tuple(c) for c in cs} for i, cs in (exclude or {}).items()}
     memo: dict = {}
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
@@ -439,7 +446,26 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                 from ..errors import InfeasibleConstraintError
 
                 raise InfeasibleConstraintError(f"interspace {i} has no candidate with {s_fixed.get(i)} singular points")
-        lists = [[(c.cost, c.components) for c in r.candidates] for r in ranked]
+        # the excluded candidates are left out of the programme; the bounds below still use the
+        # last listed cost (every unlisted candidate costs at least that)
+        allowed = [[j for j, c in enumerate(r.candidates) if c.components not in banned.get(i, ())]
+                   for i, r in enumerate(ranked)]
+        for i, a in enumerate(allowed):
+            if not a and complete[i]:
+                from ..errors import InfeasibleConstraintError
+
+                raise InfeasibleConstraintError(f"interspace {i}: every candidate is excluded")
+        if any(not a for a in allowed):  # a list made only of excluded candidates: grow it
+            grow = [i for i, a in enumerate(allowed) if not a and ks[i] < limit]
+            if not grow:
+                from ..errors import InfeasibleConstraintError
+
+                raise InfeasibleConstraintError("no candidate is left where the excluded ones were listed")
+            for i in grow:
+                ks[i] = min(limit, ks[i] * 4)
+            continue
+        lists = [[(r.candidates[j].cost, r.candidates[j].components) for j in a] for r, a in zip(ranked, allowed)]
+        last = [r.candidates[-1].cost for r in ranked]
         cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions, significant, memo)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
@@ -451,15 +477,15 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         # candidate its last listed cost with 1 component (resp. with every contour its own)
         def least(i, f, unlisted):
             v = min(c + f(len(comps)) for c, comps in lists[i])
-            return v if complete[i] else min(v, lists[i][-1][0] + unlisted)
+            return v if complete[i] else min(v, last[i] + unlisted)
 
         n_contours = [len(it.lower) + len(it.upper) for it in its]
         ma = [least(i, lambda n: -alpha * n, -alpha * n_contours[i]) for i in range(len(its))]
         sum_a = sum(ma)
 
         def bound(i):
-            b0 = prefix[i] + lists[i][-1][0] + suffix[i + 1]
-            ba = sum_a - ma[i] + lists[i][-1][0] - alpha * n_contours[i] + alpha * c0
+            b0 = prefix[i] + last[i] + suffix[i + 1]
+            ba = sum_a - ma[i] + last[i] - alpha * n_contours[i] + alpha * c0
             return max(b0, ba)
 
         need = [i for i in range(len(its)) if not complete[i] and bound(i) < cost - 1e-9]
@@ -480,7 +506,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                 except ToposliceError:  # beyond exact counting: grow to the limit
                     totals[i] = limit
             ks[i] = min(limit, ks[i] * 4, totals[i])
-    choice = [ranked[i].candidates[j] for i, j in enumerate(idx)]
+    choice = [ranked[i].candidates[allowed[i][j]] for i, j in enumerate(idx)]
     return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=exact,
                              candidates_considered=tuple(len(r.candidates) for r in ranked))
 
