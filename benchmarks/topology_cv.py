@@ -308,8 +308,11 @@ def fit_prices(cuts, graphs: dict, with_hits: bool = False):
 
 
 #: The piece radii (fractions of the spacing, ``stack_topology.PIECE_MIN_RADIUS``) tried
-#: with the prices; ties go to the larger radius (fewer pieces priced).
-RADIUS_GRID = (0.5, 0.25, 0.125, 0.0)
+#: with the prices; ties go to the larger radius (fewer pieces priced). 0 (every speck priced)
+#: is left out: on speckled label maps (the prostate phantom of ``benchmarks/hostile.py``) the
+#: prices then join noise to noise, and label 7 took 32 s (over its 30 s target) with 28
+#: crossing pairs, against 3 s and no crossing at 0.125 and at 0.25.
+RADIUS_GRID = (0.5, 0.25, 0.125)
 
 
 def fit_pieces_and_prices(cuts, train, lists_of) -> tuple[float, dict]:

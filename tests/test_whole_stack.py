@@ -129,6 +129,27 @@ def test_the_whole_stack_choice_makes_each_nsclc_lung_one_piece():
         assert auto.components < local.components
 
 
+def test_a_whole_stack_choice_that_cannot_be_built_cleanly_is_chosen_again():
+    """NSCLC Lung-Right: the cheapest priced topology joins a 1.2 mm² speck beside the lung in
+    one interspace, and that join's surface crosses itself. The reconstruction excludes it,
+    chooses the whole stack again (exactly, without it) and builds a surface with no crossing,
+    and says so."""
+    path = shared_file("rtstruct", "mirp-nsclc-lung1-001-rs.dcm")
+    stack = toposlice.load(path, structure="Lung-Right")
+    first = best_priced(stack).topology
+    r = toposlice.reconstruct(stack)
+    assert r.report.ok and r.report.self_intersections == 0
+    notes = [w for w in r.warnings if "crossed itself" in w]
+    assert len(notes) == 1
+    import re
+
+    excluded = [int(x) for x in re.search(r"interspace\(s\) ([\d, ]+);", notes[0]).group(1).split(",")]
+    assert all(r.choices[i].components != first.choices[i].components for i in excluded)
+    # still the priced optimum's kind of answer: one lung, no more handles than it had
+    assert significant_pieces(stack, r.choices) == 1
+    assert r.report.genus <= first.genus
+
+
 @settings(max_examples=30, deadline=None)
 @given(small_stacks())
 def test_cost_terms_reproduce_the_costs(stack):

@@ -509,8 +509,8 @@ BUILDABLE_TRIES = 3
 
 def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, progress, search: dict) -> Reconstruction:
     """The automatic whole-stack topology, made buildable: where the surface crosses itself in
-    an interspace whose whole-stack choice is not that interspace's own best (a join or a piece
-    the prices asked for), the choice is excluded there and the whole stack is chosen again,
+    or beside an interspace whose whole-stack choice is not that interspace's own best (a join
+    or a piece the prices asked for), the choice is excluded there and the whole stack is chosen again,
     exactly, over the others (up to :data:`BUILDABLE_TRIES` times, rebuilding only the touched
     blocks). The surface with the fewest crossing pairs is kept, and a warning says what was
     changed."""
@@ -519,25 +519,33 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
 
     its = stack.interspaces
     excluded: dict = {}
-    best = r
+    best = cur = r
     for _ in range(BUILDABLE_TRIES):
         if not best.report.self_intersections:
             break
-        bad = [i for i in best._session["crossing_blocks"] if i < len(its)
-               and best.choices[i].components != ranked[i].best.components]
+        # a block's surface bends toward its neighbours' (the morph, the smoothing): a crossing
+        # in block k may come from the choice of interspace k - 1, k or k + 1 (the ends: the
+        # first and the last interspace)
+        near = set()
+        for k in cur._session["crossing_blocks"]:
+            k = 0 if k == len(its) else len(its) - 1 if k == len(its) + 1 else k
+            near.update(i for i in (k - 1, k, k + 1) if 0 <= i < len(its))
+        bad = [i for i in sorted(near) if cur.choices[i].components != ranked[i].best.components]
         if not bad:
             break
-        for i in bad:
-            excluded.setdefault(i, set()).add(best.choices[i].components)
+        for i in bad:  # the exclusions add up: each try avoids every choice that crossed before
+            excluded.setdefault(i, set()).add(cur.choices[i].components)
         try:
             chosen = best_priced(stack, rankings=ranked, exclude=excluded, **search)
         except ToposliceError:
             break
-        choices = _checked_choices(stack, list(chosen.topology.choices))
-        r2 = _build(stack, choices, options, list(notes), progress, best._session["state"])
-        if r2.report.self_intersections >= best.report.self_intersections:
+        try:  # (a choice whose mesh is not its predicted surface ends the search)
+            choices = _checked_choices(stack, list(chosen.topology.choices))
+            cur = _build(stack, choices, options, list(notes), progress, cur._session["state"])
+        except ToposliceError:
             break
-        best = r2
+        if cur.report.self_intersections < best.report.self_intersections:
+            best = cur
     if best is not r:
         changed = sorted(i for i in range(len(its)) if best.choices[i].components != r.choices[i].components)
         best = _with_warning(best, "whole-stack topology: the cheapest choice's surface crossed itself at interspace(s) "

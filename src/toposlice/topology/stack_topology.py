@@ -331,13 +331,14 @@ def _check_prices(prices) -> dict:
 
 #: A piece of the surface counts for the component price only when one of its contours is an
 #: outer boundary of material (odd depth) with an equivalent radius of at least this fraction
-#: of the median spacing. A cavity (a piece bounded by holes only, a vessel's cross-sections
-#: that start and end inside a lung) is not a piece of the object. The fraction is fitted with
-#: the prices in the cross-validation (``benchmarks/topology_cv.RADIUS_GRID``): every held-out
-#: fold chose 0, so every outer contour counts; a join that the price asks for and that the
-#: surface cannot resolve (a speck beside a large contour) is excluded when the surface is
-#: built (``reconstruct``: the whole stack is chosen again without it).
-PIECE_MIN_RADIUS = 0.0
+#: of the median spacing. A speck far smaller than the spacing (a planning system's stray
+#: contour, the noise of a speckled label map) is no evidence of a piece; a cavity (a piece
+#: bounded by holes only, a vessel's cross-sections that start and end inside a lung) is not a
+#: piece of the object. The fraction is fitted with the prices in the cross-validation
+#: (``benchmarks/topology_cv.RADIUS_GRID``, every held-out fold chose 0.125). A join that the
+#: price asks for and that the surface cannot resolve is excluded when the surface is built
+#: (``reconstruct`` chooses the whole stack again without it).
+PIECE_MIN_RADIUS = 0.125
 
 
 def significant_contours(stack, min_radius: float | None = None) -> list:
