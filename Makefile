@@ -60,6 +60,9 @@ bench: build $(VENV)/.bench-deps
 	cd benchmarks && ../$(PY) constraints.py && ../$(PY) tiling.py
 	$(PY) benchmarks/reconstruction.py
 	cd benchmarks && ../$(PY) surface_accuracy.py && ../$(PY) surface_sweep.py
+	$(PY) benchmarks/masks.py
+	$(PY) benchmarks/batch.py
+	$(PY) benchmarks/peers.py
 
 clean:
 	rm -rf target $(VENV) src/toposlice/*.so web/node_modules src/toposlice/web/static
