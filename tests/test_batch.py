@@ -313,3 +313,15 @@ def test_thread_count_follows_rayon(monkeypatch):
     assert thread_count() >= 1
     monkeypatch.delenv("RAYON_NUM_THREADS")
     assert thread_count() == len(os.sched_getaffinity(0))
+
+
+def test_without_dask_the_command_says_what_to_install(tmp_path, capsys, monkeypatch):
+    import sys
+
+    ball(tmp_path / "a.json")
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
+    assert main(["batch", str(tmp_path / "a.json"), "--all", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "toposlice[batch]" in err and "Traceback" not in err
+    # serial needs no Dask
+    assert main(["batch", str(tmp_path / "a.json"), "--all", "--out", str(tmp_path / "o"), "--scheduler", "serial"]) == 0
