@@ -15,11 +15,11 @@ Best of 5, warm.
 from __future__ import annotations
 
 import pathlib
-import time
 
 import numpy as np
 
 import toposlice
+from _timing import best_with_result
 from toposlice.io.reference import read_grid
 from toposlice.mesh.voxelize import ImageGrid
 
@@ -27,13 +27,7 @@ SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtst
 
 
 def best(fn, n=5):
-    out, t = None, None
-    for _ in range(n):
-        t0 = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t0
-        t = dt if t is None else min(t, dt)
-    return t, out
+    return best_with_result(n, fn)
 
 
 def main():

@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 import toposlice
+from _timing import best_with_result
 from toposlice.stack import ContourStack
 
 SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtstruct"
@@ -92,14 +93,8 @@ def peak_rss_mb(path, name) -> float:
 
 
 def best_of(fn, n=3):
-    fn()  # warm
-    best = None
-    for _ in range(n):
-        t0 = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t0
-        best = dt if best is None else min(best, dt)
-    return best, out
+    """Best of ``n`` after one warm call: ``(seconds, result)``."""
+    return best_with_result(n, fn, warm=True)
 
 
 def main():

@@ -482,9 +482,9 @@ def run_job(spec: dict, out_dir: str, key: str, attempt: int = 1) -> dict:
 
     import numpy as np
 
-    from .io import load
+    from .io import load_with_notes
     from .io.mesh_files import write_mesh
-    from .mesh.reconstruct import reconstruct
+    from .mesh.reconstruct import reconstruct, require_closed
     from .topology.topology_file import save_topology
 
     set_thread_limits()
@@ -509,12 +509,8 @@ def run_job(spec: dict, out_dir: str, key: str, attempt: int = 1) -> dict:
                 load_opts["repair"] = True
             if o.get("allow_external_files"):
                 load_opts["allow_external"] = True
-            stack = load(job.input, format=o.get("format"), **load_opts)
-            notes = [f"repaired slice {r['slice']}: {r['change']} ({r['why']})" for r in stack.source.get("repairs", ())]
-            if o.get("min_area"):
-                stack, dropped = stack.drop_small(o["min_area"])
-                if dropped:
-                    notes.append(f"dropped {dropped} contour(s) enclosing less than min_area {o['min_area']:g}")
+            stack, notes = load_with_notes(job.input, format=o.get("format"), min_area=o.get("min_area", 0.0),
+                                           **load_opts)
             times["load"] = time.perf_counter() - t0
             t1 = time.perf_counter()
             r = reconstruct(stack, o.get("topology", "auto"), objective=o.get("objective", "overlap"),
@@ -523,10 +519,8 @@ def run_job(spec: dict, out_dir: str, key: str, attempt: int = 1) -> dict:
                             thickness=o.get("thickness"), gaps=o.get("gaps", "split"), search_time=o.get("search_time"))
             times["reconstruct"] = time.perf_counter() - t1
             rep = r.report
-            if not rep.ok and o.get("end_caps", "smooth") != "none":
-                raise ToposliceError(f"{job.input}: the surface is not a closed manifold once written "
-                                     f"(closed={rep.closed}, manifold={rep.vertex_manifold}, "
-                                     f"{rep.degenerate_faces} zero-area faces); nothing was written")
+            if o.get("end_caps", "smooth") != "none":
+                require_closed(r, job.input)
             t2 = time.perf_counter()
             mask_doc = None
             if o.get("mask"):
@@ -605,7 +599,9 @@ def _client(scheduler: str, workers: int | None, threads: int, dashboard: bool):
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
     if scheduler == "local":
-        n = workers or max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+        from .limits import usable_cores
+
+        n = workers or usable_cores()
         env = {k: str(threads) for k in THREAD_VARIABLES}
         # a worker that dies fails its job at once: the retries are counted here, per job
         with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
@@ -702,12 +698,10 @@ def run_batch(jobs, out_dir, *, scheduler: str = "local", workers: int | None = 
         else:
             todo.append((k, job, key))
 
-    def outcome(k, job, attempt, rep=None, error=None):
-        if error is None and rep.get("status") == "ok":
+    def outcome(job, attempt, rep):
+        if rep.get("status") == "ok":
             return JobResult(job, "ok", attempt, None, rep)
-        if error is None:
-            return JobResult(job, "failed", attempt, rep.get("message"), rep)
-        return None
+        return JobResult(job, "failed", attempt, rep.get("message"), rep)
 
     def give_up(k, job, key, attempt, msg):
         doc = {"job": job.name, "key": key, "toposlice": __version__, "input": job.input, "structure": job.structure,
@@ -729,14 +723,14 @@ def run_batch(jobs, out_dir, *, scheduler: str = "local", workers: int | None = 
                     if attempt > retries:
                         give_up(k, job, key, attempt, _failure_message(e))
                     continue
-                finished(k, outcome(k, job, attempt, rep))
+                finished(k, outcome(job, attempt, rep))
                 break
     elif todo:
         client, cluster = _client(scheduler, workers, threads, dashboard)
         try:
             with client.as_current():
                 _on_dask(client, todo, out, retries, give_up,
-                         lambda k, job, attempt, rep: finished(k, outcome(k, job, attempt, rep)))
+                         lambda k, job, attempt, rep: finished(k, outcome(job, attempt, rep)))
         finally:
             client.close()
             if cluster is not None:

@@ -166,7 +166,7 @@ def _kind(args) -> str:
 
 
 def _load_input(args):
-    from .io import load
+    from .io import load_with_notes
 
     kind = _kind(args)
     opts = {}
@@ -185,16 +185,10 @@ def _load_input(args):
         opts["repair"] = True
     if getattr(args, "allow_external_files", False) and kind in ("vtm", "labels"):
         opts["allow_external"] = True
-    stack = load(args.input, format=args.format, **opts)
-    for r in stack.source.get("repairs", ()):
-        where = f"slice {r['slice']} (z = {r['z']:.6g})" + (f", contour {r['contour']}" if r["contour"] is not None else "")
-        _warn(f"repaired {where}: {r['change']} ({r['why']}); area {r['area_before']:.6g} -> {r['area_after']:.6g} "
-              f"{stack.units}^2")
-    min_area = getattr(args, "min_area", None)
-    if min_area:
-        stack, dropped = stack.drop_small(min_area)
-        if dropped:
-            _warn(f"dropped {dropped} contour(s) enclosing less than --min-area {min_area:g} {stack.units}^2")
+    stack, notes = load_with_notes(args.input, format=args.format, min_area=getattr(args, "min_area", None) or 0.0,
+                                   **opts)
+    for note in notes:
+        _warn(note)
     return stack
 
 
@@ -213,6 +207,7 @@ _API_WORDS = [  # the API's words in an error message, and the CLI's
     (r"\bthickness must be\b", "--thickness must be"),
     (r"\ballow_external=True\b", "--allow-external-files"),
     (r"\bsearch_time\b", "--search-time"),
+    (r"\bmin_area\b", "--min-area"),
     (r"\bgaps='error'", "--gaps error"),
 ]
 
@@ -485,7 +480,7 @@ def _progress_bar(mode: str):
 
 def _cmd_reconstruct(args) -> int:
     from .io.mesh_files import write_mesh
-    from .mesh.reconstruct import reconstruct
+    from .mesh.reconstruct import reconstruct, require_closed
     from .topology.topology_file import save_topology
 
     from .io._common import check_output
@@ -518,10 +513,8 @@ def _cmd_reconstruct(args) -> int:
             bar(None, None)
     for w in r.warnings:
         _warn(w)
-    if not r.report.ok and args.end_caps != "none":
-        raise ToposliceError(f"{args.input}: the surface is not a closed manifold once written "
-                             f"(closed={r.report.closed}, manifold={r.report.vertex_manifold}, "
-                             f"{r.report.degenerate_faces} zero-area faces); nothing was written")
+    if args.end_caps != "none":
+        require_closed(r, args.input)
     if args.mask:  # before any file is written: a mask too large is refused here
         if grid is None:
             from .mesh.voxelize import ImageGrid
@@ -610,7 +603,7 @@ def _cmd_batch(args) -> int:
                                  "this input, add --all")
         rows, base = read_manifest(args.source), os.path.dirname(os.path.abspath(args.source))
     defaults = {k: getattr(args, k) for k in ("objective", "smoothing", "end_caps", "joins", "topology", "search_time",
-                                              "format", "every", "min_area", "reference", "voxel")
+                                              "format", "every", "min_area", "voxel")
                 if getattr(args, k, None) is not None}
     if args.repair:
         defaults["repair"] = True
@@ -618,7 +611,7 @@ def _cmd_batch(args) -> int:
         defaults["mask"] = True
     if args.mesh_format:
         defaults["mesh"] = args.mesh_format
-    if args.reference is not None:
+    if args.reference is not None:  # relative to the working directory, not to the manifest
         defaults["reference"] = os.path.abspath(args.reference)
     jobs = expand_jobs(rows, base_dir=base, defaults=defaults)
     print(f"toposlice batch: {len(jobs)} job(s) -> {os.path.abspath(args.out)} "

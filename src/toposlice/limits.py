@@ -30,15 +30,22 @@ MAX_JSON_DEPTH = 64
 MAX_TOP = 100_000
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system has one)."""
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 def thread_count() -> int:
     """The threads toposlice's own pools use: ``RAYON_NUM_THREADS`` when it is set (the core's
-    pool follows it too; a batch worker sets it to 1), else the cores this process may use."""
+    pool follows it too; a batch worker sets it to 1), else :func:`usable_cores`."""
     import os
 
     env = os.environ.get("RAYON_NUM_THREADS", "").strip()
     if env.isdigit() and int(env) > 0:
         return int(env)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+    return usable_cores()

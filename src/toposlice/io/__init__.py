@@ -23,7 +23,7 @@ import os
 
 from ..errors import FormatError
 
-__all__ = ["load", "save", "list_structures", "detect_format", "FORMATS"]
+__all__ = ["load", "load_with_notes", "save", "list_structures", "detect_format", "FORMATS"]
 
 FORMATS = ("json", "rtstruct", "seg", "labels", "csl", "vtp")
 
@@ -142,6 +142,29 @@ def load(path, *, format: str | None = None, **options):
         raise OptionError(f"{os.fspath(path)}: the {fmt} reader takes no option {', '.join(map(repr, wrong))}; "
                           f"it takes {', '.join(takes) or 'none'}", options=wrong)
     return _load(path, **options)
+
+
+def load_with_notes(path, *, format: str | None = None, min_area: float = 0.0, **options):
+    """:func:`load`, then the contours enclosing less than ``min_area`` dropped
+    (:meth:`ContourStack.drop_small`), with what was changed in words: one note for each
+    contour the reader repaired (``repair=True``) and one for the contours dropped.
+
+    Returns
+    -------
+    stack : ContourStack
+    notes : list of str
+    """
+    stack = load(path, format=format, **options)
+    notes = []
+    for r in stack.source.get("repairs", ()):
+        where = f"slice {r['slice']} (z = {r['z']:.6g})" + (f", contour {r['contour']}" if r["contour"] is not None else "")
+        notes.append(f"repaired {where}: {r['change']} ({r['why']}); area {r['area_before']:.6g} -> "
+                     f"{r['area_after']:.6g} {stack.units}^2")
+    if min_area:
+        stack, dropped = stack.drop_small(min_area)
+        if dropped:
+            notes.append(f"dropped {dropped} contour(s) enclosing less than min_area {min_area:g} {stack.units}^2")
+    return stack, notes
 
 
 def save(stack, path) -> None:

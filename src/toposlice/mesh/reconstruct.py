@@ -413,6 +413,19 @@ def reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps:
     raise first
 
 
+def require_closed(r: Reconstruction, where) -> None:
+    """Raise :class:`~toposlice.ToposliceError` (naming ``where``, the input) unless the surface
+    is a closed manifold once written: what the command line and the batch check before they
+    write a file."""
+    from ..errors import ToposliceError
+
+    rep = r.report
+    if not rep.ok:
+        raise ToposliceError(f"{where}: the surface is not a closed manifold once written (closed={rep.closed}, "
+                             f"manifold={rep.vertex_manifold}, {rep.degenerate_faces} zero-area faces); "
+                             "nothing was written")
+
+
 def _with_warning(r: Reconstruction, text: str) -> Reconstruction:
     from dataclasses import replace
 
