@@ -104,7 +104,8 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
     def fit(train_cuts_idx):
         items = [x for ci in train_cuts_idx for x in cuts[ci].items if x is not None]
         w = dict(fixed_weights) if fixed_weights is not None else cv.fit_weights(items, START_WEIGHTS)
-        radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w))
+        radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w),
+                                                  tag=tuple(sorted(w.items())))
         prices = dict(prices, piece_radius=radius)
         ranks, margins = [], []
         for x, lst in zip(items, cv.pool_rankings(items, w, k=2)):
@@ -137,7 +138,8 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
                 st = cut.stack
                 sizes = [len(s) for s in st.slices]
                 lists = [[(c.cost, c.components) for c in it.ranked(20, weights=w).candidates] for it in st.interspaces]
-                _, idx, _ = _priced_dp(sizes, lists, prices["handle"], prices["component"], end_regions(st),
+                _, idx, _ = _priced_dp(sizes, lists, (prices["handle"], prices["short_handle"]), prices["component"],
+                                       end_regions(st),
                                        significant_contours(st, prices["piece_radius"]))
                 k, _, gg = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(idx)], end_regions(st))
                 kl, _, gl = surface_summary(sizes, [lst[0][1] for lst in lists], end_regions(st))

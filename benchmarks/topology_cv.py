@@ -236,8 +236,8 @@ class PricedGraph:
             for st in states:
                 out = []
                 for j, (c, comps) in enumerate(lst):
-                    new, closed, handles = _priced_step(st, comps, sizes[i + 1], sig[i + 1])
-                    out.append((new, c, closed, handles, j))
+                    new, closed, handles, short = _priced_step(st, comps, sizes[i + 1], sig[i + 1])
+                    out.append((new, c, closed, handles - short, short, j))
                     nxt.add(new)
                 trans[st] = out
             self.layers.append(trans)
@@ -245,21 +245,22 @@ class PricedGraph:
         self.ends = {st: (_top_caps(st, last), st[2]) for st in states}
         self.regions = regions
 
-    def best(self, alpha: float, beta: float):
+    def best(self, prices: dict):
+        alpha, alpha_s, beta = prices["handle"], prices["short_handle"], prices["component"]
         layer = {self.start: (0.0, ())}
         for trans in self.layers:
             nxt: dict = {}
             for st, (cost, path) in layer.items():
-                for new, c, closed, handles, j in trans[st]:
-                    v = cost + c + alpha * handles + beta * closed
+                for new, c, closed, tall, short, j in trans[st]:
+                    v = cost + c + alpha * tall + alpha_s * short + beta * closed
                     old = nxt.get(new)
                     if old is None or v < old[0] - 1e-12:
                         nxt[new] = (v, path + (j,))
             layer = nxt
         best = None
         for st, (cost, path) in layer.items():
-            (op, h), closed_any = self.ends[st]
-            v = cost + alpha * h + beta * (op - (1 if (op >= 1 or closed_any) else 0))
+            (op, h, short), closed_any = self.ends[st]
+            v = cost + alpha * (h - short) + alpha_s * short + beta * (op - (1 if (op >= 1 or closed_any) else 0))
             if best is None or v < best[0] - 1e-12:
                 best = (v, path)
         return best[1]
@@ -278,7 +279,7 @@ def whole_stack_hits(cuts, graphs: dict, prices: dict) -> tuple[int, int]:
     hit = n = 0
     for ci, g in graphs.items():
         n += 1
-        hit += g.summary(g.best(prices["handle"], prices["component"])) == cuts[ci].truth_cg
+        hit += g.summary(g.best(prices)) == cuts[ci].truth_cg
     return hit, n
 
 
@@ -291,20 +292,40 @@ def local_hits(cuts, graphs: dict) -> tuple[int, int]:
     return hit, n
 
 
+#: The grids of the prices (``stack_topology.PRICES``). A handle seen on two slices or more
+#: costs little or nothing on every mesh; the grid of its price is short.
 PRICE_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
+HANDLE_GRID = (0.0, 0.25, 0.5, 1.0)
 
 
-def fit_prices(cuts, graphs: dict, with_hits: bool = False):
-    """The grid point of (handle, component) prices with the most true (components, genus);
-    ties go to the smaller prices. With ``with_hits``: ``(prices, hits)``."""
-    best, best_h = {"handle": 0.0, "component": 0.0}, -1
-    for a in PRICE_GRID:
-        for b in PRICE_GRID:
-            p = {"handle": a, "component": b}
-            h, _ = whole_stack_hits(cuts, graphs, p)
-            if h > best_h:
-                best, best_h = p, h
-    return (best, best_h) if with_hits else best
+def price_grid():
+    """Every grid point of the prices, in order (smaller prices first)."""
+    return [{"handle": a, "short_handle": s, "component": b}
+            for a in HANDLE_GRID for s in PRICE_GRID for b in PRICE_GRID]
+
+
+#: Per (cut, piece radius, the lists' weights): the hit of each grid point (filled once; the
+#: folds of a fixed-weight run share the lists, so each cut is scored once).
+_HITS: dict = {}
+
+
+def cut_hits(cuts, ci, lists, radius, tag) -> np.ndarray:
+    """Whether the priced choice of cut ``ci`` has the true (components, genus), for every
+    point of :func:`price_grid` (cached under ``tag``, which names the lists)."""
+    key = (ci, radius, tag)
+    if key not in _HITS:
+        g = PricedGraph(cuts[ci].stack, lists, radius)
+        _HITS[key] = np.array([g.summary(g.best(p)) == cuts[ci].truth_cg for p in price_grid()])
+    return _HITS[key]
+
+
+def fit_prices(cuts, train, lists_of, radius, tag):
+    """The grid point with the most true (components, genus) on ``train``: ``(prices, hits)``.
+    Ties go to the point listed first (the smaller prices)."""
+    total = sum(cut_hits(cuts, ci, lists_of(ci), radius, tag).astype(int)
+                for ci in train if cuts[ci].truth_cg is not None)
+    k = int(np.argmax(total))
+    return price_grid()[k], int(total[k])
 
 
 #: The piece radii (fractions of the spacing, ``stack_topology.PIECE_MIN_RADIUS``) tried
@@ -315,18 +336,17 @@ def fit_prices(cuts, graphs: dict, with_hits: bool = False):
 RADIUS_GRID = (0.5, 0.25, 0.125)
 
 
-def fit_pieces_and_prices(cuts, train, lists_of) -> tuple[float, dict]:
+def fit_pieces_and_prices(cuts, train, lists_of, tag=None) -> tuple[float, dict]:
     """The piece radius and the prices with the most true (components, genus) on ``train``
-    (cut indices); ``lists_of(ci)`` gives a cut's pool rankings."""
+    (cut indices); ``lists_of(ci)`` gives a cut's pool rankings, ``tag`` names them (cuts
+    scored under the same tag are scored once)."""
     best = None
-    lists = {ci: lists_of(ci) for ci in train if cuts[ci].truth_cg is not None}
+    tag = tag if tag is not None else object()
     for radius in RADIUS_GRID:
-        graphs = {ci: PricedGraph(cuts[ci].stack, lst, radius) for ci, lst in lists.items()}
-        prices, hits = fit_prices(cuts, graphs, with_hits=True)
+        prices, hits = fit_prices(cuts, train, lists_of, radius, tag)
         if best is None or hits > best[2]:
             best = (radius, prices, hits)
     return best[0], best[1]
-
 
 
 def probability(margin, beta) -> np.ndarray:

@@ -32,6 +32,12 @@ def small_stacks(draw):
     return ContourStack.from_slices(slices)
 
 
+def priced_cost(t, prices) -> float:
+    """A topology's cost with the prices, from its own counts (:class:`StackTopology`)."""
+    return (t.cost + prices["handle"] * (t.genus - t.short_handles) + prices["short_handle"] * t.short_handles
+            + prices["component"] * (t.components - 1))
+
+
 def brute_priced(stack, prices):
     """The least priced cost over every combination of every candidate (a brute-force oracle)."""
     its = stack.interspaces
@@ -41,14 +47,15 @@ def brute_priced(stack, prices):
     best = math.inf
     for combo in itertools.product(*lists):
         t = StackTopology.of(sizes, list(combo), regions)
-        best = min(best, t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1))
+        best = min(best, priced_cost(t, prices))
     return best
 
 
 @settings(max_examples=25, deadline=None)
-@given(small_stacks(), st.sampled_from([(0.0, 0.0), (1.0, 0.5), (3.0, 3.0), (0.0, 5.0)]))
+@given(small_stacks(), st.sampled_from([(0.0, 0.0, 0.0), (1.0, 1.0, 0.5), (3.0, 3.0, 3.0), (0.0, 0.0, 5.0),
+                                        (0.0, 3.0, 2.0), (1.0, 0.0, 1.0), (0.25, 8.0, 0.0)]))
 def test_best_priced_equals_the_brute_force_optimum(stack, ab):
-    prices = {"handle": ab[0], "component": ab[1]}
+    prices = {"handle": ab[0], "short_handle": ab[1], "component": ab[2]}
     n = 1
     for it in stack.interspaces:
         n *= sum(it.census().values())
@@ -57,8 +64,7 @@ def test_best_priced_equals_the_brute_force_optimum(stack, ab):
     got = best_priced(stack, prices=prices, start=2)  # short lists: the certificate must grow them
     assert got.exact
     t = got.topology
-    priced = t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1)
-    assert priced == pytest.approx(brute_priced(stack, prices), abs=1e-9)
+    assert priced_cost(t, prices) == pytest.approx(brute_priced(stack, prices), abs=1e-9)
 
 
 @settings(max_examples=20, deadline=None)
@@ -83,10 +89,9 @@ def test_excluded_candidates_are_avoided_exactly(stack, pick):
     lists = [[c for c in it.ranked(10_000).candidates if k != i or c.components != banned] for k, it in enumerate(its)]
     sizes = [len(s) for s in stack.slices]
     regions = end_regions(stack)
-    want = min(t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1)
+    want = min(priced_cost(t, prices)
                for t in (StackTopology.of(sizes, list(combo), regions) for combo in itertools.product(*lists)))
-    t = got.topology
-    assert t.cost + prices["handle"] * t.genus + prices["component"] * (t.components - 1) == pytest.approx(want, abs=1e-9)
+    assert priced_cost(got.topology, prices) == pytest.approx(want, abs=1e-9)
 
 
 def test_excluding_every_candidate_is_an_error():
@@ -102,7 +107,40 @@ def test_prices_are_checked():
         best_priced(stack, prices={"holes": 1})
     with pytest.raises(toposlice.ArgumentError, match=">= 0"):
         best_priced(stack, prices={"handle": -1})
-    assert set(PRICES) == {"handle", "component"}
+    assert set(PRICES) == {"handle", "short_handle", "component"}
+
+
+def _split_merge(gap_slices: int):
+    """One circle that splits into two, which stay apart for ``gap_slices`` slices and merge
+    again: a handle whose hole shows on that many slices."""
+    one, two = [circle(0, 0, 6)], [circle(-4, 0, 2.5), circle(4, 0, 2.5)]
+    planes = [one] + [two] * gap_slices + [one]
+    return ContourStack.from_slices([(3.0 * k, cs) for k, cs in enumerate(planes)])
+
+
+@pytest.mark.parametrize("gap", [1, 2, 3])
+def test_a_handle_is_short_when_its_hole_shows_on_one_slice(gap):
+    """The oracle :func:`short_handles` (a cycle through one slice's contours) against the
+    programme's own count, on a handle whose hole shows on 1, 2 or 3 slices."""
+    from toposlice.topology.stack_topology import short_handles, surface_summary
+
+    stack = _split_merge(gap)
+    sizes = [len(s) for s in stack.slices]
+    split, merge = [((0,), (0, 1))], [((0, 1), (0,))]
+    keep = [((0,), (0,)), ((1,), (1,))]
+    comps = [split] + [keep] * (gap - 1) + [merge]
+    assert surface_summary(sizes, comps)[2] == 1
+    assert short_handles(sizes, comps) == (1 if gap == 1 else 0)
+    # the handle's price is the one of its kind: priced dear, the whole-stack choice has no
+    # handle of that kind (it may take handles of the other, free, kind instead)
+    kind = "short_handle" if gap == 1 else "handle"
+    free = best_priced(stack, prices={"handle": 0.0, "short_handle": 0.0, "component": 0.0}).topology
+    assert (free.genus, free.short_handles) == (1, 1 if gap == 1 else 0)
+    other = "handle" if kind == "short_handle" else "short_handle"
+    kept = best_priced(stack, prices={kind: 0.0, other: 100.0, "component": 0.0}).topology
+    assert kept.genus == 1
+    dropped = best_priced(stack, prices={kind: 100.0, other: 0.0, "component": 0.0}).topology
+    assert (dropped.short_handles if kind == "short_handle" else dropped.genus - dropped.short_handles) == 0
 
 
 def test_local_and_auto_topologies():
@@ -121,7 +159,7 @@ def test_the_whole_stack_choice_makes_each_nsclc_lung_one_piece():
     path = shared_file("rtstruct", "mirp-nsclc-lung1-001-rs.dcm")
     for name in ("Lung-Left", "Lung-Right"):
         stack = toposlice.load(path, structure=name)
-        local = best_priced(stack, prices={"handle": 0.0, "component": 0.0}).topology
+        local = best_priced(stack, prices={"handle": 0.0, "short_handle": 0.0, "component": 0.0}).topology
         auto = best_priced(stack).topology
         assert significant_pieces(stack, local.choices) > 1
         assert significant_pieces(stack, auto.choices) == 1

@@ -379,8 +379,8 @@ def _cmd_enumerate(args) -> int:
         res = best_priced(stack, objective=args.objective, time_limit=args.search_time,
                           rankings=[r for _, r, _, _ in out], limit=WHOLE_STACK_LIMIT)
         topo = res.topology
-        summary = {"mode": "auto", "components": topo.components, "genus": topo.genus, "cost": topo.cost,
-                   "exact": res.exact}
+        summary = {"mode": "auto", "components": topo.components, "genus": topo.genus,
+                   "short_handles": topo.short_handles, "cost": topo.cost, "exact": res.exact}
         for k, ((it, r, _, _), c) in enumerate(zip(out, topo.choices)):
             key = tuple(c.components)
             rank = next((x.rank for x in r.candidates if tuple(x.components) == key), None)
@@ -409,7 +409,8 @@ def _cmd_enumerate(args) -> int:
         return 0
     if summary is not None:
         print(f"whole-stack choice (prices per handle and per extra component): {summary['components']} component(s), "
-              f"genus {summary['genus']}, cost {summary['cost']:.4f}" + ("" if summary["exact"] else
+              f"genus {summary['genus']} ({summary['short_handles']} of its holes on one slice only), "
+              f"cost {summary['cost']:.4f}" + ("" if summary["exact"] else
                                                                          " (not proved optimal beyond the lists)"))
     for (it, r, s, count), pick in zip(out, picks):
         how = "given" if args.singularities is not None else "chosen by the objective"

@@ -94,6 +94,65 @@ def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Seque
     return pieces, chi, genus
 
 
+def short_handles(slice_sizes: Sequence[int], components_per_interspace: Sequence,
+                  end_regions: Sequence | None = None) -> int:
+    """Handles of a whole-stack topology whose hole spans one slice only.
+
+    The Reeb graph's cycles that cross the contours of a single slice ``k``: in the graph
+    whose nodes are the components just below slice ``k`` (of interspace ``k - 1``, or the
+    first slice's capped regions) and just above it (of interspace ``k``, or the last slice's
+    regions), and whose edges are slice ``k``'s contours, the cycle rank (edges − nodes +
+    connected parts). Such a hole shows on no two consecutive slices: two contours of slice
+    ``k`` split just below it and merge just above. The count is at most the genus; the
+    other handles are seen on two slices or more. Arguments as :func:`surface_summary`.
+
+    Examples
+    --------
+    One contour splits into two, which merge again on the next interspace: a handle whose
+    hole shows on the middle slice only.
+
+    >>> split = [((0,), (0, 1))]
+    >>> merge = [((0, 1), (0,))]
+    >>> short_handles([1, 2, 1], [split, merge]), surface_summary([1, 2, 1], [split, merge])[2]
+    (1, 1)
+    """
+    n = len(slice_sizes)
+    total = 0
+    for k in range(n):
+        below = {}  # contour -> group below slice k
+        above = {}
+        if k == 0:
+            if end_regions is not None:
+                for r_id, region in enumerate(end_regions[0]):
+                    for j in region:
+                        below[j] = r_id
+        else:
+            for c, (lower, upper) in enumerate(components_per_interspace[k - 1]):
+                for j in upper:
+                    below[j] = c
+        if k == n - 1:
+            if end_regions is not None:
+                for r_id, region in enumerate(end_regions[1]):
+                    for j in region:
+                        above[j] = r_id
+        else:
+            for c, (lower, upper) in enumerate(components_per_interspace[k]):
+                for j in lower:
+                    above[j] = c
+        edges = [j for j in range(slice_sizes[k]) if j in below and j in above]
+        if not edges:
+            continue
+        nb = max(below.values()) + 1
+        uf = UnionFind(nb + max(above.values()) + 1)
+        for j in edges:
+            a, b = below[j], nb + above[j]
+            if uf.find(a) == uf.find(b):
+                total += 1
+            else:
+                uf.union(a, b)
+    return total
+
+
 @dataclass(frozen=True)
 class StackTopology:
     """One candidate per interspace, with the total cost and the surface it makes.
@@ -109,6 +168,8 @@ class StackTopology:
     euler_characteristic : int
     genus : int
         Total genus (sum over the pieces).
+    short_handles : int
+        Of the genus, the handles whose hole spans one slice only (:func:`short_handles`).
     """
 
     choices: tuple
@@ -116,11 +177,14 @@ class StackTopology:
     components: int
     euler_characteristic: int
     genus: int
+    short_handles: int = 0
 
     @classmethod
     def of(cls, slice_sizes, choices, regions=None) -> "StackTopology":
-        k, chi, g = surface_summary(slice_sizes, [c.components for c in choices], regions)
-        return cls(tuple(choices), float(sum(c.cost or 0.0 for c in choices)), k, chi, g)
+        comps = [c.components for c in choices]
+        k, chi, g = surface_summary(slice_sizes, comps, regions)
+        return cls(tuple(choices), float(sum(c.cost or 0.0 for c in choices)), k, chi, g,
+                   short_handles(slice_sizes, comps, regions))
 
 
 def k_best_topologies(slice_sizes, rankings, k: int, regions=None) -> list[StackTopology]:
@@ -307,9 +371,15 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 
 
 #: What the whole-stack choice (:func:`best_priced`) adds to the sum of the interspace costs:
-#: ``handle`` for each unit of total genus, ``component`` for each connected piece beyond the
-#: first. Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.25, "component": 2.0}
+#: ``handle`` for each handle whose hole spans two slices or more, ``short_handle`` for each
+#: handle whose hole spans one slice only (its loop crosses the contours of one slice: they
+#: split in the interspace just below and merge in the one just above, or close on an end
+#: cap), ``component`` for each connected piece beyond the first. A hole that no two
+#: consecutive slices both show is the mark of a wrong join (on the shared meshes every false
+#: handle of the per-interspace choice is short, and 2 of their 126 true ones are); a hole seen on
+#: two slices is evidence of its own. Fitted by the cross-validation of
+#: ``benchmarks/topology_accuracy.py --cross-validate``.
+PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0}
 
 
 def _check_prices(prices) -> dict:
@@ -381,8 +451,9 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                 weights: dict | None = None, caps: str = "regions", time_limit: float | None = None,
                 start: int = 20, limit: int = 320, rankings=None, exclude: dict | None = None) -> ConstrainedChoice:
     """The whole-stack topology of least *priced* cost: the sum of its interspaces' costs plus
-    ``prices["handle"]`` per unit of total genus and ``prices["component"]`` per connected piece
-    beyond the first (defaults :data:`PRICES`).
+    ``prices["short_handle"]`` per handle whose hole spans one slice only (:func:`short_handles`),
+    ``prices["handle"]`` per other handle and ``prices["component"]`` per connected piece beyond
+    the first (defaults :data:`PRICES`).
 
     Exact over every candidate of every interspace, with a certificate: a dynamic programme over
     slices (its state, the connectivity of the current slice's contours through the surface
@@ -417,7 +488,8 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     from ..errors import ToposliceError
 
     p = _check_prices(prices)
-    alpha, beta = p["handle"], p["component"]
+    alpha, alpha_short, beta = p["handle"], p["short_handle"], p["component"]
+    alpha_min = min(alpha, alpha_short)  # what any handle pays at least (for the bound below)
     its = stack.interspaces
     sizes = [len(s) for s in stack.slices]
     s_fixed = dict(singularities or {})
@@ -426,7 +498,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     if regions is not None:  # a region of c contours is one disc with c - 1 holes: χ = 2 - c
         const += 2 * (sizes[0] + sizes[-1]) - 2 * (len(regions[0]) + len(regions[1]))
     # k - G = Σ components - const / 2 (χ = 2 Σ components - const) and k >= 1, so the genus
-    # price α G is at least α (c0 - Σ components)
+    # price is at least α_min G >= α_min (c0 - Σ components)
     c0 = const / 2 + 1
     significant = significant_contours(stack)
     banned = {int(i): {tuple(c) for c in cs} for i, cs in (exclude or {}).items()}
@@ -467,7 +539,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             continue
         lists = [[(r.candidates[j].cost, r.candidates[j].components) for j in a] for r, a in zip(ranked, allowed)]
         last = [r.candidates[-1].cost for r in ranked]
-        cost, idx, prefix = _priced_dp(sizes, lists, alpha, beta, regions, significant, memo)
+        cost, idx, prefix = _priced_dp(sizes, lists, (alpha, alpha_short), beta, regions, significant, memo)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
         suffix = [0.0] * (len(its) + 1)
@@ -481,12 +553,12 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             return v if complete[i] else min(v, last[i] + unlisted)
 
         n_contours = [len(it.lower) + len(it.upper) for it in its]
-        ma = [least(i, lambda n: -alpha * n, -alpha * n_contours[i]) for i in range(len(its))]
+        ma = [least(i, lambda n: -alpha_min * n, -alpha_min * n_contours[i]) for i in range(len(its))]
         sum_a = sum(ma)
 
         def bound(i):
             b0 = prefix[i] + last[i] + suffix[i + 1]
-            ba = sum_a - ma[i] + last[i] - alpha * n_contours[i] + alpha * c0
+            ba = sum_a - ma[i] + last[i] - alpha_min * n_contours[i] + alpha_min * c0
             return max(b0, ba)
 
         need = [i for i in range(len(its)) if not complete[i] and bound(i) < cost - 1e-9]
@@ -514,74 +586,93 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
 
 def _priced_step(state, comps, n_upper: int, sig_upper=None):
     """One interspace of the priced programme: ``(state after, significant pieces closed,
-    handles made)``. ``state``: ``(labels, flags, closed_any)``, the connectivity label of each
-    contour of the current slice through the surface below, whether each label's piece holds a
-    significant contour (see :data:`PIECE_MIN_RADIUS`), and whether a significant piece has
-    closed below. ``sig_upper``: which upper contours are significant (all when None).
+    handles made, of which short)``. ``state``: ``(labels, flags, closed_any, groups)``, the
+    connectivity label of each contour of the current slice through the surface below,
+    whether each label's piece holds a significant contour (see :data:`PIECE_MIN_RADIUS`),
+    whether a significant piece has closed below, and the group of each contour just below
+    the slice (its component in the interspace below, or its capped region on the first
+    slice). ``sig_upper``: which upper contours are significant (all when None).
 
     Genus is the cycle count of the Reeb graph (contours and components as nodes), so it only
     grows along the sweep: a component's edge to a lower contour already connected to it
-    closes a cycle."""
-    labels, flags, closed_any = state
+    closes a cycle. The cycle is short (:func:`short_handles`) when the contour is already
+    connected to the component through this interspace and the groups just below alone."""
+    labels, flags, closed_any, groups = state
     r, nc = (max(labels) + 1 if labels else 0), len(comps)
     parent = list(range(r + nc + n_upper))
+    g = max(groups) + 1 if groups else 0
+    near = list(range(g + nc))  # the groups just below and this interspace's components
 
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
+    def find(p, x):
+        while p[x] != x:
+            p[x] = p[p[x]]
+            x = p[x]
         return x
 
-    handles = 0
+    handles = short = 0
     base = r + nc
+    up_group = [0] * n_upper
     for c, (lower, upper) in enumerate(comps):
         node = r + c
         for j in lower:
-            a, b = find(labels[j]), find(node)
+            a, b = find(parent, labels[j]), find(parent, node)
             if a == b:
                 handles += 1
+                if find(near, groups[j]) == find(near, g + c):
+                    short += 1
             else:
                 parent[a] = b
-        rn = find(node)
+            a, b = find(near, groups[j]), find(near, g + c)
+            if a != b:
+                near[a] = b
+        rn = find(parent, node)
         for j in upper:
             parent[base + j] = rn  # upper contours are fresh nodes
+            up_group[j] = c
     sig = set()
     for x in range(r):
         if flags[x]:
-            sig.add(find(x))
+            sig.add(find(parent, x))
     up_roots = []
     for j in range(n_upper):
-        root = find(base + j)
+        root = find(parent, base + j)
         up_roots.append(root)
         if sig_upper is None or sig_upper[j]:
             sig.add(root)
     ups = set(up_roots)
-    closed = sum(1 for root in {find(x) for x in range(r)} if root not in ups and root in sig)
+    closed = sum(1 for root in {find(parent, x) for x in range(r)} if root not in ups and root in sig)
     relabel: dict = {}
     new = tuple(relabel.setdefault(root, len(relabel)) for root in up_roots)
     new_flags = [False] * len(relabel)
     for root, lab in relabel.items():
         new_flags[lab] = root in sig
-    return (new, tuple(new_flags), closed_any or closed > 0), closed, handles
+    regroup: dict = {}
+    new_groups = tuple(regroup.setdefault(c, len(regroup)) for c in up_group)
+    return (new, tuple(new_flags), closed_any or closed > 0, new_groups), closed, handles, short
 
 
-def _top_caps(state, last_group) -> tuple[int, int]:
-    """(significant pieces open at the top once capped, handles the caps close)."""
-    labels, flags, _ = state
+def _top_caps(state, last_group) -> tuple[int, int, int]:
+    """(significant pieces open at the top once capped, handles the caps close, of which
+    short: the contours they join were already joined just below)."""
+    labels, flags, _, groups = state
     r = max(labels) + 1 if labels else 0
-    groups = (max(last_group) + 1 if last_group else 0) if last_group is not None else 0
-    uf = UnionFind(r + groups)
-    handles = 0
+    n_caps = (max(last_group) + 1 if last_group else 0) if last_group is not None else 0
+    uf = UnionFind(r + n_caps)
+    g = max(groups) + 1 if groups else 0
+    near = UnionFind(g + n_caps)
+    handles = short = 0
     if last_group is not None:
-        for lab, g in zip(labels, last_group):
-            if uf.find(lab) == uf.find(r + g):
+        for lab, grp, cap in zip(labels, groups, last_group):
+            if uf.find(lab) == uf.find(r + cap):
                 handles += 1
+                short += near.find(grp) == near.find(g + cap)
             else:
-                uf.union(lab, r + g)
+                uf.union(lab, r + cap)
+            near.union(grp, g + cap)
     roots = {}
     for x in range(r):
         roots[uf.find(x)] = roots.get(uf.find(x), False) or flags[x]
-    return sum(roots.values()), handles
+    return sum(roots.values()), handles, short
 
 
 def _start_labels(sizes, regions) -> list:
@@ -602,7 +693,7 @@ def _start_state(sizes, regions, sig_first):
     flags = [False] * (max(start) + 1 if start else 0)
     for j, lab in enumerate(start):
         flags[lab] = flags[lab] or sig_first is None or bool(sig_first[j])
-    return tuple(start), tuple(flags), False
+    return tuple(start), tuple(flags), False, tuple(start)  # the first slice's groups: its caps
 
 
 def _last_group(sizes, regions):
@@ -615,21 +706,27 @@ def _last_group(sizes, regions):
     return last
 
 
+def _handle_price(handles: int, short: int, alpha) -> float:
+    """``alpha``: (price of a handle, price of a short one)."""
+    return alpha[0] * (handles - short) + alpha[1] * short
+
+
 def _final_price(state, last_group, alpha, beta) -> float:
     """What the top adds: the caps' handles, and β per significant piece open there, less β
     for the first significant piece of the surface (when there is one)."""
-    open_sig, handles = _top_caps(state, last_group)
+    open_sig, handles, short = _top_caps(state, last_group)
     first = 1 if (open_sig >= 1 or state[2]) else 0
-    return alpha * handles + beta * (open_sig - first)
+    return _handle_price(handles, short, alpha) + beta * (open_sig - first)
 
 
 def _priced_dp(sizes, lists, alpha, beta, regions, significant=None, memo=None):
     """The cheapest priced path over the lists (see :func:`best_priced`): returns
     ``(priced cost, candidate indices, prefix)`` where ``prefix[i]`` is the least priced cost of
     any path over interspaces ``0 .. i-1`` (what every topology pays before interspace ``i``:
-    the prices only grow along the sweep). ``significant[k][j]``: whether contour ``j`` of slice
-    ``k`` makes its piece count for the component price (every contour when None). ``memo``: a
-    dict that keeps the transitions between calls on growing lists."""
+    the prices only grow along the sweep). ``alpha``: (price of a handle, price of a short
+    handle). ``significant[k][j]``: whether contour ``j`` of slice ``k`` makes its piece count
+    for the component price (every contour when None). ``memo``: a dict that keeps the
+    transitions between calls on growing lists."""
     sig = significant or [None] * len(sizes)
     memo = {} if memo is None else memo
     layer = {_start_state(sizes, regions, sig[0]): (0.0, ())}
@@ -645,8 +742,8 @@ def _priced_dp(sizes, lists, alpha, beta, regions, significant=None, memo=None):
                 step = memo.get(key)
                 if step is None:
                     step = memo[key] = _priced_step(state, comps, n_up, sig[i + 1])
-                new, closed, handles = step
-                val = cost + c + alpha * handles + beta * closed
+                new, closed, handles, short = step
+                val = cost + c + _handle_price(handles, short, alpha) + beta * closed
                 old = nxt.get(new)
                 if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
                     nxt[new] = (val, path + (j,))
