@@ -214,84 +214,6 @@ def pool_rankings(items, weights: dict, k: int = POOL_K):
     return out
 
 
-class PricedGraph:
-    """The priced programme of one cut over fixed lists, its transitions computed once so that
-    many prices are scored quickly (the same programme as ``stack_topology._priced_dp``)."""
-
-    def __init__(self, stack, lists, min_radius=None):
-        from toposlice.topology.stack_topology import (_last_group, _priced_step, _start_state, _top_caps,
-                                                       end_regions, significant_contours)
-
-        self.sizes = sizes = [len(s) for s in stack.slices]
-        regions = end_regions(stack)
-        sig = significant_contours(stack, min_radius)
-        self.start = _start_state(sizes, regions, sig[0])
-        last = _last_group(sizes, regions)
-        self.lists = lists
-        self.layers = []
-        states = {self.start}
-        for i, lst in enumerate(lists):
-            trans = {}
-            nxt = set()
-            for st in states:
-                out = []
-                for j, (c, comps) in enumerate(lst):
-                    new, closed, handles, short = _priced_step(st, comps, sizes[i + 1], sig[i + 1])
-                    out.append((new, c, closed, handles - short, short, j))
-                    nxt.add(new)
-                trans[st] = out
-            self.layers.append(trans)
-            states = nxt
-        self.ends = {st: (_top_caps(st, last), st[2]) for st in states}
-        self.regions = regions
-
-    def best(self, prices: dict):
-        alpha, alpha_s, beta = prices["handle"], prices["short_handle"], prices["component"]
-        layer = {self.start: (0.0, ())}
-        for trans in self.layers:
-            nxt: dict = {}
-            for st, (cost, path) in layer.items():
-                for new, c, closed, tall, short, j in trans[st]:
-                    v = cost + c + alpha * tall + alpha_s * short + beta * closed
-                    old = nxt.get(new)
-                    if old is None or v < old[0] - 1e-12:
-                        nxt[new] = (v, path + (j,))
-            layer = nxt
-        best = None
-        for st, (cost, path) in layer.items():
-            (op, h, short), closed_any = self.ends[st]
-            v = cost + alpha * (h - short) + alpha_s * short + beta * (op - (1 if (op >= 1 or closed_any) else 0))
-            if best is None or v < best[0] - 1e-12:
-                best = (v, path)
-        return best[1]
-
-    def summary(self, path):
-        from toposlice.topology.stack_topology import surface_summary
-
-        comps = [self.lists[i][j][1] for i, j in enumerate(path)]
-        k, _, g = surface_summary(self.sizes, comps, self.regions)
-        return k, g
-
-
-def whole_stack_hits(cuts, graphs: dict, prices: dict) -> tuple[int, int]:
-    """(cuts whose priced whole-stack choice has the true (components, genus), cuts scored);
-    ``graphs`` maps cut indices to their :class:`PricedGraph`."""
-    hit = n = 0
-    for ci, g in graphs.items():
-        n += 1
-        hit += g.summary(g.best(prices)) == cuts[ci].truth_cg
-    return hit, n
-
-
-def local_hits(cuts, graphs: dict) -> tuple[int, int]:
-    """As :func:`whole_stack_hits` for the per-interspace choice (each list's first)."""
-    hit = n = 0
-    for ci, g in graphs.items():
-        n += 1
-        hit += g.summary(tuple(0 for _ in g.lists)) == cuts[ci].truth_cg
-    return hit, n
-
-
 #: The grids of the prices (``stack_topology.PRICES``). A handle seen on two slices or more
 #: costs little or nothing on every mesh; the grid of its price is short.
 PRICE_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
@@ -311,11 +233,30 @@ _HITS: dict = {}
 
 def cut_hits(cuts, ci, lists, radius, tag) -> np.ndarray:
     """Whether the priced choice of cut ``ci`` has the true (components, genus), for every
-    point of :func:`price_grid` (cached under ``tag``, which names the lists)."""
+    point of :func:`price_grid` (cached under ``tag``, which names the lists). The core's
+    programme (what ``best_priced`` runs), its inputs converted once per cut."""
     key = (ci, radius, tag)
     if key not in _HITS:
-        g = PricedGraph(cuts[ci].stack, lists, radius)
-        _HITS[key] = np.array([g.summary(g.best(p)) == cuts[ci].truth_cg for p in price_grid()])
+        from toposlice import _core
+        from toposlice.topology.stack_topology import (_last_group, _start_labels, end_regions, significant_contours,
+                                                       surface_summary)
+
+        st = cuts[ci].stack
+        sizes = [len(s) for s in st.slices]
+        regions = end_regions(st)
+        sig = [[bool(b) for b in x] for x in significant_contours(st, radius)]
+        conv = [[(float(c), comps) for c, comps in lst] for lst in lists]
+        start, last = _start_labels(sizes, regions), _last_group(sizes, regions)
+        seen: dict = {}
+        out = []
+        for p in price_grid():
+            _, path, _ = _core.priced_programme(sizes, conv, p["handle"], p["short_handle"], p["component"], start, last, sig)
+            path = tuple(path)
+            if path not in seen:
+                k, _, g = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(path)], regions)
+                seen[path] = (k, g) == cuts[ci].truth_cg
+            out.append(seen[path])
+        _HITS[key] = np.array(out)
     return _HITS[key]
 
 

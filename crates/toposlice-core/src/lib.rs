@@ -8,19 +8,21 @@
 //! - [`count`]: exact counting without enumerating (big integers).
 //! - [`enumerate`]: a streaming, deterministic enumeration of candidates.
 //! - [`rank`]: the objectives and the exact k-best search; [`components`]: candidates from
-//!   their components.
+//!   their components; [`priced`]: the priced whole-stack programme.
 //! - [`geometry`]: planar predicates and tolerances; [`tiling`]: bands between contours;
 //!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh;
-//!   [`voxelize`]: voxel masks of closed meshes.
+//!   [`voxelize`]: voxel masks of closed meshes; [`hermite`]: the interpolating smoothing.
 
 pub mod components;
 pub mod count;
 pub mod enumerate;
 pub mod error;
 pub mod geometry;
+pub mod hermite;
 pub mod meshcheck;
 pub mod marching;
 pub mod meshtopo;
+pub mod priced;
 pub mod rank;
 pub mod shape;
 pub mod tiling;

@@ -190,3 +190,34 @@ pub fn voxelize<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>
         .map_err(|e| argument(format!("mask of shape {shape:?}: {e}")))?;
     Ok(numpy::PyArray3::from_owned_array(py, a))
 }
+
+/// hermite_bands(vertices (V, 3), faces (F, 3), fixed (V,) bool, tangents (k, 3), base_pairs)
+///     -> (vertices (V', 3), faces (F', 3), crossings or None)
+///
+/// Interpolating smoothing of the band faces (`toposlice_core::hermite`): the fixed vertices
+/// are the first k, `tangents` their vertical tangents, `base_pairs` the crossing face pairs
+/// of the input (inherited). Crossings are None when nothing was refined.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn hermite_bands<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                          fixed: numpy::PyReadonlyArray1<'_, bool>, tangents: numpy::PyReadonlyArray2<'_, f64>,
+                          base_pairs: Vec<(usize, usize)>)
+                          -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, Option<Vec<(usize, usize)>>)> {
+    let verts = points3_of(&vertices)?;
+    let fs = faces_of(&faces, verts.len())?;
+    let fixed: Vec<bool> = fixed.as_array().to_vec();
+    let t = points3_of(&tangents)?;
+    if fixed.len() != verts.len() {
+        return Err(argument("fixed must have one flag per vertex"));
+    }
+    if fixed.iter().take(t.len()).any(|&x| !x) || fixed.iter().skip(t.len()).any(|&x| x) {
+        return Err(argument("the fixed vertices must be the first ones, one tangent each"));
+    }
+    if base_pairs.iter().any(|&(a, b)| a >= fs.len() || b >= fs.len()) {
+        return Err(out_of_range("a base pair names a face out of range"));
+    }
+    let r = guarded(py, move || Ok(toposlice_core::hermite::hermite_bands(&verts, &fs, &fixed, &t, &base_pairs)))?;
+    let (nv, nf) = (r.vertices.len(), r.faces.len());
+    Ok((array2(py, r.vertices.into_iter().flatten().collect(), nv, 3)?,
+        array2(py, r.faces.into_iter().flatten().map(|x| x as i64).collect(), nf, 3)?, r.crossings))
+}

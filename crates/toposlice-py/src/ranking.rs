@@ -152,3 +152,35 @@ pub fn candidate_terms(
         Ok(out)
     })
 }
+
+/// priced_programme(sizes, lists, handle, short_handle, component, start, last_group,
+///                  significant) -> (cost, path, prefix)
+///
+/// The priced whole-stack programme (`toposlice_core::priced`): `lists[i]` the (cost,
+/// components) of interspace `i`'s listed candidates, `start` the first slice's contour
+/// labels, `last_group` the last slice's end regions (None: each contour capped alone),
+/// `significant[k]` which contours of slice `k` count for the component price (None: all).
+#[pyfunction]
+#[pyo3(signature = (sizes, lists, handle, short_handle, component, start, last_group, significant))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+pub fn priced_programme(
+    py: Python<'_>,
+    sizes: Vec<usize>,
+    lists: Vec<Vec<(f64, Vec<(Vec<usize>, Vec<usize>)>)>>,
+    handle: f64,
+    short_handle: f64,
+    component: f64,
+    start: Vec<usize>,
+    last_group: Option<Vec<usize>>,
+    significant: Vec<Option<Vec<bool>>>,
+) -> PyResult<(f64, Vec<usize>, Vec<f64>)> {
+    for (name, v) in [("handle", handle), ("short_handle", short_handle), ("component", component)] {
+        if !v.is_finite() || v < 0.0 {
+            return Err(out_of_range(format!("price {name:?} must be a finite number >= 0, got {v}")));
+        }
+    }
+    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, significant };
+    let prices = toposlice_core::priced::Prices { handle, short_handle, component };
+    let out = guarded(py, move || toposlice_core::priced::priced_programme(&shape, &lists, prices))?;
+    Ok((out.cost, out.path, out.prefix))
+}

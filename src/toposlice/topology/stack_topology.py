@@ -502,7 +502,6 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     c0 = const / 2 + 1
     significant = significant_contours(stack)
     banned = {int(i): {tuple(c) for c in cs} for i, cs in (exclude or {}).items()}
-    memo: dict = {}
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
     ks = [len(r.candidates) if r is not None else start for r in ranked]
@@ -539,7 +538,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             continue
         lists = [[(r.candidates[j].cost, r.candidates[j].components) for j in a] for r, a in zip(ranked, allowed)]
         last = [r.candidates[-1].cost for r in ranked]
-        cost, idx, prefix = _priced_dp(sizes, lists, (alpha, alpha_short), beta, regions, significant, memo)
+        cost, idx, prefix = _priced_dp(sizes, lists, (alpha, alpha_short), beta, regions, significant)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
         suffix = [0.0] * (len(its) + 1)
@@ -584,97 +583,6 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                              candidates_considered=tuple(len(r.candidates) for r in ranked))
 
 
-def _priced_step(state, comps, n_upper: int, sig_upper=None):
-    """One interspace of the priced programme: ``(state after, significant pieces closed,
-    handles made, of which short)``. ``state``: ``(labels, flags, closed_any, groups)``, the
-    connectivity label of each contour of the current slice through the surface below,
-    whether each label's piece holds a significant contour (see :data:`PIECE_MIN_RADIUS`),
-    whether a significant piece has closed below, and the group of each contour just below
-    the slice (its component in the interspace below, or its capped region on the first
-    slice). ``sig_upper``: which upper contours are significant (all when None).
-
-    Genus is the cycle count of the Reeb graph (contours and components as nodes), so it only
-    grows along the sweep: a component's edge to a lower contour already connected to it
-    closes a cycle. The cycle is short (:func:`short_handles`) when the contour is already
-    connected to the component through this interspace and the groups just below alone."""
-    labels, flags, closed_any, groups = state
-    r, nc = (max(labels) + 1 if labels else 0), len(comps)
-    parent = list(range(r + nc + n_upper))
-    g = max(groups) + 1 if groups else 0
-    near = list(range(g + nc))  # the groups just below and this interspace's components
-
-    def find(p, x):
-        while p[x] != x:
-            p[x] = p[p[x]]
-            x = p[x]
-        return x
-
-    handles = short = 0
-    base = r + nc
-    up_group = [0] * n_upper
-    for c, (lower, upper) in enumerate(comps):
-        node = r + c
-        for j in lower:
-            a, b = find(parent, labels[j]), find(parent, node)
-            if a == b:
-                handles += 1
-                if find(near, groups[j]) == find(near, g + c):
-                    short += 1
-            else:
-                parent[a] = b
-            a, b = find(near, groups[j]), find(near, g + c)
-            if a != b:
-                near[a] = b
-        rn = find(parent, node)
-        for j in upper:
-            parent[base + j] = rn  # upper contours are fresh nodes
-            up_group[j] = c
-    sig = set()
-    for x in range(r):
-        if flags[x]:
-            sig.add(find(parent, x))
-    up_roots = []
-    for j in range(n_upper):
-        root = find(parent, base + j)
-        up_roots.append(root)
-        if sig_upper is None or sig_upper[j]:
-            sig.add(root)
-    ups = set(up_roots)
-    closed = sum(1 for root in {find(parent, x) for x in range(r)} if root not in ups and root in sig)
-    relabel: dict = {}
-    new = tuple(relabel.setdefault(root, len(relabel)) for root in up_roots)
-    new_flags = [False] * len(relabel)
-    for root, lab in relabel.items():
-        new_flags[lab] = root in sig
-    regroup: dict = {}
-    new_groups = tuple(regroup.setdefault(c, len(regroup)) for c in up_group)
-    return (new, tuple(new_flags), closed_any or closed > 0, new_groups), closed, handles, short
-
-
-def _top_caps(state, last_group) -> tuple[int, int, int]:
-    """(significant pieces open at the top once capped, handles the caps close, of which
-    short: the contours they join were already joined just below)."""
-    labels, flags, _, groups = state
-    r = max(labels) + 1 if labels else 0
-    n_caps = (max(last_group) + 1 if last_group else 0) if last_group is not None else 0
-    uf = UnionFind(r + n_caps)
-    g = max(groups) + 1 if groups else 0
-    near = UnionFind(g + n_caps)
-    handles = short = 0
-    if last_group is not None:
-        for lab, grp, cap in zip(labels, groups, last_group):
-            if uf.find(lab) == uf.find(r + cap):
-                handles += 1
-                short += near.find(grp) == near.find(g + cap)
-            else:
-                uf.union(lab, r + cap)
-            near.union(grp, g + cap)
-    roots = {}
-    for x in range(r):
-        roots[uf.find(x)] = roots.get(uf.find(x), False) or flags[x]
-    return sum(roots.values()), handles, short
-
-
 def _start_labels(sizes, regions) -> list:
     """The connectivity label of each contour of the first slice: its own, or its end region's
     (the region's cap joins its contours), numbered in order."""
@@ -688,14 +596,6 @@ def _start_labels(sizes, regions) -> list:
     return start
 
 
-def _start_state(sizes, regions, sig_first):
-    start = _start_labels(sizes, regions)
-    flags = [False] * (max(start) + 1 if start else 0)
-    for j, lab in enumerate(start):
-        flags[lab] = flags[lab] or sig_first is None or bool(sig_first[j])
-    return tuple(start), tuple(flags), False, tuple(start)  # the first slice's groups: its caps
-
-
 def _last_group(sizes, regions):
     if regions is None:
         return None
@@ -706,54 +606,23 @@ def _last_group(sizes, regions):
     return last
 
 
-def _handle_price(handles: int, short: int, alpha) -> float:
-    """``alpha``: (price of a handle, price of a short one)."""
-    return alpha[0] * (handles - short) + alpha[1] * short
+def _priced_dp(sizes, lists, alpha, beta, regions, significant=None):
+    """The cheapest priced path over the lists (see :func:`best_priced`; the programme is the
+    core's, ``toposlice_core::priced``): returns ``(priced cost, candidate indices, prefix)``
+    where ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1``
+    (what every topology pays before interspace ``i``: the prices only grow along the sweep).
+    ``lists[i]``: ``(cost, components)`` of interspace ``i``'s listed candidates. ``alpha``:
+    (price of a handle, price of a short handle). ``significant[k][j]``: whether contour ``j``
+    of slice ``k`` makes its piece count for the component price (every contour when None).
+    Ties go to the smallest candidate indices, in lexicographic order."""
+    from .. import _core
 
-
-def _final_price(state, last_group, alpha, beta) -> float:
-    """What the top adds: the caps' handles, and β per significant piece open there, less β
-    for the first significant piece of the surface (when there is one)."""
-    open_sig, handles, short = _top_caps(state, last_group)
-    first = 1 if (open_sig >= 1 or state[2]) else 0
-    return _handle_price(handles, short, alpha) + beta * (open_sig - first)
-
-
-def _priced_dp(sizes, lists, alpha, beta, regions, significant=None, memo=None):
-    """The cheapest priced path over the lists (see :func:`best_priced`): returns
-    ``(priced cost, candidate indices, prefix)`` where ``prefix[i]`` is the least priced cost of
-    any path over interspaces ``0 .. i-1`` (what every topology pays before interspace ``i``:
-    the prices only grow along the sweep). ``alpha``: (price of a handle, price of a short
-    handle). ``significant[k][j]``: whether contour ``j`` of slice ``k`` makes its piece count
-    for the component price (every contour when None). ``memo``: a dict that keeps the
-    transitions between calls on growing lists."""
     sig = significant or [None] * len(sizes)
-    memo = {} if memo is None else memo
-    layer = {_start_state(sizes, regions, sig[0]): (0.0, ())}
-    last = _last_group(sizes, regions)
-    prefix = []
-    for i, lst in enumerate(lists):
-        prefix.append(min(v[0] for v in layer.values()))
-        n_up = sizes[i + 1]
-        nxt: dict = {}
-        for state, (cost, path) in layer.items():
-            for j, (c, comps) in enumerate(lst):
-                key = (i, state, comps)
-                step = memo.get(key)
-                if step is None:
-                    step = memo[key] = _priced_step(state, comps, n_up, sig[i + 1])
-                new, closed, handles, short = step
-                val = cost + c + _handle_price(handles, short, alpha) + beta * closed
-                old = nxt.get(new)
-                if old is None or val < old[0] - 1e-12 or (abs(val - old[0]) <= 1e-12 and path + (j,) < old[1]):
-                    nxt[new] = (val, path + (j,))
-        layer = nxt
-    best = None
-    for state, (cost, path) in layer.items():
-        val = cost + _final_price(state, last, alpha, beta)
-        if best is None or val < best[0] - 1e-12 or (abs(val - best[0]) <= 1e-12 and path < best[1]):
-            best = (val, path)
-    return best[0], best[1], prefix
+    sig = [None if x is None else [bool(b) for b in x] for x in sig]
+    cost, path, prefix = _core.priced_programme(list(sizes), [[(float(c), comps) for c, comps in lst] for lst in lists],
+                                                float(alpha[0]), float(alpha[1]), float(beta),
+                                                _start_labels(sizes, regions), _last_group(sizes, regions), sig)
+    return cost, tuple(path), prefix
 
 
 #: States of one layer of the programme.

@@ -1,0 +1,299 @@
+//! The priced whole-stack programme (`toposlice.topology.stack_topology.best_priced`): the
+//! cheapest path over each interspace's ranked list, where a path pays its candidates' costs,
+//! a price per handle (one price for a handle whose hole shows on one slice only, another for
+//! the others) and a price per significant piece beyond the first.
+//!
+//! A dynamic programme over slices. Its state after slice `k` is what the prices still depend
+//! on: the connectivity label of each contour of slice `k` through the surface below, whether
+//! each label's piece holds a significant contour, whether a significant piece has closed
+//! below, and the group of each contour just below the slice (its component in the interspace
+//! below, or its end region on the first slice). Genus is the cycle count of the Reeb graph
+//! (components as nodes, contours as edges), so it only grows along the sweep: a component's
+//! edge to a lower contour already connected to it closes a cycle, and the cycle is short when
+//! the two are already connected through this interspace and the groups just below alone.
+
+use std::collections::HashMap;
+
+use crate::error::{CoreError, Result};
+
+/// One candidate of a list: its cost and its components (lower contours, upper contours).
+pub type Listed = (f64, Vec<(Vec<usize>, Vec<usize>)>);
+
+/// The prices (each finite and ≥ 0).
+#[derive(Debug, Clone, Copy)]
+pub struct Prices {
+    /// per handle whose hole shows on two slices or more
+    pub handle: f64,
+    /// per handle whose hole shows on one slice only
+    pub short_handle: f64,
+    /// per significant piece beyond the first
+    pub component: f64,
+}
+
+/// The stack the lists belong to.
+#[derive(Debug, Clone)]
+pub struct StackShape {
+    /// contours of each slice, lowest first
+    pub sizes: Vec<usize>,
+    /// the first slice's contours' labels (their end region, numbered in order of first use)
+    pub start: Vec<usize>,
+    /// the last slice's end region of each contour (None: each contour capped alone)
+    pub last_group: Option<Vec<usize>>,
+    /// per slice, whether each contour counts for the component price (None: all)
+    pub significant: Vec<Option<Vec<bool>>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+struct State {
+    labels: Vec<u32>,
+    flags: Vec<bool>,
+    closed_any: bool,
+    groups: Vec<u32>,
+}
+
+fn find(p: &mut [usize], mut x: usize) -> usize {
+    while p[x] != x {
+        p[x] = p[p[x]];
+        x = p[x];
+    }
+    x
+}
+
+/// One interspace: (state after, significant pieces closed, handles made, of which short).
+fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, sig_upper: Option<&[bool]>) -> Result<(State, usize, usize, usize)> {
+    let r = st.labels.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
+    let nc = comps.len();
+    let g = st.groups.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
+    let mut parent: Vec<usize> = (0..r + nc + n_upper).collect();
+    let mut near: Vec<usize> = (0..g + nc).collect();
+    let (mut handles, mut short) = (0, 0);
+    let base = r + nc;
+    let mut up_group = vec![usize::MAX; n_upper];
+    for (c, (lower, upper)) in comps.iter().enumerate() {
+        let node = r + c;
+        for &j in lower {
+            if j >= st.labels.len() {
+                return Err(CoreError::Internal(format!("lower contour {j} of a candidate is out of range")));
+            }
+            let (a, b) = (find(&mut parent, st.labels[j] as usize), find(&mut parent, node));
+            let (na, nb) = (find(&mut near, st.groups[j] as usize), find(&mut near, g + c));
+            if a == b {
+                handles += 1;
+                if na == nb {
+                    short += 1;
+                }
+            } else {
+                parent[a] = b;
+            }
+            if na != nb {
+                near[na] = nb;
+            }
+        }
+        let rn = find(&mut parent, node);
+        for &j in upper {
+            if j >= n_upper {
+                return Err(CoreError::Internal(format!("upper contour {j} of a candidate is out of range")));
+            }
+            parent[base + j] = rn;
+            up_group[j] = c;
+        }
+    }
+    if up_group.contains(&usize::MAX) {
+        return Err(CoreError::Internal("a candidate leaves an upper contour out".into()));
+    }
+    let mut sig = vec![false; r + nc + n_upper];
+    for x in 0..r {
+        if st.flags[x] {
+            let root = find(&mut parent, x);
+            sig[root] = true;
+        }
+    }
+    let mut up_roots = Vec::with_capacity(n_upper);
+    for j in 0..n_upper {
+        let root = find(&mut parent, base + j);
+        up_roots.push(root);
+        if sig_upper.is_none_or(|s| s[j]) {
+            sig[root] = true;
+        }
+    }
+    let mut is_up = vec![false; r + nc + n_upper];
+    for &root in &up_roots {
+        is_up[root] = true;
+    }
+    let mut seen = vec![false; r + nc + n_upper];
+    let mut closed = 0;
+    for x in 0..r {
+        let root = find(&mut parent, x);
+        if !seen[root] {
+            seen[root] = true;
+            if !is_up[root] && sig[root] {
+                closed += 1;
+            }
+        }
+    }
+    let mut relabel: HashMap<usize, u32> = HashMap::new();
+    let labels: Vec<u32> = up_roots.iter().map(|&root| {
+        let n = relabel.len() as u32;
+        *relabel.entry(root).or_insert(n)
+    }).collect();
+    let mut flags = vec![false; relabel.len()];
+    for (&root, &lab) in &relabel {
+        flags[lab as usize] = sig[root];
+    }
+    let mut regroup: HashMap<usize, u32> = HashMap::new();
+    let groups: Vec<u32> = up_group.iter().map(|&c| {
+        let n = regroup.len() as u32;
+        *regroup.entry(c).or_insert(n)
+    }).collect();
+    Ok((State { labels, flags, closed_any: st.closed_any || closed > 0, groups }, closed, handles, short))
+}
+
+/// What the top adds: (significant pieces open there once capped, handles the caps close, of
+/// which short).
+fn top_caps(st: &State, last_group: Option<&[usize]>) -> (usize, usize, usize) {
+    let r = st.labels.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
+    let caps = last_group.map(|l| l.iter().map(|&x| x + 1).max().unwrap_or(0)).unwrap_or(0);
+    let g = st.groups.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
+    let mut uf: Vec<usize> = (0..r + caps).collect();
+    let mut near: Vec<usize> = (0..g + caps).collect();
+    let (mut handles, mut short) = (0, 0);
+    if let Some(last) = last_group {
+        for ((&lab, &grp), &cap) in st.labels.iter().zip(&st.groups).zip(last) {
+            let (a, b) = (find(&mut uf, lab as usize), find(&mut uf, r + cap));
+            let (na, nb) = (find(&mut near, grp as usize), find(&mut near, g + cap));
+            if a == b {
+                handles += 1;
+                if na == nb {
+                    short += 1;
+                }
+            } else {
+                uf[a] = b;
+            }
+            if na != nb {
+                near[na] = nb;
+            }
+        }
+    }
+    let mut open = vec![false; r + caps];
+    for x in 0..r {
+        let root = find(&mut uf, x);
+        open[root] = open[root] || st.flags[x];
+    }
+    (open.iter().filter(|&&o| o).count(), handles, short)
+}
+
+/// The outcome of [`priced_programme`].
+#[derive(Debug, Clone)]
+pub struct PricedPath {
+    /// the least priced cost
+    pub cost: f64,
+    /// the index in its list of each interspace's candidate
+    pub path: Vec<usize>,
+    /// `prefix[i]`: the least priced cost of any path over interspaces `0 .. i-1`
+    pub prefix: Vec<f64>,
+}
+
+fn better(val: f64, path: &[u32], old: Option<&(f64, Vec<u32>)>) -> bool {
+    match old {
+        None => true,
+        Some((o, op)) => val < o - 1e-12 || ((val - o).abs() <= 1e-12 && path < op.as_slice()),
+    }
+}
+
+/// The cheapest priced path over `lists` (each non-empty). Ties go to the lexicographically
+/// smallest path (the order of the lists).
+pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices) -> Result<PricedPath> {
+    let n_its = lists.len();
+    if shape.sizes.len() != n_its + 1 || shape.significant.len() != shape.sizes.len() {
+        return Err(CoreError::Internal("the priced programme's lists do not fit the stack".into()));
+    }
+    if lists.iter().any(|l| l.is_empty()) {
+        return Err(CoreError::Internal("an interspace's list is empty".into()));
+    }
+    if shape.start.len() != shape.sizes[0] || shape.last_group.as_ref().is_some_and(|l| l.len() != shape.sizes[n_its]) {
+        return Err(CoreError::Internal("the end regions do not fit the stack".into()));
+    }
+    let price = |handles: usize, short: usize| prices.handle * (handles - short) as f64 + prices.short_handle * short as f64;
+    let start = {
+        let labels: Vec<u32> = shape.start.iter().map(|&x| x as u32).collect();
+        let nl = shape.start.iter().map(|&x| x + 1).max().unwrap_or(0);
+        let mut flags = vec![false; nl];
+        for (j, &lab) in shape.start.iter().enumerate() {
+            flags[lab] = flags[lab] || shape.significant[0].as_ref().is_none_or(|s| s[j]);
+        }
+        State { groups: labels.clone(), labels, flags, closed_any: false }
+    };
+    let mut layer: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
+    layer.insert(start, (0.0, Vec::new()));
+    let mut prefix = Vec::with_capacity(n_its);
+    for (i, list) in lists.iter().enumerate() {
+        prefix.push(layer.values().map(|v| v.0).fold(f64::INFINITY, f64::min));
+        let n_up = shape.sizes[i + 1];
+        let sig = shape.significant[i + 1].as_deref();
+        let mut next: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
+        // states in a fixed order, so that the result does not depend on the hash order
+        let mut states: Vec<(&State, &(f64, Vec<u32>))> = layer.iter().collect();
+        states.sort_by(|a, b| a.1 .1.cmp(&b.1 .1));
+        for (st, (cost, path)) in states {
+            for (j, (c, comps)) in list.iter().enumerate() {
+                let (new, closed, handles, short) = step(st, comps, n_up, sig)?;
+                let val = cost + c + price(handles, short) + prices.component * closed as f64;
+                let mut p = path.clone();
+                p.push(j as u32);
+                if better(val, &p, next.get(&new)) {
+                    next.insert(new, (val, p));
+                }
+            }
+        }
+        layer = next;
+    }
+    let mut best: Option<(f64, Vec<u32>)> = None;
+    for (st, (cost, path)) in &layer {
+        let (open, handles, short) = top_caps(st, shape.last_group.as_deref());
+        let first = if open >= 1 || st.closed_any { 1.0 } else { 0.0 };
+        let val = cost + (price(handles, short) + prices.component * (open as f64 - first));
+        if better(val, path, best.as_ref()) {
+            best = Some((val, path.clone()));
+        }
+    }
+    let (cost, path) = best.ok_or_else(|| CoreError::Internal("the priced programme found no path".into()))?;
+    Ok(PricedPath { cost, path: path.into_iter().map(|x| x as usize).collect(), prefix })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shape(sizes: &[usize]) -> StackShape {
+        StackShape { sizes: sizes.to_vec(), start: (0..sizes[0]).collect(), last_group: None, significant: vec![None; sizes.len()] }
+    }
+
+    #[test]
+    fn a_split_then_a_merge_is_a_short_handle() {
+        let sh = shape(&[1, 2, 1]);
+        let split = vec![(vec![0], vec![0, 1])];
+        let merge = vec![(vec![0, 1], vec![0])];
+        let apart = vec![(vec![0], vec![0]), (vec![], vec![1])];
+        let ends = vec![(vec![0], vec![0]), (vec![1], vec![])];
+        let lists = vec![vec![(1.0, split), (1.5, apart)], vec![(1.0, merge), (1.5, ends)]];
+        let free = Prices { handle: 0.0, short_handle: 0.0, component: 0.0 };
+        assert_eq!(priced_programme(&sh, &lists, free).unwrap().path, vec![0, 0]);
+        // a short handle priced 2: cheaper to start and end a contour (2 × 0.5 more)
+        let dear = Prices { handle: 0.0, short_handle: 2.0, component: 0.0 };
+        let got = priced_programme(&sh, &lists, dear).unwrap();
+        assert!(got.path != vec![0, 0]);
+        // a tall-handle price does not touch it
+        let tall = Prices { handle: 5.0, short_handle: 0.0, component: 0.0 };
+        assert_eq!(priced_programme(&sh, &lists, tall).unwrap().path, vec![0, 0]);
+    }
+
+    #[test]
+    fn bad_lists_are_errors_not_panics() {
+        let sh = shape(&[1, 1]);
+        let bad = vec![vec![(1.0, vec![(vec![3], vec![0])])]];
+        let p = Prices { handle: 0.0, short_handle: 0.0, component: 0.0 };
+        assert!(priced_programme(&sh, &bad, p).is_err());
+        assert!(priced_programme(&sh, &[vec![]], p).is_err());
+        assert!(priced_programme(&sh, &[], p).is_err());
+    }
+}
