@@ -59,6 +59,21 @@ fn find(p: &mut [usize], mut x: usize) -> usize {
     x
 }
 
+/// Joins a contour to a component (or a cap): `edge` in the connectivity `parent`, `near_edge`
+/// (the contour's group just below, the component) in `near`. Returns (the edge closes a
+/// cycle, the cycle is short: its ends were already joined through the groups just below).
+fn link(parent: &mut [usize], near: &mut [usize], edge: (usize, usize), near_edge: (usize, usize)) -> (bool, bool) {
+    let (a, b) = (find(parent, edge.0), find(parent, edge.1));
+    let (na, nb) = (find(near, near_edge.0), find(near, near_edge.1));
+    if a != b {
+        parent[a] = b;
+    }
+    if na != nb {
+        near[na] = nb;
+    }
+    (a == b, a == b && na == nb)
+}
+
 /// One interspace: (state after, significant pieces closed, handles made, of which short).
 fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, sig_upper: Option<&[bool]>) -> Result<(State, usize, usize, usize)> {
     let r = st.labels.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
@@ -75,19 +90,9 @@ fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, sig_uppe
             if j >= st.labels.len() {
                 return Err(CoreError::Internal(format!("lower contour {j} of a candidate is out of range")));
             }
-            let (a, b) = (find(&mut parent, st.labels[j] as usize), find(&mut parent, node));
-            let (na, nb) = (find(&mut near, st.groups[j] as usize), find(&mut near, g + c));
-            if a == b {
-                handles += 1;
-                if na == nb {
-                    short += 1;
-                }
-            } else {
-                parent[a] = b;
-            }
-            if na != nb {
-                near[na] = nb;
-            }
+            let (h, sh) = link(&mut parent, &mut near, (st.labels[j] as usize, node), (st.groups[j] as usize, g + c));
+            handles += h as usize;
+            short += sh as usize;
         }
         let rn = find(&mut parent, node);
         for &j in upper {
@@ -159,19 +164,9 @@ fn top_caps(st: &State, last_group: Option<&[usize]>) -> (usize, usize, usize) {
     let (mut handles, mut short) = (0, 0);
     if let Some(last) = last_group {
         for ((&lab, &grp), &cap) in st.labels.iter().zip(&st.groups).zip(last) {
-            let (a, b) = (find(&mut uf, lab as usize), find(&mut uf, r + cap));
-            let (na, nb) = (find(&mut near, grp as usize), find(&mut near, g + cap));
-            if a == b {
-                handles += 1;
-                if na == nb {
-                    short += 1;
-                }
-            } else {
-                uf[a] = b;
-            }
-            if na != nb {
-                near[na] = nb;
-            }
+            let (h, sh) = link(&mut uf, &mut near, (lab as usize, r + cap), (grp as usize, g + cap));
+            handles += h as usize;
+            short += sh as usize;
         }
     }
     let mut open = vec![false; r + caps];
