@@ -558,11 +558,6 @@ impl<'a> Search<'a> {
         da % 2 == db % 2
     }
 
-    /// Admissible bound on the cost of covering the unassigned contours.
-    fn rest_bound(&self) -> f64 {
-        self.rest_bound_duals().0
-    }
-
     /// The bound on the rest, as a min-cost assignment: the `c_rem` matched parts still to come
     /// each have a "spine" pair (one lower and one upper member), at most `s_rem` of them free
     /// (parts of three or more, whose cost is not bounded by the pair's), and exactly
@@ -641,26 +636,24 @@ impl<'a> Search<'a> {
     /// Cheap lower bound of the rest after removing `lower`/`upper` members as a part (matched:
     /// one fewer part to come) or as vanishing contours, using `extra` singular points.
     fn cheap_rest(node: &Node, h0: f64, lower: &[usize], upper: &[usize], matched: bool, extra: usize) -> f64 {
-        if extra > node.s_rem || (matched && node.c_rem == 0) {
+        let duals: f64 = lower.iter().map(|&i| node.duals[0][i]).sum::<f64>() + upper.iter().map(|&j| node.duals[1][j]).sum::<f64>();
+        Self::cheap_rest_counts(node, h0, lower.len(), upper.len(), matched, extra, duals)
+    }
+
+    /// [`Self::cheap_rest`] from the numbers of members and the sum of their duals.
+    fn cheap_rest_counts(node: &Node, h0: f64, p_gone: usize, q_gone: usize, matched: bool, extra: usize, duals: f64) -> f64 {
+        if extra > node.s_rem || (matched && node.c_rem == 0) || (matched && (p_gone == 0 || q_gone == 0)) {
             return f64::INFINITY;
         }
         let c2 = node.c_rem - matched as usize;
         let s2 = node.s_rem - extra;
-        let (p_gone, q_gone) = (lower.len(), upper.len());
         let xl_drop = p_gone - matched as usize;
         let xu_drop = q_gone - matched as usize;
         if xl_drop + 1 > node.xl.len() || xu_drop + 1 > node.xu.len() {
             return f64::INFINITY;
         }
         let fr_drop = (node.free.len() - 1).saturating_sub(s2.min(c2));
-        let mut b = h0 - node.free[fr_drop] - node.xl[xl_drop] - node.xu[xu_drop];
-        for &i in lower {
-            b -= node.duals[0][i];
-        }
-        for &j in upper {
-            b -= node.duals[1][j];
-        }
-        b
+        h0 - node.free[fr_drop] - node.xl[xl_drop] - node.xu[xu_drop] - duals
     }
 
     fn leaf(&mut self) {
@@ -749,22 +742,11 @@ impl<'a> Search<'a> {
                 let mut gone = desc.clone();
                 gone.push(e);
                 let (gl, gu): (&[usize], &[usize]) = if side == 0 { (&gone, &[]) } else { (&[], &gone) };
+                // the cheap bound orders the options; the child node computes the full one
+                // (its rest's assignment bound) before it branches, and prunes there
                 let cheap = self.cost + c + Self::cheap_rest(&node, h0, gl, gu, false, ds);
                 if cheap <= kth && self.s_used + ds <= self.s {
-                    self.state[side][e] = Some(E0);
-                    for &d in &desc {
-                        self.state[side][d] = Some(E0);
-                    }
-                    self.s_used += ds;
-                    let b = self.cost + c + self.rest_bound();
-                    self.s_used -= ds;
-                    for &d in &desc {
-                        self.state[side][d] = None;
-                    }
-                    self.state[side][e] = None;
-                    if b <= kth && b.is_finite() {
-                        options.push((b, None, c, ds));
-                    }
+                    options.push((cheap, None, c, ds));
                 }
             }
         }
@@ -838,6 +820,53 @@ impl<'a> Search<'a> {
         self.stopped
     }
 
+    /// Whether a part with members `same` (e's side) and `other`, plus up to `room` more
+    /// members from `add_same` (e's side) and `add_other` (the other side), can still beat the
+    /// k-th best: a lower bound over every such superset. Its part costs at least the monotone
+    /// terms of its members (joins' nearest-neighbour halves, each member's least uncovered
+    /// share); the rest's bound ([`Self::cheap_rest`]) loses at most, per member added, that
+    /// member's dual potential, the largest potential of its side's extra columns and the
+    /// largest positive one of the free pairs. Only members whose net change is negative are
+    /// counted, the most negative `room` of them. With `other` empty, the part's first member
+    /// of the other side (its spine's) is the cheapest of `add_other`.
+    #[allow(clippy::too_many_arguments)]
+    fn supersets_may_fit(&self, same: &[usize], other: &[usize], add_same: &[usize], add_other: &[usize], room: usize,
+                         kth: f64, side: usize, node: (f64, &Node)) -> bool {
+        let (h0, nd) = node;
+        let osd = 1 - side;
+        let w_join = self.model.obj.w_join;
+        let join_lb = |s: usize, v: &[usize]| if v.len() > 1 { 0.5 * v.iter().map(|&y| self.nn[s][y]).sum::<f64>() } else { 0.0 };
+        let part_lb = w_join * (join_lb(side, same) + join_lb(osd, other))
+            + same.iter().map(|&y| self.own[side][y]).sum::<f64>()
+            + other.iter().map(|&y| self.own[osd][y]).sum::<f64>();
+        let duals = same.iter().map(|&y| nd.duals[side][y]).sum::<f64>() + other.iter().map(|&y| nd.duals[osd][y]).sum::<f64>();
+        let (n_side, n_osd, spine) = if other.is_empty() {
+            // the spine's partner: at least the least (own share − dual) among the candidates
+            let best = add_other.iter().map(|&y| self.own[osd][y] - nd.duals[osd][y]).fold(f64::INFINITY, f64::min);
+            (same.len(), 1, best)
+        } else {
+            (same.len(), other.len(), 0.0)
+        };
+        let extra = n_side + n_osd - 2;
+        let (np, nq) = if side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
+        let base = self.cost + part_lb + spine + Self::cheap_rest_counts(nd, h0, np, nq, true, extra, duals);
+        if !(base - 1e-9 <= kth) {
+            return false; // also when no superset is feasible (an infinite bound)
+        }
+        if room == 0 {
+            return true;
+        }
+        let max_inc = |pre: &[f64]| if pre.len() >= 2 { pre[pre.len() - 1] - pre[pre.len() - 2] } else { 0.0 };
+        let xmax = |sd: usize| if sd == 0 { max_inc(&nd.xl) } else { max_inc(&nd.xu) };
+        let fmax = max_inc(&nd.free).max(0.0);
+        let gain = |sd: usize, y: usize| self.own[sd][y] + 0.5 * w_join * self.nn[sd][y] - nd.duals[sd][y] - xmax(sd) - fmax;
+        let mut gains: Vec<f64> = add_same.iter().map(|&y| gain(side, y)).chain(add_other.iter().map(|&y| gain(osd, y)))
+            .filter(|&g| g < 0.0)
+            .collect();
+        gains.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+        base + gains.iter().take(room).sum::<f64>() - 1e-9 <= kth
+    }
+
     /// Chooses extra members of e's side (ascending), then members of the other side.
     #[allow(clippy::too_many_arguments)]
     fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, pool_other: &[usize], max_extra: usize,
@@ -847,7 +876,11 @@ impl<'a> Search<'a> {
         }
         let mut other: Vec<usize> = Vec::new();
         self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
-        if same.len() - 1 >= max_extra {
+        if same.len() - 1 >= max_extra || from >= pool.len() {
+            return;
+        }
+        // a bound over every part that adds members of this side (and any of the other)
+        if !self.supersets_may_fit(same, &[], &pool[from..], pool_other, max_extra - (same.len() - 1), kth, side, node) {
             return;
         }
         for k in from..pool.len() {
@@ -884,28 +917,12 @@ impl<'a> Search<'a> {
                     // (an impossible part has an infinite cost and is never applied)
                     let (gl, gu) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
                     let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, gl, gu, true, extra);
-                    if cheap <= kth {
-                        // apply tentatively to bound the rest
-                        for &y in same {
-                            self.state[side][y] = Some(0);
-                        }
-                        for &y in other.iter() {
-                            self.state[1 - side][y] = Some(0);
-                        }
-                        self.s_used += extra;
-                        let bound = self.cost + c + self.rest_bound();
-                        self.s_used -= extra;
-                        for &y in same {
-                            self.state[side][y] = None;
-                        }
-                        for &y in other.iter() {
-                            self.state[1 - side][y] = None;
-                        }
-                        if bound <= kth && bound.is_finite() {
-                            out.push((bound, Some((same.to_vec(), other.clone())), c, extra));
-                        }
+                    if cheap <= kth && c.is_finite() {
+                        out.push((cheap, Some((same.to_vec(), other.clone())), c, extra));
                     }
-                    self.grow_other(pool, k + 1, same, other, max_extra, kth, side, node, out);
+                    if k + 1 < pool.len() && self.supersets_may_fit(same, other, &[], &pool[k + 1..], max_extra - extra, kth, side, node) {
+                        self.grow_other(pool, k + 1, same, other, max_extra, kth, side, node, out);
+                    }
                 }
             }
             other.pop();
