@@ -117,3 +117,24 @@ def test_node_limit_is_reported_not_hidden():
     assert full.exhaustive and full.left_out == 0 and full.total == sum(it.census().values())
     cut = rank_interspace(it.lower, it.upper, k=10, node_limit=3)
     assert not cut.exhaustive and 0 < cut.left_out <= cut.total
+
+
+@pytest.mark.parametrize("family", ["random", "clustered", "mixed", "nested", "jittered"])
+def test_top_20_is_exact_on_the_layout_families(family):
+    """The benchmark's layout families (``benchmarks/ranking_families.py``), 6 against 6 at
+    s = 4 (the most members a part can have, where the search's bounds over growing parts do
+    the most): the exact top 20 equals the brute-force one."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from ranking_families import layout
+    finally:
+        sys.path.pop(0)
+    it = layout(family, 6, 6, 5)
+    fast = it.ranked(20, singularities=4)
+    brute = rank_interspace(it.lower, it.upper, k=20, singularities=4, _brute=True)
+    assert fast.exhaustive
+    assert [c.cost for c in fast] == pytest.approx([c.cost for c in brute], abs=1e-9)
+    assert [c.components for c in fast] == [c.components for c in brute]

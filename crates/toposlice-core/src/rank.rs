@@ -727,8 +727,8 @@ impl<'a> Search<'a> {
         let mut options: Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)> = Vec::new();
         let kth = self.kth();
         let (h0, node) = self.rest_bound_duals();
-        if !(self.cost + h0 <= kth) {
-            return; // also when the rest cannot be completed (an infinite bound)
+        if !h0.is_finite() || !(self.cost + h0 <= kth) {
+            return; // the rest cannot be completed (an infinite bound), or cannot fit
         }
         // E0 of e and its unassigned descendants
         {
@@ -850,8 +850,8 @@ impl<'a> Search<'a> {
         let extra = n_side + n_osd - 2;
         let (np, nq) = if side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
         let base = self.cost + part_lb + spine + Self::cheap_rest_counts(nd, h0, np, nq, true, extra, duals);
-        if !(base - 1e-9 <= kth) {
-            return false; // also when no superset is feasible (an infinite bound)
+        if !base.is_finite() || !(base - 1e-9 <= kth) {
+            return false; // no superset is feasible (an infinite bound), or none can fit
         }
         if room == 0 {
             return true;
