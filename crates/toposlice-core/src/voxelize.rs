@@ -156,8 +156,9 @@ mod tests {
         let (v, f) = cube([0.5, 1.5, 2.5], [4.5, 3.5, 6.5]);
         let m = voxelize(&v, &f, [8, 8, 8]).unwrap();
         assert_eq!(count(&m), 4 * 2 * 4);
-        assert_eq!(m[(1 * 8 + 2) * 8 + 3], 1);
-        assert_eq!(m[(0 * 8 + 2) * 8 + 3], 0);
+        let at = |i: usize, j: usize, k: usize| m[(i * 8 + j) * 8 + k];
+        assert_eq!(at(1, 2, 3), 1);
+        assert_eq!(at(0, 2, 3), 0);
     }
 
     #[test]
@@ -169,7 +170,8 @@ mod tests {
         let n = count(&m);
         // the exact number depends on the tie rule, but it lies between the open and the
         // closed box, and every interior voxel is in
-        assert!((3 * 2 * 1..=5 * 4 * 3).contains(&n), "{n}");
+        let (open, closed) = (3 * 2, 5 * 4 * 3);
+        assert!((open..=closed).contains(&n), "{n}");
         for i in 2..5 {
             for j in 2..4 {
                 assert_eq!(m[(i * 8 + j) * 8 + 2], 1);
