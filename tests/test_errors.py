@@ -117,3 +117,23 @@ def test_huge_integers_are_errors_not_overflows():
         toposlice.count_candidates([2**70], 1)
     with pytest.raises(InfeasibleSingularitiesError, match="out of range"):
         toposlice.count_candidates(2, 2, singularities=2**70)
+
+
+def test_the_core_stub_names_every_function_of_the_extension():
+    """``_core.pyi`` (shipped for type checkers) declares every public name of ``_core``."""
+    import ast
+    import pathlib
+
+    from toposlice import _core
+
+    stub = ast.parse((pathlib.Path(_core.__file__).parent / "_core.pyi").read_text())
+    declared = set()
+    for node in stub.body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            declared.add(node.name)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            declared.add(node.target.id)
+        elif isinstance(node, ast.Assign):
+            declared.update(t.id for t in node.targets if isinstance(t, ast.Name))
+    public = {n for n in dir(_core) if not n.startswith("_")}
+    assert public - declared == set()
