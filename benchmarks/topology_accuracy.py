@@ -92,7 +92,7 @@ BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 def cross_validate(meshes, planes, log, fixed_weights=None):
     import topology_cv as cv
-    from toposlice.topology.stack_topology import _priced_dp, end_regions, significant_contours, surface_summary
+    from toposlice.topology.stack_topology import _priced_dp, end_regions, piece_levels, surface_summary
 
     t0 = time.perf_counter()
     cuts = cv.collect(meshes, planes)
@@ -138,9 +138,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
                 st = cut.stack
                 sizes = [len(s) for s in st.slices]
                 lists = [[(c.cost, c.components) for c in it.ranked(20, weights=w).candidates] for it in st.interspaces]
-                _, idx, _ = _priced_dp(sizes, lists, (prices["handle"], prices["short_handle"]), prices["component"],
-                                       end_regions(st),
-                                       significant_contours(st, prices["piece_radius"]))
+                _, idx, _ = _priced_dp(sizes, lists, prices, end_regions(st), piece_levels(st, prices["piece_radius"]))
                 k, _, gg = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(idx)], end_regions(st))
                 kl, _, gl = surface_summary(sizes, [lst[0][1] for lst in lists], end_regions(st))
                 row["cuts"] += 1

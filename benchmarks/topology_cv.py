@@ -215,15 +215,16 @@ def pool_rankings(items, weights: dict, k: int = POOL_K):
 
 
 #: The grids of the prices (``stack_topology.PRICES``). A handle seen on two slices or more
-#: costs little or nothing on every mesh; the grid of its price is short.
+#: costs little or nothing on every mesh, a speck far less than a piece: their grids are short.
 PRICE_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
-HANDLE_GRID = (0.0, 0.25, 0.5, 1.0)
+HANDLE_GRID = (0.0, 0.25, 0.5)
+SPECK_GRID = (0.0, 0.25, 0.5, 1.0)
 
 
 def price_grid():
     """Every grid point of the prices, in order (smaller prices first)."""
-    return [{"handle": a, "short_handle": s, "component": b}
-            for a in HANDLE_GRID for s in PRICE_GRID for b in PRICE_GRID]
+    return [{"handle": a, "short_handle": s, "component": b, "speck": g}
+            for a in HANDLE_GRID for s in PRICE_GRID for b in PRICE_GRID for g in SPECK_GRID]
 
 
 #: Per (cut, piece radius, the lists' weights): the hit of each grid point (filled once; the
@@ -238,19 +239,19 @@ def cut_hits(cuts, ci, lists, radius, tag) -> np.ndarray:
     key = (ci, radius, tag)
     if key not in _HITS:
         from toposlice import _core
-        from toposlice.topology.stack_topology import (_last_group, _start_labels, end_regions, significant_contours,
-                                                       surface_summary)
+        from toposlice.topology.stack_topology import _last_group, _start_labels, end_regions, piece_levels, surface_summary
 
         st = cuts[ci].stack
         sizes = [len(s) for s in st.slices]
         regions = end_regions(st)
-        sig = [[bool(b) for b in x] for x in significant_contours(st, radius)]
+        levels = piece_levels(st, radius)
         conv = [[(float(c), comps) for c, comps in lst] for lst in lists]
         start, last = _start_labels(sizes, regions), _last_group(sizes, regions)
         seen: dict = {}
         out = []
         for p in price_grid():
-            _, path, _ = _core.priced_programme(sizes, conv, p["handle"], p["short_handle"], p["component"], start, last, sig)
+            _, path, _ = _core.priced_programme(sizes, conv, p["handle"], p["short_handle"], p["component"], p["speck"],
+                                                start, last, levels)
             path = tuple(path)
             if path not in seen:
                 k, _, g = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(path)], regions)
@@ -270,10 +271,10 @@ def fit_prices(cuts, train, lists_of, radius, tag):
 
 
 #: The piece radii (fractions of the spacing, ``stack_topology.PIECE_MIN_RADIUS``) tried
-#: with the prices; ties go to the larger radius (fewer pieces priced). 0 (every speck priced)
-#: is left out: on speckled label maps (the prostate phantom of ``benchmarks/hostile.py``) the
-#: prices then join noise to noise, and label 7 took 32 s (over its 30 s target) with 28
-#: crossing pairs, against 3 s and no crossing at 0.125 and at 0.25.
+#: with the prices; ties go to the larger radius. Below the radius a piece pays the speck
+#: price. Smaller radii (0.0625, 0.03125, 0) were tried with the component price alone: on the
+#: speckled prostate phantom (``benchmarks/hostile.py``) pricing every speck as a piece joins
+#: noise to noise (label 7: 28 crossing pairs, against none at 0.125).
 RADIUS_GRID = (0.5, 0.25, 0.125)
 
 

@@ -14,7 +14,8 @@ from toposlice.cli import main
 from toposlice.demo import sample_stacks
 from toposlice.stack import ContourStack
 from toposlice.topology.ranking import CALIBRATION, TERMS, confidence_from_margin, cost_terms
-from toposlice.topology.stack_topology import PRICES, StackTopology, best_priced, end_regions, significant_pieces
+from toposlice.topology.stack_topology import (PRICES, StackTopology, best_priced, end_regions, piece_counts,
+                                               significant_pieces)
 
 from conftest import circle, shared_file
 
@@ -22,20 +23,31 @@ from conftest import circle, shared_file
 
 @st.composite
 def small_stacks(draw):
-    """3 or 4 slices of 1-3 disjoint circles each, jittered: few candidates per interspace."""
+    """3 or 4 slices of 1-3 disjoint circles each, jittered: few candidates per interspace.
+    Some circles are specks (radius 0.15 or 0.2 against the spacing of 2, below
+    ``PIECE_MIN_RADIUS``)."""
     n_slices = draw(st.integers(3, 4))
     slices = []
+    radius = st.sampled_from([0.15, 0.2]) | st.floats(1.5, 3.5)
     for k in range(n_slices):
         m = draw(st.integers(1, 3))
-        cs = [circle(10 * j + draw(st.floats(-2, 2)), draw(st.floats(-2, 2)), draw(st.floats(1.5, 3.5))) for j in range(m)]
+        cs = [circle(10 * j + draw(st.floats(-2, 2)), draw(st.floats(-2, 2)), draw(radius)) for j in range(m)]
         slices.append((2.0 * k, cs))
     return ContourStack.from_slices(slices)
 
 
-def priced_cost(t, prices) -> float:
-    """A topology's cost with the prices, from its own counts (:class:`StackTopology`)."""
-    return (t.cost + prices["handle"] * (t.genus - t.short_handles) + prices["short_handle"] * t.short_handles
-            + prices["component"] * (t.components - 1))
+def priced_cost(t, prices, stack=None) -> float:
+    """A topology's cost with the prices, from its own counts (:class:`StackTopology`) and,
+    with ``stack``, its pieces counted directly (significant ones and specks; the first piece
+    free); without, every piece counts as significant."""
+    p = dict(PRICES, **prices)
+    if stack is None:
+        sig, specks = t.components, 0
+    else:
+        sig, specks = piece_counts(stack, [c.components for c in t.choices])
+    first = p["component"] if sig else (p["speck"] if specks else 0.0)
+    return (t.cost + p["handle"] * (t.genus - t.short_handles) + p["short_handle"] * t.short_handles
+            + p["component"] * sig + p["speck"] * specks - first)
 
 
 def brute_priced(stack, prices):
@@ -47,15 +59,16 @@ def brute_priced(stack, prices):
     best = math.inf
     for combo in itertools.product(*lists):
         t = StackTopology.of(sizes, list(combo), regions)
-        best = min(best, priced_cost(t, prices))
+        best = min(best, priced_cost(t, prices, stack))
     return best
 
 
 @settings(max_examples=25, deadline=None)
-@given(small_stacks(), st.sampled_from([(0.0, 0.0, 0.0), (1.0, 1.0, 0.5), (3.0, 3.0, 3.0), (0.0, 0.0, 5.0),
-                                        (0.0, 3.0, 2.0), (1.0, 0.0, 1.0), (0.25, 8.0, 0.0)]))
+@given(small_stacks(), st.sampled_from([(0.0, 0.0, 0.0, 0.0), (1.0, 1.0, 0.5, 0.5), (3.0, 3.0, 3.0, 1.0),
+                                        (0.0, 0.0, 5.0, 0.0), (0.0, 3.0, 2.0, 0.25), (1.0, 0.0, 1.0, 2.0),
+                                        (0.25, 8.0, 0.0, 0.0), (0.0, 0.0, 0.0, 3.0)]))
 def test_best_priced_equals_the_brute_force_optimum(stack, ab):
-    prices = {"handle": ab[0], "short_handle": ab[1], "component": ab[2]}
+    prices = {"handle": ab[0], "short_handle": ab[1], "component": ab[2], "speck": ab[3]}
     n = 1
     for it in stack.interspaces:
         n *= sum(it.census().values())
@@ -64,7 +77,7 @@ def test_best_priced_equals_the_brute_force_optimum(stack, ab):
     got = best_priced(stack, prices=prices, start=2)  # short lists: the certificate must grow them
     assert got.exact
     t = got.topology
-    assert priced_cost(t, prices) == pytest.approx(brute_priced(stack, prices), abs=1e-9)
+    assert priced_cost(t, prices, stack) == pytest.approx(brute_priced(stack, prices), abs=1e-9)
 
 
 @settings(max_examples=20, deadline=None)
@@ -89,9 +102,9 @@ def test_excluded_candidates_are_avoided_exactly(stack, pick):
     lists = [[c for c in it.ranked(10_000).candidates if k != i or c.components != banned] for k, it in enumerate(its)]
     sizes = [len(s) for s in stack.slices]
     regions = end_regions(stack)
-    want = min(priced_cost(t, prices)
+    want = min(priced_cost(t, prices, stack)
                for t in (StackTopology.of(sizes, list(combo), regions) for combo in itertools.product(*lists)))
-    assert priced_cost(got.topology, prices) == pytest.approx(want, abs=1e-9)
+    assert priced_cost(got.topology, prices, stack) == pytest.approx(want, abs=1e-9)
 
 
 def test_excluding_every_candidate_is_an_error():
@@ -107,7 +120,7 @@ def test_prices_are_checked():
         best_priced(stack, prices={"holes": 1})
     with pytest.raises(toposlice.ArgumentError, match=">= 0"):
         best_priced(stack, prices={"handle": -1})
-    assert set(PRICES) == {"handle", "short_handle", "component"}
+    assert set(PRICES) == {"handle", "short_handle", "component", "speck"}
 
 
 def _split_merge(gap_slices: int):
@@ -159,9 +172,9 @@ def test_the_whole_stack_choice_makes_each_nsclc_lung_one_piece():
     path = shared_file("rtstruct", "mirp-nsclc-lung1-001-rs.dcm")
     for name in ("Lung-Left", "Lung-Right"):
         stack = toposlice.load(path, structure=name)
-        local = best_priced(stack, prices={"handle": 0.0, "short_handle": 0.0, "component": 0.0}).topology
+        local = best_priced(stack, prices={"handle": 0.0, "short_handle": 0.0, "component": 0.0, "speck": 0.0}).topology
         auto = best_priced(stack).topology
-        assert significant_pieces(stack, local.choices) > 1
+        assert sum(piece_counts(stack, [c.components for c in local.choices])) > 1
         assert significant_pieces(stack, auto.choices) == 1
         assert auto.genus <= local.genus
         assert auto.components < local.components

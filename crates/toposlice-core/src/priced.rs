@@ -1,12 +1,14 @@
 //! The priced whole-stack programme (`toposlice.topology.stack_topology.best_priced`): the
 //! cheapest path over each interspace's ranked list, where a path pays its candidates' costs,
 //! a price per handle (one price for a handle whose hole shows on one slice only, another for
-//! the others) and a price per significant piece beyond the first.
+//! the others) and a price per piece beyond the first: one for a significant piece, a smaller
+//! one for a speck (a piece whose outer contours are all small against the spacing).
 //!
 //! A dynamic programme over slices. Its state after slice `k` is what the prices still depend
-//! on: the connectivity label of each contour of slice `k` through the surface below, whether
-//! each label's piece holds a significant contour, whether a significant piece has closed
-//! below, and the group of each contour just below the slice (its component in the interspace
+//! on: the connectivity label of each contour of slice `k` through the surface below, what
+//! each label's piece holds (a significant contour, only specks, or neither: a cavity), whether
+//! a significant piece and whether a speck has closed below, and the group of each contour just
+//! below the slice (its component in the interspace
 //! below, or its end region on the first slice). Genus is the cycle count of the Reeb graph
 //! (components as nodes, contours as edges), so it only grows along the sweep: a component's
 //! edge to a lower contour already connected to it closes a cycle, and the cycle is short when
@@ -28,7 +30,14 @@ pub struct Prices {
     pub short_handle: f64,
     /// per significant piece beyond the first
     pub component: f64,
+    /// per speck beyond the first piece (a piece with outer contours, all of them specks)
+    pub speck: f64,
 }
+
+/// What a contour makes of its piece (see [`StackShape::levels`]).
+pub const CAVITY: u8 = 0;
+pub const SPECK: u8 = 1;
+pub const SIGNIFICANT: u8 = 2;
 
 /// The stack the lists belong to.
 #[derive(Debug, Clone)]
@@ -39,15 +48,17 @@ pub struct StackShape {
     pub start: Vec<usize>,
     /// the last slice's end region of each contour (None: each contour capped alone)
     pub last_group: Option<Vec<usize>>,
-    /// per slice, whether each contour counts for the component price (None: all)
-    pub significant: Vec<Option<Vec<bool>>>,
+    /// per slice, what each contour makes of its piece: [`SIGNIFICANT`], [`SPECK`] or
+    /// [`CAVITY`] (None: every contour significant); a piece is what its most telling contour is
+    pub levels: Vec<Option<Vec<u8>>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 struct State {
     labels: Vec<u32>,
-    flags: Vec<bool>,
-    closed_any: bool,
+    levels: Vec<u8>,
+    closed_significant: bool,
+    closed_speck: bool,
     groups: Vec<u32>,
 }
 
@@ -74,8 +85,16 @@ fn link(parent: &mut [usize], near: &mut [usize], edge: (usize, usize), near_edg
     (a == b, a == b && na == nb)
 }
 
-/// One interspace: (state after, significant pieces closed, handles made, of which short).
-fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, sig_upper: Option<&[bool]>) -> Result<(State, usize, usize, usize)> {
+/// What one interspace does: the pieces it closes (significant, specks), the handles it makes
+/// and how many of them are short.
+struct Step {
+    closed: (usize, usize),
+    handles: usize,
+    short: usize,
+}
+
+/// One interspace: the state after it, and what it did.
+fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, lv_upper: Option<&[u8]>) -> Result<(State, Step)> {
     let r = st.labels.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
     let nc = comps.len();
     let g = st.groups.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
@@ -106,33 +125,33 @@ fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, sig_uppe
     if up_group.contains(&usize::MAX) {
         return Err(CoreError::Internal("a candidate leaves an upper contour out".into()));
     }
-    let mut sig = vec![false; r + nc + n_upper];
+    let mut level = vec![CAVITY; r + nc + n_upper];
     for x in 0..r {
-        if st.flags[x] {
-            let root = find(&mut parent, x);
-            sig[root] = true;
-        }
+        let root = find(&mut parent, x);
+        level[root] = level[root].max(st.levels[x]);
     }
     let mut up_roots = Vec::with_capacity(n_upper);
     for j in 0..n_upper {
         let root = find(&mut parent, base + j);
         up_roots.push(root);
-        if sig_upper.is_none_or(|s| s[j]) {
-            sig[root] = true;
-        }
+        level[root] = level[root].max(lv_upper.map_or(SIGNIFICANT, |l| l[j]));
     }
     let mut is_up = vec![false; r + nc + n_upper];
     for &root in &up_roots {
         is_up[root] = true;
     }
     let mut seen = vec![false; r + nc + n_upper];
-    let mut closed = 0;
+    let mut closed = (0, 0);
     for x in 0..r {
         let root = find(&mut parent, x);
         if !seen[root] {
             seen[root] = true;
-            if !is_up[root] && sig[root] {
-                closed += 1;
+            if !is_up[root] {
+                match level[root] {
+                    SIGNIFICANT => closed.0 += 1,
+                    SPECK => closed.1 += 1,
+                    _ => {}
+                }
             }
         }
     }
@@ -141,21 +160,23 @@ fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, sig_uppe
         let n = relabel.len() as u32;
         *relabel.entry(root).or_insert(n)
     }).collect();
-    let mut flags = vec![false; relabel.len()];
+    let mut levels = vec![CAVITY; relabel.len()];
     for (&root, &lab) in &relabel {
-        flags[lab as usize] = sig[root];
+        levels[lab as usize] = level[root];
     }
     let mut regroup: HashMap<usize, u32> = HashMap::new();
     let groups: Vec<u32> = up_group.iter().map(|&c| {
         let n = regroup.len() as u32;
         *regroup.entry(c).or_insert(n)
     }).collect();
-    Ok((State { labels, flags, closed_any: st.closed_any || closed > 0, groups }, closed, handles, short))
+    let state = State { labels, levels, closed_significant: st.closed_significant || closed.0 > 0,
+                        closed_speck: st.closed_speck || closed.1 > 0, groups };
+    Ok((state, Step { closed, handles, short }))
 }
 
-/// What the top adds: (significant pieces open there once capped, handles the caps close, of
-/// which short).
-fn top_caps(st: &State, last_group: Option<&[usize]>) -> (usize, usize, usize) {
+/// What the top adds: the pieces open there once capped (significant, specks), the handles the
+/// caps close and how many of them are short.
+fn top_caps(st: &State, last_group: Option<&[usize]>) -> Step {
     let r = st.labels.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
     let caps = last_group.map(|l| l.iter().map(|&x| x + 1).max().unwrap_or(0)).unwrap_or(0);
     let g = st.groups.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
@@ -169,12 +190,13 @@ fn top_caps(st: &State, last_group: Option<&[usize]>) -> (usize, usize, usize) {
             short += sh as usize;
         }
     }
-    let mut open = vec![false; r + caps];
+    let mut open = vec![None; r + caps];
     for x in 0..r {
         let root = find(&mut uf, x);
-        open[root] = open[root] || st.flags[x];
+        open[root] = Some(open[root].unwrap_or(CAVITY).max(st.levels[x]));
     }
-    (open.iter().filter(|&&o| o).count(), handles, short)
+    let count = |l: u8| open.iter().filter(|&&o| o == Some(l)).count();
+    Step { closed: (count(SIGNIFICANT), count(SPECK)), handles, short }
 }
 
 /// The outcome of [`priced_programme`].
@@ -199,7 +221,9 @@ fn better(val: f64, path: &[u32], old: Option<&(f64, Vec<u32>)>) -> bool {
 /// smallest path (the order of the lists).
 pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices) -> Result<PricedPath> {
     let n_its = lists.len();
-    if shape.sizes.len() != n_its + 1 || shape.significant.len() != shape.sizes.len() {
+    if shape.sizes.len() != n_its + 1 || shape.levels.len() != shape.sizes.len()
+        || shape.levels.iter().zip(&shape.sizes).any(|(l, &n)| l.as_ref().is_some_and(|l| l.len() != n || l.iter().any(|&x| x > SIGNIFICANT)))
+    {
         return Err(CoreError::Internal("the priced programme's lists do not fit the stack".into()));
     }
     if lists.iter().any(|l| l.is_empty()) {
@@ -208,15 +232,16 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
     if shape.start.len() != shape.sizes[0] || shape.last_group.as_ref().is_some_and(|l| l.len() != shape.sizes[n_its]) {
         return Err(CoreError::Internal("the end regions do not fit the stack".into()));
     }
-    let price = |handles: usize, short: usize| prices.handle * (handles - short) as f64 + prices.short_handle * short as f64;
+    let price = |s: &Step| prices.handle * (s.handles - s.short) as f64 + prices.short_handle * s.short as f64
+        + prices.component * s.closed.0 as f64 + prices.speck * s.closed.1 as f64;
     let start = {
         let labels: Vec<u32> = shape.start.iter().map(|&x| x as u32).collect();
         let nl = shape.start.iter().map(|&x| x + 1).max().unwrap_or(0);
-        let mut flags = vec![false; nl];
+        let mut levels = vec![CAVITY; nl];
         for (j, &lab) in shape.start.iter().enumerate() {
-            flags[lab] = flags[lab] || shape.significant[0].as_ref().is_none_or(|s| s[j]);
+            levels[lab] = levels[lab].max(shape.levels[0].as_ref().map_or(SIGNIFICANT, |l| l[j]));
         }
-        State { groups: labels.clone(), labels, flags, closed_any: false }
+        State { groups: labels.clone(), labels, levels, closed_significant: false, closed_speck: false }
     };
     let mut layer: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
     layer.insert(start, (0.0, Vec::new()));
@@ -224,15 +249,15 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
     for (i, list) in lists.iter().enumerate() {
         prefix.push(layer.values().map(|v| v.0).fold(f64::INFINITY, f64::min));
         let n_up = shape.sizes[i + 1];
-        let sig = shape.significant[i + 1].as_deref();
+        let lv = shape.levels[i + 1].as_deref();
         let mut next: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
         // states in a fixed order, so that the result does not depend on the hash order
         let mut states: Vec<(&State, &(f64, Vec<u32>))> = layer.iter().collect();
         states.sort_by(|a, b| a.1 .1.cmp(&b.1 .1));
         for (st, (cost, path)) in states {
             for (j, (c, comps)) in list.iter().enumerate() {
-                let (new, closed, handles, short) = step(st, comps, n_up, sig)?;
-                let val = cost + c + price(handles, short) + prices.component * closed as f64;
+                let (new, did) = step(st, comps, n_up, lv)?;
+                let val = cost + c + price(&did);
                 let mut p = path.clone();
                 p.push(j as u32);
                 if better(val, &p, next.get(&new)) {
@@ -244,9 +269,16 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
     }
     let mut best: Option<(f64, Vec<u32>)> = None;
     for (st, (cost, path)) in &layer {
-        let (open, handles, short) = top_caps(st, shape.last_group.as_deref());
-        let first = if open >= 1 || st.closed_any { 1.0 } else { 0.0 };
-        let val = cost + (price(handles, short) + prices.component * (open as f64 - first));
+        // the first piece of the surface is free: a significant one if there is one, else a speck
+        let top = top_caps(st, shape.last_group.as_deref());
+        let first = if top.closed.0 >= 1 || st.closed_significant {
+            prices.component
+        } else if top.closed.1 >= 1 || st.closed_speck {
+            prices.speck
+        } else {
+            0.0
+        };
+        let val = cost + (price(&top) - first);
         if better(val, path, best.as_ref()) {
             best = Some((val, path.clone()));
         }
@@ -260,7 +292,7 @@ mod tests {
     use super::*;
 
     fn shape(sizes: &[usize]) -> StackShape {
-        StackShape { sizes: sizes.to_vec(), start: (0..sizes[0]).collect(), last_group: None, significant: vec![None; sizes.len()] }
+        StackShape { sizes: sizes.to_vec(), start: (0..sizes[0]).collect(), last_group: None, levels: vec![None; sizes.len()] }
     }
 
     #[test]
@@ -271,22 +303,44 @@ mod tests {
         let apart = vec![(vec![0], vec![0]), (vec![], vec![1])];
         let ends = vec![(vec![0], vec![0]), (vec![1], vec![])];
         let lists = vec![vec![(1.0, split), (1.5, apart)], vec![(1.0, merge), (1.5, ends)]];
-        let free = Prices { handle: 0.0, short_handle: 0.0, component: 0.0 };
+        let free = Prices { handle: 0.0, short_handle: 0.0, component: 0.0, speck: 0.0 };
         assert_eq!(priced_programme(&sh, &lists, free).unwrap().path, vec![0, 0]);
         // a short handle priced 2: cheaper to start and end a contour (2 × 0.5 more)
-        let dear = Prices { handle: 0.0, short_handle: 2.0, component: 0.0 };
+        let dear = Prices { handle: 0.0, short_handle: 2.0, component: 0.0, speck: 0.0 };
         let got = priced_programme(&sh, &lists, dear).unwrap();
         assert!(got.path != vec![0, 0]);
         // a tall-handle price does not touch it
-        let tall = Prices { handle: 5.0, short_handle: 0.0, component: 0.0 };
+        let tall = Prices { handle: 5.0, short_handle: 0.0, component: 0.0, speck: 0.0 };
         assert_eq!(priced_programme(&sh, &lists, tall).unwrap().path, vec![0, 0]);
+    }
+
+    #[test]
+    fn a_speck_pays_its_own_price_and_the_first_piece_is_free() {
+        // a contour and a speck beside it, on two slices: joined (one piece) or apart (two)
+        let mut sh = shape(&[2, 2]);
+        sh.levels = vec![Some(vec![SIGNIFICANT, SPECK]); 2];
+        let apart = vec![(vec![0], vec![0]), (vec![1], vec![1])];
+        let joined = vec![(vec![0, 1], vec![0, 1])];
+        let lists = vec![vec![(1.0, apart), (1.5, joined)]];
+        let p = |component: f64, speck: f64| Prices { handle: 0.0, short_handle: 0.0, component, speck };
+        assert_eq!(priced_programme(&sh, &lists, p(0.0, 0.0)).unwrap().path, vec![0]);
+        // the speck's piece is priced by `speck`, not by `component`
+        assert_eq!(priced_programme(&sh, &lists, p(5.0, 0.25)).unwrap().path, vec![0]);
+        let got = priced_programme(&sh, &lists, p(0.0, 1.0)).unwrap();
+        assert_eq!(got.path, vec![1]);
+        assert!((got.cost - 1.5).abs() < 1e-12);
+        // two specks alone: the first is free
+        sh.levels = vec![Some(vec![SPECK, SPECK]); 2];
+        let got = priced_programme(&sh, &lists, p(0.0, 0.25)).unwrap();
+        assert_eq!(got.path, vec![0]);
+        assert!((got.cost - 1.25).abs() < 1e-12);
     }
 
     #[test]
     fn bad_lists_are_errors_not_panics() {
         let sh = shape(&[1, 1]);
         let bad = vec![vec![(1.0, vec![(vec![3], vec![0])])]];
-        let p = Prices { handle: 0.0, short_handle: 0.0, component: 0.0 };
+        let p = Prices { handle: 0.0, short_handle: 0.0, component: 0.0, speck: 0.0 };
         assert!(priced_programme(&sh, &bad, p).is_err());
         assert!(priced_programme(&sh, &[vec![]], p).is_err());
         assert!(priced_programme(&sh, &[], p).is_err());

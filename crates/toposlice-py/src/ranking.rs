@@ -153,15 +153,16 @@ pub fn candidate_terms(
     })
 }
 
-/// priced_programme(sizes, lists, handle, short_handle, component, start, last_group,
-///                  significant) -> (cost, path, prefix)
+/// priced_programme(sizes, lists, handle, short_handle, component, speck, start, last_group,
+///                  levels) -> (cost, path, prefix)
 ///
 /// The priced whole-stack programme (`toposlice_core::priced`): `lists[i]` the (cost,
 /// components) of interspace `i`'s listed candidates, `start` the first slice's contour
 /// labels, `last_group` the last slice's end regions (None: each contour capped alone),
-/// `significant[k]` which contours of slice `k` count for the component price (None: all).
+/// `levels[k]` what each contour of slice `k` makes of its piece: 2 significant, 1 speck,
+/// 0 cavity (None: all significant).
 #[pyfunction]
-#[pyo3(signature = (sizes, lists, handle, short_handle, component, start, last_group, significant))]
+#[pyo3(signature = (sizes, lists, handle, short_handle, component, speck, start, last_group, levels))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn priced_programme(
     py: Python<'_>,
@@ -170,17 +171,18 @@ pub fn priced_programme(
     handle: f64,
     short_handle: f64,
     component: f64,
+    speck: f64,
     start: Vec<usize>,
     last_group: Option<Vec<usize>>,
-    significant: Vec<Option<Vec<bool>>>,
+    levels: Vec<Option<Vec<u8>>>,
 ) -> PyResult<(f64, Vec<usize>, Vec<f64>)> {
-    for (name, v) in [("handle", handle), ("short_handle", short_handle), ("component", component)] {
+    for (name, v) in [("handle", handle), ("short_handle", short_handle), ("component", component), ("speck", speck)] {
         if !v.is_finite() || v < 0.0 {
             return Err(out_of_range(format!("price {name:?} must be a finite number >= 0, got {v}")));
         }
     }
-    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, significant };
-    let prices = toposlice_core::priced::Prices { handle, short_handle, component };
+    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
+    let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
     let out = guarded(py, move || toposlice_core::priced::priced_programme(&shape, &lists, prices))?;
     Ok((out.cost, out.path, out.prefix))
 }

@@ -520,13 +520,24 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
 BUILDABLE_TRIES = 3
 
 
+def _near_crossings(r: Reconstruction, n_its: int) -> list:
+    """The interspaces whose choice may have made a crossing of ``r``: a block's surface bends
+    toward its neighbours' (the morph, the smoothing), so a crossing in block k may come from
+    the choice of interspace k - 1, k or k + 1 (the ends: the first and the last interspace)."""
+    near = set()
+    for k in r._session["crossing_blocks"]:
+        k = 0 if k == n_its else n_its - 1 if k == n_its + 1 else k
+        near.update(i for i in (k - 1, k, k + 1) if 0 <= i < n_its)
+    return sorted(near)
+
+
 def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, progress, search: dict) -> Reconstruction:
     """The automatic whole-stack topology, made buildable: where the surface crosses itself in
     or beside an interspace whose whole-stack choice is not that interspace's own best (a join
     or a piece the prices asked for), the choice is excluded there and the whole stack is chosen again,
     exactly, over the others (up to :data:`BUILDABLE_TRIES` times, rebuilding only the touched
-    blocks). The surface with the fewest crossing pairs is kept, and a warning says what was
-    changed."""
+    blocks); what still crosses then goes back to each interspace's own best there. The
+    surface with the fewest crossing pairs is kept, and a warning says what was changed."""
     from ..errors import ToposliceError
     from ..topology.stack_topology import best_priced
 
@@ -539,11 +550,8 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
         # a block's surface bends toward its neighbours' (the morph, the smoothing): a crossing
         # in block k may come from the choice of interspace k - 1, k or k + 1 (the ends: the
         # first and the last interspace)
-        near = set()
-        for k in cur._session["crossing_blocks"]:
-            k = 0 if k == len(its) else len(its) - 1 if k == len(its) + 1 else k
-            near.update(i for i in (k - 1, k, k + 1) if 0 <= i < len(its))
-        bad = [i for i in sorted(near) if cur.choices[i].components != ranked[i].best.components]
+        near = _near_crossings(cur, len(its))
+        bad = [i for i in near if cur.choices[i].components != ranked[i].best.components]
         if not bad:
             break
         for i in bad:  # the exclusions add up: each try avoids every choice that crossed before
@@ -559,6 +567,23 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
             break
         if cur.report.self_intersections < best.report.self_intersections:
             best = cur
+    for _ in range(BUILDABLE_TRIES):
+        # what still crosses beside a priced choice goes back to each interspace's own best
+        near = _near_crossings(best, len(its)) if best.report.self_intersections else []
+        back = [i for i in near if best.choices[i].components != ranked[i].best.components]
+        if not back:
+            break
+        local = list(best.choices)
+        for i in back:
+            local[i] = ranked[i].best
+            excluded.setdefault(i, set()).add(best.choices[i].components)
+        try:
+            cur = _build(stack, _checked_choices(stack, local), options, list(notes), progress, best._session["state"])
+        except ToposliceError:
+            break
+        if cur.report.self_intersections >= best.report.self_intersections:
+            break
+        best = cur
     if best is not r:
         changed = sorted(i for i in range(len(its)) if best.choices[i].components != r.choices[i].components)
         best = _with_warning(best, "whole-stack topology: the cheapest choice's surface crossed itself at interspace(s) "

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from ..unionfind import UnionFind
 
 __all__ = ["CAPS", "PRICES", "PIECE_MIN_RADIUS", "StackTopology", "end_regions", "k_best_topologies", "surface_summary",
-           "best_priced", "significant_contours", "significant_pieces"]
+           "best_priced", "piece_counts", "piece_levels", "significant_contours", "significant_pieces"]
 
 CAPS = ("regions", "contours")
 
@@ -377,9 +377,12 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 #: cap), ``component`` for each connected piece beyond the first. A hole that no two
 #: consecutive slices both show is the mark of a wrong join (on the shared meshes every false
 #: handle of the per-interspace choice is short, and 2 of their 126 true ones are); a hole seen on
-#: two slices is evidence of its own. Fitted by the cross-validation of
-#: ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0}
+#: two slices is evidence of its own. ``speck`` for each piece beyond the first whose outer
+#: contours are all below :data:`PIECE_MIN_RADIUS` (a tip of a thin feature cut off by a plane,
+#: or a planning system's stray contour): far less evidence than a piece of the object, so far
+#: less than ``component``; a cavity (a piece bounded by holes only) costs nothing. Fitted by
+#: the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
+PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0, "speck": 1.0}
 
 
 def _check_prices(prices) -> dict:
@@ -399,16 +402,17 @@ def _check_prices(prices) -> dict:
     return out
 
 
-#: A piece of the surface counts for the component price only when one of its contours is an
-#: outer boundary of material (odd depth) with an equivalent radius of at least this fraction
-#: of the median spacing. A speck far smaller than the spacing (a planning system's stray
-#: contour, the noise of a speckled label map) is no evidence of a piece; a cavity (a piece
-#: bounded by holes only, a vessel's cross-sections that start and end inside a lung) is not a
-#: piece of the object. The fraction is fitted with the prices in the cross-validation
-#: (``benchmarks/topology_cv.RADIUS_GRID``, every held-out fold chose 0.125). A join that the
-#: price asks for and that the surface cannot resolve is excluded when the surface is built
-#: (``reconstruct`` chooses the whole stack again without it).
-PIECE_MIN_RADIUS = 0.125
+#: A piece of the surface pays the component price only when one of its contours is an outer
+#: boundary of material (odd depth) with an equivalent radius of at least this fraction of the
+#: median spacing. A piece whose outer contours are all smaller (a tip of a thin feature that a
+#: plane cuts off, a planning system's stray contour, the noise of a speckled label map) is
+#: weaker evidence of a piece: it pays ``PRICES["speck"]`` instead; a cavity (a piece bounded by
+#: holes only, a vessel's cross-sections that start and end inside a lung) is not a piece of
+#: the object and pays nothing. The fraction is fitted with the prices in the cross-validation
+#: (``benchmarks/topology_cv.RADIUS_GRID``; with the speck price every fold chose 0.5). A join
+#: that the prices ask for and that the surface cannot resolve is excluded when the surface is
+#: built (``reconstruct`` chooses the whole stack again without it).
+PIECE_MIN_RADIUS = 0.5
 
 
 def significant_contours(stack, min_radius: float | None = None) -> list:
@@ -424,17 +428,27 @@ def significant_contours(stack, min_radius: float | None = None) -> list:
             for s in stack.slices]
 
 
-def significant_pieces(stack, choices) -> int:
-    """How many connected pieces of the surface of ``choices`` (one candidate per interspace)
-    count for the component price (the others are specks or cavities, see
-    :data:`PIECE_MIN_RADIUS`); end regions capped as ``caps="regions"``."""
+def piece_levels(stack, min_radius: float | None = None) -> list:
+    """Per slice, what each contour makes of its piece for the prices: 2 significant (see
+    :func:`significant_contours`), 1 a speck (an outer boundary of material below the radius),
+    0 a hole (a piece bounded by holes only is a cavity). A piece is what its most telling
+    contour is."""
+    sig = significant_contours(stack, min_radius)
+    return [[2 if g else (1 if d % 2 == 1 else 0) for g, d in zip(flags, s.depths())]
+            for flags, s in zip(sig, stack.slices)]
+
+
+def piece_counts(stack, components_per_interspace, min_radius: float | None = None) -> tuple[int, int]:
+    """(significant pieces, specks) of the surface of a whole-stack topology (components per
+    interspace, as :func:`surface_summary` takes them; end regions capped as
+    ``caps="regions"``): what :func:`best_priced` prices, counted directly."""
     sizes = [len(s) for s in stack.slices]
     offset = [0]
     for n in sizes:
         offset.append(offset[-1] + n)
     uf = UnionFind(offset[-1])
-    for i, c in enumerate(choices):
-        for lower, upper in c.components:
+    for i, comps in enumerate(components_per_interspace):
+        for lower, upper in comps:
             nodes = [offset[i] + j for j in lower] + [offset[i + 1] + j for j in upper]
             for x in nodes[1:]:
                 uf.union(nodes[0], x)
@@ -443,8 +457,20 @@ def significant_pieces(stack, choices) -> int:
         for region in regions[side]:
             for j in region[1:]:
                 uf.union(offset[k] + region[0], offset[k] + j)
-    sig = significant_contours(stack)
-    return len({uf.find(offset[k] + j) for k in range(len(sizes)) for j in range(sizes[k]) if sig[k][j]})
+    level: dict = {}
+    for k, lv in enumerate(piece_levels(stack, min_radius)):
+        for j, x in enumerate(lv):
+            root = uf.find(offset[k] + j)
+            level[root] = max(level.get(root, 0), x)
+    values = list(level.values())
+    return values.count(2), values.count(1)
+
+
+def significant_pieces(stack, choices) -> int:
+    """How many connected pieces of the surface of ``choices`` (one candidate per interspace)
+    count for the component price (the others are specks or cavities, see
+    :data:`PIECE_MIN_RADIUS`); end regions capped as ``caps="regions"``."""
+    return piece_counts(stack, [c.components for c in choices])[0]
 
 
 def best_priced(stack, *, prices: dict | None = None, singularities: dict | None = None, objective: str = "overlap",
@@ -452,8 +478,9 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                 start: int = 20, limit: int = 320, rankings=None, exclude: dict | None = None) -> ConstrainedChoice:
     """The whole-stack topology of least *priced* cost: the sum of its interspaces' costs plus
     ``prices["short_handle"]`` per handle whose hole spans one slice only (:func:`short_handles`),
-    ``prices["handle"]`` per other handle and ``prices["component"]`` per connected piece beyond
-    the first (defaults :data:`PRICES`).
+    ``prices["handle"]`` per other handle, ``prices["component"]`` per significant piece and
+    ``prices["speck"]`` per speck beyond the first piece (defaults :data:`PRICES`; cavities are
+    free).
 
     Exact over every candidate of every interspace, with a certificate: a dynamic programme over
     slices (its state, the connectivity of the current slice's contours through the surface
@@ -488,8 +515,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     from ..errors import ToposliceError
 
     p = _check_prices(prices)
-    alpha, alpha_short, beta = p["handle"], p["short_handle"], p["component"]
-    alpha_min = min(alpha, alpha_short)  # what any handle pays at least (for the bound below)
+    alpha_min = min(p["handle"], p["short_handle"])  # what any handle pays at least (for the bound below)
     its = stack.interspaces
     sizes = [len(s) for s in stack.slices]
     s_fixed = dict(singularities or {})
@@ -500,7 +526,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     # k - G = Σ components - const / 2 (χ = 2 Σ components - const) and k >= 1, so the genus
     # price is at least α_min G >= α_min (c0 - Σ components)
     c0 = const / 2 + 1
-    significant = significant_contours(stack)
+    levels = piece_levels(stack)
     banned = {int(i): {tuple(c) for c in cs} for i, cs in (exclude or {}).items()}
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
@@ -538,7 +564,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             continue
         lists = [[(r.candidates[j].cost, r.candidates[j].components) for j in a] for r, a in zip(ranked, allowed)]
         last = [r.candidates[-1].cost for r in ranked]
-        cost, idx, prefix = _priced_dp(sizes, lists, (alpha, alpha_short), beta, regions, significant)
+        cost, idx, prefix = _priced_dp(sizes, lists, p, regions, levels)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
         suffix = [0.0] * (len(its) + 1)
@@ -606,22 +632,23 @@ def _last_group(sizes, regions):
     return last
 
 
-def _priced_dp(sizes, lists, alpha, beta, regions, significant=None):
+def _priced_dp(sizes, lists, prices: dict, regions, levels=None):
     """The cheapest priced path over the lists (see :func:`best_priced`; the programme is the
     core's, ``toposlice_core::priced``): returns ``(priced cost, candidate indices, prefix)``
     where ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1``
     (what every topology pays before interspace ``i``: the prices only grow along the sweep).
-    ``lists[i]``: ``(cost, components)`` of interspace ``i``'s listed candidates. ``alpha``:
-    (price of a handle, price of a short handle). ``significant[k][j]``: whether contour ``j``
-    of slice ``k`` makes its piece count for the component price (every contour when None).
-    Ties go to the smallest candidate indices, in lexicographic order."""
+    ``lists[i]``: ``(cost, components)`` of interspace ``i``'s listed candidates. ``prices``: as
+    :data:`PRICES`. ``levels[k][j]``: what contour ``j`` of slice ``k`` makes of its piece
+    (:func:`piece_levels`; every contour significant when None). Ties go to the smallest
+    candidate indices, in lexicographic order."""
     from .. import _core
 
-    sig = significant or [None] * len(sizes)
-    sig = [None if x is None else [bool(b) for b in x] for x in sig]
+    lv = levels or [None] * len(sizes)
+    lv = [None if x is None else [int(b) for b in x] for x in lv]
     cost, path, prefix = _core.priced_programme(list(sizes), [[(float(c), comps) for c, comps in lst] for lst in lists],
-                                                float(alpha[0]), float(alpha[1]), float(beta),
-                                                _start_labels(sizes, regions), _last_group(sizes, regions), sig)
+                                                float(prices["handle"]), float(prices["short_handle"]),
+                                                float(prices["component"]), float(prices["speck"]),
+                                                _start_labels(sizes, regions), _last_group(sizes, regions), lv)
     return cost, tuple(path), prefix
 
 
