@@ -371,17 +371,20 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 
 
 #: What the whole-stack choice (:func:`best_priced`) adds to the sum of the interspace costs:
-#: ``handle`` for each handle whose hole spans two slices or more, ``short_handle`` for each
-#: handle whose hole spans one slice only (its loop crosses the contours of one slice: they
-#: split in the interspace just below and merge in the one just above, or close on an end
-#: cap), ``component`` for each connected piece beyond the first. A hole that no two
-#: consecutive slices both show is the mark of a wrong join (on the shared meshes every false
-#: handle of the per-interspace choice is short, and 2 of their 126 true ones are); a hole seen on
-#: two slices is evidence of its own. ``speck`` for each piece beyond the first whose outer
-#: contours are all below :data:`PIECE_MIN_RADIUS` (a tip of a thin feature cut off by a plane,
-#: or a planning system's stray contour): far less evidence than a piece of the object, so far
-#: less than ``component``; a cavity (a piece bounded by holes only) costs nothing. Fitted by
-#: the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
+#:
+#: - ``handle``: each handle whose hole spans two slices or more;
+#: - ``short_handle``: each handle whose hole spans one slice only (its loop crosses the
+#:   contours of one slice: they split in the interspace just below and merge in the one just
+#:   above, or close on an end cap). Such a hole is the mark of a wrong join: on the shared
+#:   meshes every false handle of the per-interspace choice is short, and 2 of their 126 true
+#:   ones are; a hole seen on two slices is evidence of its own;
+#: - ``component``: each significant piece beyond the first;
+#: - ``speck``: each piece beyond the first whose outer contours are all below
+#:   :data:`PIECE_MIN_RADIUS` (a tip of a thin feature cut off by a plane, a planning system's
+#:   stray contour): weaker evidence than a piece of the object. A cavity (a piece bounded by
+#:   holes only) costs nothing.
+#:
+#: Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
 PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0, "speck": 1.0}
 
 
