@@ -708,6 +708,15 @@ impl<'a> Search<'a> {
         }
     }
 
+    /// Whether the lower side's blocks (every lower contour placed) form a valid fold.
+    fn lower_folds(&self) -> bool {
+        let block_of: Vec<Option<usize>> = self.state[0].iter().map(|s| match s {
+            Some(p) if *p != E0 => Some(*p),
+            _ => None,
+        }).collect();
+        fold_check(self.trees[0], &block_of, self.parts.len()).is_some()
+    }
+
     fn dfs(&mut self, mut pos: usize) {
         while pos < self.order.len() && self.state[self.order[pos].0][self.order[pos].1].is_some() {
             pos += 1;
@@ -723,6 +732,12 @@ impl<'a> Search<'a> {
         }
         let (side, e) = self.order[pos];
         let other = 1 - side;
+        // every lower contour is placed once the upper ones' turn comes (the order takes the lower
+        // side first): the lower side's blocks are final, and a partition that is no valid fold
+        // cannot become one
+        if side == 1 && !self.trees[0].is_flat() && !self.lower_folds() {
+            return;
+        }
         // options: (bound, kind) where kind 0 = E0, 1 = part (stored in `cands`)
         let mut options: Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)> = Vec::new();
         let kth = self.kth();
