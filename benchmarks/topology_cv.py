@@ -238,21 +238,16 @@ def cut_hits(cuts, ci, lists, radius, tag) -> np.ndarray:
     programme (what ``best_priced`` runs), its inputs converted once per cut."""
     key = (ci, radius, tag)
     if key not in _HITS:
-        from toposlice import _core
-        from toposlice.topology.stack_topology import _last_group, _start_labels, end_regions, piece_levels, surface_summary
+        from toposlice.topology.stack_topology import _Programme, end_regions, piece_levels, surface_summary
 
         st = cuts[ci].stack
         sizes = [len(s) for s in st.slices]
         regions = end_regions(st)
-        levels = piece_levels(st, radius)
-        conv = [[(float(c), comps) for c, comps in lst] for lst in lists]
-        start, last = _start_labels(sizes, regions), _last_group(sizes, regions)
+        programme = _Programme(sizes, lists, regions, piece_levels(st, radius))
         seen: dict = {}
         out = []
         for p in price_grid():
-            _, path, _ = _core.priced_programme(sizes, conv, p["handle"], p["short_handle"], p["component"], p["speck"],
-                                                start, last, levels)
-            path = tuple(path)
+            _, path, _ = programme.run(p)
             if path not in seen:
                 k, _, g = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(path)], regions)
                 seen[path] = (k, g) == cuts[ci].truth_cg

@@ -8,6 +8,7 @@
 use std::collections::HashSet;
 
 use crate::meshcheck::self_intersections_among;
+use crate::meshtopo::written_position;
 
 type V3 = [f64; 3];
 
@@ -25,12 +26,10 @@ const PAIR_LIMIT: usize = 100_000;
 /// Rounds of undoing crossings.
 const ROUNDS: usize = 12;
 
-fn written(x: &[V3]) -> Vec<V3> {
-    x.iter().map(|p| [p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64]).collect()
-}
-
+/// The crossing face pairs as a file holding float32 coordinates has them.
 fn crossings(x: &[V3], f: &[[usize; 3]], active: Option<&[bool]>) -> Vec<(usize, usize)> {
-    self_intersections_among(&written(x), f, active, PAIR_LIMIT)
+    let written: Vec<V3> = x.iter().map(written_position).collect();
+    self_intersections_among(&written, f, active, PAIR_LIMIT)
 }
 
 struct Bands {

@@ -66,6 +66,11 @@ fn key(p: &V3) -> [u32; 3] {
     [k(p[0]), k(p[1]), k(p[2])]
 }
 
+/// A position as a file holding float32 coordinates has it.
+pub fn written_position(p: &V3) -> V3 {
+    [p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64]
+}
+
 /// Merges vertices of equal float32 position: the merged positions (float32 values, in order
 /// of first appearance) and the new index of each vertex.
 pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
@@ -76,7 +81,7 @@ pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
         .iter()
         .map(|p| {
             *index.entry(key(p)).or_insert_with(|| {
-                out.push([p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64]);
+                out.push(written_position(p));
                 out.len() - 1
             })
         })

@@ -210,10 +210,18 @@ pub struct PricedPath {
     pub prefix: Vec<f64>,
 }
 
-fn better(val: f64, path: &[u32], old: Option<&(f64, Vec<u32>)>) -> bool {
+/// Whether `val` reached by `path` (or by `path` then `step`) beats `old`: cheaper, or equal
+/// within 1e-12 and lexicographically smaller.
+fn better(val: f64, path: &[u32], step: Option<u32>, old: Option<&(f64, Vec<u32>)>) -> bool {
     match old {
         None => true,
-        Some((o, op)) => val < o - 1e-12 || ((val - o).abs() <= 1e-12 && path < op.as_slice()),
+        Some((o, op)) => {
+            val < o - 1e-12
+                || ((val - o).abs() <= 1e-12 && match step {
+                    None => path < op.as_slice(),
+                    Some(j) => path.iter().copied().chain([j]).lt(op.iter().copied()),
+                })
+        }
     }
 }
 
@@ -258,9 +266,9 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
             for (j, (c, comps)) in list.iter().enumerate() {
                 let (new, did) = step(st, comps, n_up, lv)?;
                 let val = cost + c + price(&did);
-                let mut p = path.clone();
-                p.push(j as u32);
-                if better(val, &p, next.get(&new)) {
+                if better(val, path, Some(j as u32), next.get(&new)) {
+                    let mut p = path.clone(); // the path is copied only when it is kept
+                    p.push(j as u32);
                     next.insert(new, (val, p));
                 }
             }
@@ -279,7 +287,7 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
             0.0
         };
         let val = cost + (price(&top) - first);
-        if better(val, path, best.as_ref()) {
+        if better(val, path, None, best.as_ref()) {
             best = Some((val, path.clone()));
         }
     }

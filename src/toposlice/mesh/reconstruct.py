@@ -547,9 +547,6 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
     for _ in range(BUILDABLE_TRIES):
         if not best.report.self_intersections:
             break
-        # a block's surface bends toward its neighbours' (the morph, the smoothing): a crossing
-        # in block k may come from the choice of interspace k - 1, k or k + 1 (the ends: the
-        # first and the last interspace)
         near = _near_crossings(cur, len(its))
         bad = [i for i in near if cur.choices[i].components != ranked[i].best.components]
         if not bad:

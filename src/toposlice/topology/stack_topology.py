@@ -68,30 +68,37 @@ def surface_summary(slice_sizes: Sequence[int], components_per_interspace: Seque
     >>> surface_summary([1, 1], [[((0,), (0,))]])
     (1, 2, 0)
     """
+    chi = sum(2 - len(lower) - len(upper) for comps in components_per_interspace for lower, upper in comps)
+    if slice_sizes and end_regions is None:
+        chi += slice_sizes[0] + (slice_sizes[-1] if len(slice_sizes) > 1 else 0)
+    elif slice_sizes:
+        ends = [end_regions[0]] + ([end_regions[1]] if len(slice_sizes) > 1 else [])
+        chi += sum(2 - len(region) for regions in ends for region in regions)
+    pieces = _contour_pieces(slice_sizes, components_per_interspace, end_regions)[0].count()
+    genus = pieces - chi // 2
+    return pieces, chi, genus
+
+
+def _contour_pieces(slice_sizes: Sequence[int], components_per_interspace: Sequence, end_regions=None):
+    """The contours of every slice joined into the surface's pieces: ``(union-find over all
+    contours, offsets)``, contour ``j`` of slice ``k`` being node ``offsets[k] + j``. The
+    components join their contours; with ``end_regions``, the caps join those of a region."""
     offset = [0]
     for n in slice_sizes:
         offset.append(offset[-1] + n)
     uf = UnionFind(offset[-1])
-    chi = 0
     for i, comps in enumerate(components_per_interspace):
         for lower, upper in comps:
             nodes = [offset[i] + j for j in lower] + [offset[i + 1] + j for j in upper]
-            chi += 2 - len(nodes)
             for x in nodes[1:]:
                 uf.union(nodes[0], x)
-    if slice_sizes and end_regions is None:
-        chi += slice_sizes[0] + (slice_sizes[-1] if len(slice_sizes) > 1 else 0)
-    elif slice_sizes:
+    if slice_sizes and end_regions is not None:
         ends = [(0, end_regions[0])] + ([(len(slice_sizes) - 1, end_regions[1])] if len(slice_sizes) > 1 else [])
         for s_idx, regions in ends:
             for region in regions:
-                chi += 2 - len(region)
-                nodes = [offset[s_idx] + j for j in region]
-                for x in nodes[1:]:
-                    uf.union(nodes[0], x)
-    pieces = uf.count()
-    genus = pieces - chi // 2
-    return pieces, chi, genus
+                for j in region[1:]:
+                    uf.union(offset[s_idx] + region[0], offset[s_idx] + j)
+    return uf, offset
 
 
 def short_handles(slice_sizes: Sequence[int], components_per_interspace: Sequence,
@@ -446,20 +453,7 @@ def piece_counts(stack, components_per_interspace, min_radius: float | None = No
     interspace, as :func:`surface_summary` takes them; end regions capped as
     ``caps="regions"``): what :func:`best_priced` prices, counted directly."""
     sizes = [len(s) for s in stack.slices]
-    offset = [0]
-    for n in sizes:
-        offset.append(offset[-1] + n)
-    uf = UnionFind(offset[-1])
-    for i, comps in enumerate(components_per_interspace):
-        for lower, upper in comps:
-            nodes = [offset[i] + j for j in lower] + [offset[i + 1] + j for j in upper]
-            for x in nodes[1:]:
-                uf.union(nodes[0], x)
-    regions = end_regions(stack)
-    for k, side in ((0, 0), (len(sizes) - 1, 1)):
-        for region in regions[side]:
-            for j in region[1:]:
-                uf.union(offset[k] + region[0], offset[k] + j)
+    uf, offset = _contour_pieces(sizes, components_per_interspace, end_regions(stack))
     level: dict = {}
     for k, lv in enumerate(piece_levels(stack, min_radius)):
         for j, x in enumerate(lv):
@@ -635,24 +629,36 @@ def _last_group(sizes, regions):
     return last
 
 
-def _priced_dp(sizes, lists, prices: dict, regions, levels=None):
-    """The cheapest priced path over the lists (see :func:`best_priced`; the programme is the
-    core's, ``toposlice_core::priced``): returns ``(priced cost, candidate indices, prefix)``
-    where ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1``
-    (what every topology pays before interspace ``i``: the prices only grow along the sweep).
-    ``lists[i]``: ``(cost, components)`` of interspace ``i``'s listed candidates. ``prices``: as
-    :data:`PRICES`. ``levels[k][j]``: what contour ``j`` of slice ``k`` makes of its piece
-    (:func:`piece_levels`; every contour significant when None). Ties go to the smallest
-    candidate indices, in lexicographic order."""
-    from .. import _core
+class _Programme:
+    """The priced programme over fixed lists (see :func:`best_priced`; the programme is the
+    core's, ``toposlice_core::priced``), its inputs converted once, so that it can run under
+    many prices. ``lists[i]``: ``(cost, components)`` of interspace ``i``'s listed candidates.
+    ``levels[k][j]``: what contour ``j`` of slice ``k`` makes of its piece
+    (:func:`piece_levels`; every contour significant when None)."""
 
-    lv = levels or [None] * len(sizes)
-    lv = [None if x is None else [int(b) for b in x] for x in lv]
-    cost, path, prefix = _core.priced_programme(list(sizes), [[(float(c), comps) for c, comps in lst] for lst in lists],
-                                                float(prices["handle"]), float(prices["short_handle"]),
-                                                float(prices["component"]), float(prices["speck"]),
-                                                _start_labels(sizes, regions), _last_group(sizes, regions), lv)
-    return cost, tuple(path), prefix
+    def __init__(self, sizes, lists, regions, levels=None):
+        self.sizes = list(sizes)
+        self.lists = [[(float(c), comps) for c, comps in lst] for lst in lists]
+        self.start, self.last = _start_labels(sizes, regions), _last_group(sizes, regions)
+        lv = levels or [None] * len(sizes)
+        self.levels = [None if x is None else [int(b) for b in x] for x in lv]
+
+    def run(self, prices: dict):
+        """``(priced cost, candidate indices, prefix)`` under ``prices`` (as :data:`PRICES`):
+        ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1`` (what
+        every topology pays before interspace ``i``: the prices only grow along the sweep).
+        Ties go to the smallest candidate indices, in lexicographic order."""
+        from .. import _core
+
+        cost, path, prefix = _core.priced_programme(self.sizes, self.lists, float(prices["handle"]),
+                                                    float(prices["short_handle"]), float(prices["component"]),
+                                                    float(prices["speck"]), self.start, self.last, self.levels)
+        return cost, tuple(path), prefix
+
+
+def _priced_dp(sizes, lists, prices: dict, regions, levels=None):
+    """:class:`_Programme` run once: ``(priced cost, candidate indices, prefix)``."""
+    return _Programme(sizes, lists, regions, levels).run(prices)
 
 
 #: States of one layer of the programme.
