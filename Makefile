@@ -63,6 +63,7 @@ bench: build $(VENV)/.bench-deps
 	$(PY) benchmarks/masks.py
 	$(PY) benchmarks/batch.py
 	$(PY) benchmarks/peers.py
+	$(PY) benchmarks/whole_stack_real.py
 
 clean:
 	rm -rf target $(VENV) src/toposlice/*.so web/node_modules src/toposlice/web/static
