@@ -525,9 +525,15 @@ struct Search<'a> {
     cost: f64,
     s_used: usize,
     pair: Vec<f64>,
+    /// min(pair, the least a part of three or more members with this spine pays): the spine
+    /// costs of the bound without free rows (see `rest_bound_duals`)
+    fat: Vec<f64>,
     unpaired: [Vec<f64>; 2],
     /// lower bound of each contour's own coverage term in any part
     own: [Vec<f64>; 2],
+    /// lower bound of a contour's share as the spine of a part of three or more members (its
+    /// own coverage term and half the part's distance term, see `top_k_fixed`)
+    spine: [Vec<f64>; 2],
     nn: [Vec<f64>; 2],
     best: Vec<Ranked>,
     descendants: [Vec<Vec<usize>>; 2],
@@ -590,7 +596,7 @@ impl<'a> Search<'a> {
                 c[r + b] = self.pair[i * fnn + j];
             }
             for k in 0..fr {
-                c[r + q + k] = self.own[0][i];
+                c[r + q + k] = self.spine[0][i];
             }
             for k in 0..xl {
                 c[r + q + fr + k] = self.unpaired[0][i];
@@ -599,7 +605,7 @@ impl<'a> Search<'a> {
         for k in 0..fr {
             let r = (p + k) * n;
             for (b, &j) in up.iter().enumerate() {
-                c[r + b] = self.own[1][j];
+                c[r + b] = self.spine[1][j];
             }
             c[r + q + k] = 0.0;
         }
@@ -630,6 +636,43 @@ impl<'a> Search<'a> {
         node.free = sorted((0..fr).map(|k| u[p + k] + v[q + k]).collect());
         node.xl = sorted((0..xl).map(|k| v[q + fr + k]).collect());
         node.xu = sorted((0..xu).map(|k| u[p + fr + k]).collect());
+        if fr == 0 {
+            return (h, node);
+        }
+        // The same bound without free rows, every spine paying at least `fat` (its own
+        // coverage terms and its distance term: the least a part of three or more members with
+        // that spine pays, see `top_k_fixed`); the larger of the two bounds is kept, with its
+        // duals.
+        let n2 = p + xu;
+        let mut c2 = vec![BIG; n2 * n2];
+        for (a, &i) in lo.iter().enumerate() {
+            let r = a * n2;
+            for (b, &j) in up.iter().enumerate() {
+                c2[r + b] = self.fat[i * fnn + j];
+            }
+            for k in 0..xl {
+                c2[r + q + k] = self.unpaired[0][i];
+            }
+        }
+        for k in 0..xu {
+            let r = (p + k) * n2;
+            for (b, &j) in up.iter().enumerate() {
+                c2[r + b] = self.unpaired[1][j];
+            }
+        }
+        let (h2, u2, v2) = hungarian_duals(n2, &c2);
+        if h2 > h {
+            for (a, &i) in lo.iter().enumerate() {
+                node.duals[0][i] = u2[a];
+            }
+            for (b, &j) in up.iter().enumerate() {
+                node.duals[1][j] = v2[b];
+            }
+            node.free = vec![0.0];
+            node.xl = sorted((0..xl).map(|k| v2[q + k]).collect());
+            node.xu = sorted((0..xu).map(|k| u2[p + k]).collect());
+            return (h2, node);
+        }
         (h, node)
     }
 
@@ -1019,6 +1062,27 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     } else {
         [vec![0.0; m], vec![0.0; n]]
     };
+    // A part of three or more members pays its distance term w_dist · cross(i*, j*) / h at
+    // the pair (i*, j*) of its members nearest each other across the interspace; with that pair
+    // as the part's spine (the bound is free to choose the roles), each of the two pays half of
+    // it, at least half of its own nearest distance to the other slice.
+    let spine: [Vec<f64>; 2] = {
+        let half = |x: f64| if sobj.kind == ObjectiveKind::Overlap && x.is_finite() { 0.5 * sobj.w_dist * x / f.h } else { 0.0 };
+        [
+            (0..m).map(|i| own[0][i] + half((0..n).map(|j| f.cross[i * n + j]).fold(f64::INFINITY, f64::min))).collect(),
+            (0..n).map(|j| own[1][j] + half((0..m).map(|i| f.cross[i * n + j]).fold(f64::INFINITY, f64::min))).collect(),
+        ]
+    };
+    // a part of three or more members with spine (i, j), the pair of its members nearest each
+    // other across the interspace, pays at least own(i) + own(j) + w_dist · cross(i, j) / h
+    let mut fat = pair.clone();
+    if sobj.kind == ObjectiveKind::Overlap {
+        for i in 0..m {
+            for j in 0..n {
+                fat[i * n + j] = fat[i * n + j].min(own[0][i] + own[1][j] + sobj.w_dist * f.cross[i * n + j] / f.h);
+            }
+        }
+    }
     let unpaired = [
         (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i] + own[0][i])).collect(),
         (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j] + own[1][j])).collect(),
@@ -1055,8 +1119,10 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         cost: 0.0,
         s_used: 0,
         pair,
+        fat,
         unpaired,
         own,
+        spine,
         nn,
         best,
         descendants,
