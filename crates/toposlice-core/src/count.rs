@@ -447,11 +447,28 @@ pub fn max_blocks(lower: &ContourTree, upper: &ContourTree) -> Result<usize> {
         return Ok(top);
     }
     for c in (0..=top).rev() {
-        if !count_with_blocks(lower, upper, c)?.is_zero() {
+        if has_candidate(lower, upper, c)? {
             return Ok(c);
         }
     }
     Ok(0)
+}
+
+/// How much work ([`crate::enumerate::CandidateStream::steps`]) the search for one candidate
+/// with `c` blocks may take before [`has_candidate`] counts them instead.
+const EXISTENCE_STEPS: u64 = 20_000;
+
+/// Whether some candidate has exactly `c` blocks: the enumeration's first candidate (or its
+/// end), which is quick where a count over every reduced-tree shape is not (nested slices);
+/// the count where the enumeration takes longer.
+fn has_candidate(lower: &ContourTree, upper: &ContourTree, c: usize) -> Result<bool> {
+    use crate::enumerate::CandidateStream;
+    use std::sync::Arc;
+    let mut st = CandidateStream::with_blocks(Arc::new(lower.clone()), Arc::new(upper.clone()), c);
+    match st.advance_within(EXISTENCE_STEPS) {
+        Some(found) => Ok(found),
+        None => Ok(!count_with_blocks(lower, upper, c)?.is_zero()),
+    }
 }
 
 /// Minimum number of singular points of an interspace (SPEC §5).
@@ -544,6 +561,39 @@ mod tests {
         assert!(matches!(count(&a, &b, Some(15)), Err(CoreError::InfeasibleSingularities(_))));
         assert_eq!(count(&a, &b, Some(13)).unwrap(), BigUint::one());
         assert_eq!(min_singularities(&a, &b).unwrap(), 1);
+    }
+
+    #[test]
+    fn existence_agrees_with_the_count() {
+        // every forest of up to 6 contours (parents before children) against a few others:
+        // the enumeration's first candidate exists exactly when the count is not zero
+        let forests: Vec<Vec<i64>> = {
+            let mut out: Vec<Vec<i64>> = vec![vec![]];
+            let mut level = vec![vec![]];
+            for _ in 0..5 {
+                let mut next = Vec::new();
+                for p in &level {
+                    for parent in -1..p.len() as i64 {
+                        let mut q: Vec<i64> = p.clone();
+                        q.push(parent);
+                        next.push(q);
+                    }
+                }
+                out.extend(next.iter().cloned());
+                level = next;
+            }
+            out
+        };
+        let others = [vec![-1], vec![-1, 0], vec![-1, 0, 1], vec![-1, -1, 1], vec![-1, 0, 0, 2]];
+        for f in forests.iter().step_by(7) {
+            for o in &others {
+                let (a, b) = (ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(o).unwrap());
+                for c in 0..=a.len().min(b.len()) {
+                    assert_eq!(has_candidate(&a, &b, c).unwrap(), !count_with_blocks(&a, &b, c).unwrap().is_zero(),
+                               "{f:?} vs {o:?}, c = {c}");
+                }
+            }
+        }
     }
 
     #[test]

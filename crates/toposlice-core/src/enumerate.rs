@@ -227,6 +227,10 @@ pub struct CandidateStream {
     have_lower: bool,
     iso: IsoEnum,
     produced: u64,
+    /// steps taken (transforms of either side and matchings tried): the stream's work so far
+    steps: u64,
+    /// where [`Self::advance_within`] stops
+    step_limit: Option<u64>,
     done: bool,
 }
 
@@ -251,6 +255,8 @@ impl CandidateStream {
             have_lower: false,
             iso: IsoEnum::default(),
             produced: 0,
+            steps: 0,
+            step_limit: None,
             done: false,
         }
     }
@@ -268,6 +274,21 @@ impl CandidateStream {
     pub fn produced(&self) -> u64 {
         self.produced
     }
+    /// Work so far: transforms of either side and matchings tried (a bound on the time taken,
+    /// which candidates produced alone are not: most upper transforms may fit no lower one).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// [`Self::advance`] within a budget of `max_steps` steps in all: `Some(true)` at the next
+    /// candidate, `Some(false)` at the end, `None` when the budget ran out first (the stream
+    /// is then left where it stopped, part way through a step).
+    pub fn advance_within(&mut self, max_steps: u64) -> Option<bool> {
+        self.step_limit = Some(max_steps);
+        let r = self.advance();
+        self.step_limit = None;
+        if self.steps > max_steps { None } else { Some(r) }
+    }
 
     /// Moves to the next candidate; false at the end.
     pub fn advance(&mut self) -> bool {
@@ -275,6 +296,10 @@ impl CandidateStream {
             return false;
         }
         loop {
+            self.steps += 1;
+            if self.step_limit.is_some_and(|l| self.steps > l) {
+                return false;
+            }
             if self.have_lower && self.iso.advance() {
                 self.produced += 1;
                 return true;
@@ -282,6 +307,10 @@ impl CandidateStream {
             // next upper transform with the lower one's shape
             if self.have_lower {
                 while self.ugen.advance() {
+                    self.steps += 1;
+                    if self.step_limit.is_some_and(|l| self.steps > l) {
+                        return false;
+                    }
                     self.ugen.block_parents_into(&mut self.uparents);
                     let uc = Canon::new(&self.uparents);
                     let lc = self.lcanon.as_ref().expect("lower transform present");

@@ -537,6 +537,11 @@ struct Search<'a> {
     nn: [Vec<f64>; 2],
     best: Vec<Ranked>,
     descendants: [Vec<Vec<usize>>; 2],
+    /// position of each contour in its side's tree order
+    rank_pos: [Vec<usize>; 2],
+    /// while a node's parts are enumerated: the reduced node of each contour placed before the
+    /// node's contour e (its side's scan, see `folds_so_far`), and e's reduced parent
+    block_ctx: Option<(Vec<usize>, usize)>,
 }
 
 const E0: usize = usize::MAX;
@@ -751,13 +756,139 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Whether the lower side's blocks (every lower contour placed) form a valid fold.
-    fn lower_folds(&self) -> bool {
-        let block_of: Vec<Option<usize>> = self.state[0].iter().map(|s| match s {
-            Some(p) if *p != E0 => Some(*p),
-            _ => None,
-        }).collect();
-        fold_check(self.trees[0], &block_of, self.parts.len()).is_some()
+    /// Whether the contours placed so far can still form valid folds: [`fold_check`] is one
+    /// scan in tree order (parents first) that reads, for each contour, only its own block and
+    /// what the contours before it made; so the scan over the leading contours (in that order)
+    /// already placed refuses exactly what the complete check would refuse for any completion.
+    /// Once the lower side is complete (the search order takes it first), the upper blocks'
+    /// parents are also compared with the lower ones' as they become known (a part matches lower
+    /// block p with upper block p, so their parents must correspond).
+    fn folds_so_far(&self, want: usize) -> Option<Vec<usize>> {
+        let np = self.parts.len();
+        let mut want_rmap = Vec::new();
+        let lower_done = self.state[0].iter().all(|x| x.is_some());
+        let mut lower_parents: Option<Vec<Option<usize>>> = None;
+        for side in 0..2 {
+            let tree = self.trees[side];
+            if side == 1 && !lower_done {
+                break;
+            }
+            if tree.is_flat() {
+                if side == 0 {
+                    lower_parents = Some(vec![None; np]);
+                }
+                continue;
+            }
+            let mut qpar: Vec<Option<usize>> = vec![None; np + 1];
+            let mut made = vec![false; np + 1];
+            made[0] = true;
+            let mut rmap = vec![0usize; tree.len()];
+            let mut complete = true;
+            for &j in tree.order() {
+                let b = match self.state[side][j] {
+                    None => {
+                        complete = false;
+                        break;
+                    }
+                    Some(E0) => continue,
+                    Some(b) => b,
+                };
+                let x = match tree.parent(j) {
+                    None => 0,
+                    Some(p) => match self.state[side][p] {
+                        Some(pb) if pb != E0 => rmap[p],
+                        _ => return None,
+                    },
+                };
+                let node = b + 1;
+                if !made[node] {
+                    made[node] = true;
+                    qpar[node] = Some(x);
+                    rmap[j] = node;
+                    if side == 1 {
+                        if let Some(lp) = &lower_parents {
+                            let up = if x == 0 { None } else { Some(x - 1) };
+                            if lp[b] != up {
+                                return None;
+                            }
+                        }
+                    }
+                } else if qpar[node] == Some(x) {
+                    rmap[j] = node;
+                } else if node == x {
+                    match qpar[x] {
+                        Some(q) => rmap[j] = q,
+                        None => return None,
+                    }
+                } else {
+                    return None;
+                }
+            }
+            if side == want {
+                want_rmap = rmap.clone();
+            }
+            if side == 0 && complete {
+                if !made.iter().all(|&v| v) {
+                    return None;
+                }
+                lower_parents = Some((1..=np).map(|k| qpar[k].and_then(|p| if p == 0 { None } else { Some(p - 1) })).collect());
+            }
+        }
+        Some(want_rmap)
+    }
+
+    /// Whether a block of side `side` with members `same` (in tree order; with `first_placed`,
+    /// the first is the node's contour, every contour before which is placed, so its reduced
+    /// parent is known) can be part of a valid fold, whatever members later in tree order it
+    /// takes besides. In the scan of [`fold_check`] a member's parent must map
+    /// to the block's reduced parent or lie in the block itself. A parent outside the block
+    /// that is not placed yet will lie in a block made later (it cannot vanish: a member
+    /// descends from it), which maps to that new block unless the parent's own parent lies in
+    /// it too: so with that grandparent placed (or in this block, or absent) the member is
+    /// refused. With `first_placed`, a parent placed before the first member has a known
+    /// reduced node, which must be the block's reduced parent.
+    fn block_may_fold(&self, side: usize, same: &[usize], first_placed: bool) -> bool {
+        let tree = self.trees[side];
+        if tree.is_flat() || same.len() < 2 {
+            return true;
+        }
+        let first = *same.iter().min_by_key(|&&y| self.rank_pos[side][y]).unwrap();
+        // the block's reduced parent is a node made already (or the root), never one made later
+        let known_parent = tree.parent(first).is_none_or(|q| self.state[side][q].is_some());
+        let ctx = if first_placed { self.block_ctx.as_ref() } else { None };
+        for &y in same {
+            if y == first {
+                continue;
+            }
+            let Some(p) = tree.parent(y) else {
+                if let Some((_, xe)) = ctx {
+                    if *xe != 0 {
+                        return false;
+                    }
+                }
+                continue;
+            };
+            if same.contains(&p) {
+                continue;
+            }
+            match self.state[side][p] {
+                Some(E0) => return false,
+                Some(_) => {
+                    if let Some((rmap, xe)) = ctx {
+                        if self.rank_pos[side][p] < self.rank_pos[side][first] && rmap[p] != *xe {
+                            return false;
+                        }
+                    }
+                }
+                None => {
+                    let lifted = tree.parent(p).is_some_and(|q| self.state[side][q].is_none() && !same.contains(&q));
+                    if known_parent && !lifted {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
     }
 
     fn dfs(&mut self, mut pos: usize) {
@@ -778,8 +909,13 @@ impl<'a> Search<'a> {
         // every lower contour is placed once the upper ones' turn comes (the order takes the lower
         // side first): the lower side's blocks are final, and a partition that is no valid fold
         // cannot become one
-        if side == 1 && !self.trees[0].is_flat() && !self.lower_folds() {
-            return;
+        self.block_ctx = None;
+        if !(self.trees[0].is_flat() && self.trees[1].is_flat()) {
+            let Some(rmap) = self.folds_so_far(side) else { return };
+            if !self.trees[side].is_flat() {
+                let xe = self.trees[side].parent(e).map_or(0, |p| rmap[p]);
+                self.block_ctx = Some((rmap, xe));
+            }
         }
         // options: (bound, kind) where kind 0 = E0, 1 = part (stored in `cands`)
         let mut options: Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)> = Vec::new();
@@ -809,8 +945,13 @@ impl<'a> Search<'a> {
             }
         }
         // matched parts containing e
-        let pool_same: Vec<usize> = (0..self.model.f.len(side)).filter(|&x| x != e && self.state[side][x].is_none()).collect();
-        let pool_other: Vec<usize> = (0..self.model.f.len(other)).filter(|&x| self.state[other][x].is_none()).collect();
+        // the members a part may take, each side in its tree order (parents first: a member's
+        // parent outside the part is never added later, see `block_may_fold`)
+        let in_tree_order = |sd: usize, skip: usize| -> Vec<usize> {
+            self.trees[sd].order().iter().copied().filter(|&x| x != skip && self.state[sd][x].is_none()).collect()
+        };
+        let pool_same = in_tree_order(side, e);
+        let pool_other = in_tree_order(other, usize::MAX);
         let max_extra = self.s - self.s_used; // members beyond the first pair
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
         let mut same: Vec<usize> = vec![e];
@@ -933,7 +1074,9 @@ impl<'a> Search<'a> {
             return;
         }
         let mut other: Vec<usize> = Vec::new();
-        self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
+        if self.block_may_fold(side, same, true) {
+            self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
+        }
         if same.len() - 1 >= max_extra || from >= pool.len() {
             return;
         }
@@ -947,7 +1090,7 @@ impl<'a> Search<'a> {
             // monotone bound for any part containing `same`: its joins and singular points
             let lb = self.cost + self.model.obj.w_sing * (same.len() - 1) as f64
                 + self.model.obj.w_join * 0.5 * same.iter().map(|&y| self.nn[side][y]).sum::<f64>();
-            if lb <= kth {
+            if lb <= kth && self.block_may_fold(side, same, true) {
                 self.grow_same(pool, k + 1, same, pool_other, max_extra, kth, side, node, out);
             }
             same.pop();
@@ -965,7 +1108,8 @@ impl<'a> Search<'a> {
             let x = pool[k];
             other.push(x);
             let extra = same.len() + other.len() - 2;
-            if extra <= max_extra {
+            // (members come in tree order: a block refused here stays refused as it grows)
+            if extra <= max_extra && self.block_may_fold(1 - side, other, false) {
                 let join_lb = |s: usize, v: &[usize]| if v.len() > 1 { 0.5 * v.iter().map(|&y| self.nn[s][y]).sum::<f64>() } else { 0.0 };
                 let lb = self.cost + self.model.obj.w_sing * extra as f64
                     + self.model.obj.w_join * (join_lb(side, same) + join_lb(1 - side, other));
@@ -999,6 +1143,14 @@ pub fn top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
 #[allow(clippy::too_many_arguments)]
 pub fn top_k_until(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64,
                    deadline: Option<std::time::Instant>) -> RankOutcome {
+    top_k_with(lower, upper, f, obj, k, s, node_limit, deadline, true)
+}
+
+/// [`top_k_until`]; `stream`: whether a nested interspace may be ranked by listing its
+/// candidates ([`stream_top_k`]) rather than searched (false: always the search, for tests).
+#[allow(clippy::too_many_arguments)]
+fn top_k_with(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64,
+              deadline: Option<std::time::Instant>, stream: bool) -> RankOutcome {
     let (m, n) = (f.m, f.n);
     let values: Vec<usize> = match s {
         Some(s) => vec![s],
@@ -1013,7 +1165,7 @@ pub fn top_k_until(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: 
         if best.len() >= k.max(1) && obj.w_sing * s as f64 > best[k.max(1) - 1].cost + 1e-9 {
             break;
         }
-        let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), deadline, best);
+        let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), deadline, best, stream);
         best = out.best;
         nodes += out.nodes;
         leaves += out.leaves;
@@ -1028,7 +1180,17 @@ pub fn top_k_until(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: 
 
 #[allow(clippy::too_many_arguments)]
 fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64,
-               deadline: Option<std::time::Instant>, best: Vec<Ranked>) -> RankOutcome {
+               deadline: Option<std::time::Instant>, best: Vec<Ranked>, stream: bool) -> RankOutcome {
+    // nested slices: their folds admit few candidates, which the enumeration lists directly,
+    // while the search would try many more partial ones that no fold completes
+    let best = if stream && k > 0 && (!lower.is_flat() || !upper.is_flat()) {
+        match stream_top_k(lower, upper, f, obj, k, s, deadline, best) {
+            Ok(out) => return out,
+            Err(best) => best,
+        }
+    } else {
+        best
+    };
     let truth = Model { f, obj };
     // every candidate at s pays w_sing * s: search without it
     let sobj = Objective { w_sing: 0.0, ..obj };
@@ -1098,6 +1260,13 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
             out
         }).collect::<Vec<_>>()
     });
+    let rank_pos = [lower, upper].map(|t| {
+        let mut at = vec![0; t.len()];
+        for (k, &j) in t.order().iter().enumerate() {
+            at[j] = k;
+        }
+        at
+    });
     let mut order: Vec<(usize, usize)> = lower.order().iter().map(|&j| (0, j)).collect();
     order.extend(upper.order().iter().map(|&j| (1, j)));
     let mut search = Search {
@@ -1126,11 +1295,60 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         nn,
         best,
         descendants,
+        rank_pos,
+        block_ctx: None,
     };
     if k > 0 {
         search.dfs(0);
     }
     RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves }
+}
+
+/// How much work (see [`crate::enumerate::CandidateStream::steps`]) the listing of every
+/// candidate of a nested interspace may take before the search takes over.
+pub const STREAM_STEPS: u64 = 100_000;
+
+/// The `k` best candidates at `s` by listing every candidate (with those of `best`, found at
+/// other numbers of singular points), when that takes at most [`STREAM_STEPS`]; else
+/// (or at the deadline) `best` back unchanged.
+#[allow(clippy::too_many_arguments)]
+fn stream_top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize,
+                deadline: Option<std::time::Instant>, best: Vec<Ranked>) -> std::result::Result<RankOutcome, Vec<Ranked>> {
+    use crate::enumerate::CandidateStream;
+    use std::sync::Arc;
+    let (m, n) = (lower.len(), upper.len());
+    if s > m + n || (m + n - s) % 2 != 0 {
+        return Ok(RankOutcome { best, exhaustive: true, nodes: 0, leaves: 0 });
+    }
+    let model = Model { f, obj };
+    let mut st = CandidateStream::with_blocks(Arc::new(lower.clone()), Arc::new(upper.clone()), (m + n - s) / 2);
+    let mut out = best.clone();
+    let mut leaves = 0u64;
+    loop {
+        match st.advance_within(STREAM_STEPS) {
+            None => return Err(best),
+            Some(false) => break,
+            Some(true) => {}
+        }
+        leaves += 1;
+        if leaves & 255 == 0 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+            return Err(best);
+        }
+        let c = st.current();
+        let lb = c.lower.blocks();
+        let ub = c.upper.blocks();
+        let mut parts: Vec<(Vec<usize>, Vec<usize>)> =
+            lb.iter().enumerate().map(|(b, a)| (a.clone(), ub[c.matching[b] as usize].clone())).collect();
+        parts.sort();
+        let e0 = [c.lower.e0(), c.upper.e0()];
+        let r = Ranked { cost: canonical_cost(&model, &parts, &e0), singularities: s, parts, e0 };
+        let pos = out.partition_point(|x| x.cmp_rank(&r) == Ordering::Less);
+        if pos < k {
+            out.insert(pos, r);
+            out.truncate(k);
+        }
+    }
+    Ok(RankOutcome { best: out, exhaustive: true, nodes: st.steps(), leaves })
 }
 
 /// Every candidate ranked by brute force (for tests): enumerates all candidates at `s` (or at
@@ -1224,8 +1442,12 @@ mod tests {
         }
         let brute = brute_force(&lt, &ut, &f, obj, s).unwrap();
         let k = 10.min(brute.len());
+        // the search alone (its fold checks on nested slices), and as shipped (which lists the
+        // candidates of nested slices instead)
+        let searched = top_k_with(&lt, &ut, &f, obj, k, s, u64::MAX, None, false);
         let got = top_k(&lt, &ut, &f, obj, k, s, u64::MAX);
-        assert!(got.exhaustive);
+        assert!(got.exhaustive && searched.exhaustive);
+        assert_eq!(searched.best, got.best, "seed {seed}");
         if got.best.len() != k {
             eprintln!("obj {:?} s {:?} lp {:?} up {:?}", obj.kind, s, lp, up);
             for b in brute.iter().take(k) { eprintln!("brute {:.4} {:?} {:?}", b.cost, b.parts, b.e0); }
@@ -1249,6 +1471,48 @@ mod tests {
         }
         for seed in 1..10u64 {
             check(seed * 104729, 6, Objective::overlap(), true);
+        }
+    }
+
+    #[test]
+    fn top_k_equals_brute_force_on_nested_slices() {
+        // more holes and islands than `slice` makes: most cuts of the search are its fold checks
+        for seed in 1..60u64 {
+            let mut rng = Rng(seed * 6151 | 1);
+            let tree = |rng: &mut Rng| {
+                let mut cs = Vec::new();
+                let mut parents: Vec<i64> = Vec::new();
+                for c in 0..2 {
+                    let rings = 1 + (rng.next() * 4.0) as usize;
+                    let (cx, cy) = (c as f64 * 30.0 + rng.next(), rng.next());
+                    for r in 0..rings {
+                        cs.push(circle(cx, cy, 12.0 - 2.5 * r as f64 + rng.next()));
+                        parents.push(if r == 0 { -1 } else { cs.len() as i64 - 2 });
+                    }
+                }
+                (cs, parents)
+            };
+            let (lc, lp) = tree(&mut rng);
+            let (uc, up) = tree(&mut rng);
+            let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+            let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap();
+            let smin = crate::count::min_singularities(&lt, &ut).unwrap();
+            for s in [smin, smin + 2, smin + 4] {
+                if s > lc.len() + uc.len() {
+                    continue;
+                }
+                let brute = brute_force(&lt, &ut, &f, Objective::overlap(), Some(s)).unwrap();
+                let k = 20.min(brute.len());
+                for stream in [false, true] {
+                    let got = top_k_with(&lt, &ut, &f, Objective::overlap(), k, Some(s), u64::MAX, None, stream);
+                    assert!(got.exhaustive);
+                    assert_eq!(got.best.len(), k, "seed {seed} s {s} stream {stream}");
+                    for (a, b) in got.best.iter().zip(&brute) {
+                        assert!((a.cost - b.cost).abs() < 1e-9 && a.parts == b.parts && a.e0 == b.e0,
+                                "seed {seed} s {s} stream {stream}: {:?} vs {:?}", a, b);
+                    }
+                }
+            }
         }
     }
 
