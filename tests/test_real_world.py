@@ -131,7 +131,8 @@ def test_speckled_label_is_ranked_within_the_budget():
     st = toposlice.load(shared_file("labels", "pyradiomics-prostate-phantom-label.nrrd"), label=1)
     it = max(st.interspaces, key=lambda it: len(it.lower) + len(it.upper))
     r = it.ranked(1, time_limit=0.2)
-    assert r.best is not None and not r.exhaustive and r.method in ("clusters", "partial")
+    # exact within the budget since session 9's bounds (114 nodes), else flagged as not exact
+    assert r.best is not None and (r.exhaustive and r.method == "exact" or r.method in ("clusters", "partial"))
     # a valid candidate: every contour of both slices in exactly one component
     lo = sorted(j for a, _ in r.best.components for j in a)
     up = sorted(j for _, b in r.best.components for j in b)
