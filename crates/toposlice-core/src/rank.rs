@@ -355,6 +355,8 @@ pub struct RankOutcome {
     pub nodes: u64,
     /// Complete candidates the search evaluated.
     pub leaves: u64,
+    /// Whether the candidates were listed (a nested interspace, see `stream_top_k`), not searched.
+    pub listed: bool,
 }
 
 /// The cost of a complete candidate, summed in a fixed order (so equal candidates get equal bits).
@@ -1150,7 +1152,7 @@ pub fn top_k_until(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: 
 /// candidates ([`stream_top_k`]) rather than searched (false: always the search, for tests).
 #[allow(clippy::too_many_arguments)]
 fn top_k_with(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: Option<usize>, node_limit: u64,
-              deadline: Option<std::time::Instant>, stream: bool) -> RankOutcome {
+              deadline: Option<std::time::Instant>, mut stream: bool) -> RankOutcome {
     let (m, n) = (f.m, f.n);
     let values: Vec<usize> = match s {
         Some(s) => vec![s],
@@ -1166,6 +1168,8 @@ fn top_k_with(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objec
             break;
         }
         let out = top_k_fixed(lower, upper, f, obj, k, s, node_limit.saturating_sub(nodes), deadline, best, stream);
+        // (candidates grow in number with s: a listing too long at one s is not tried at the next)
+        stream &= out.listed;
         best = out.best;
         nodes += out.nodes;
         leaves += out.leaves;
@@ -1175,22 +1179,42 @@ fn top_k_with(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objec
         }
     }
     best.truncate(k);
-    RankOutcome { best, exhaustive, nodes, leaves }
+    RankOutcome { best, exhaustive, nodes, leaves, listed: stream }
 }
 
 #[allow(clippy::too_many_arguments)]
 fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64,
                deadline: Option<std::time::Instant>, best: Vec<Ranked>, stream: bool) -> RankOutcome {
-    // nested slices: their folds admit few candidates, which the enumeration lists directly,
-    // while the search would try many more partial ones that no fold completes
-    let best = if stream && k > 0 && (!lower.is_flat() || !upper.is_flat()) {
+    // nested slices: their folds may admit few candidates, which the enumeration lists
+    // directly, while the search would try many more partial ones that no fold completes; the
+    // search has the first try (a slice with holes alone is searched quickly, and has many
+    // candidates), then the listing, then the search without that limit
+    if stream && k > 0 && (!lower.is_flat() || !upper.is_flat()) {
+        let first = search_fixed(lower, upper, f, obj, k, s, node_limit.min(SEARCH_FIRST_NODES), deadline, best.clone());
+        if first.exhaustive {
+            return first;
+        }
         match stream_top_k(lower, upper, f, obj, k, s, deadline, best) {
             Ok(out) => return out,
-            Err(best) => best,
+            Err(best) => {
+                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
+                out.listed = false;
+                out.nodes += first.nodes;
+                return out;
+            }
         }
-    } else {
-        best
-    };
+    }
+    search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best)
+}
+
+/// Nodes the search of a nested interspace may take before its candidates are listed instead
+/// (see `top_k_fixed`).
+pub const SEARCH_FIRST_NODES: u64 = 2_000;
+
+/// The exact search (branch and bound) at `s` singular points.
+#[allow(clippy::too_many_arguments)]
+fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64,
+                deadline: Option<std::time::Instant>, best: Vec<Ranked>) -> RankOutcome {
     let truth = Model { f, obj };
     // every candidate at s pays w_sing * s: search without it
     let sobj = Objective { w_sing: 0.0, ..obj };
@@ -1301,12 +1325,12 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     if k > 0 {
         search.dfs(0);
     }
-    RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves }
+    RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves, listed: false }
 }
 
 /// How much work (see [`crate::enumerate::CandidateStream::steps`]) the listing of every
 /// candidate of a nested interspace may take before the search takes over.
-pub const STREAM_STEPS: u64 = 100_000;
+pub const STREAM_STEPS: u64 = 20_000;
 
 /// The `k` best candidates at `s` by listing every candidate (with those of `best`, found at
 /// other numbers of singular points), when that takes at most [`STREAM_STEPS`]; else
@@ -1318,7 +1342,7 @@ fn stream_top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     use std::sync::Arc;
     let (m, n) = (lower.len(), upper.len());
     if s > m + n || (m + n - s) % 2 != 0 {
-        return Ok(RankOutcome { best, exhaustive: true, nodes: 0, leaves: 0 });
+        return Ok(RankOutcome { best, exhaustive: true, nodes: 0, leaves: 0, listed: true });
     }
     let model = Model { f, obj };
     let mut st = CandidateStream::with_blocks(Arc::new(lower.clone()), Arc::new(upper.clone()), (m + n - s) / 2);
@@ -1348,7 +1372,7 @@ fn stream_top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
             out.truncate(k);
         }
     }
-    Ok(RankOutcome { best: out, exhaustive: true, nodes: st.steps(), leaves })
+    Ok(RankOutcome { best: out, exhaustive: true, nodes: st.steps(), leaves, listed: true })
 }
 
 /// Every candidate ranked by brute force (for tests): enumerates all candidates at `s` (or at
