@@ -9,6 +9,9 @@ Families (circles of 32 points, slices 5 apart unless said):
 - ``mixed``: radii from 1 to 15;
 - ``nested``: concentric rings (each contour inside the previous), shifted a little between
   the slices;
+- ``holes``: random circles as in ``random``, about half of them with a hole (the contours
+  counted include the holes): nested, with far more candidates than ``nested``, the worst
+  family known;
 - ``lung``: the breast Lt Lung's interspaces with the most contours (its real geometry).
 
 For each case: the time of ``ranked(20, singularities=s)`` (s = 4 for 12-12, 3 for 7-6) with the
@@ -81,6 +84,16 @@ def layout(family: str, m: int, n: int, seed: int):
     elif family == "mixed":
         f = lambda k: disjoint(rng, k, lambda g: (140 * g.random(), 140 * g.random()), lambda g: 1 + 14 * g.random() ** 2)
         lo, up = f(m), f(n)
+    elif family == "holes":
+        def side(k):
+            outer = disjoint(rng, k, lambda g: (100 * g.random(), 100 * g.random()), lambda g: 4 + 4 * g.random())
+            out = []
+            for c, r in outer:
+                out.append((c, r))
+                if rng.random() < 0.5 and len(out) < k:
+                    out.append((c, 0.5 * r))
+            return out[:k]
+        lo, up = side(m), side(n)
     elif family == "nested":
         def rings(k, shift):
             c = (50 + shift * (rng.random() - 0.5), 50 + shift * (rng.random() - 0.5))
@@ -108,7 +121,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows = []
-    for family in ("jittered", "random", "clustered", "mixed", "nested"):
+    for family in ("jittered", "random", "clustered", "mixed", "nested", "holes"):
         for (m, n, s) in ((7, 6, 3), (12, 12, 4)):
             times, exact = [], 0
             for seed in range(args.seeds):
@@ -116,7 +129,7 @@ def main() -> int:
                 if it is None:
                     continue
                 s_use = s
-                if family == "nested":  # nested trees: the minimum may exceed s
+                if family in ("nested", "holes"):  # nested trees: the minimum may exceed s
                     s_use = max(s, it.minimum_singularities())
                 dt, ex = timed(it, s_use, args.budget)
                 times.append(dt)
