@@ -1233,15 +1233,18 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     // An extra contour vanishes (its e0 cost) or joins another of its side in a part, whose
     // joins cost at least half the nearest-neighbour gap of each member of that side.
     // every member of a part pays its own coverage term: at least 1 − (the most the other
-    // slice could cover of it)
+    // slice could cover of it). Only contours of the same depth parity cover it: in a part the
+    // overlap of two members counts with the sign (−1)^(depth_x + depth_y) (the part's top
+    // members have one parity), so the other parity's overlaps only take coverage away.
+    let same_parity = |i: usize, j: usize| f.depth[0][i] % 2 == f.depth[1][j] % 2;
     let own: [Vec<f64>; 2] = if sobj.kind == ObjectiveKind::Overlap && sobj.w_cover > 0.0 {
         [
             (0..m).map(|i| {
-                let c: f64 = (0..n).map(|j| f.overlap[i * n + j]).sum();
+                let c: f64 = (0..n).filter(|&j| same_parity(i, j)).map(|j| f.overlap[i * n + j]).sum();
                 sobj.w_cover * model.cover_scale(0, i) * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
             }).collect(),
             (0..n).map(|j| {
-                let c: f64 = (0..m).map(|i| f.overlap[i * n + j]).sum();
+                let c: f64 = (0..m).filter(|&i| same_parity(i, j)).map(|i| f.overlap[i * n + j]).sum();
                 sobj.w_cover * model.cover_scale(1, j) * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
             }).collect(),
         ]
@@ -1251,21 +1254,31 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     // A part of three or more members pays its distance term w_dist · cross(i*, j*) / h at
     // the pair (i*, j*) of its members nearest each other across the interspace; with that pair
     // as the part's spine (the bound is free to choose the roles), each of the two pays half of
-    // it, at least half of its own nearest distance to the other slice.
+    // it, at least half of its own nearest distance to the other slice's contours of its depth
+    // parity. That pair can be taken of one depth parity: a member inside another member of
+    // its side (a descendant in the tree) is no nearer the other slice than that one, and the
+    // outermost members of a valid part (none of whose ancestors is in the part) all have the
+    // depth parity of the part's level in the reduced tree, on both sides. (In the scan of
+    // `fold_check`, a contour that maps to reduced node N has an ancestor or itself in block N,
+    // by induction on depth; so a member lifted to its block's parent has an ancestor in its
+    // block, and an outermost member maps to its own block, whose level has its depth's parity.)
     let spine: [Vec<f64>; 2] = {
         let half = |x: f64| if sobj.kind == ObjectiveKind::Overlap && x.is_finite() { 0.5 * sobj.w_dist * x / f.h } else { 0.0 };
         [
-            (0..m).map(|i| own[0][i] + half((0..n).map(|j| f.cross[i * n + j]).fold(f64::INFINITY, f64::min))).collect(),
-            (0..n).map(|j| own[1][j] + half((0..m).map(|i| f.cross[i * n + j]).fold(f64::INFINITY, f64::min))).collect(),
+            (0..m).map(|i| own[0][i] + half((0..n).filter(|&j| same_parity(i, j)).map(|j| f.cross[i * n + j]).fold(f64::INFINITY, f64::min))).collect(),
+            (0..n).map(|j| own[1][j] + half((0..m).filter(|&i| same_parity(i, j)).map(|i| f.cross[i * n + j]).fold(f64::INFINITY, f64::min))).collect(),
         ]
     };
-    // a part of three or more members with spine (i, j), the pair of its members nearest each
-    // other across the interspace, pays at least own(i) + own(j) + w_dist · cross(i, j) / h
+    // a part of three or more members with spine (i, j), the pair of its outermost members
+    // nearest each other across the interspace (of one depth parity, see `spine`), pays at least
+    // own(i) + own(j) + w_dist · cross(i, j) / h
     let mut fat = pair.clone();
     if sobj.kind == ObjectiveKind::Overlap {
         for i in 0..m {
             for j in 0..n {
-                fat[i * n + j] = fat[i * n + j].min(own[0][i] + own[1][j] + sobj.w_dist * f.cross[i * n + j] / f.h);
+                if same_parity(i, j) {
+                    fat[i * n + j] = fat[i * n + j].min(own[0][i] + own[1][j] + sobj.w_dist * f.cross[i * n + j] / f.h);
+                }
             }
         }
     }
@@ -1501,23 +1514,35 @@ mod tests {
     #[test]
     fn top_k_equals_brute_force_on_nested_slices() {
         // more holes and islands than `slice` makes: most cuts of the search are its fold checks
-        for seed in 1..60u64 {
+        let mut checked = 0;
+        for seed in 1..150u64 {
             let mut rng = Rng(seed * 6151 | 1);
             let tree = |rng: &mut Rng| {
                 let mut cs = Vec::new();
                 let mut parents: Vec<i64> = Vec::new();
-                for c in 0..2 {
+                let groups = 1 + (rng.next() * 3.0) as usize;
+                for c in 0..groups {
                     let rings = 1 + (rng.next() * 4.0) as usize;
-                    let (cx, cy) = (c as f64 * 30.0 + rng.next(), rng.next());
+                    let (cx, cy) = (c as f64 * 30.0 + 8.0 * rng.next(), 8.0 * rng.next());
                     for r in 0..rings {
                         cs.push(circle(cx, cy, 12.0 - 2.5 * r as f64 + rng.next()));
                         parents.push(if r == 0 { -1 } else { cs.len() as i64 - 2 });
+                    }
+                    if rings >= 2 && rng.next() < 0.4 {
+                        // a second hole (or island) beside the innermost ring, inside the one before
+                        let r = 12.0 - 2.5 * (rings - 1) as f64;
+                        cs.push(circle(cx + r + 0.5 * 2.5, cy, 0.4));
+                        parents.push(parents[cs.len() - 2]);
                     }
                 }
                 (cs, parents)
             };
             let (lc, lp) = tree(&mut rng);
             let (uc, up) = tree(&mut rng);
+            if lc.len() + uc.len() > 12 {
+                continue; // (brute force takes too long)
+            }
+            checked += 1;
             let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
             let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap();
             let smin = crate::count::min_singularities(&lt, &ut).unwrap();
@@ -1538,6 +1563,7 @@ mod tests {
                 }
             }
         }
+        assert!(checked >= 60, "only {checked} interspaces checked");
     }
 
     #[test]
