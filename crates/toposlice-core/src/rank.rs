@@ -547,6 +547,8 @@ struct Search<'a> {
 }
 
 const E0: usize = usize::MAX;
+/// A reduced node not known yet (see `Search::folds_so_far`).
+const UNKNOWN: usize = usize::MAX - 1;
 
 /// Dual information of a node's rest bound (prefix sums of the smallest potentials of the
 /// interchangeable rows and columns, so that dropping d of them costs `prefix[d]`).
@@ -758,85 +760,68 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Whether the contours placed so far can still form valid folds: [`fold_check`] is one
-    /// scan in tree order (parents first) that reads, for each contour, only its own block and
-    /// what the contours before it made; so the scan over the leading contours (in that order)
-    /// already placed refuses exactly what the complete check would refuse for any completion.
-    /// Once the lower side is complete (the search order takes it first), the upper blocks'
-    /// parents are also compared with the lower ones' as they become known (a part matches lower
-    /// block p with upper block p, so their parents must correspond).
-    fn folds_so_far(&self, want: usize) -> Option<Vec<usize>> {
+    /// Whether the contours placed so far can still form valid folds, and the reduced node of
+    /// each placed contour where it is known (else [`UNKNOWN`]), per side.
+    ///
+    /// [`fold_check`] is one scan in tree order (parents first), and a contour's step reads
+    /// only its parent's reduced node and its block's reduced parent, set by the block's first
+    /// member in tree order. Every part has all its members from the start, so the scan can run
+    /// over the placed contours with what is not placed yet as unknown: a step whose outcome is
+    /// known to fail refuses every completion. Where a step passes only if an unknown equals a
+    /// known value, it is taken to (a completion where it does not fails at that step anyway).
+    /// Then each part's lower and upper blocks must have corresponding parents, where known.
+    fn folds_so_far(&self) -> Option<[Vec<usize>; 2]> {
         let np = self.parts.len();
-        let mut want_rmap = Vec::new();
-        let lower_done = self.state[0].iter().all(|x| x.is_some());
-        let mut lower_parents: Option<Vec<Option<usize>>> = None;
+        const UNSET: usize = usize::MAX;
+        let mut out = [Vec::new(), Vec::new()];
+        let mut qpars = [Vec::new(), Vec::new()];
         for side in 0..2 {
             let tree = self.trees[side];
-            if side == 1 && !lower_done {
-                break;
-            }
-            if tree.is_flat() {
-                if side == 0 {
-                    lower_parents = Some(vec![None; np]);
-                }
-                continue;
-            }
-            let mut qpar: Vec<Option<usize>> = vec![None; np + 1];
-            let mut made = vec![false; np + 1];
-            made[0] = true;
-            let mut rmap = vec![0usize; tree.len()];
-            let mut complete = true;
-            for &j in tree.order() {
-                let b = match self.state[side][j] {
-                    None => {
-                        complete = false;
-                        break;
-                    }
-                    Some(E0) => continue,
-                    Some(b) => b,
-                };
-                let x = match tree.parent(j) {
-                    None => 0,
-                    Some(p) => match self.state[side][p] {
-                        Some(pb) if pb != E0 => rmap[p],
-                        _ => return None,
-                    },
+            let mut qpar = vec![UNSET; np + 1];
+            let mut rmap = vec![UNKNOWN; tree.len()];
+            for &c in tree.order() {
+                let b = match self.state[side][c] {
+                    Some(b) if b != E0 => b,
+                    _ => continue,
                 };
                 let node = b + 1;
-                if !made[node] {
-                    made[node] = true;
-                    qpar[node] = Some(x);
-                    rmap[j] = node;
-                    if side == 1 {
-                        if let Some(lp) = &lower_parents {
-                            let up = if x == 0 { None } else { Some(x - 1) };
-                            if lp[b] != up {
-                                return None;
-                            }
-                        }
-                    }
-                } else if qpar[node] == Some(x) {
-                    rmap[j] = node;
-                } else if node == x {
-                    match qpar[x] {
-                        Some(q) => rmap[j] = q,
-                        None => return None,
-                    }
-                } else {
-                    return None;
+                let x = match tree.parent(c) {
+                    None => 0,
+                    Some(p) => match self.state[side][p] {
+                        Some(E0) => return None, // a survivor's parent survives
+                        None => UNKNOWN,
+                        Some(_) => rmap[p],
+                    },
+                };
+                if qpar[node] == UNSET {
+                    qpar[node] = x; // the block's first member in tree order
+                    rmap[c] = node;
+                    continue;
                 }
+                let q = qpar[node];
+                rmap[c] = match (x == UNKNOWN, q == UNKNOWN) {
+                    (false, false) if x == q => node,
+                    (false, false) if x == node => q,
+                    (false, false) => return None,
+                    (false, true) if x == node => UNKNOWN,
+                    (false, true) => {
+                        qpar[node] = x; // passes only if the block's parent is x
+                        node
+                    }
+                    (true, _) => UNKNOWN,
+                };
             }
-            if side == want {
-                want_rmap = rmap.clone();
-            }
-            if side == 0 && complete {
-                if !made.iter().all(|&v| v) {
-                    return None;
-                }
-                lower_parents = Some((1..=np).map(|k| qpar[k].and_then(|p| if p == 0 { None } else { Some(p - 1) })).collect());
+            out[side] = rmap;
+            qpars[side] = qpar;
+        }
+        // a part matches lower block p with upper block p: their parents must correspond
+        for node in 1..=np {
+            let (lq, uq) = (qpars[0][node], qpars[1][node]);
+            if lq != UNSET && uq != UNSET && lq != UNKNOWN && uq != UNKNOWN && lq != uq {
+                return None;
             }
         }
-        Some(want_rmap)
+        Some(out)
     }
 
     /// Whether a block of side `side` with members `same` (in tree order; with `first_placed`,
@@ -877,7 +862,7 @@ impl<'a> Search<'a> {
                 Some(E0) => return false,
                 Some(_) => {
                     if let Some((rmap, xe)) = ctx {
-                        if self.rank_pos[side][p] < self.rank_pos[side][first] && rmap[p] != *xe {
+                        if self.rank_pos[side][p] < self.rank_pos[side][first] && rmap[p] != UNKNOWN && rmap[p] != *xe {
                             return false;
                         }
                     }
@@ -913,10 +898,14 @@ impl<'a> Search<'a> {
         // cannot become one
         self.block_ctx = None;
         if !(self.trees[0].is_flat() && self.trees[1].is_flat()) {
-            let Some(rmap) = self.folds_so_far(side) else { return };
+            let Some([lower_rmap, upper_rmap]) = self.folds_so_far() else { return };
+            let rmap = if side == 0 { lower_rmap } else { upper_rmap };
             if !self.trees[side].is_flat() {
+                // (every contour before e in tree order is placed, so its reduced node is known)
                 let xe = self.trees[side].parent(e).map_or(0, |p| rmap[p]);
-                self.block_ctx = Some((rmap, xe));
+                if xe != UNKNOWN {
+                    self.block_ctx = Some((rmap, xe));
+                }
             }
         }
         // options: (bound, kind) where kind 0 = E0, 1 = part (stored in `cands`)
