@@ -279,3 +279,28 @@ def test_reconstruct_cli_takes_local_and_auto(tmp_path, capsys):
         assert out.exists()
     assert main(["reconstruct", str(p), "--topology", "nonsense", "-o", str(tmp_path / "x.stl")]) == 2
     assert "local" in capsys.readouterr().err
+
+
+def test_the_programme_gives_way_to_its_time_limit(monkeypatch):
+    """The priced programme stops at its time limit with a TooLargeError; ``best_priced`` then
+    keeps the choice it has on shorter lists, reported as not exact (``GROW_SECONDS``)."""
+    import toposlice.topology.stack_topology as stt
+    from toposlice.errors import TooLargeError
+
+    # a split just below a slice and a merge just above it: a short handle, which the price
+    # makes the proof look past each interspace's best
+    stack = ContourStack.from_slices([(0.0, [circle(0, 0, 5)]), (2.0, [circle(-2.6, 0, 2.4), circle(2.6, 0, 2.4)]),
+                                      (4.0, [circle(0, 0, 5)])])
+    sizes = [len(s) for s in stack.slices]
+    lists = [[(c.cost, c.components) for c in it.ranked(20).candidates] for it in stack.interspaces]
+    prog = stt._Programme(sizes, lists, end_regions(stack))
+    cost, path, _ = prog.run(PRICES)
+    assert prog.run(PRICES, seconds=60) == (cost, path, prog.run(PRICES)[2])
+    with pytest.raises(TooLargeError, match="ran out of time"):
+        prog.run(PRICES, seconds=0)
+    full = best_priced(stack, start=1)
+    monkeypatch.setattr(stt, "GROW_SECONDS", 0.0)
+    cut = best_priced(stack, start=1)
+    assert full.exact and full.candidates_considered > (1, 1)  # the proof needed longer lists
+    assert not cut.exact and cut.candidates_considered == (1, 1)  # which the budget did not allow
+    assert cut.topology.choices == tuple(it.ranked(1).best for it in stack.interspaces)

@@ -228,6 +228,13 @@ fn better(val: f64, path: &[u32], step: Option<u32>, old: Option<&(f64, Vec<u32>
 /// The cheapest priced path over `lists` (each non-empty). Ties go to the lexicographically
 /// smallest path (the order of the lists).
 pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices) -> Result<PricedPath> {
+    priced_programme_until(shape, lists, prices, None)
+}
+
+/// [`priced_programme`] that gives up at the wall-clock `deadline` (a [`CoreError::TooLarge`]):
+/// its states can grow as the product of the lists' lengths.
+pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices,
+                              deadline: Option<std::time::Instant>) -> Result<PricedPath> {
     let n_its = lists.len();
     if shape.sizes.len() != n_its + 1 || shape.levels.len() != shape.sizes.len()
         || shape.levels.iter().zip(&shape.sizes).any(|(l, &n)| l.as_ref().is_some_and(|l| l.len() != n || l.iter().any(|&x| x > SIGNIFICANT)))
@@ -262,7 +269,10 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
         // states in a fixed order, so that the result does not depend on the hash order
         let mut states: Vec<(&State, &(f64, Vec<u32>))> = layer.iter().collect();
         states.sort_by(|a, b| a.1 .1.cmp(&b.1 .1));
-        for (st, (cost, path)) in states {
+        for (n_state, (st, (cost, path))) in states.into_iter().enumerate() {
+            if n_state % 64 == 0 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                return Err(CoreError::TooLarge(format!("the priced programme ran out of time at interspace {i}")));
+            }
             for (j, (c, comps)) in list.iter().enumerate() {
                 let (new, did) = step(st, comps, n_up, lv)?;
                 let val = cost + c + price(&did);

@@ -160,9 +160,9 @@ pub fn candidate_terms(
 /// components) of interspace `i`'s listed candidates, `start` the first slice's contour
 /// labels, `last_group` the last slice's end regions (None: each contour capped alone),
 /// `levels[k]` what each contour of slice `k` makes of its piece: 2 significant, 1 speck,
-/// 0 cavity (None: all significant).
+/// 0 cavity (None: all significant). `seconds`: a time limit, past which a TooLargeError.
 #[pyfunction]
-#[pyo3(signature = (sizes, lists, handle, short_handle, component, speck, start, last_group, levels))]
+#[pyo3(signature = (sizes, lists, handle, short_handle, component, speck, start, last_group, levels, seconds=None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn priced_programme(
     py: Python<'_>,
@@ -175,7 +175,13 @@ pub fn priced_programme(
     start: Vec<usize>,
     last_group: Option<Vec<usize>>,
     levels: Vec<Option<Vec<u8>>>,
+    seconds: Option<f64>,
 ) -> PyResult<(f64, Vec<usize>, Vec<f64>)> {
+    let deadline = match seconds {
+        None => None,
+        Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
+        Some(t) => return Err(out_of_range(format!("seconds must be a finite number >= 0, got {t}"))),
+    };
     for (name, v) in [("handle", handle), ("short_handle", short_handle), ("component", component), ("speck", speck)] {
         if !v.is_finite() || v < 0.0 {
             return Err(out_of_range(format!("price {name:?} must be a finite number >= 0, got {v}")));
@@ -183,6 +189,6 @@ pub fn priced_programme(
     }
     let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
     let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
-    let out = guarded(py, move || toposlice_core::priced::priced_programme(&shape, &lists, prices))?;
+    let out = guarded(py, move || toposlice_core::priced::priced_programme_until(&shape, &lists, prices, deadline))?;
     Ok((out.cost, out.path, out.prefix))
 }

@@ -424,6 +424,11 @@ def _check_prices(prices) -> dict:
 #: built (``reconstruct`` chooses the whole stack again without it).
 PIECE_MIN_RADIUS = 0.5
 
+#: Seconds within which :func:`best_priced` grows the ranked lists to prove its choice (past
+#: them the choice on the shorter lists stands, reported as not exact). On a speckled
+#: prostate label the programme took 0.15 s on lists of 20 and 25 s on lists of 80.
+GROW_SECONDS = 5.0
+
 
 def significant_contours(stack, min_radius: float | None = None) -> list:
     """Per slice, whether each contour makes its piece count for the component price: an
@@ -487,7 +492,8 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     plus ``i``'s last listed cost (prices are never negative), so once that bound is no better
     than the solution, no unlisted candidate can improve it; until then the lists grow (to
     ``limit``). ``exact`` says whether the proof closed (it is False only when a list reached
-    ``limit`` or a ranking was not exhaustive).
+    ``limit``, a ranking was not exhaustive, or growing the lists would take the programme past
+    :data:`GROW_SECONDS`).
 
     Parameters
     ----------
@@ -528,6 +534,10 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
     ks = [len(r.candidates) if r is not None else start for r in ranked]
+    from ..errors import TooLargeError
+
+    t_start = time.perf_counter()
+    choice = None
     while True:
         for i, it in enumerate(its):
             if ranked[i] is None or len(ranked[i].candidates) < ks[i] and (totals[i] is None or len(ranked[i].candidates) < totals[i]):
@@ -561,7 +571,20 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             continue
         lists = [[(r.candidates[j].cost, r.candidates[j].components) for j in a] for r, a in zip(ranked, allowed)]
         last = [r.candidates[-1].cost for r in ranked]
-        cost, idx, prefix = _priced_dp(sizes, lists, p, regions, levels)
+        # the first programme runs to its end; a programme on grown lists only within what is left
+        # of GROW_SECONDS (its states can grow as the product of the lists' lengths), else the
+        # choice on the shorter lists stands, not proved
+        if choice is None:
+            cost, idx, prefix = _priced_dp(sizes, lists, p, regions, levels)
+        else:
+            try:
+                cost, idx, prefix = _Programme(sizes, lists, regions, levels).run(
+                    p, seconds=max(0.0, GROW_SECONDS - (time.perf_counter() - t_start)))
+            except TooLargeError:
+                exact = False
+                break
+        choice = [ranked[i].candidates[allowed[i][j]] for i, j in enumerate(idx)]
+        considered = tuple(len(r.candidates) for r in ranked)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
         # before i, then at least i's last listed cost, then at least the best of each later one
         suffix = [0.0] * (len(its) + 1)
@@ -589,7 +612,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             break
         # a list that is not exact (the budget ran out) cannot certify by growing
         grow = [i for i in need if ks[i] < limit and ranked[i].exhaustive]
-        if not grow:
+        if not grow or time.perf_counter() - t_start > GROW_SECONDS:
             exact = False
             break
         for i in grow:
@@ -601,9 +624,8 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                 except ToposliceError:  # beyond exact counting: grow to the limit
                     totals[i] = limit
             ks[i] = min(limit, ks[i] * 4, totals[i])
-    choice = [ranked[i].candidates[allowed[i][j]] for i, j in enumerate(idx)]
     return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=exact,
-                             candidates_considered=tuple(len(r.candidates) for r in ranked))
+                             candidates_considered=considered)
 
 
 def _start_labels(sizes, regions) -> list:
@@ -643,8 +665,9 @@ class _Programme:
         lv = levels or [None] * len(sizes)
         self.levels = [None if x is None else [int(b) for b in x] for x in lv]
 
-    def run(self, prices: dict):
-        """``(priced cost, candidate indices, prefix)`` under ``prices`` (as :data:`PRICES`):
+    def run(self, prices: dict, seconds: float | None = None):
+        """``(priced cost, candidate indices, prefix)`` under ``prices`` (as :data:`PRICES`),
+        within ``seconds`` if given (else :class:`toposlice.errors.TooLargeError`):
         ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1`` (what
         every topology pays before interspace ``i``: the prices only grow along the sweep).
         Ties go to the smallest candidate indices, in lexicographic order."""
@@ -652,7 +675,8 @@ class _Programme:
 
         cost, path, prefix = _core.priced_programme(self.sizes, self.lists, float(prices["handle"]),
                                                     float(prices["short_handle"]), float(prices["component"]),
-                                                    float(prices["speck"]), self.start, self.last, self.levels)
+                                                    float(prices["speck"]), self.start, self.last, self.levels,
+                                                    seconds)
         return cost, tuple(path), prefix
 
 
