@@ -119,7 +119,7 @@ def test_node_limit_is_reported_not_hidden():
     assert not cut.exhaustive and 0 < cut.left_out <= cut.total
 
 
-@pytest.mark.parametrize("family", ["random", "clustered", "mixed", "nested", "jittered"])
+@pytest.mark.parametrize("family", ["random", "clustered", "mixed", "nested", "jittered", "holes"])
 def test_top_20_is_exact_on_the_layout_families(family):
     """The benchmark's layout families (``benchmarks/ranking_families.py``), 6 against 6 at
     s = 4 (the most members a part can have, where the search's bounds over growing parts do
@@ -138,3 +138,28 @@ def test_top_20_is_exact_on_the_layout_families(family):
     assert fast.exhaustive
     assert [c.cost for c in fast] == pytest.approx([c.cost for c in brute], abs=1e-9)
     assert [c.components for c in fast] == [c.components for c in brute]
+
+
+def test_the_worst_known_layout_is_flagged_when_the_budget_runs_out():
+    """The worst layout known (``holes``: outer contours with holes at random, 12 against 12;
+    benchmarks/RESULTS.md): with a budget too short for the exact search, the ranking says it is
+    not exact, and its best is still a valid candidate (every contour in one component)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from ranking_families import layout
+    finally:
+        sys.path.pop(0)
+    it = layout("holes", 12, 12, 3017)
+    r = it.ranked(20, time_limit=0.05)
+    assert r.exhaustive or r.method in ("clusters", "partial")
+    lo = sorted(j for a, _ in r.best.components for j in a)
+    up = sorted(j for _, b in r.best.components for j in b)
+    assert lo == list(range(len(it.lower))) and up == list(range(len(it.upper)))
+    # a fixed s: flagged, and topped up from the enumeration to 20 valid candidates at that s
+    fixed = it.ranked(20, singularities=4, time_limit=0.05)
+    assert not fixed.exhaustive and len(fixed.candidates) == 20
+    assert all(c.singularities == 4 for c in fixed.candidates)
+    assert [c.cost for c in fixed.candidates] == sorted(c.cost for c in fixed.candidates)

@@ -595,35 +595,9 @@ impl<'a> Search<'a> {
         let fr = s_rem.min(c_rem);
         node.c_rem = c_rem;
         node.s_rem = s_rem;
-        // rows: p lower, fr free rows, xu upper-extra rows; cols: q upper, fr free cols, xl lower-extra cols
         let n = p + fr + xu;
         debug_assert_eq!(n, q + fr + xl);
-        let mut c = vec![BIG; n * n];
-        for (a, &i) in lo.iter().enumerate() {
-            let r = a * n;
-            for (b, &j) in up.iter().enumerate() {
-                c[r + b] = self.pair[i * fnn + j];
-            }
-            for k in 0..fr {
-                c[r + q + k] = self.spine[0][i];
-            }
-            for k in 0..xl {
-                c[r + q + fr + k] = self.unpaired[0][i];
-            }
-        }
-        for k in 0..fr {
-            let r = (p + k) * n;
-            for (b, &j) in up.iter().enumerate() {
-                c[r + b] = self.spine[1][j];
-            }
-            c[r + q + k] = 0.0;
-        }
-        for k in 0..xu {
-            let r = (p + fr + k) * n;
-            for (b, &j) in up.iter().enumerate() {
-                c[r + b] = self.unpaired[1][j];
-            }
-        }
+        let c = self.rest_matrix(&lo, &up, fr, xl, xu, &self.pair);
         let (h, u, v) = hungarian_duals(n, &c);
         if h >= BIG {
             return (f64::INFINITY, node);
@@ -653,22 +627,7 @@ impl<'a> Search<'a> {
         // that spine pays, see `top_k_fixed`); the larger of the two bounds is kept, with its
         // duals.
         let n2 = p + xu;
-        let mut c2 = vec![BIG; n2 * n2];
-        for (a, &i) in lo.iter().enumerate() {
-            let r = a * n2;
-            for (b, &j) in up.iter().enumerate() {
-                c2[r + b] = self.fat[i * fnn + j];
-            }
-            for k in 0..xl {
-                c2[r + q + k] = self.unpaired[0][i];
-            }
-        }
-        for k in 0..xu {
-            let r = (p + k) * n2;
-            for (b, &j) in up.iter().enumerate() {
-                c2[r + b] = self.unpaired[1][j];
-            }
-        }
+        let c2 = self.rest_matrix(&lo, &up, 0, xl, xu, &self.fat);
         let (h2, u2, v2) = hungarian_duals(n2, &c2);
         if h2 > h {
             for (a, &i) in lo.iter().enumerate() {
@@ -683,6 +642,43 @@ impl<'a> Search<'a> {
             return (h2, node);
         }
         (h, node)
+    }
+
+    /// The rest bound's cost matrix: rows the unplaced lower contours `lo`, `fr` free rows and
+    /// `xu` upper-extra rows; columns the unplaced upper contours `up`, `fr` free columns and
+    /// `xl` lower-extra columns. A lower and an upper contour pay `spine_pair` as a part's spine,
+    /// a contour with a free row or column its `spine` share, an extra its `unpaired` cost.
+    #[allow(clippy::too_many_arguments)]
+    fn rest_matrix(&self, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64]) -> Vec<f64> {
+        let (p, q, fnn) = (lo.len(), up.len(), self.model.f.n);
+        let n = p + fr + xu;
+        let mut c = vec![BIG; n * n];
+        for (a, &i) in lo.iter().enumerate() {
+            let r = a * n;
+            for (b, &j) in up.iter().enumerate() {
+                c[r + b] = spine_pair[i * fnn + j];
+            }
+            for k in 0..fr {
+                c[r + q + k] = self.spine[0][i];
+            }
+            for k in 0..xl {
+                c[r + q + fr + k] = self.unpaired[0][i];
+            }
+        }
+        for k in 0..fr {
+            let r = (p + k) * n;
+            for (b, &j) in up.iter().enumerate() {
+                c[r + b] = self.spine[1][j];
+            }
+            c[r + q + k] = 0.0;
+        }
+        for k in 0..xu {
+            let r = (p + fr + k) * n;
+            for (b, &j) in up.iter().enumerate() {
+                c[r + b] = self.unpaired[1][j];
+            }
+        }
+        c
     }
 
     /// Cheap lower bound of the rest after removing `lower`/`upper` members as a part (matched:
@@ -1189,11 +1185,36 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
                 let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
                 out.listed = false;
                 out.nodes += first.nodes;
-                return out;
+                return topped_up(lower, upper, f, obj, k, s, out);
             }
         }
     }
-    search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best)
+    let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
+    topped_up(lower, upper, f, obj, k, s, out)
+}
+
+/// A search stopped before it found `k` candidates gets the first ones the enumeration lists
+/// (within [`STREAM_STEPS`]; not the best, and the outcome stays not exhaustive), so that a
+/// caller always has a valid candidate at `s` where one exists.
+fn topped_up(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize,
+             mut out: RankOutcome) -> RankOutcome {
+    use crate::enumerate::CandidateStream;
+    use std::sync::Arc;
+    let (m, n) = (lower.len(), upper.len());
+    if out.exhaustive || out.best.iter().filter(|r| r.singularities == s).count() >= k || s > m + n || (m + n - s) % 2 != 0 {
+        return out;
+    }
+    let model = Model { f, obj };
+    let mut st = CandidateStream::with_blocks(Arc::new(lower.clone()), Arc::new(upper.clone()), (m + n - s) / 2);
+    while out.best.len() < k && st.advance_within(STREAM_STEPS) == Some(true) {
+        let r = listed(&model, &st, s);
+        if out.best.iter().any(|x| x.parts == r.parts && x.e0 == r.e0) {
+            continue;
+        }
+        let pos = out.best.partition_point(|x| x.cmp_rank(&r) == Ordering::Less);
+        out.best.insert(pos, r);
+    }
+    out
 }
 
 /// Nodes the search of a nested interspace may take before its candidates are listed instead
@@ -1330,6 +1351,18 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves, listed: false }
 }
 
+/// The enumeration's current candidate (at `s` singular points), scored.
+fn listed(model: &Model, st: &crate::enumerate::CandidateStream, s: usize) -> Ranked {
+    let c = st.current();
+    let lb = c.lower.blocks();
+    let ub = c.upper.blocks();
+    let mut parts: Vec<(Vec<usize>, Vec<usize>)> =
+        lb.iter().enumerate().map(|(b, a)| (a.clone(), ub[c.matching[b] as usize].clone())).collect();
+    parts.sort();
+    let e0 = [c.lower.e0(), c.upper.e0()];
+    Ranked { cost: canonical_cost(model, &parts, &e0), singularities: s, parts, e0 }
+}
+
 /// How much work (see [`crate::enumerate::CandidateStream::steps`]) the listing of every
 /// candidate of a nested interspace may take before the search takes over.
 pub const STREAM_STEPS: u64 = 20_000;
@@ -1360,14 +1393,7 @@ fn stream_top_k(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         if leaves & 255 == 0 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
             return Err(best);
         }
-        let c = st.current();
-        let lb = c.lower.blocks();
-        let ub = c.upper.blocks();
-        let mut parts: Vec<(Vec<usize>, Vec<usize>)> =
-            lb.iter().enumerate().map(|(b, a)| (a.clone(), ub[c.matching[b] as usize].clone())).collect();
-        parts.sort();
-        let e0 = [c.lower.e0(), c.upper.e0()];
-        let r = Ranked { cost: canonical_cost(&model, &parts, &e0), singularities: s, parts, e0 };
+        let r = listed(&model, &st, s);
         let pos = out.partition_point(|x| x.cmp_rank(&r) == Ordering::Less);
         if pos < k {
             out.insert(pos, r);
@@ -1392,14 +1418,7 @@ pub fn brute_force(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: 
     for s in values {
         let mut st = CandidateStream::new(lt.clone(), ut.clone(), Some(s))?;
         while st.advance() {
-            let c = st.current();
-            let lb = c.lower.blocks();
-            let ub = c.upper.blocks();
-            let mut parts: Vec<(Vec<usize>, Vec<usize>)> = lb.iter().enumerate().map(|(b, a)| (a.clone(), ub[c.matching[b] as usize].clone())).collect();
-            parts.sort();
-            let e0 = [c.lower.e0(), c.upper.e0()];
-            let cost = canonical_cost(&model, &parts, &e0);
-            out.push(Ranked { cost, singularities: s, parts, e0 });
+            out.push(listed(&model, &st, s));
         }
     }
     out.sort_by(|a, b| a.cmp_rank(b));
@@ -1553,6 +1572,30 @@ mod tests {
             }
         }
         assert!(checked >= 60, "only {checked} interspaces checked");
+    }
+
+    #[test]
+    fn a_search_cut_short_is_topped_up_with_valid_candidates() {
+        let mut rng = Rng(12345);
+        let (lc, lp) = slice(&mut rng, 9, 2.0);
+        let (uc, up) = slice(&mut rng, 9, 2.0);
+        let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+        let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        let s = crate::count::min_singularities(&lt, &ut).unwrap() + 2;
+        let got = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), 1);
+        assert!(!got.exhaustive);
+        assert_eq!(got.best.len(), 10);
+        let model = Model { f: &f, obj: Objective::overlap() };
+        for (a, b) in got.best.iter().zip(got.best.iter().skip(1)) {
+            assert!(a.cmp_rank(b) == Ordering::Less);
+        }
+        for r in &got.best {
+            assert_eq!(r.singularities, s);
+            let lower: usize = r.parts.iter().map(|p| p.0.len()).sum::<usize>() + r.e0[0].len();
+            let upper: usize = r.parts.iter().map(|p| p.1.len()).sum::<usize>() + r.e0[1].len();
+            assert_eq!((lower, upper), (lc.len(), uc.len()));
+            assert!((r.cost - canonical_cost(&model, &r.parts, &r.e0)).abs() < 1e-12);
+        }
     }
 
     #[test]
