@@ -544,6 +544,9 @@ struct Search<'a> {
     /// while a node's parts are enumerated: the reduced node of each contour placed before the
     /// node's contour e (its side's scan, see `folds_so_far`), and e's reduced parent
     block_ctx: Option<(Vec<usize>, usize)>,
+    /// at a node of nested slices: per side and unplaced contour, the part its parent's reduced
+    /// node is (when that is known and is a part), which a spine partner must descend from
+    nest_part: [Vec<Option<usize>>; 2],
 }
 
 const E0: usize = usize::MAX;
@@ -644,6 +647,47 @@ impl<'a> Search<'a> {
         (h, node)
     }
 
+    /// For each unplaced contour whose parent is placed and maps to a known part N (see
+    /// [`Self::folds_so_far`]): N. Such a contour x, in any valid completion, lies in a block
+    /// whose reduced parent is N (it cannot be lifted: that would put it in its parent's block,
+    /// which is complete), on both sides; so an outermost member y of the other side of its part
+    /// maps its parent to N, and then descends from a member of N's block there (a contour that
+    /// maps to a node has an ancestor or itself in that node's block, see `spine`). So x pairs as
+    /// a spine only with the other side's strict descendants of N's members.
+    fn set_nest_parts(&mut self, lower_rmap: &[usize], upper_rmap: &[usize]) {
+        for (side, rmap) in [(0, lower_rmap), (1, upper_rmap)] {
+            let tree = self.trees[side];
+            for x in 0..tree.len() {
+                self.nest_part[side][x] = match (self.state[side][x], tree.parent(x)) {
+                    (None, Some(p)) if matches!(self.state[side][p], Some(b) if b != E0) && rmap[p] != UNKNOWN && rmap[p] >= 1 => {
+                        Some(rmap[p] - 1)
+                    }
+                    _ => None,
+                };
+            }
+        }
+    }
+
+    /// Whether contour `y` of side `side` descends (strictly) from a member of part `part`.
+    fn descends_from_part(&self, side: usize, y: usize, part: usize) -> bool {
+        let tree = self.trees[side];
+        let mut a = tree.parent(y);
+        while let Some(p) = a {
+            if self.state[side][p] == Some(part) {
+                return true;
+            }
+            a = tree.parent(p);
+        }
+        false
+    }
+
+    /// Whether lower `i` and upper `j` (both unplaced) may be a spine pair (see
+    /// [`Self::set_nest_parts`]).
+    fn may_pair(&self, i: usize, j: usize) -> bool {
+        self.nest_part[0][i].is_none_or(|p| self.descends_from_part(1, j, p))
+            && self.nest_part[1][j].is_none_or(|p| self.descends_from_part(0, i, p))
+    }
+
     /// The rest bound's cost matrix: rows the unplaced lower contours `lo`, `fr` free rows and
     /// `xu` upper-extra rows; columns the unplaced upper contours `up`, `fr` free columns and
     /// `xl` lower-extra columns. A lower and an upper contour pay `spine_pair` as a part's spine,
@@ -651,12 +695,13 @@ impl<'a> Search<'a> {
     #[allow(clippy::too_many_arguments)]
     fn rest_matrix(&self, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64]) -> Vec<f64> {
         let (p, q, fnn) = (lo.len(), up.len(), self.model.f.n);
+        let nested = !(self.trees[0].is_flat() && self.trees[1].is_flat());
         let n = p + fr + xu;
         let mut c = vec![BIG; n * n];
         for (a, &i) in lo.iter().enumerate() {
             let r = a * n;
             for (b, &j) in up.iter().enumerate() {
-                c[r + b] = spine_pair[i * fnn + j];
+                c[r + b] = if nested && !self.may_pair(i, j) { BIG } else { spine_pair[i * fnn + j] };
             }
             for k in 0..fr {
                 c[r + q + k] = self.spine[0][i];
@@ -895,6 +940,7 @@ impl<'a> Search<'a> {
         self.block_ctx = None;
         if !(self.trees[0].is_flat() && self.trees[1].is_flat()) {
             let Some([lower_rmap, upper_rmap]) = self.folds_so_far() else { return };
+            self.set_nest_parts(&lower_rmap, &upper_rmap);
             let rmap = if side == 0 { lower_rmap } else { upper_rmap };
             if !self.trees[side].is_flat() {
                 // (every contour before e in tree order is placed, so its reduced node is known)
@@ -1344,6 +1390,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         descendants,
         rank_pos,
         block_ctx: None,
+        nest_part: [vec![None; m], vec![None; n]],
     };
     if k > 0 {
         search.dfs(0);
