@@ -153,13 +153,13 @@ def test_the_worst_known_layout_is_flagged_when_the_budget_runs_out():
     finally:
         sys.path.pop(0)
     it = layout("holes", 12, 12, 3017)
-    r = it.ranked(20, time_limit=0.05)
+    r = it.ranked(20, time_limit=0.005)
     assert r.exhaustive or r.method in ("clusters", "partial")
     lo = sorted(j for a, _ in r.best.components for j in a)
     up = sorted(j for _, b in r.best.components for j in b)
     assert lo == list(range(len(it.lower))) and up == list(range(len(it.upper)))
     # a fixed s: flagged, and topped up from the enumeration to 20 valid candidates at that s
-    fixed = it.ranked(20, singularities=4, time_limit=0.05)
+    fixed = it.ranked(20, singularities=4, time_limit=0.005)
     assert not fixed.exhaustive and len(fixed.candidates) == 20
     assert all(c.singularities == 4 for c in fixed.candidates)
     assert [c.cost for c in fixed.candidates] == sorted(c.cost for c in fixed.candidates)
