@@ -290,14 +290,19 @@ impl CandidateStream {
         if self.steps > max_steps { None } else { Some(r) }
     }
 
+    /// Counts one step; true when it goes past [`Self::advance_within`]'s budget.
+    fn step_over_limit(&mut self) -> bool {
+        self.steps += 1;
+        self.step_limit.is_some_and(|l| self.steps > l)
+    }
+
     /// Moves to the next candidate; false at the end.
     pub fn advance(&mut self) -> bool {
         if self.done {
             return false;
         }
         loop {
-            self.steps += 1;
-            if self.step_limit.is_some_and(|l| self.steps > l) {
+            if self.step_over_limit() {
                 return false;
             }
             if self.have_lower && self.iso.advance() {
@@ -307,8 +312,7 @@ impl CandidateStream {
             // next upper transform with the lower one's shape
             if self.have_lower {
                 while self.ugen.advance() {
-                    self.steps += 1;
-                    if self.step_limit.is_some_and(|l| self.steps > l) {
+                    if self.step_over_limit() {
                         return false;
                     }
                     self.ugen.block_parents_into(&mut self.uparents);

@@ -544,9 +544,9 @@ struct Search<'a> {
     /// while a node's parts are enumerated: the reduced node of each contour placed before the
     /// node's contour e (its side's scan, see `folds_so_far`), and e's reduced parent
     block_ctx: Option<(Vec<usize>, usize)>,
-    /// at a node of nested slices: per side and unplaced contour, the part its parent's reduced
-    /// node is (when that is known and is a part), which a spine partner must descend from
-    nest_part: [Vec<Option<usize>>; 2],
+    /// pair_ok[i * n + j]: whether unplaced lower i and upper j may be a spine pair at this node
+    /// (all true for flat slices; see `restrict_pairs`)
+    pair_ok: Vec<bool>,
 }
 
 const E0: usize = usize::MAX;
@@ -647,23 +647,27 @@ impl<'a> Search<'a> {
         (h, node)
     }
 
-    /// For each unplaced contour whose parent is placed and maps to a known part N (see
-    /// [`Self::folds_so_far`]): N. Such a contour x, in any valid completion, lies in a block
-    /// whose reduced parent is N (it cannot be lifted: that would put it in its parent's block,
-    /// which is complete), on both sides; so an outermost member y of the other side of its part
-    /// maps its parent to N, and then descends from a member of N's block there (a contour that
-    /// maps to a node has an ancestor or itself in that node's block, see `spine`). So x pairs as
-    /// a spine only with the other side's strict descendants of N's members.
-    fn set_nest_parts(&mut self, lower_rmap: &[usize], upper_rmap: &[usize]) {
-        for (side, rmap) in [(0, lower_rmap), (1, upper_rmap)] {
-            let tree = self.trees[side];
-            for x in 0..tree.len() {
-                self.nest_part[side][x] = match (self.state[side][x], tree.parent(x)) {
-                    (None, Some(p)) if matches!(self.state[side][p], Some(b) if b != E0) && rmap[p] != UNKNOWN && rmap[p] >= 1 => {
-                        Some(rmap[p] - 1)
-                    }
-                    _ => None,
-                };
+    /// Which unplaced pairs may be spines at this node (`pair_ok`). For an unplaced contour
+    /// whose parent is placed and maps to a known part N (see [`Self::folds_so_far`]): in any
+    /// valid completion it lies in a block whose reduced parent is N (it cannot be lifted: that
+    /// would put it in its parent's block, which is complete), on both sides; so an outermost
+    /// member y of the other side of its part maps its parent to N, and then descends from a
+    /// member of N's block there (a contour that maps to a node has an ancestor or itself in
+    /// that node's block, see `spine`). So it pairs as a spine only with the other side's strict
+    /// descendants of N's members.
+    fn restrict_pairs(&mut self, lower_rmap: &[usize], upper_rmap: &[usize]) {
+        let part_of_parent = |side: usize, rmap: &[usize], x: usize| -> Option<usize> {
+            let p = self.trees[side].parent(x)?;
+            let placed = matches!(self.state[side][p], Some(b) if b != E0);
+            (self.state[side][x].is_none() && placed && rmap[p] != UNKNOWN && rmap[p] >= 1).then(|| rmap[p] - 1)
+        };
+        let lower: Vec<Option<usize>> = (0..self.model.f.m).map(|i| part_of_parent(0, lower_rmap, i)).collect();
+        let upper: Vec<Option<usize>> = (0..self.model.f.n).map(|j| part_of_parent(1, upper_rmap, j)).collect();
+        let n = self.model.f.n;
+        for (i, li) in lower.iter().enumerate() {
+            for (j, uj) in upper.iter().enumerate() {
+                self.pair_ok[i * n + j] = li.is_none_or(|p| self.descends_from_part(1, j, p))
+                    && uj.is_none_or(|p| self.descends_from_part(0, i, p));
             }
         }
     }
@@ -681,13 +685,6 @@ impl<'a> Search<'a> {
         false
     }
 
-    /// Whether lower `i` and upper `j` (both unplaced) may be a spine pair (see
-    /// [`Self::set_nest_parts`]).
-    fn may_pair(&self, i: usize, j: usize) -> bool {
-        self.nest_part[0][i].is_none_or(|p| self.descends_from_part(1, j, p))
-            && self.nest_part[1][j].is_none_or(|p| self.descends_from_part(0, i, p))
-    }
-
     /// The rest bound's cost matrix: rows the unplaced lower contours `lo`, `fr` free rows and
     /// `xu` upper-extra rows; columns the unplaced upper contours `up`, `fr` free columns and
     /// `xl` lower-extra columns. A lower and an upper contour pay `spine_pair` as a part's spine,
@@ -695,13 +692,12 @@ impl<'a> Search<'a> {
     #[allow(clippy::too_many_arguments)]
     fn rest_matrix(&self, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64]) -> Vec<f64> {
         let (p, q, fnn) = (lo.len(), up.len(), self.model.f.n);
-        let nested = !(self.trees[0].is_flat() && self.trees[1].is_flat());
         let n = p + fr + xu;
         let mut c = vec![BIG; n * n];
         for (a, &i) in lo.iter().enumerate() {
             let r = a * n;
             for (b, &j) in up.iter().enumerate() {
-                c[r + b] = if nested && !self.may_pair(i, j) { BIG } else { spine_pair[i * fnn + j] };
+                c[r + b] = if self.pair_ok[i * fnn + j] { spine_pair[i * fnn + j] } else { BIG };
             }
             for k in 0..fr {
                 c[r + q + k] = self.spine[0][i];
@@ -934,13 +930,12 @@ impl<'a> Search<'a> {
         }
         let (side, e) = self.order[pos];
         let other = 1 - side;
-        // every lower contour is placed once the upper ones' turn comes (the order takes the lower
-        // side first): the lower side's blocks are final, and a partition that is no valid fold
-        // cannot become one
+        // nested slices: what is placed must still fold (`folds_so_far`), which also gives the
+        // reduced nodes that restrict the bound's spine pairs and the parts grown below
         self.block_ctx = None;
         if !(self.trees[0].is_flat() && self.trees[1].is_flat()) {
             let Some([lower_rmap, upper_rmap]) = self.folds_so_far() else { return };
-            self.set_nest_parts(&lower_rmap, &upper_rmap);
+            self.restrict_pairs(&lower_rmap, &upper_rmap);
             let rmap = if side == 0 { lower_rmap } else { upper_rmap };
             if !self.trees[side].is_flat() {
                 // (every contour before e in tree order is placed, so its reduced node is known)
@@ -1390,7 +1385,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         descendants,
         rank_pos,
         block_ctx: None,
-        nest_part: [vec![None; m], vec![None; n]],
+        pair_ok: vec![true; m * n],
     };
     if k > 0 {
         search.dfs(0);

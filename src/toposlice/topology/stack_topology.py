@@ -515,7 +515,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     >>> c.exact, c.topology.components, c.topology.genus
     (True, 1, 0)
     """
-    from ..errors import ToposliceError
+    from ..errors import TooLargeError, ToposliceError
 
     p = _check_prices(prices)
     alpha_min = min(p["handle"], p["short_handle"])  # what any handle pays at least (for the bound below)
@@ -534,8 +534,6 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     totals = [None] * len(its)
     ranked = list(rankings) if rankings is not None else [None] * len(its)
     ks = [len(r.candidates) if r is not None else start for r in ranked]
-    from ..errors import TooLargeError
-
     t_start = time.perf_counter()
     choice = None
     while True:
@@ -574,15 +572,12 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         # the first programme runs to its end; a programme on grown lists only within what is left
         # of GROW_SECONDS (its states can grow as the product of the lists' lengths), else the
         # choice on the shorter lists stands, not proved
-        if choice is None:
-            cost, idx, prefix = _priced_dp(sizes, lists, p, regions, levels)
-        else:
-            try:
-                cost, idx, prefix = _Programme(sizes, lists, regions, levels).run(
-                    p, seconds=max(0.0, GROW_SECONDS - (time.perf_counter() - t_start)))
-            except TooLargeError:
-                exact = False
-                break
+        seconds = None if choice is None else max(0.0, GROW_SECONDS - (time.perf_counter() - t_start))
+        try:
+            cost, idx, prefix = _Programme(sizes, lists, regions, levels).run(p, seconds=seconds)
+        except TooLargeError:
+            exact = False
+            break
         choice = [ranked[i].candidates[allowed[i][j]] for i, j in enumerate(idx)]
         considered = tuple(len(r.candidates) for r in ranked)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
