@@ -80,6 +80,18 @@ def test_best_priced_equals_the_brute_force_optimum(stack, ab):
     assert priced_cost(t, prices, stack) == pytest.approx(brute_priced(stack, prices), abs=1e-9)
 
 
+def test_the_certificate_allows_for_the_first_piece_given_back():
+    """Found by the property test above: the programme charges a piece as it closes and gives
+    the first piece's price back at the top, so the bound on an unlisted candidate must allow for
+    that refund (else a shorter list is wrongly certified)."""
+    stack = ContourStack.from_slices([(0.0, [circle(0, 0, 0.15), circle(10, 0, 2.0)]), (2.0, [circle(0, 0, 0.15)]),
+                                      (4.0, [circle(0, 1.5, 0.15), circle(9, 0, 0.15)])])
+    prices = {"handle": 3.0, "short_handle": 3.0, "component": 3.0, "speck": 1.0}
+    got = best_priced(stack, prices=prices, start=2)
+    assert got.exact
+    assert priced_cost(got.topology, prices, stack) == pytest.approx(brute_priced(stack, prices), abs=1e-9)
+
+
 @settings(max_examples=20, deadline=None)
 @given(small_stacks(), st.integers(0, 2))
 def test_excluded_candidates_are_avoided_exactly(stack, pick):

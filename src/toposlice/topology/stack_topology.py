@@ -581,7 +581,8 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         choice = [ranked[i].candidates[allowed[i][j]] for i, j in enumerate(idx)]
         considered = tuple(len(r.candidates) for r in ranked)
         # a topology using an unlisted candidate of interspace i first pays what every path pays
-        # before i, then at least i's last listed cost, then at least the best of each later one
+        # before i, then at least i's last listed cost, then at least the best of each later one,
+        # less what the top gives back (`refund` below)
         suffix = [0.0] * (len(its) + 1)
         for i in range(len(its) - 1, -1, -1):
             suffix[i] = suffix[i + 1] + lists[i][0][0]
@@ -596,8 +597,12 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         ma = [least(i, lambda n: -alpha_min * n, -alpha_min * n_contours[i]) for i in range(len(its))]
         sum_a = sum(ma)
 
+        # the programme charges a piece as it closes and gives the first piece's price back at the
+        # top, so a prefix may hold a price that the end refunds: at most the larger piece price
+        refund = max(p["component"], p["speck"])
+
         def bound(i):
-            b0 = prefix[i] + last[i] + suffix[i + 1]
+            b0 = prefix[i] + last[i] + suffix[i + 1] - refund
             ba = sum_a - ma[i] + last[i] - alpha_min * n_contours[i] + alpha_min * c0
             return max(b0, ba)
 
@@ -664,7 +669,8 @@ class _Programme:
         """``(priced cost, candidate indices, prefix)`` under ``prices`` (as :data:`PRICES`),
         within ``seconds`` if given (else :class:`toposlice.errors.TooLargeError`):
         ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1`` (what
-        every topology pays before interspace ``i``: the prices only grow along the sweep).
+        every topology pays before interspace ``i``, less the first piece's price, which the top
+        gives back: the prices only grow along the sweep until then).
         Ties go to the smallest candidate indices, in lexicographic order."""
         from .. import _core
 
