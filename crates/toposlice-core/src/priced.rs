@@ -206,8 +206,25 @@ pub struct PricedPath {
     pub cost: f64,
     /// the index in its list of each interspace's candidate
     pub path: Vec<usize>,
-    /// `prefix[i]`: the least priced cost of any path over interspaces `0 .. i-1`
+    /// `prefix[i]`: the least priced cost of any path over interspaces `0 .. i-1`, less
+    /// what the top gives back for the pieces closed on it ([`credit`]): every path through
+    /// interspace `i` costs at least `prefix[i]` plus what its candidates from `i` on cost
     pub prefix: Vec<f64>,
+}
+
+/// What the top gives back to a path in state `st` for the pieces already closed (the first
+/// piece is free): the significant price if a significant piece has closed, else the speck
+/// price if a speck has. Whatever the path does later, it pays at least its final refund
+/// less this: if the refund is bigger (a significant piece after specks, or the first piece
+/// closing later), the piece it is for is charged later too.
+fn credit(st: &State, prices: Prices) -> f64 {
+    if st.closed_significant {
+        prices.component
+    } else if st.closed_speck {
+        prices.speck
+    } else {
+        0.0
+    }
 }
 
 /// Whether `val` reached by `path` (or by `path` then `step`) beats `old`: cheaper, or equal
@@ -262,7 +279,10 @@ pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices:
     layer.insert(start, (0.0, Vec::new()));
     let mut prefix = Vec::with_capacity(n_its);
     for (i, list) in lists.iter().enumerate() {
-        prefix.push(layer.values().map(|v| v.0).fold(f64::INFINITY, f64::min));
+        // a path's cost so far, less the first piece's price where a piece has closed below
+        // (the top gives that back, see below): a lower bound on every completion's cost
+        // before interspace i's candidate and what follows it
+        prefix.push(layer.iter().map(|(st, v)| v.0 - credit(st, prices)).fold(f64::INFINITY, f64::min));
         let n_up = shape.sizes[i + 1];
         let lv = shape.levels[i + 1].as_deref();
         let mut next: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
@@ -352,6 +372,36 @@ mod tests {
         let got = priced_programme(&sh, &lists, p(0.0, 0.25)).unwrap();
         assert_eq!(got.path, vec![0]);
         assert!((got.cost - 1.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_prefix_bounds_every_path_from_below() {
+        // a big contour and two specks: the big one may close first (below the top) and leave
+        // only specks, so the prefix must allow for the first piece's price that the top gives
+        // back (the cheapest prefix, (1, _), closes it; the path (1, 1) costs 0.1 + 0.5 + speck)
+        let mut sh = shape(&[3, 2, 1]);
+        sh.levels = vec![Some(vec![SIGNIFICANT, SPECK, SPECK]), Some(vec![SPECK, SPECK]), Some(vec![SPECK])];
+        let l0 = vec![(0.5, vec![(vec![0], vec![0]), (vec![1], vec![1]), (vec![2], vec![])]),
+                      (0.1, vec![(vec![0], vec![]), (vec![1, 2], vec![0, 1])]),
+                      (2.0, vec![(vec![0, 1, 2], vec![0, 1])])];
+        let l1 = vec![(0.25, vec![(vec![0], vec![]), (vec![1], vec![0])]),
+                      (0.5, vec![(vec![0, 1], vec![0])])];
+        let lists = vec![l0, l1];
+        for prices in [Prices { handle: 1.0, short_handle: 3.0, component: 3.0, speck: 1.0 },
+                       Prices { handle: 0.0, short_handle: 0.0, component: 2.0, speck: 0.5 },
+                       Prices { handle: 0.0, short_handle: 0.0, component: 0.5, speck: 2.0 }] {
+            let prefix = priced_programme(&sh, &lists, prices).unwrap().prefix;
+            for a in 0..lists[0].len() {
+                for b in 0..lists[1].len() {
+                    let one = vec![vec![lists[0][a].clone()], vec![lists[1][b].clone()]];
+                    let cost = priced_programme(&sh, &one, prices).unwrap().cost;
+                    let rest = [lists[0][a].0 + lists[1][b].0, lists[1][b].0];
+                    for i in 0..2 {
+                        assert!(prefix[i] + rest[i] <= cost + 1e-12, "path ({a}, {b}), interspace {i}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -597,12 +597,10 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         ma = [least(i, lambda n: -alpha_min * n, -alpha_min * n_contours[i]) for i in range(len(its))]
         sum_a = sum(ma)
 
-        # the programme charges a piece as it closes and gives the first piece's price back at the
-        # top, so a prefix may hold a price that the end refunds: at most the larger piece price
-        refund = max(p["component"], p["speck"])
-
+        # (the programme charges a piece as it closes and gives the first piece's price back at
+        # the top: its prefix is already less what the top gives back for the pieces closed in it)
         def bound(i):
-            b0 = prefix[i] + last[i] + suffix[i + 1] - refund
+            b0 = prefix[i] + last[i] + suffix[i + 1]
             ba = sum_a - ma[i] + last[i] - alpha_min * n_contours[i] + alpha_min * c0
             return max(b0, ba)
 
@@ -668,9 +666,10 @@ class _Programme:
     def run(self, prices: dict, seconds: float | None = None):
         """``(priced cost, candidate indices, prefix)`` under ``prices`` (as :data:`PRICES`),
         within ``seconds`` if given (else :class:`toposlice.errors.TooLargeError`):
-        ``prefix[i]`` is the least priced cost of any path over interspaces ``0 .. i-1`` (what
-        every topology pays before interspace ``i``, less the first piece's price, which the top
-        gives back: the prices only grow along the sweep until then).
+        ``prefix[i]`` is the least, over the paths over interspaces ``0 .. i-1``, of their
+        priced cost less the price of the first piece closed on them (which the top gives
+        back): every topology costs at least ``prefix[i]`` plus its candidates' costs from
+        interspace ``i`` on.
         Ties go to the smallest candidate indices, in lexicographic order."""
         from .. import _core
 
