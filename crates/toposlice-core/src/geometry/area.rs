@@ -24,20 +24,140 @@ pub fn centroid(pts: &[Pt]) -> Pt {
 }
 
 /// Smallest distance between the boundaries of two polygons (0 when they meet).
+///
+/// The least vertex-to-edge distance, both ways. Pairs of [`Chunks`] (runs of consecutive
+/// edges) are visited nearest box first and the visit stops once a pair's boxes are farther
+/// apart than the best distance found (plus a margin far above rounding), so the result is
+/// that of every vertex against every edge.
 pub fn boundary_distance(p: &[Pt], q: &[Pt]) -> f64 {
+    if p.is_empty() || q.is_empty() {
+        return f64::INFINITY;
+    }
+    let (cp, cq) = (Chunks::of(p), Chunks::of(q));
+    let margin = rounding_margin(&[&cp, &cq]);
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(cp.boxes.len() * cq.boxes.len());
+    for (i, a) in cp.boxes.iter().enumerate() {
+        for (j, b) in cq.boxes.iter().enumerate() {
+            pairs.push((box_distance(a, b), i, j));
+        }
+    }
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
     let mut best = f64::INFINITY;
-    for (a, b) in [(p, q), (q, p)] {
+    // chunk i's vertices (the first ends of its edges) against chunk j's edges
+    let visit = |best: &mut f64, a: &[Pt], ca: &Chunks, i: usize, b: &[Pt], cb: &Chunks, j: usize| {
         let m = b.len();
-        for &v in a {
-            for e in 0..m {
+        for &v in &a[ca.edges(i)] {
+            for e in cb.edges(j) {
                 let d = point_segment_distance(v, b[e], b[(e + 1) % m]).0;
-                if d < best {
-                    best = d;
+                if d < *best {
+                    *best = d;
+                }
+            }
+        }
+    };
+    for &(lb, i, j) in &pairs {
+        if lb > best + margin {
+            break;
+        }
+        visit(&mut best, p, &cp, i, q, &cq, j);
+        visit(&mut best, q, &cq, j, p, &cp, i);
+    }
+    best
+}
+
+/// Runs of [`CHUNK`] consecutive edges of a closed polygon with their bounding boxes: the
+/// pruning of the pairwise edge tests (a contour's consecutive edges lie close together).
+pub(crate) struct Chunks {
+    n: usize,
+    pub(crate) boxes: Vec<BBox>,
+}
+
+/// Edges per [`Chunks`] run.
+const CHUNK: usize = 16;
+
+impl Chunks {
+    pub(crate) fn of(poly: &[Pt]) -> Self {
+        let n = poly.len();
+        let boxes = (0..n)
+            .step_by(CHUNK)
+            .map(|s| {
+                let e = (s + CHUNK).min(n);
+                let mut b = BBox::of(&poly[s..e]);
+                let far = poly[e % n];
+                for k in 0..2 {
+                    b.min[k] = b.min[k].min(far[k]);
+                    b.max[k] = b.max[k].max(far[k]);
+                }
+                b
+            })
+            .collect();
+        Chunks { n, boxes }
+    }
+    /// The edges of chunk `c` (edge `e` joins vertices `e` and `e + 1 mod n`).
+    pub(crate) fn edges(&self, c: usize) -> std::ops::Range<usize> {
+        c * CHUNK..((c + 1) * CHUNK).min(self.n)
+    }
+}
+
+/// A margin far above the rounding of distances among these chunks' coordinates (a pruning
+/// test that keeps whatever lies within it never drops a pair the exact test would keep).
+fn rounding_margin(chunks: &[&Chunks]) -> f64 {
+    let mut m: f64 = 1.0;
+    for c in chunks {
+        for b in &c.boxes {
+            m = m.max(b.min[0].abs()).max(b.min[1].abs()).max(b.max[0].abs()).max(b.max[1].abs());
+        }
+    }
+    1e-9 * m
+}
+
+/// Distance between two boxes (0 when they overlap).
+fn box_distance(a: &BBox, b: &BBox) -> f64 {
+    let dx = (a.min[0] - b.max[0]).max(b.min[0] - a.max[0]).max(0.0);
+    let dy = (a.min[1] - b.max[1]).max(b.min[1] - a.max[1]).max(0.0);
+    (dx * dx + dy * dy).sqrt()
+}
+
+/// Whether box `b` comes within `slack` of the box `lo .. hi`.
+fn near(b: &BBox, lo: Pt, hi: Pt, slack: f64) -> bool {
+    b.min[0] <= hi[0] + slack && lo[0] <= b.max[0] + slack && b.min[1] <= hi[1] + slack && lo[1] <= b.max[1] + slack
+}
+
+/// [`locate`] with `poly`'s [`Chunks`]: the same answer, testing only the chunks near `p`
+/// for the boundary and only those that span `p`'s height for the crossing rule.
+fn locate_in(p: Pt, poly: &[Pt], ch: &Chunks, tol: Tolerance, slack: f64) -> Location {
+    let n = poly.len();
+    for (c, b) in ch.boxes.iter().enumerate() {
+        if !near(b, p, p, slack) {
+            continue;
+        }
+        for i in ch.edges(c) {
+            if point_segment_distance(p, poly[i], poly[(i + 1) % n]).0 <= tol.dist {
+                return Location::Boundary;
+            }
+        }
+    }
+    let mut inside = false;
+    for (c, b) in ch.boxes.iter().enumerate() {
+        // (no edge spans p's height when every vertex of the chunk lies above it, or none does)
+        if b.min[1] > p[1] || b.max[1] <= p[1] {
+            continue;
+        }
+        for i in ch.edges(c) {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            if (a[1] > p[1]) != (b[1] > p[1]) {
+                let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+                if x > p[0] {
+                    inside = !inside;
                 }
             }
         }
     }
-    best
+    if inside {
+        Location::Inside
+    } else {
+        Location::Outside
+    }
 }
 
 /// Area of the intersection of the regions of two simple polygons (either orientation).
@@ -62,9 +182,15 @@ pub fn intersection_area(p: &[Pt], q: &[Pt], tol: Tolerance) -> f64 {
 }
 
 /// Σ over the pieces of `a`'s edges inside `b` of ½ (x0 y1 − x1 y0).
+///
+/// Each of `a`'s edges is tested against the edges of `b`'s [`Chunks`] that come near it
+/// (within the tolerance and a margin above rounding), which are all those the tests below
+/// could keep.
 fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
     let (na, nb) = (a.len(), b.len());
     let bb = BBox::of(b);
+    let ch = Chunks::of(b);
+    let slack = tol.dist + rounding_margin(&[&ch]);
     let mut sum = 0.0;
     let mut ts: Vec<f64> = Vec::new();
     for i in 0..na {
@@ -82,19 +208,25 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
         if outside {
             continue; // an edge outside b's box lies outside b
         }
-        for e in 0..nb {
-            let (c, dd) = (b[e], b[(e + 1) % nb]);
-            // parameters along p0->p1 of b's vertices that lie on it, and of proper crossings
-            for v in [c, dd] {
-                let (dist, t) = point_segment_distance(v, p0, p1);
-                if dist <= tol.dist && t > 0.0 && t < 1.0 {
-                    ts.push(t);
-                }
+        let (lo, hi) = ([p0[0].min(p1[0]), p0[1].min(p1[1])], [p0[0].max(p1[0]), p0[1].max(p1[1])]);
+        for (c, cb) in ch.boxes.iter().enumerate() {
+            if !near(cb, lo, hi, slack) {
+                continue; // (a vertex within tol of the edge, or an edge that meets it, is near)
             }
-            if let Some(Meet::Cross(x)) = segments_meet(p0, p1, c, dd, tol) {
-                let t = dot(sub(x, p0), d) / (len * len);
-                if t > 0.0 && t < 1.0 {
-                    ts.push(t);
+            for e in ch.edges(c) {
+                let (c, dd) = (b[e], b[(e + 1) % nb]);
+                // parameters along p0->p1 of b's vertices that lie on it, and of proper crossings
+                for v in [c, dd] {
+                    let (dist, t) = point_segment_distance(v, p0, p1);
+                    if dist <= tol.dist && t > 0.0 && t < 1.0 {
+                        ts.push(t);
+                    }
+                }
+                if let Some(Meet::Cross(x)) = segments_meet(p0, p1, c, dd, tol) {
+                    let t = dot(sub(x, p0), d) / (len * len);
+                    if t > 0.0 && t < 1.0 {
+                        ts.push(t);
+                    }
                 }
             }
         }
@@ -106,10 +238,10 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
             }
             let tm = 0.5 * (t0 + t1);
             let mid = [p0[0] + tm * d[0], p0[1] + tm * d[1]];
-            let inside = match locate(mid, b, tol) {
+            let inside = match locate_in(mid, b, &ch, tol, slack) {
                 Location::Inside => true,
                 Location::Outside => false,
-                Location::Boundary => keep_shared && shared_same_direction(mid, d, b, tol),
+                Location::Boundary => keep_shared && shared_same_direction(mid, d, b, &ch, tol, slack),
             };
             if inside {
                 let (x0, y0) = (p0[0] + t0 * d[0], p0[1] + t0 * d[1]);
@@ -121,12 +253,18 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
     sum
 }
 
-fn shared_same_direction(mid: Pt, d: Pt, b: &[Pt], tol: Tolerance) -> bool {
+/// Whether the first edge of `b` (in order) within `tol` of `mid` runs the way `d` does.
+fn shared_same_direction(mid: Pt, d: Pt, b: &[Pt], ch: &Chunks, tol: Tolerance, slack: f64) -> bool {
     let n = b.len();
-    for e in 0..n {
-        let (c, dd) = (b[e], b[(e + 1) % n]);
-        if point_segment_distance(mid, c, dd).0 <= tol.dist {
-            return dot(sub(dd, c), d) > 0.0;
+    for (c, cb) in ch.boxes.iter().enumerate() {
+        if !near(cb, mid, mid, slack) {
+            continue;
+        }
+        for e in ch.edges(c) {
+            let (c, dd) = (b[e], b[(e + 1) % n]);
+            if point_segment_distance(mid, c, dd).0 <= tol.dist {
+                return dot(sub(dd, c), d) > 0.0;
+            }
         }
     }
     false

@@ -169,3 +169,152 @@ mod signed_distance {
         }
     }
 }
+
+/// The pruned boundary distance and intersection area against the all-pairs ones they
+/// replaced (kept here as the oracle): equal to the last bit.
+mod pruned_against_all_pairs {
+    use super::super::*;
+    use proptest::prelude::*;
+
+    pub fn boundary_distance_brute(p: &[Pt], q: &[Pt]) -> f64 {
+        let mut best = f64::INFINITY;
+        for (a, b) in [(p, q), (q, p)] {
+            let m = b.len();
+            for &v in a {
+                for e in 0..m {
+                    let d = point_segment_distance(v, b[e], b[(e + 1) % m]).0;
+                    if d < best {
+                        best = d;
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    pub fn intersection_area_brute(p: &[Pt], q: &[Pt], tol: Tolerance) -> f64 {
+        let (bp, bq) = (BBox::of(p), BBox::of(q));
+        if bp.max[0] < bq.min[0] || bq.max[0] < bp.min[0] || bp.max[1] < bq.min[1] || bq.max[1] < bp.min[1] {
+            return 0.0;
+        }
+        let ccw = |v: &[Pt]| -> Vec<Pt> {
+            if signed_area(v) < 0.0 { v.iter().rev().copied().collect() } else { v.to_vec() }
+        };
+        let (p, q) = (ccw(p), ccw(q));
+        let origin = [bp.min[0].min(bq.min[0]), bp.min[1].min(bq.min[1])];
+        let shift = |v: &[Pt]| -> Vec<Pt> { v.iter().map(|a| [a[0] - origin[0], a[1] - origin[1]]).collect() };
+        let (p, q) = (shift(&p), shift(&q));
+        let area = clipped_sum(&p, &q, tol, true) + clipped_sum(&q, &p, tol, false);
+        area.max(0.0)
+    }
+
+    /// Σ over the pieces of `a`'s edges inside `b` of ½ (x0 y1 − x1 y0).
+    fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
+        let (na, nb) = (a.len(), b.len());
+        let bb = BBox::of(b);
+        let mut sum = 0.0;
+        let mut ts: Vec<f64> = Vec::new();
+        for i in 0..na {
+            let (p0, p1) = (a[i], a[(i + 1) % na]);
+            let d = sub(p1, p0);
+            let len = norm(d);
+            if len == 0.0 {
+                continue;
+            }
+            ts.clear();
+            ts.push(0.0);
+            ts.push(1.0);
+            let outside = p0[0].max(p1[0]) < bb.min[0] - tol.dist || p0[0].min(p1[0]) > bb.max[0] + tol.dist
+                || p0[1].max(p1[1]) < bb.min[1] - tol.dist || p0[1].min(p1[1]) > bb.max[1] + tol.dist;
+            if outside {
+                continue; // an edge outside b's box lies outside b
+            }
+            for e in 0..nb {
+                let (c, dd) = (b[e], b[(e + 1) % nb]);
+                // parameters along p0->p1 of b's vertices that lie on it, and of proper crossings
+                for v in [c, dd] {
+                    let (dist, t) = point_segment_distance(v, p0, p1);
+                    if dist <= tol.dist && t > 0.0 && t < 1.0 {
+                        ts.push(t);
+                    }
+                }
+                if let Some(Meet::Cross(x)) = segments_meet(p0, p1, c, dd, tol) {
+                    let t = dot(sub(x, p0), d) / (len * len);
+                    if t > 0.0 && t < 1.0 {
+                        ts.push(t);
+                    }
+                }
+            }
+            ts.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
+            for w in ts.windows(2) {
+                let (t0, t1) = (w[0], w[1]);
+                if (t1 - t0) * len <= tol.dist {
+                    continue;
+                }
+                let tm = 0.5 * (t0 + t1);
+                let mid = [p0[0] + tm * d[0], p0[1] + tm * d[1]];
+                let inside = match locate(mid, b, tol) {
+                    Location::Inside => true,
+                    Location::Outside => false,
+                    Location::Boundary => keep_shared && shared_same_direction(mid, d, b, tol),
+                };
+                if inside {
+                    let (x0, y0) = (p0[0] + t0 * d[0], p0[1] + t0 * d[1]);
+                    let (x1, y1) = (p0[0] + t1 * d[0], p0[1] + t1 * d[1]);
+                    sum += 0.5 * (x0 * y1 - x1 * y0);
+                }
+            }
+        }
+        sum
+    }
+
+    fn shared_same_direction(mid: Pt, d: Pt, b: &[Pt], tol: Tolerance) -> bool {
+        let n = b.len();
+        for e in 0..n {
+            let (c, dd) = (b[e], b[(e + 1) % n]);
+            if point_segment_distance(mid, c, dd).0 <= tol.dist {
+                return dot(sub(dd, c), d) > 0.0;
+            }
+        }
+        false
+    }
+
+    /// A star-shaped polygon: `radii` around `centre`, snapped to a grid of `step` so that
+    /// vertices, edges and crossings coincide often (the tolerance paths).
+    fn star(centre: Pt, radii: &[f64], step: f64) -> Vec<Pt> {
+        let n = radii.len();
+        let snap = |x: f64| if step > 0.0 { (x / step).round() * step } else { x };
+        let mut out: Vec<Pt> = Vec::new();
+        for (k, r) in radii.iter().enumerate() {
+            let t = std::f64::consts::TAU * k as f64 / n as f64;
+            let p = [snap(centre[0] + r * t.cos()), snap(centre[1] + r * t.sin())];
+            if out.last() != Some(&p) && out.first() != Some(&p) {
+                out.push(p);
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        #[test]
+        fn equal_to_the_all_pairs_tests(
+            ra in prop::collection::vec(0.5f64..10.0, 3..90),
+            rb in prop::collection::vec(0.5f64..10.0, 3..90),
+            cx in -12.0f64..12.0, cy in -12.0f64..12.0, origin in -300.0f64..300.0,
+            step in prop::sample::select(vec![0.0, 0.5, 1.0]), reverse in any::<bool>(),
+        ) {
+            let a = star([origin, origin], &ra, step);
+            let mut b = star([origin + cx, origin + cy], &rb, step);
+            prop_assume!(a.len() >= 3 && b.len() >= 3);
+            if reverse {
+                b.reverse();
+            }
+            let tol = Tolerance::for_contours(&[&a, &b]);
+            prop_assert_eq!(boundary_distance(&a, &b).to_bits(), boundary_distance_brute(&a, &b).to_bits());
+            prop_assert_eq!(intersection_area(&a, &b, tol).to_bits(), intersection_area_brute(&a, &b, tol).to_bits());
+            prop_assert_eq!(intersection_area(&b, &a, tol).to_bits(), intersection_area_brute(&b, &a, tol).to_bits());
+            prop_assert_eq!(intersection_area(&a, &a, tol).to_bits(), intersection_area_brute(&a, &a, tol).to_bits());
+        }
+    }
+}
