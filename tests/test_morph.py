@@ -9,7 +9,7 @@ import pytest
 from toposlice import ContourStack, _core
 from toposlice.errors import OutOfRangeError
 from toposlice.geometry.predicates import _pack
-from toposlice.mesh.check import check_mesh
+from toposlice.mesh.check import check_mesh, mesh_volume
 from toposlice.mesh.check import euler_characteristic as _euler
 from toposlice.mesh.morph import morph_part
 from toposlice.mesh.reconstruct import reconstruct
@@ -151,6 +151,47 @@ def test_marching_tetrahedra_gives_closed_manifolds_of_the_right_genus():
     v, f, lb, ub = morph_part([circle(-1.2, 0, 1), circle(1.2, 0, 1)], [np.c_[2.3 * np.cos(TH), 1.1 * np.sin(TH)]],
                               0.0, 1.0, extractor="tetrahedra")
     assert _euler(f)[0] == -1 and len(lb) == 2 and len(ub) == 1
+
+
+def test_marching_cubes_gives_closed_manifolds_with_fewer_faces():
+    from toposlice.mesh.morph import marching_cubes, marching_tetrahedra
+
+    x = np.linspace(-1.5, 1.5, 24)
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    sphere = 1 - np.sqrt(X ** 2 + Y ** 2 + Z ** 2)
+    torus = 0.35 - np.sqrt((np.sqrt(X ** 2 + Y ** 2) - 0.9) ** 2 + Z ** 2)
+    for phi, genus, exact in ((sphere, 0, 4 / 3 * np.pi), (torus, 1, 2 * np.pi ** 2 * 0.9 * 0.35 ** 2)):
+        v, f = marching_cubes(phi, x, x, x)
+        rep = check_mesh(v, f)
+        assert rep.ok and rep.genus == genus and rep.components == 1 and rep.self_intersections == 0
+        assert mesh_volume(v, f) == pytest.approx(exact, rel=0.04)
+        assert len(f) < len(marching_tetrahedra(phi, x, x, x)[1])
+    with pytest.raises(OutOfRangeError, match="allowed: 'auto', 'cubes', 'tetrahedra'"):
+        morph_part([circle(0, 0, 1)], [circle(0, 0, 1)], 0.0, 1.0, extractor="lewiner")
+
+
+SAME_WITHOUT = """
+import sys, hashlib
+if sys.argv[1] == "blocked":
+    sys.modules["skimage"] = None  # import skimage fails, as where it is not installed
+import numpy as np
+import toposlice
+from toposlice.demo import sample_stacks
+out = []
+for name, st in sample_stacks().items():
+    r = toposlice.reconstruct(st)
+    out.append(hashlib.sha256(np.ascontiguousarray(r.vertices).tobytes() + r.faces.tobytes()).hexdigest())
+print(" ".join(out))
+"""
+
+
+def test_the_mesh_does_not_depend_on_scikit_image_being_installed():
+    import subprocess
+    import sys
+
+    got = [subprocess.run([sys.executable, "-c", SAME_WITHOUT, how], capture_output=True, text=True, check=True).stdout
+           for how in ("blocked", "as is")]
+    assert got[0].split() and got[0] == got[1]
 
 
 def test_core_marching_tetrahedra_equals_the_numpy_reference():

@@ -89,6 +89,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::weld_float32, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::untangle_by_flips, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::graph_components, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::marching_cubes, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::marching_tetrahedra, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::voxelize, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::hermite_bands, m)?)?;

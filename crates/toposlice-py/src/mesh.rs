@@ -156,12 +156,31 @@ pub fn graph_components<'py>(py: Python<'py>, n: usize, a: numpy::PyReadonlyArra
     Ok(numpy::PyArray1::from_vec(py, lab.into_iter().map(|x| x as i64).collect()))
 }
 
+/// marching_cubes(phi (nx, ny, nz) float64, xs, ys, zs, zero_rel) -> (vertices (V, 3), faces (F, 3)):
+/// the zero set of the field (positive inside), outward, by marching cubes (the core's
+/// `marching`).
+#[pyfunction]
+pub fn marching_cubes<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>, xs: Vec<f64>, ys: Vec<f64>, zs: Vec<f64>,
+                           zero_rel: f64) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>)> {
+    extract(py, phi, xs, ys, zs, zero_rel, toposlice_core::marching::marching_cubes)
+}
+
 /// marching_tetrahedra(phi (nx, ny, nz) float64, xs, ys, zs, zero_rel) -> (vertices (V, 3), faces (F, 3)):
-/// the zero set of the field (positive inside), outward (the core's `marching`).
+/// the zero set of the field (positive inside), outward, by marching tetrahedra (the core's
+/// `marching`).
 #[pyfunction]
 pub fn marching_tetrahedra<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>, xs: Vec<f64>, ys: Vec<f64>, zs: Vec<f64>,
                                zero_rel: f64)
                                -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>)> {
+    extract(py, phi, xs, ys, zs, zero_rel, toposlice_core::marching::marching_tetrahedra)
+}
+
+type Extractor = fn(&[f64], &[f64], &[f64], &[f64], f64) -> (Vec<[f64; 3]>, Vec<[usize; 3]>);
+
+/// One extraction of the zero set, its inputs checked.
+fn extract<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>, xs: Vec<f64>, ys: Vec<f64>, zs: Vec<f64>,
+                zero_rel: f64, how: Extractor)
+                -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>)> {
     let a = phi.as_array();
     let shape = a.shape().to_vec();
     if shape != [xs.len(), ys.len(), zs.len()] {
@@ -171,7 +190,7 @@ pub fn marching_tetrahedra<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_
         return Err(argument("phi and zero_rel must be finite (zero_rel >= 0)"));
     }
     let flat: Vec<f64> = a.iter().copied().collect(); // row-major (C order): (i * ny + j) * nz + k
-    let (v, f) = guarded(py, move || Ok(toposlice_core::marching::marching_tetrahedra(&flat, &xs, &ys, &zs, zero_rel)))?;
+    let (v, f) = guarded(py, move || Ok(how(&flat, &xs, &ys, &zs, zero_rel)))?;
     let (nv, nf) = (v.len(), f.len());
     Ok((array2(py, v.into_iter().flatten().collect(), nv, 3)?,
         array2(py, f.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), nf, 3)?))

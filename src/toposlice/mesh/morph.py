@@ -16,8 +16,9 @@ topology decides what connects, not the geometry):
   ``φ = d_A - r t²`` with ``r = max d_A`` (the inradius), so that the dome rises steeply at the rim
   and closes at ``t = 1`` over the region's deepest point.
 
-The zero set is extracted by marching tetrahedra (six tetrahedra a cube, the same split in
-every cube, so that the surface is a closed 2-manifold inside the grid) between the levels
+The zero set is extracted by marching cubes (the core's; a diagonal face resolved by the
+asymptotic decider, so that the surface is a closed 2-manifold inside the grid; marching
+tetrahedra where that fails) between the levels
 ``t = (k + 1/2) / K`` and two levels close to the slices, ``t = 0.2 / K`` and
 ``1 - 0.2 / K``; its boundary loops at the first and last level are then tiled to the
 input contours by the minimal-area band, so the surface still passes through every input
@@ -45,14 +46,28 @@ from .check import boundary_loops, euler_characteristic, vertex_components
 
 __all__ = ["morph_part"]
 
-def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
+def marching_cubes(phi: np.ndarray, xs, ys, zs):
     """Zero set of ``phi (nx, ny, nz)`` (positive inside), sampled at ``(xs[i], ys[j], zs[k])``,
     as ``(vertices (V, 3), faces (F, 3))``, faces oriented from positive to negative
-    (outward): six tetrahedra a cube, the same split in every cube (Rust core,
-    ``marching.rs``; ``tests/oracle.py`` holds the numpy reference it equals)."""
+    (outward): marching cubes, a diagonal face resolved by the asymptotic decider (Rust core,
+    ``marching.rs``)."""
+    phi = np.ascontiguousarray(phi, dtype=np.float64)
+    return _core.marching_cubes(phi, [float(x) for x in xs], [float(y) for y in ys], [float(z) for z in zs],
+                                TOLERANCES.field_zero_rel)
+
+
+def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
+    """As :func:`marching_cubes`, by marching tetrahedra: six tetrahedra a cube, the same split
+    in every cube (Rust core, ``marching.rs``; ``tests/oracle.py`` holds the numpy reference it
+    equals); about twice the triangles."""
     phi = np.ascontiguousarray(phi, dtype=np.float64)
     return _core.marching_tetrahedra(phi, [float(x) for x in xs], [float(y) for y in ys], [float(z) for z in zs],
                                      TOLERANCES.field_zero_rel)
+
+
+#: The level extractions, by name, in the order ``extractor="auto"`` tries them (both in the
+#: core: the mesh does not depend on what else is installed).
+EXTRACTORS = {"cubes": marching_cubes, "tetrahedra": marching_tetrahedra}
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
@@ -75,8 +90,9 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         ``m`` from the neighbouring slices (a side without neighbours gets the chord's slope),
         so that the surface bends between the slices as the stack does; a slope differs from
         the chord's (``d_B - d_A``) by at most the spacing, node by node.
-    extractor : {"auto", "tetrahedra"}
-        ``"auto"``: marching cubes (scikit-image) when installed, else marching tetrahedra.
+    extractor : {"auto", "cubes", "tetrahedra"}
+        How the zero set is extracted (:data:`EXTRACTORS`): ``"auto"`` tries marching cubes,
+        then marching tetrahedra where the cubes' surface has not the asked topology.
     align : bool or "parts"
         Move the two sides' regions toward each other as ``t`` grows (their area centroids
         meet), ``φ = (1 - t) d_A(x - t δ) + t d_B(x + (1 - t) δ)``: a tube between two contours
@@ -191,9 +207,14 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     delta = TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
     phi = np.where(np.abs(phi) < delta, -delta, phi)
     zs = z0 + ts * (z1 - z0)
-    for extract in (EXTRACTORS if extractor == "auto" else (marching_tetrahedra,)):
+    if extractor != "auto" and extractor not in EXTRACTORS:
+        from ..errors import OutOfRangeError
+
+        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
+                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
+    for extract in (EXTRACTORS.values() if extractor == "auto" else (EXTRACTORS[extractor],)):
         got = extract(phi, xs, ys, ts)
-        if got is None or len(got[1]) == 0:
+        if len(got[1]) == 0:
             continue
         v, f = got[0], got[1]
         v[:, 2] = z0 + v[:, 2] * (z1 - z0)  # levels were in t
@@ -331,34 +352,6 @@ def _polyline_distance(pts, poly):
         t = np.clip(((pts - a) @ ab) / L, 0, 1) if L > 0 else np.zeros(len(pts))
         best = np.minimum(best, np.linalg.norm(pts - (a + t[:, None] * ab), axis=1))
     return best
-
-
-def _marching_cubes(phi, xs, ys, ts):
-    """scikit-image's marching cubes (Lewiner) in index space, mapped onto the axes; fewer
-    triangles than marching tetrahedra. None when scikit-image is not installed."""
-    try:
-        from skimage.measure import marching_cubes
-    except ImportError:
-        return None
-    try:
-        v, f, normals, _ = marching_cubes(phi, 0.0, allow_degenerate=False, method="lewiner")
-    except (ValueError, RuntimeError):
-        return None
-    f = np.asarray(f, dtype=np.int64)
-    out = np.empty_like(v, dtype=np.float64)
-    for d, ax in enumerate((xs, ys, ts)):
-        out[:, d] = np.interp(v[:, d], np.arange(len(ax)), ax)
-    # orient outward: skimage's vertex normals point down the gradient (out of phi > 0)
-    a, b, c = out[f[:, 0]], out[f[:, 1]], out[f[:, 2]]
-    nrm = np.cross(b - a, c - a)
-    ref = normals[f].sum(axis=1)
-    scale = np.array([np.ptp(xs) or 1.0, np.ptp(ys) or 1.0, np.ptp(ts) or 1.0]) / np.array(phi.shape)
-    if ((nrm * (ref / scale)).sum(axis=1) < 0).mean() > 0.5:
-        f = f[:, ::-1]
-    return out, f
-
-
-EXTRACTORS = (_marching_cubes, marching_tetrahedra)
 
 
 def _checked(v, f, zs, lower, upper, dome):
