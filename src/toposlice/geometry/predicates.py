@@ -21,6 +21,7 @@ __all__ = [
     "MIN_TOL",
     "tolerance_for",
     "signed_area",
+    "successors",
     "inside_region",
     "contour_defects",
     "containment_parents",
@@ -110,6 +111,14 @@ def tolerance_for(contours: Sequence[np.ndarray]) -> float:
     return max(REL_TOL * m, MIN_TOL)
 
 
+def successors(a: np.ndarray) -> np.ndarray:
+    """The next element of each along the first axis, cyclically (``a[1:]`` then ``a[0]``):
+    the far end of each edge of a closed polygon. The same array as ``np.roll(a, -1, axis=0)``,
+    without its overhead (called for every contour)."""
+    a = np.asarray(a)
+    return np.concatenate((a[1:], a[:1]))
+
+
 def signed_area(points: np.ndarray) -> float:
     """Signed area of a closed polygon (shoelace formula).
 
@@ -135,13 +144,13 @@ def signed_area(points: np.ndarray) -> float:
         return 0.0
     q = p - p[0]
     x, y = q[:, 0], q[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, successors(y)) - np.dot(successors(x), y))
 
 
 def perimeter(points: np.ndarray) -> float:
     """Length of a closed polygon ``(n, 2)`` (the closing edge included)."""
     p = np.asarray(points, dtype=np.float64)
-    return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+    return float(np.linalg.norm(successors(p) - p, axis=1).sum())
 
 
 def mean_width(points: np.ndarray) -> float:
@@ -180,7 +189,7 @@ def inside_region(pts: np.ndarray, contours: Sequence[np.ndarray]) -> np.ndarray
     odd = np.zeros(len(q), dtype=bool)
     for c in contours:
         a = np.asarray(c, dtype=np.float64)
-        b = np.roll(a, -1, axis=0)
+        b = successors(a)
         for s0 in range(0, len(q), 4096):
             x, y = q[s0:s0 + 4096, 0:1], q[s0:s0 + 4096, 1:2]
             straddle = (a[None, :, 1] > y) != (b[None, :, 1] > y)

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import ContourError, FormatError
 from ..geometry.frame import FITTED_AXIAL_ANGLE, frame_matrix, is_axial, plane_frame
+from ..geometry.predicates import successors
 from ..stack import ContourStack
 from ._common import StructureInfo, check_tolerance, group_by_height, require
 
@@ -229,7 +230,7 @@ PARALLEL_ANGLE = 0.02
 def _newell(pts: np.ndarray) -> np.ndarray:
     """The area vector of a closed polygon in space (Newell's method)."""
     c = pts - pts.mean(axis=0)
-    return 0.5 * np.cross(c, np.roll(c, -1, axis=0)).sum(axis=0)
+    return 0.5 * np.cross(c, successors(c)).sum(axis=0)
 
 
 def _planes_normal(parsed: list, z_tolerance: float):

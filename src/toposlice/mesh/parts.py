@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area
+from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area, successors
 from ..io._common import require
 
 class Way(NamedTuple):
@@ -209,7 +209,7 @@ def _centroid(xy: np.ndarray) -> np.ndarray:
     """Area centroid of a polygon (the e0 singular point's position, SPEC §7)."""
     q = xy - xy[0]
     x, y = q[:, 0], q[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    x1, y1 = successors(x), successors(y)
     w = x * y1 - x1 * y
     a = w.sum()
     if abs(a) < 1e-300:
@@ -222,7 +222,7 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
     c = _centroid(pts[:, :2])
     (apex,) = b.add([[c[0], c[1], z_apex]])
     a = np.asarray(loop, dtype=np.int64)
-    c2 = np.roll(a, -1)
+    c2 = successors(a)
     tip = np.full(len(a), apex, dtype=np.int64)
     b.faces.push(np.c_[a, c2, tip] if upward else np.c_[tip, c2, a])
 
@@ -459,7 +459,7 @@ def _restore_skipped(tri: np.ndarray, ends: np.ndarray) -> np.ndarray:
     nxt = np.empty(n, dtype=np.int64)
     for a, e in zip(starts, ends):
         idx = np.arange(a, e)
-        nxt[idx] = np.roll(idx, -1)
+        nxt[idx] = successors(idx)
     prv = np.empty(n, dtype=np.int64)
     prv[nxt] = np.arange(n)
     used = np.zeros(n, dtype=bool)

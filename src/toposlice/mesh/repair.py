@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
+from ..geometry.predicates import successors
 from .parts import _Builder, _Part
 
 
@@ -133,7 +134,7 @@ def _ancestors(p):
 
 def contour_edges(loops: list) -> np.ndarray:
     """The input contours' edges as vertex id pairs ``(E, 2)`` (the mesh keeps them)."""
-    out = [np.c_[np.asarray(lp), np.roll(np.asarray(lp), -1)] for row in loops for lp in row]
+    out = [np.c_[np.asarray(lp), successors(np.asarray(lp))] for row in loops for lp in row]
     return np.ascontiguousarray(np.vstack(out) if out else np.zeros((0, 2), np.int64), dtype=np.int64)
 
 
