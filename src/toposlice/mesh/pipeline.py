@@ -116,6 +116,7 @@ class Block:
     #: pairs of input points its bridges join (frozensets); two blocks must not share one
     bridged: frozenset = frozenset()
     _fixed: np.ndarray | None = field(default=None, repr=False)
+    _compact: tuple | None = field(default=None, repr=False, compare=False)
 
     def fixed_ids(self, n: int) -> np.ndarray:
         """The input points (ids below ``n``) the block's faces use, ascending."""
@@ -315,12 +316,16 @@ def compact(lay: Layout, blk: Block):
     """The vertices a block uses, input points first: ``(ids, n_fixed, vertices, faces)``
     with ``ids`` their ids in the block's numbering (ascending), ``n_fixed`` how many are
     input points, and the faces in the compact numbering."""
+    if blk._compact is not None and blk._compact[0] is lay:  # (the tangents and the smoothing both ask)
+        return blk._compact[1]
     ids = np.unique(blk.faces) if len(blk.faces) else np.zeros(0, np.int64)
     n_fixed = int(np.searchsorted(ids, lay.n))
     v = np.empty((len(ids), 3))
     v[:n_fixed] = lay.points[ids[:n_fixed]]
     v[n_fixed:] = blk.verts[ids[n_fixed:] - lay.n]
-    return ids, n_fixed, v, np.searchsorted(ids, blk.faces)
+    out = (ids, n_fixed, v, np.searchsorted(ids, blk.faces))
+    blk._compact = (lay, out)
+    return out
 
 
 def block_tangent_sums(lay: Layout, blk: Block):
@@ -347,7 +352,7 @@ def smooth_block(lay: Layout, blk: Block, T: np.ndarray) -> Block:
     fixed[:n_fixed] = True
     sv, sf, pairs = _hermite_bands(v, f, fixed, base_pairs=blk.pairs, T=T[ids[:n_fixed]])
     pairs = blk.pairs if pairs is None else [(int(a), int(c)) for a, c in pairs]
-    own = sv[n_fixed:]  # the block's own vertices (in their order), then the midpoints kept
+    own = sv[n_fixed:].copy()  # the block's own vertices (in their order), then the midpoints kept
     back = np.concatenate([ids[:n_fixed], lay.n + np.arange(len(own))])
     return Block(key=blk.key, verts=own, faces=back[sf], pairs=pairs)
 
