@@ -60,8 +60,16 @@ impl<'a> Grid<'a> {
         if self.cost_p.is_empty() {
             return tri_area(self.pp(i), self.pp(i + 1), self.qq(t));
         }
+        self.cost_p[self.at(i, t)]
+    }
+    /// The index of span `(i mod m, t mod n)` in the step costs (without a division for the
+    /// rows and columns the paths use, `i <= m` and `t < 2 n`).
+    #[inline]
+    fn at(&self, i: usize, t: usize) -> usize {
         let (m, n) = (self.p.len(), self.q.len());
-        self.cost_p[(i % m) * n + t % n]
+        let i = if i < m { i } else if i < 2 * m { i - m } else { i % m };
+        let t = if t < n { t } else if t < 2 * n { t - n } else { t % n };
+        i * n + t
     }
     /// Cost of advancing on Q from span (i, t).
     #[inline]
@@ -69,14 +77,14 @@ impl<'a> Grid<'a> {
         if self.cost_q.is_empty() {
             return tri_area(self.pp(i), self.qq(t), self.qq(t + 1));
         }
-        let (m, n) = (self.p.len(), self.q.len());
-        self.cost_q[(i % m) * n + t % n]
+        self.cost_q[self.at(i, t)]
     }
 
     /// Shortest path from (0, j) to (m, j + n), within per-row column bounds [lo_i, hi_i]
     /// (absolute columns). Returns (cost, per-row column intervals of the path, moves).
     fn path(&self, j: usize, lo: &[usize], hi: &[usize]) -> (f64, Vec<(usize, usize)>, Vec<bool>) {
         let (m, n) = (self.p.len(), self.q.len());
+
         let inf = f64::INFINITY;
         if j < lo[0] || j > hi[0] {
             return (inf, Vec::new(), Vec::new());
@@ -156,6 +164,7 @@ impl Grid<'_> {
     /// of those starts.
     fn open_bound(&self, s_lo: usize, s_hi: usize, lo: &[usize], hi: &[usize]) -> f64 {
         let (m, n) = (self.p.len(), self.q.len());
+
         let inf = f64::INFINITY;
         let mut prev: Vec<f64> = Vec::new();
         let mut prev_lo = 0usize;
