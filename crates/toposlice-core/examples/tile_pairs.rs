@@ -16,8 +16,11 @@ fn main() {
         let t = std::time::Instant::now();
         cost_sum = 0.0;
         for pair in lines.chunks(2) {
-            let (c, _, _) = toposlice_core::tiling::optimal_tiling_3d(&pair[0], &pair[1]);
+            let (c, j, moves) = toposlice_core::tiling::optimal_tiling_3d(&pair[0], &pair[1]);
             cost_sum += c;
+            if rep == 0 && std::env::var("TILE_PAIRS_PRINT").is_ok() {
+                println!("{c:.17e} {j} {}", moves.iter().map(|&b| if b { '1' } else { '0' }).collect::<String>());
+            }
         }
         total = t.elapsed().as_secs_f64();
         eprintln!("rep {rep}: {:.1} ms", 1000.0 * total);

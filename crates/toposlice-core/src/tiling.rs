@@ -10,7 +10,8 @@
 //! a divide and conquer over the start restricts each shortest-path search to the strip
 //! between two computed paths, in O(m n log n). A range of starts is dropped when the
 //! cheapest path of its strip with free ends (a lower bound for all of them) is no better
-//! than the best tiling found: in practice a few strips are searched, not log n levels.
+//! than the best tiling found, and the strip of least bound is split first: in practice a
+//! few strips are searched, not log n levels.
 
 use crate::geometry::Pt;
 
@@ -167,13 +168,15 @@ impl Grid<'_> {
 
         let inf = f64::INFINITY;
         let mut prev: Vec<f64> = Vec::new();
+        let mut row: Vec<f64> = Vec::new();
         let mut prev_lo = 0usize;
         for i in 0..=m {
             let (a, b) = (lo[i], hi[i]);
             if a > b {
                 return inf;
             }
-            let mut row = vec![inf; b + 1 - a];
+            row.clear();
+            row.resize(b + 1 - a, inf);
             for t in a..=b {
                 let k = t - a;
                 let mut best = if i == 0 && t >= s_lo && t <= s_hi { 0.0 } else { inf };
@@ -191,7 +194,7 @@ impl Grid<'_> {
                 }
                 row[k] = best;
             }
-            prev = row;
+            std::mem::swap(&mut prev, &mut row);
             prev_lo = a;
         }
         (s_lo + n..=s_hi + n)
@@ -335,20 +338,38 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
     // path for start n is path 0 shifted by n columns
     let rn: Vec<(usize, usize)> = r0.iter().map(|&(a, b)| (a + n, b + n)).collect();
     let mut best = (c0, 0usize, mv0);
-    let mut stack = vec![(0usize, r0, n, rn)];
-    while let Some((ja, ra, jb, rb)) = stack.pop() {
-        if jb - ja < 2 {
-            continue;
-        }
-        let jm = (ja + jb) / 2;
+    // Best first: the strip of least bound is split next, and the search ends when the least
+    // bound left is no better than the best tiling (every path from a start strictly between
+    // ja and jb lies in the strip and costs at least the cheapest path of the strip from any
+    // of those starts to any of their ends). Each start is either tried or in a strip so
+    // dropped, so the result is the optimum.
+    let bound_of = |ja: usize, ra: &[(usize, usize)], jb: usize, rb: &[(usize, usize)]| {
         let lo: Vec<usize> = ra.iter().map(|&(a, _)| a).collect();
         let hi: Vec<usize> = rb.iter().map(|&(_, b)| b).collect();
-        // every path from a start strictly between ja and jb lies in this strip and costs at
-        // least the cheapest path of the strip from any of those starts to any of their ends:
-        // when that is no better than the best so far, none of them is
-        if g.open_bound(ja + 1, jb - 1, &lo, &hi) >= best.0 {
-            continue;
+        (g.open_bound(ja + 1, jb - 1, &lo, &hi), lo, hi)
+    };
+    let mut heap = std::collections::BinaryHeap::new();
+    let mut strips: Vec<(usize, Vec<(usize, usize)>, usize, Vec<(usize, usize)>, Vec<usize>, Vec<usize>)> = Vec::new();
+    let push = |heap: &mut std::collections::BinaryHeap<(std::cmp::Reverse<u64>, usize)>,
+                    strips: &mut Vec<_>, best: f64, ja: usize, ra: Vec<(usize, usize)>, jb: usize,
+                    rb: Vec<(usize, usize)>| {
+        if jb - ja < 2 {
+            return;
         }
+        let (b, lo, hi) = bound_of(ja, &ra, jb, &rb);
+        if b < best {
+            // (costs are non-negative: their bits order as the numbers do)
+            heap.push((std::cmp::Reverse(b.to_bits()), strips.len()));
+            strips.push((ja, ra, jb, rb, lo, hi));
+        }
+    };
+    push(&mut heap, &mut strips, best.0, 0, r0, n, rn);
+    while let Some((std::cmp::Reverse(b), k)) = heap.pop() {
+        if f64::from_bits(b) >= best.0 {
+            break;
+        }
+        let (ja, ra, jb, rb, lo, hi) = std::mem::take(&mut strips[k]);
+        let jm = (ja + jb) / 2;
         let (c, rows, mv) = g.path(jm, &lo, &hi);
         if rows.is_empty() {
             continue;
@@ -356,8 +377,8 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
         if c < best.0 {
             best = (c, jm, mv);
         }
-        stack.push((ja, ra, jm, rows.clone()));
-        stack.push((jm, rows, jb, rb));
+        push(&mut heap, &mut strips, best.0, ja, ra, jm, rows.clone());
+        push(&mut heap, &mut strips, best.0, jm, rows, jb, rb);
     }
     best
 }
