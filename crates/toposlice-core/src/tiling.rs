@@ -328,6 +328,10 @@ pub fn optimal_tiling_3d(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<boo
     best
 }
 
+/// A strip of the divide and conquer: the starts strictly between `ja` and `jb`, bounded by
+/// their paths' rows `ra` and `rb`, with the per-row column bounds `lo`, `hi` they give.
+type Strip = (usize, Vec<(usize, usize)>, usize, Vec<(usize, usize)>, Vec<usize>, Vec<usize>);
+
 /// The minimal-area path over every start, degenerate fans included (see [`is_valid_path`]).
 fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<bool>) {
     let (m, n) = (p.len(), q.len());
@@ -349,7 +353,7 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
         (g.open_bound(ja + 1, jb - 1, &lo, &hi), lo, hi)
     };
     let mut heap = std::collections::BinaryHeap::new();
-    let mut strips: Vec<(usize, Vec<(usize, usize)>, usize, Vec<(usize, usize)>, Vec<usize>, Vec<usize>)> = Vec::new();
+    let mut strips: Vec<Strip> = Vec::new();
     let push = |heap: &mut std::collections::BinaryHeap<(std::cmp::Reverse<u64>, usize)>,
                     strips: &mut Vec<_>, best: f64, ja: usize, ra: Vec<(usize, usize)>, jb: usize,
                     rb: Vec<(usize, usize)>| {
