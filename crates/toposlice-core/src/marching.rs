@@ -22,8 +22,8 @@ fn cube_edge(a: usize, b: usize) -> usize {
 
 /// The zero set of `phi` (`nx * ny * nz` values, index `(i * ny + j) * nz + k`, positive
 /// inside) sampled at `(xs[i], ys[j], zs[k])`, by marching cubes: vertices (one per grid edge
-/// the set crosses, in the order the cubes first meet them, then one at the centre of each
-/// polygon of five corners or more) and faces, outward. Values within `zero_rel` of the
+/// the set crosses, in the order the cubes first meet them, and one at the centre of each
+/// polygon fanned around it) and faces, outward. Values within `zero_rel` of the
 /// field's largest magnitude count as outside, so that no vertex falls on a grid node.
 ///
 /// In each cube, the curves that bound the inside corners on the cube's surface (walked with
@@ -31,8 +31,9 @@ fn cube_edge(a: usize, b: usize) -> usize {
 /// inside corners has one piece of curve; a face whose two inside corners lie on a diagonal
 /// (values `a`, `c` inside, `b`, `d` outside) joins them when `a c > b d` (the bilinear
 /// saddle is inside), else cuts each off. A polygon of three corners is one triangle, of four
-/// two (along the shorter diagonal), of more a fan around its centre, which lies inside the
-/// cube, so no triangle lies in a cube face.
+/// two (along the shorter diagonal), of more a fan from one corner ([`fan_apex`]) or, where
+/// no fan will do, around its centre, which lies inside the cube: no triangle lies in a
+/// cube face.
 pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel: f64) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
     let (nx, ny, nz) = (xs.len(), ys.len(), zs.len());
     if nx < 2 || ny < 2 || nz < 2 || phi.len() != nx * ny * nz {
@@ -47,6 +48,7 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
     let mut faces: Vec<[usize; 3]> = Vec::new();
     let mut index: HashMap<usize, usize> = HashMap::new();
     let mut next = [usize::MAX; 24];
+    let mut face_of = [0usize; 24]; // the cube face of each piece of curve, by its first end
     let mut seen = [false; 24];
     let mut cycle: Vec<usize> = Vec::with_capacity(12);
     for i in 0..nx - 1 {
@@ -60,7 +62,7 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
                     continue;
                 }
                 next.fill(usize::MAX);
-                for q in &FACES {
+                for (fi, q) in FACES.iter().enumerate() {
                     let s = q.map(|c| inside[c]);
                     let crossings = (0..4).filter(|&m| s[m] != s[(m + 1) % 4]).count();
                     let edge = |m: usize| cube_edge(q[m % 4], q[(m + 1) % 4]);
@@ -77,6 +79,7 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
                             if a * c > b * d { m + 1 } else { m + 3 }
                         };
                         next[edge(m)] = edge(to);
+                        face_of[edge(m)] = fi;
                     }
                 }
                 seen.fill(false);
@@ -85,9 +88,13 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
                         continue;
                     }
                     cycle.clear();
+                    let mut faces_used = 0u8;
+                    let mut twice = false; // the polygon crosses a face twice (a diagonal face)
                     let mut e = start;
                     while !seen[e] {
                         seen[e] = true;
+                        twice |= faces_used & (1 << face_of[e]) != 0;
+                        faces_used |= 1 << face_of[e];
                         let (lo, axis) = (e / 3, e % 3);
                         let a = node(lo);
                         let key = a * 3 + axis;
@@ -124,6 +131,12 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
                                 faces.push([c[1], c[0], c[3]]);
                             }
                         }
+                        n if !twice && fan_apex(&verts, c).is_some() => {
+                            let k = fan_apex(&verts, c).unwrap_or(0);
+                            for t in 1..n - 1 {
+                                faces.push([c[k], c[(k + t + 1) % n], c[(k + t) % n]]);
+                            }
+                        }
                         n => {
                             let mut m = [0.0; 3];
                             for &x in c.iter() {
@@ -143,6 +156,42 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
         }
     }
     (verts, faces)
+}
+
+/// The vertex of the polygon `c` (five corners or more) to fan it from: the fan of least area
+/// whose triangles all face the way the polygon does (its Newell normal), so that it does not
+/// fold; None when no fan does (then the polygon is fanned around its centre). A fan's
+/// triangles never lie in a cube face unless the polygon crosses one face twice (a diagonal
+/// face); then the centre is used too.
+fn fan_apex(verts: &[[f64; 3]], c: &[usize]) -> Option<usize> {
+    let n = c.len();
+    let p = |k: usize| verts[c[k % n]];
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let cross = |u: [f64; 3], w: [f64; 3]| [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+    let mut newell = [0.0; 3];
+    for k in 0..n {
+        let w = cross(p(k), p(k + 1));
+        for d in 0..3 {
+            newell[d] += w[d];
+        }
+    }
+    let mut best: Option<(f64, usize)> = None;
+    for k in 0..n {
+        let (mut area, mut ok) = (0.0, true);
+        for t in 1..n - 1 {
+            let w = cross(sub(p(k + t), p(k)), sub(p(k + t + 1), p(k)));
+            let along = w[0] * newell[0] + w[1] * newell[1] + w[2] * newell[2];
+            if along <= 0.0 {
+                ok = false;
+                break;
+            }
+            area += (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        }
+        if ok && best.is_none_or(|(a, _)| area < a) {
+            best = Some((area, k));
+        }
+    }
+    best.map(|(_, k)| k)
 }
 
 /// The six tetrahedra of the unit cube: corner offsets (x, y, z bits), one per axis order.
