@@ -111,6 +111,11 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     ``(vertices (V, 3), faces (F, 3), lower_loops, upper_loops)``: the loops are vertex index
     lists (in the faces' edge direction), ``lower_loops[k]`` next to ``lower[k]``.
     """
+    if extractor != "auto" and extractor not in EXTRACTORS:
+        from ..errors import OutOfRangeError
+
+        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
+                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
     lower = [np.asarray(c, dtype=np.float64) for c in lower]
     upper = [np.asarray(c, dtype=np.float64) for c in (upper or [])]
     allc = lower + upper
@@ -207,11 +212,6 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     delta = TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
     phi = np.where(np.abs(phi) < delta, -delta, phi)
     zs = z0 + ts * (z1 - z0)
-    if extractor != "auto" and extractor not in EXTRACTORS:
-        from ..errors import OutOfRangeError
-
-        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
-                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
     for extract in (EXTRACTORS.values() if extractor == "auto" else (EXTRACTORS[extractor],)):
         got = extract(phi, xs, ys, ts)
         if len(got[1]) == 0:
