@@ -1,6 +1,7 @@
 #!/bin/sh
-# Times load + reconstruct of the breast Lt Lung and Heart with the code of commit REV (built
-# aside, in /tmp) and with this checkout, one after the other, twice; best of 3 each.
+# Times load + reconstruct of the breast Lt Lung and Heart and the NSCLC Lung-Left with the code
+# of commit REV (built aside, in /tmp) and with this checkout, one after the other, twice; best
+# of 3 each, after one warm call.
 #   sh benchmarks/against_commit.sh REV
 set -e
 REV=${1:?usage: sh benchmarks/against_commit.sh REV}
@@ -11,8 +12,13 @@ git worktree add -f "$W/src" "$REV" -q
 "$PY" -m pip install -q --no-deps --target "$W/site" "$W"/wheel/*.whl
 cat > "$W/time.py" <<'PYEOF'
 import time, toposlice
-f = "../shared/data/rtstruct/dicompyler-breast-rtss.dcm"
-for name in ["Lt Lung", "Heart"]:
+import os
+d = "../shared/data/rtstruct/"
+for fn, name in [("dicompyler-breast-rtss.dcm", "Lt Lung"), ("dicompyler-breast-rtss.dcm", "Heart"),
+                 ("mirp-nsclc-lung1-001-rs.dcm", "Lung-Left")]:
+    f = d + fn
+    if not os.path.exists(f):
+        continue
     toposlice.reconstruct(toposlice.load(f, structure=name))
     best = min((lambda t: (toposlice.reconstruct(toposlice.load(f, structure=name)), time.perf_counter() - t)[1])(time.perf_counter()) for _ in range(3))
     print(toposlice.__file__, name, round(best * 1000), "ms")
