@@ -70,3 +70,34 @@ def test_tolerances_are_one_object_mirrored_by_the_core():
     for name, value in _core.TOLERANCES.items():
         assert getattr(TOLERANCES, name) == value, name
     assert (REL_TOL, MIN_TOL, TOUCH_SEPARATION) == (TOLERANCES.rel, TOLERANCES.min_abs, TOLERANCES.touch_separation)
+
+
+def _written_degenerate_reference(vertices, faces, active=None):
+    """The numpy version the core's ``written_degenerate`` replaced."""
+    f = np.asarray(faces, dtype=np.int64)
+    idx = np.arange(len(f)) if active is None else np.flatnonzero(active)
+    if len(idx) == 0:
+        return idx
+    q = np.asarray(vertices, dtype=np.float64)[f[idx]].astype(np.float32).astype(np.float64)
+    same = (q[:, 0] == q[:, 1]).all(1) | (q[:, 1] == q[:, 2]).all(1) | (q[:, 0] == q[:, 2]).all(1)
+    flat = (np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]) == 0).all(1)
+    return idx[same | flat]
+
+
+def test_written_degenerate_equals_the_numpy_reference():
+    from toposlice.mesh.check import written_degenerate
+
+    rng = np.random.default_rng(5)
+    for trial in range(30):
+        n = int(rng.integers(6, 40))
+        v = rng.normal(size=(n, 3)) * 100
+        # corners that float32 merges, corners in line, a repeated corner
+        v[1] = v[0] + 1e-6
+        v[2] = 0.5 * (v[3] + v[4])
+        f = rng.integers(0, n, size=(int(rng.integers(1, 60)), 3))
+        f[0] = [0, 1, 5]
+        f[-1] = [2, 3, 4]
+        active = rng.random(len(f)) < 0.6 if trial % 2 else None
+        got = written_degenerate(v, f, active=active)
+        assert got.tolist() == _written_degenerate_reference(v, f, active).tolist()
+    assert written_degenerate(np.zeros((0, 3)), np.zeros((0, 3), np.int64)).tolist() == []

@@ -89,6 +89,22 @@ pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
     (out, map)
 }
 
+/// The faces (indices, ascending; only the `active` ones when given) that a file holding
+/// float32 coordinates makes degenerate: two corners at one position, or zero area.
+pub fn written_degenerate(vertices: &[V3], faces: &[[usize; 3]], active: Option<&[bool]>) -> Vec<usize> {
+    let mut out = Vec::new();
+    for (k, t) in faces.iter().enumerate() {
+        if active.is_some_and(|a| !a[k]) {
+            continue;
+        }
+        let q = [written_position(&vertices[t[0]]), written_position(&vertices[t[1]]), written_position(&vertices[t[2]])];
+        if q[0] == q[1] || q[1] == q[2] || q[0] == q[2] || flat(&q, &[0, 1, 2]) {
+            out.push(k);
+        }
+    }
+    out
+}
+
 fn flat(v: &[V3], f: &[usize; 3]) -> bool {
     let (a, b, c) = (v[f[0]], v[f[1]], v[f[2]]);
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];

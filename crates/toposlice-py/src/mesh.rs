@@ -96,6 +96,22 @@ pub fn mesh_topology<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_,
     Ok(d)
 }
 
+/// written_degenerate(vertices (V, 3), faces (F, 3), active=None) -> face indices (ascending)
+/// that float32 coordinates make degenerate (two corners at one position, or zero area).
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, active=None))]
+pub fn written_degenerate<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                               active: Option<numpy::PyReadonlyArray1<'_, bool>>) -> PyResult<Bound<'py, numpy::PyArray1<i64>>> {
+    let verts = points3_of(&vertices)?;
+    let fs = faces_of(&faces, verts.len())?;
+    let active: Option<Vec<bool>> = active.map(|a| a.as_array().to_vec());
+    if active.as_ref().is_some_and(|a| a.len() != fs.len()) {
+        return Err(argument("active must have one flag per face"));
+    }
+    let out = guarded(py, move || Ok(meshtopo::written_degenerate(&verts, &fs, active.as_deref())))?;
+    Ok(numpy::PyArray1::from_vec(py, out.into_iter().map(|x| x as i64).collect()))
+}
+
 /// weld_float32(vertices (V, 3)) -> (merged (U, 3), index (V,)): vertices merged by float32
 /// position, in order of first appearance, and the merged index of each vertex.
 #[pyfunction]

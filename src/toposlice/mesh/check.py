@@ -181,17 +181,15 @@ def written_crossings(vertices, faces, limit: int = 1000, active=None) -> list[t
 
 def written_degenerate(vertices, faces, active=None) -> np.ndarray:
     """Faces (indices, ascending) that a file holding float32 coordinates makes degenerate:
-    two corners at one position, or zero area (``active``: only among these faces)."""
-    from ..geometry.predicates import WELD_DTYPE
+    two corners at one position, or zero area (``active``: only among these faces; Rust core,
+    ``meshtopo::written_degenerate``)."""
+    from .. import _core
 
-    f = np.asarray(faces, dtype=np.int64)
-    idx = np.arange(len(f)) if active is None else np.flatnonzero(active)
-    if len(idx) == 0:
-        return idx
-    q = np.asarray(vertices, dtype=np.float64)[f[idx]].astype(WELD_DTYPE).astype(np.float64)  # (k, 3, 3)
-    same = ((q[:, 0] == q[:, 1]).all(1) | (q[:, 1] == q[:, 2]).all(1) | (q[:, 0] == q[:, 2]).all(1))
-    flat = (np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]) == 0).all(1)
-    return idx[same | flat]
+    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(f) == 0:
+        return np.zeros(0, np.int64)
+    act = None if active is None else np.ascontiguousarray(active, dtype=bool)
+    return _core.written_degenerate(np.ascontiguousarray(vertices, dtype=np.float64), f, act)
 
 
 def boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
