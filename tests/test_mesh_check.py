@@ -101,3 +101,69 @@ def test_written_degenerate_equals_the_numpy_reference():
         got = written_degenerate(v, f, active=active)
         assert got.tolist() == _written_degenerate_reference(v, f, active).tolist()
     assert written_degenerate(np.zeros((0, 3)), np.zeros((0, 3), np.int64)).tolist() == []
+
+
+# the numpy versions the core's boundary_loops and euler_characteristic replaced
+def _boundary_loops_reference(faces: np.ndarray) -> list[list[int]] | None:
+    """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    n = np.int64(faces.max()) + 1
+    fwd = e[:, 0] * n + e[:, 1]
+    rev = e[:, 1] * n + e[:, 0]
+    srt = np.sort(fwd)
+    pos = np.searchsorted(srt, rev)
+    has_twin = (pos < len(srt)) & (srt[np.minimum(pos, len(srt) - 1)] == rev)
+    bnd = e[~has_twin]
+    if len(bnd) == 0:
+        return []
+    if len(np.unique(bnd[:, 0])) != len(bnd):
+        return None  # a vertex on the boundary twice: not a simple boundary
+    nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist()))
+    loops, seen = [], set()
+    for s in nxt:
+        if s in seen:
+            continue
+        loop, v = [], s
+        while v not in seen:
+            seen.add(v)
+            loop.append(v)
+            v = nxt.get(v)
+            if v is None:
+                return None
+        if v != s:
+            return None
+        loops.append(loop)
+    return loops
+
+
+def _euler_reference(faces: np.ndarray) -> tuple[int, int]:
+    """``(V - E + F, V)`` over the vertices the faces use."""
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    ne = len(np.unique(e[:, 0].astype(np.int64) * (faces.max() + 1) + e[:, 1]))
+    nv = len(np.unique(faces))
+    return nv - ne + len(faces), nv
+
+
+def test_boundary_loops_and_euler_equal_the_numpy_references():
+    from toposlice.mesh.check import boundary_loops, euler_characteristic
+    from toposlice.mesh.morph import marching_cubes
+
+    rng = np.random.default_rng(11)
+    x = np.linspace(-1.5, 1.5, 18)
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    cases = []
+    for trial in range(12):
+        phi = 1 - np.sqrt((X - rng.normal() * 0.2) ** 2 + Y ** 2 + Z ** 2) + 0.3 * rng.normal(size=X.shape)
+        v, f = marching_cubes(phi, x, x, x)
+        if len(f) == 0:
+            continue
+        cases.append(f)
+        cases.append(f[rng.random(len(f)) < 0.9])  # holes cut in: open boundaries, some not simple
+    cases.append(np.array([[0, 1, 2], [0, 2, 3]]))
+    assert any(_boundary_loops_reference(f) is None for f in cases if len(f))
+    assert any(_boundary_loops_reference(f) for f in cases if len(f))
+    for f in cases:
+        if len(f) == 0:
+            continue
+        assert boundary_loops(f) == _boundary_loops_reference(f)
+        assert tuple(euler_characteristic(f)) == tuple(int(x) for x in _euler_reference(f))

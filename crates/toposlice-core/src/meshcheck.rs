@@ -99,6 +99,57 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
     false
 }
 
+/// The boundary loops of an oriented mesh with boundary, each in the faces' edge direction:
+/// the directed edges `(a, b)` whose reverse `(b, a)` no face has, taken in the order of the
+/// faces' first edges, then their second, then their third; a loop starts at the first
+/// boundary edge not yet walked. None when the boundary is not a set of simple loops (a
+/// vertex starts two boundary edges, or a walk does not come back to its start).
+pub fn boundary_loops(faces: &[[usize; 3]]) -> Option<Vec<Vec<usize>>> {
+    use std::collections::{HashMap, HashSet};
+    let directed: HashSet<(usize, usize)> = faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).collect();
+    let mut bnd = Vec::new();
+    for (x, y) in [(0, 1), (1, 2), (2, 0)] {
+        for f in faces {
+            if !directed.contains(&(f[y], f[x])) {
+                bnd.push((f[x], f[y]));
+            }
+        }
+    }
+    let mut next: HashMap<usize, usize> = HashMap::with_capacity(bnd.len());
+    for &(a, b) in &bnd {
+        if next.insert(a, b).is_some() {
+            return None;
+        }
+    }
+    let mut seen: HashSet<usize> = HashSet::with_capacity(bnd.len());
+    let mut loops = Vec::new();
+    for &(s, _) in &bnd {
+        if seen.contains(&s) {
+            continue;
+        }
+        let (mut lp, mut v) = (Vec::new(), s);
+        while seen.insert(v) {
+            lp.push(v);
+            v = *next.get(&v)?;
+        }
+        if v != s {
+            return None;
+        }
+        loops.push(lp);
+    }
+    Some(loops)
+}
+
+/// `(V - E + F, V)` over the vertices the faces use (an edge counted once whichever way its
+/// faces run).
+pub fn euler_characteristic(faces: &[[usize; 3]]) -> (i64, usize) {
+    use std::collections::HashSet;
+    let edges: HashSet<(usize, usize)> =
+        faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).map(|(a, b)| (a.min(b), a.max(b))).collect();
+    let verts: HashSet<usize> = faces.iter().flatten().copied().collect();
+    (verts.len() as i64 - edges.len() as i64 + faces.len() as i64, verts.len())
+}
+
 /// Connected components of the graph on `n` nodes with edges `(a[k], b[k])`: the label of
 /// each node is the smallest node of its component (union-find).
 pub fn graph_components(n: usize, a: &[usize], b: &[usize]) -> Vec<usize> {

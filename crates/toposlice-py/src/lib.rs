@@ -88,6 +88,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::mesh_topology, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::weld_float32, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::written_degenerate, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::boundary_loops, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::euler_characteristic, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::untangle_by_flips, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::graph_components, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::marching_cubes, m)?)?;

@@ -154,6 +154,21 @@ pub fn untangle_by_flips<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2
     Ok((array2(py, verts.into_iter().flatten().collect(), nv, 3)?, array2(py, flat, n, 3)?, left))
 }
 
+/// boundary_loops(faces (F, 3)) -> list of vertex loops, or None (the core's
+/// `meshcheck::boundary_loops`).
+#[pyfunction]
+pub fn boundary_loops(py: Python<'_>, faces: numpy::PyReadonlyArray2<'_, i64>) -> PyResult<Option<Vec<Vec<usize>>>> {
+    let fs = faces_of(&faces, usize::MAX)?;
+    guarded(py, move || Ok(meshcheck::boundary_loops(&fs)))
+}
+
+/// euler_characteristic(faces (F, 3)) -> (V - E + F, V) over the vertices the faces use.
+#[pyfunction]
+pub fn euler_characteristic(py: Python<'_>, faces: numpy::PyReadonlyArray2<'_, i64>) -> PyResult<(i64, usize)> {
+    let fs = faces_of(&faces, usize::MAX)?;
+    guarded(py, move || Ok(meshcheck::euler_characteristic(&fs)))
+}
+
 /// graph_components(n, a (E,), b (E,)) -> labels (n,): the smallest node of each node's
 /// component in the graph with edges (a[k], b[k]).
 #[pyfunction]

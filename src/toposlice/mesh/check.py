@@ -193,43 +193,19 @@ def written_degenerate(vertices, faces, active=None) -> np.ndarray:
 
 
 def boundary_loops(faces: np.ndarray) -> list[list[int]] | None:
-    """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
-    n = np.int64(faces.max()) + 1
-    fwd = e[:, 0] * n + e[:, 1]
-    rev = e[:, 1] * n + e[:, 0]
-    srt = np.sort(fwd)
-    pos = np.searchsorted(srt, rev)
-    has_twin = (pos < len(srt)) & (srt[np.minimum(pos, len(srt) - 1)] == rev)
-    bnd = e[~has_twin]
-    if len(bnd) == 0:
-        return []
-    if len(np.unique(bnd[:, 0])) != len(bnd):
-        return None  # a vertex on the boundary twice: not a simple boundary
-    nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist()))
-    loops, seen = [], set()
-    for s in nxt:
-        if s in seen:
-            continue
-        loop, v = [], s
-        while v not in seen:
-            seen.add(v)
-            loop.append(v)
-            v = nxt.get(v)
-            if v is None:
-                return None
-        if v != s:
-            return None
-        loops.append(loop)
-    return loops
+    """Boundary loops of an oriented mesh with boundary, each in the faces' edge direction;
+    None when the boundary is not a set of simple loops (Rust core,
+    ``meshcheck::boundary_loops``)."""
+    from .. import _core
+
+    return _core.boundary_loops(np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3))
 
 
 def euler_characteristic(faces: np.ndarray) -> tuple[int, int]:
-    """``(V - E + F, V)`` over the vertices the faces use."""
-    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    ne = len(np.unique(e[:, 0].astype(np.int64) * (faces.max() + 1) + e[:, 1]))
-    nv = len(np.unique(faces))
-    return nv - ne + len(faces), nv
+    """``(V - E + F, V)`` over the vertices the faces use (Rust core)."""
+    from .. import _core
+
+    return _core.euler_characteristic(np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3))
 
 
 def vertex_components(faces: np.ndarray) -> np.ndarray:
