@@ -1,16 +1,16 @@
 """Benchmark of the reconstruction against VTK's voxel-contour filter, in the same run.
 
 For each structure: load + automatic topology + build + checks (``toposlice.load`` and
-``toposlice.reconstruct`` with the defaults), best of 3, warm; and VTK's
-``vtkVoxelContoursToSurfaceFilter`` on the same contours (best of 3, warm: its first call
-costs far more). VTK needs integer slice indices and samples the plane on a grid of its
+``toposlice.reconstruct`` with the defaults) and VTK's ``vtkVoxelContoursToSurfaceFilter`` on
+the same contours, both warm (VTK's first call costs far more), then ``--repeat`` rounds (3) of
+one call of each, alternating, the best of each kept. VTK needs integer slice indices and samples the plane on a grid of its
 own: the contours are given in units of ``--vtk-xy`` mm (default 0.5 mm, finer than the
 contours' own point spacing) and slice indices, and the output is scaled back
 (``SetSpacing``). Also: the volumes against the planning system's, the incremental rebuild
 (one interspace's choice changed on Lt Lung, median over the interspaces that have a second
 candidate), peak RSS, and the analytic sphere cut by 20 planes.
 
-    .venv/bin/python benchmarks/reconstruction.py [--json] [--vtk-xy MM]
+    .venv/bin/python benchmarks/reconstruction.py [--json] [--vtk-xy MM] [--repeat N]
 
 Needs ``vtk`` for the peer (``make bench`` installs ``benchmarks/requirements.txt``); without it
 the peer columns are empty.
@@ -27,7 +27,6 @@ import time
 import numpy as np
 
 import toposlice
-from _timing import best_with_result
 from toposlice.stack import ContourStack
 
 SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "rtstruct"
@@ -92,9 +91,24 @@ def peak_rss_mb(path, name) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def best_of(fn, n=3):
-    """Best of ``n`` after one warm call: ``(seconds, result)``."""
-    return best_with_result(n, fn, warm=True)
+def interleaved(ours, peer, n):
+    """``((best seconds, result) of ours, (best seconds, result) of peer)``: one warm call of
+    each, then ``n`` rounds of one timed call of each, so that a machine whose speed drifts
+    moves both alike (``peer`` may be None)."""
+    ours()
+    if peer is not None:
+        peer()
+    best = [(float("inf"), None), (float("inf"), None)]
+    for _ in range(n):
+        for k, fn in enumerate((ours, peer)):
+            if fn is None:
+                continue
+            t0 = time.perf_counter()
+            out = fn()
+            dt = time.perf_counter() - t0
+            if dt < best[k][0]:
+                best[k] = (dt, out)
+    return best[0], best[1]
 
 
 def main():
@@ -102,6 +116,7 @@ def main():
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--vtk-xy", type=float, default=0.5, help="VTK's in-plane sampling, mm (default 0.5)")
     ap.add_argument("--changes", type=int, default=40, help="interspace changes timed for the rebuild (default 40)")
+    ap.add_argument("--repeat", type=int, default=3, help="timed rounds of toposlice and VTK, alternating (default 3)")
     args = ap.parse_args()
     try:
         import vtk  # noqa: F401
@@ -114,14 +129,15 @@ def main():
         path = SHARED / fname
         if not path.exists():
             continue
-        t, r = best_of(lambda: toposlice.reconstruct(toposlice.load(path, structure=name)))
         st = toposlice.load(path, structure=name)
+        ours = lambda: toposlice.reconstruct(toposlice.load(path, structure=name))  # noqa: E731
+        peer = (lambda: vtk_surface(st, args.vtk_xy)) if have_vtk else None
+        (t, r), (tv, poly) = interleaved(ours, peer, args.repeat)
         row = {"seconds": t, "volume_cc": r.volume / 1000, "planning_cc": ref,
                "error_pct": None if ref is None else 100 * (r.volume / 1000 / ref - 1), "closed_manifold": r.report.ok,
                "components": r.report.components, "genus": r.report.genus, "faces": len(r.faces),
                "self_intersections": r.report.self_intersections, "peak_rss_mb": peak_rss_mb(path, name)}
         if have_vtk:
-            tv, poly = best_of(lambda: vtk_surface(st, args.vtk_xy))
             row.update(vtk_seconds=tv, vtk_volume_cc=vtk_volume(poly) / 1000, vtk_faces=poly.GetNumberOfCells(),
                        ratio=t / tv)
         rows[name] = row
@@ -148,7 +164,8 @@ def main():
         rows["rechoose"] = {"changes": len(times), "median_ms": 1e3 * statistics.median(times),
                             "max_ms": 1e3 * max(times), "full_ms": 1e3 * rows.get("Lt Lung", {}).get("seconds", float("nan"))}
     rows["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    command = "python benchmarks/reconstruction.py" + (f" --vtk-xy {args.vtk_xy}" if args.vtk_xy != 0.5 else "")
+    command = "python benchmarks/reconstruction.py" + (f" --vtk-xy {args.vtk_xy}" if args.vtk_xy != 0.5 else "") \
+        + (f" --repeat {args.repeat}" if args.repeat != 3 else "")
     if args.json:
         print(json.dumps(dict(rows, command=command)))
         return
