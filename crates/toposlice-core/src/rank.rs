@@ -195,8 +195,17 @@ impl Model<'_> {
         if k < 2 {
             return 0.0;
         }
-        let mut in_tree = vec![false; k];
-        let mut best = vec![f64::INFINITY; k];
+        // (on the stack for the usual sizes: this runs at every step of a part's growth)
+        const STACK: usize = 32;
+        let (mut in_tree_s, mut best_s) = ([false; STACK], [f64::INFINITY; STACK]);
+        let (mut in_tree_h, mut best_h) = (Vec::new(), Vec::new());
+        let (in_tree, best): (&mut [bool], &mut [f64]) = if k <= STACK {
+            (&mut in_tree_s[..k], &mut best_s[..k])
+        } else {
+            in_tree_h.resize(k, false);
+            best_h.resize(k, f64::INFINITY);
+            (&mut in_tree_h[..], &mut best_h[..])
+        };
         best[0] = 0.0;
         let mut total = 0.0;
         for _ in 0..k {
@@ -445,11 +454,12 @@ fn hungarian_duals(n: usize, c: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
     let inf = f64::INFINITY;
     let (mut u, mut v) = (vec![0.0; n + 1], vec![0.0; n + 1]);
     let (mut p, mut way) = (vec![0usize; n + 1], vec![0usize; n + 1]);
+    let (mut minv, mut used) = (vec![inf; n + 1], vec![false; n + 1]);
     for i in 1..=n {
         p[0] = i;
         let mut j0 = 0;
-        let mut minv = vec![inf; n + 1];
-        let mut used = vec![false; n + 1];
+        minv.fill(inf);
+        used.fill(false);
         loop {
             used[j0] = true;
             let i0 = p[j0];
