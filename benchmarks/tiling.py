@@ -4,7 +4,10 @@ Rust core, best of --repeat, with the time per span (m n): constant when the cos
 m n. Also every band the build of the breast Lt Lung tiles (the bands and the repair's
 alternatives, recorded during one build), all of them, best of --repeat.
 
-    .venv/bin/python benchmarks/tiling.py [--repeat N] [--json]
+    .venv/bin/python benchmarks/tiling.py [--repeat N] [--json] [--dump FILE]
+
+``--dump FILE`` also writes those Lt Lung bands for the core's example (two lines a band, the
+x y z values of each loop): ``cargo run --release -p toposlice-core --example tile_pairs -- FILE``.
 """
 
 from __future__ import annotations
@@ -62,6 +65,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--dump", help="write the Lt Lung bands to this file (for examples/tile_pairs)")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     figures = {}
@@ -79,6 +83,10 @@ def main():
         figures[f"tile_star{m}xellipse{n}_s"] = best_of(args.repeat, lambda: tile(star, 0.0, ell, 10.0))
         sizes[f"tile_star{m}xellipse{n}_s"] = m * n
     bands = lt_lung_bands()
+    if bands and args.dump:
+        with open(args.dump, "w") as fh:
+            for a, b in bands:
+                fh.write(" ".join(map(repr, a.ravel().tolist())) + "\n" + " ".join(map(repr, b.ravel().tolist())) + "\n")
     if bands:
         from toposlice import _core
 
