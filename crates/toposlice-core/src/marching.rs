@@ -14,6 +14,18 @@ use std::collections::HashMap;
 /// The faces of the unit cube, corners (`x + 2 y + 4 z`) counter-clockwise seen from outside.
 const FACES: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
 
+/// The field both extractions work on: `phi` with the values within `zero_rel` of its largest
+/// magnitude set to outside (no vertex on a grid node); None when the grid has fewer than two
+/// nodes along an axis or `phi` does not fit it.
+fn prepared(phi: &[f64], nx: usize, ny: usize, nz: usize, zero_rel: f64) -> Option<Vec<f64>> {
+    if nx < 2 || ny < 2 || nz < 2 || phi.len() != nx * ny * nz {
+        return None;
+    }
+    let scale = phi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+    let z = zero_rel * scale;
+    Some(phi.iter().map(|&v| if v.abs() < z { -z } else { v }).collect())
+}
+
 /// The local id (`low corner * 3 + axis`) of the cube edge between corners `a` and `b`.
 fn cube_edge(a: usize, b: usize) -> usize {
     let axis = (a ^ b).trailing_zeros() as usize;
@@ -36,12 +48,7 @@ fn cube_edge(a: usize, b: usize) -> usize {
 /// cube face.
 pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel: f64) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
     let (nx, ny, nz) = (xs.len(), ys.len(), zs.len());
-    if nx < 2 || ny < 2 || nz < 2 || phi.len() != nx * ny * nz {
-        return (Vec::new(), Vec::new());
-    }
-    let scale = phi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-    let z = zero_rel * scale;
-    let f: Vec<f64> = phi.iter().map(|&v| if v.abs() < z { -z } else { v }).collect();
+    let Some(f) = prepared(phi, nx, ny, nz, zero_rel) else { return (Vec::new(), Vec::new()) };
     let id = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
     let axes = [xs, ys, zs];
     let mut verts: Vec<[f64; 3]> = Vec::new();
@@ -131,25 +138,26 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
                                 faces.push([c[1], c[0], c[3]]);
                             }
                         }
-                        n if !twice && fan_apex(&verts, c).is_some() => {
-                            let k = fan_apex(&verts, c).unwrap_or(0);
-                            for t in 1..n - 1 {
-                                faces.push([c[k], c[(k + t + 1) % n], c[(k + t) % n]]);
-                            }
-                        }
-                        n => {
-                            let mut m = [0.0; 3];
-                            for &x in c.iter() {
-                                for d in 0..3 {
-                                    m[d] += verts[x][d] / n as f64;
+                        n => match if twice { None } else { fan_apex(&verts, c) } {
+                            Some(k) => {
+                                for t in 1..n - 1 {
+                                    faces.push([c[k], c[(k + t + 1) % n], c[(k + t) % n]]);
                                 }
                             }
-                            verts.push(m);
-                            let centre = verts.len() - 1;
-                            for t in 0..n {
-                                faces.push([centre, c[(t + 1) % n], c[t]]);
+                            None => {
+                                let mut m = [0.0; 3];
+                                for &x in c.iter() {
+                                    for d in 0..3 {
+                                        m[d] += verts[x][d] / n as f64;
+                                    }
+                                }
+                                verts.push(m);
+                                let centre = verts.len() - 1;
+                                for t in 0..n {
+                                    faces.push([centre, c[(t + 1) % n], c[t]]);
+                                }
                             }
-                        }
+                        },
                     }
                 }
             }
@@ -216,12 +224,7 @@ fn tets() -> [[[usize; 3]; 4]; 6] {
 /// field's largest magnitude count as outside, so that no vertex falls on a grid node.
 pub fn marching_tetrahedra(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel: f64) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
     let (nx, ny, nz) = (xs.len(), ys.len(), zs.len());
-    if nx < 2 || ny < 2 || nz < 2 || phi.len() != nx * ny * nz {
-        return (Vec::new(), Vec::new());
-    }
-    let scale = phi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-    let z = zero_rel * scale;
-    let f: Vec<f64> = phi.iter().map(|&v| if v.abs() < z { -z } else { v }).collect();
+    let Some(f) = prepared(phi, nx, ny, nz, zero_rel) else { return (Vec::new(), Vec::new()) };
     let n = (nx * ny * nz) as u64;
     let id = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
     let pos = |node: usize| -> [f64; 3] { [xs[node / (ny * nz)], ys[(node / nz) % ny], zs[node % nz]] };

@@ -144,13 +144,7 @@ fn locate_in(p: Pt, poly: &[Pt], ch: &Chunks, tol: Tolerance, slack: f64) -> Loc
             continue;
         }
         for i in ch.edges(c) {
-            let (a, b) = (poly[i], poly[(i + 1) % n]);
-            if (a[1] > p[1]) != (b[1] > p[1]) {
-                let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-                if x > p[0] {
-                    inside = !inside;
-                }
-            }
+            inside ^= ray_crosses(p, poly[i], poly[(i + 1) % n]);
         }
     }
     if inside {

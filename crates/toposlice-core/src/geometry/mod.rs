@@ -134,18 +134,20 @@ pub fn locate(p: Pt, poly: &[Pt], tol: Tolerance) -> Location {
         if point_segment_distance(p, a, b).0 <= tol.dist {
             return Location::Boundary;
         }
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if x > p[0] {
-                inside = !inside;
-            }
-        }
+        inside ^= ray_crosses(p, a, b);
     }
     if inside {
         Location::Inside
     } else {
         Location::Outside
     }
+}
+
+/// Whether the ray from `p` toward +x crosses the edge `a b` (the crossing rule's step: an
+/// odd count of crossings puts `p` inside).
+#[inline]
+pub(crate) fn ray_crosses(p: Pt, a: Pt, b: Pt) -> bool {
+    (a[1] > p[1]) != (b[1] > p[1]) && a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) > p[0]
 }
 
 /// How two segments meet.
