@@ -82,11 +82,12 @@ def evaluate(meshes, plane_counts):
 
 #: Where each fold's search starts: every weight 1 (nothing learnt from any mesh).
 START_WEIGHTS = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
-                 "distance": 1.0, "cover_radius": 1.0}
+                 "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0}
 #: The weights shipped before the cross-validation (session 2, tuned on 3holes, fertility and the
-#: aorta), scored beside the fitted ones for comparison only.
+#: aorta; no continuation term), scored beside the fitted ones for comparison. With
+#: ``--fixed-weights`` each fold keeps them and fits the continuation weight alone.
 PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried": 3.0, "join": 0.2, "vanish": 0.5,
-                    "distance": 0.5, "cover_radius": 1.0}
+                    "distance": 0.5, "cover_radius": 1.0, "continuation": 0.0}
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 
@@ -103,7 +104,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
 
     def fit(train_cuts_idx):
         items = [x for ci in train_cuts_idx for x in cuts[ci].items if x is not None]
-        w = dict(fixed_weights) if fixed_weights is not None else cv.fit_weights(items, START_WEIGHTS)
+        w = cv.fit_continuation(items, fixed_weights) if fixed_weights is not None else cv.fit_weights(items, START_WEIGHTS)
         radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w),
                                                   tag=tuple(sorted(w.items())))
         prices = dict(prices, piece_radius=radius)
@@ -148,7 +149,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
         log(f"held out {g}: {row['n']} interspaces, top-1 {100 * row['top1'] / max(row['n'], 1):.1f}% "
             f"(previous weights {100 * row['top1_default'] / max(row['n'], 1):.1f}%), top-5 {100 * row['top5'] / max(row['n'], 1):.1f}%, "
             f"whole stack {row['whole']}/{row['cuts']} (local {row['local']}/{row['cuts']}), "
-            f"prices {prices}, {time.perf_counter() - t1:.0f} s")
+            f"continuation weight {w['continuation']}, prices {prices}, {time.perf_counter() - t1:.0f} s")
     w_all, prices_all, beta_all = fit(list(range(len(cuts))))
     table = []
     ps = np.array([r[0] for r in calib_rows])
@@ -194,7 +195,8 @@ def main():
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--cross-validate", action="store_true", dest="cv")
     ap.add_argument("--fixed-weights", action="store_true",
-                    help="with --cross-validate: keep the previous weights (fit only the prices and the calibration)")
+                    help="with --cross-validate: keep the previous weights (fit only the continuation weight, the "
+                         "prices and the calibration)")
     args = ap.parse_args()
     if args.cv:
         import sys

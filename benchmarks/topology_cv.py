@@ -32,9 +32,11 @@ COVER_RADII = (0.5, 1.0, 2.0)
 #: Weightings whose top 20 make up each pool: fixed here, never the shipped defaults (which
 #: are fitted on every mesh, the held-out one included).
 _ONES = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
-         "distance": 1.0, "cover_radius": 1.0}
+         "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0}
 POOL_WEIGHTS = (
     _ONES,
+    dict(_ONES, continuation=0.0),
+    dict(_ONES, continuation=4.0, vanish=0.3),
     dict(_ONES, singular_point=0.3, buried=4.0),
     dict(_ONES, singular_point=2.0, cover=0.5),
     dict(_ONES, overlap=2.0, cover=0.3, distance=3.0),
@@ -159,6 +161,23 @@ def fit_weights(items, start: dict, *, rounds: int = 6, log=None) -> dict:
             log(f"  round: top-1 {best_s[0]}/{len(items)}, top-5 {best_s[1]}/{len(items)}")
         if not improved:
             break
+    return best
+
+
+#: The continuation weights a fold with the other weights fixed chooses from.
+CONTINUATION_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
+
+
+def fit_continuation(items, fixed: dict) -> dict:
+    """``fixed`` with the continuation weight of :data:`CONTINUATION_GRID` that ranks the truth
+    first most often on the training pools (then within the top 5; ties to the smaller)."""
+    best, best_s = None, None
+    for c in CONTINUATION_GRID:
+        w = dict(fixed, continuation=c)
+        r = pool_ranks(items, w)
+        s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
+        if best_s is None or s > best_s:
+            best, best_s = w, s
     return best
 
 

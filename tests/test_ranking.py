@@ -163,3 +163,56 @@ def test_the_worst_known_layout_is_flagged_when_the_budget_runs_out():
     assert not fixed.exhaustive and len(fixed.candidates) == 20
     assert all(c.singularities == 4 for c in fixed.candidates)
     assert [c.cost for c in fixed.candidates] == sorted(c.cost for c in fixed.candidates)
+
+
+def _three_slices(shift):
+    """A thin limb that moves ``shift`` a slice beside a body that stays put, on three slices."""
+    body = circle(0, 0, 6)
+    return ContourStack.from_slices([(0.0, [body, circle(10, 0, 1)]), (1.0, [body, circle(10 + shift, 0, 1)]),
+                                     (2.0, [body, circle(10 + 2 * shift, 0, 1)])])
+
+
+def test_continuation_scores_follow_each_contour_from_the_slice_beyond():
+    st = _three_slices(1.5)
+    lo, up = st.interspace(1).continuation()
+    assert lo.shape == (2,) and up.shape == (2,)
+    assert lo.tolist() == [1.0, 1.0]  # both carried on from slice 0 land on slice 2
+    assert up.tolist() == [0.0, 0.0]  # no slice above the top one
+    lo0, up0 = st.interspace(0).continuation()
+    assert lo0.tolist() == [0.0, 0.0] and up0.tolist() == [1.0, 1.0]
+    # the limb drifts off the next slice's: its score falls as exp(-d / r)
+    far = ContourStack.from_slices([(0.0, [circle(10, 0, 1)]), (1.0, [circle(11, 0, 1)]), (2.0, [circle(20, 0, 1)])])
+    (s,), _ = far.interspace(1).continuation()
+    assert 0.0 < s < math.exp(-5)
+
+
+def test_a_contour_that_would_go_on_costs_more_to_end():
+    """The limb that vanishes pays the continuation weight times its score, and nothing else changes."""
+    st = _three_slices(1.5)
+    it = st.interspace(1)
+    comps = (((0,), (0,)), ((1,), ()), ((), (1,)))  # the limb ends, and a new one starts
+    cands = {w: {c.components: c.cost for c in it.ranked(50, weights={"continuation": w})} for w in (0.0, 2.0)}
+    lo, up = it.continuation()
+    assert math.isclose(cands[2.0][comps] - cands[0.0][comps], 2.0 * (lo[1] + up[1]))
+    assert cands[2.0][(((0,), (0,)), ((1,), (1,)))] == cands[0.0][(((0,), (0,)), ((1,), (1,)))]
+
+
+def test_continuation_scores_of_the_wrong_shape_are_refused():
+    it = _three_slices(1.5).interspace(1)
+    with pytest.raises(OutOfRangeError, match="continuation"):
+        rank_interspace(it.lower, it.upper, continuation=([0.5], [0.5, 0.5]))
+    with pytest.raises(OutOfRangeError, match=r"\[0, 1\]"):
+        rank_interspace(it.lower, it.upper, continuation=([0.5, 2.0], [0.5, 0.5]))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_top_k_is_exact_with_continuation_scores(seed):
+    rng = random.Random(seed)
+    it = random_interspace(seed)
+    if sum(it.census().values()) > 100_000:
+        pytest.skip("too many candidates to score them all")
+    cont = ([rng.random() for _ in it.lower.contours], [rng.random() for _ in it.upper.contours])
+    exact = rank_interspace(it.lower, it.upper, k=10, continuation=cont)
+    brute = rank_interspace(it.lower, it.upper, k=10, continuation=cont, _brute=True)
+    assert [c.components for c in exact] == [c.components for c in brute]
+    assert all(math.isclose(a.cost, b.cost, abs_tol=1e-9) for a, b in zip(exact, brute))

@@ -125,11 +125,18 @@ class Slice:
 
 @dataclass(frozen=True)
 class Interspace:
-    """The space between slice ``index`` (lower) and slice ``index + 1`` (upper)."""
+    """The space between slice ``index`` (lower) and slice ``index + 1`` (upper).
+
+    ``below`` and ``above`` are the slices beyond it (``index - 1`` and ``index + 2``), None
+    at the ends of the stack: the ranking reads from them how each contour goes on
+    (:meth:`continuation`).
+    """
 
     index: int
     lower: Slice
     upper: Slice
+    below: Slice | None = field(default=None, repr=False, compare=False)
+    above: Slice | None = field(default=None, repr=False, compare=False)
 
     @property
     def lower_tree(self) -> list[int]:
@@ -161,6 +168,16 @@ class Interspace:
         """Distance between the two slices' planes."""
         return self.upper.z - self.lower.z
 
+    def continuation(self) -> tuple[np.ndarray, np.ndarray]:
+        """How well each contour, carried on as it moves from the slice beyond, lands on the
+        interspace's other slice: ``(lower (m,) float64, upper (n,) float64)``, each in [0, 1]
+        (see :func:`toposlice.topology.ranking.continuation_scores`). The overlap objective
+        charges a contour that vanishes in this interspace its score times the
+        ``continuation`` weight."""
+        from .topology.ranking import continuation_scores
+
+        return continuation_scores(self)
+
     def ranked(self, k: int = 20, *, singularities: int | None = None, objective: str = "overlap",
                weights: dict | None = None, time_limit: float | None = None):
         """The ``k`` best candidates by a geometric objective, exactly.
@@ -176,7 +193,7 @@ class Interspace:
             See :mod:`toposlice.topology.ranking` for the formulas.
         weights : dict, optional
             Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``,
-            ``buried``.
+            ``buried``, ``continuation``.
         time_limit : float, optional
             Seconds for the exact search (default
             :data:`toposlice.topology.ranking.SEARCH_TIME_LIMIT`); past it, many islands are
@@ -199,7 +216,8 @@ class Interspace:
         from .topology.ranking import rank_interspace
 
         return rank_interspace(self.lower, self.upper, k=k, singularities=singularities,
-                               objective=objective, weights=weights, time_limit=time_limit)
+                               objective=objective, weights=weights, time_limit=time_limit,
+                               continuation=self.continuation() if objective == "overlap" else None)
 
     def candidates(self, *, singularities: int | None = None):
         """Lazy iterator over the candidates (see :func:`toposlice.enumerate_candidates`)."""
@@ -385,12 +403,17 @@ class ContourStack:
         if not -n <= i < n:
             raise OutOfRangeError(f"interspace {i} does not exist: the stack has {max(n, 0)} (0..{n - 1})")
         i %= n
-        return Interspace(i, self.slices[i], self.slices[i + 1])
+        return self._interspace(i)
+
+    def _interspace(self, i: int) -> Interspace:
+        s = self.slices
+        return Interspace(i, s[i], s[i + 1], below=s[i - 1] if i > 0 else None,
+                          above=s[i + 2] if i + 2 < len(s) else None)
 
     @property
     def interspaces(self) -> list[Interspace]:
         """Every interspace, lowest first."""
-        return [Interspace(i, self.slices[i], self.slices[i + 1]) for i in range(len(self.slices) - 1)]
+        return [self._interspace(i) for i in range(len(self.slices) - 1)]
 
     def gaps(self, factor: float | None = None) -> list[int]:
         """Interspaces whose spacing is well above the stack's usual one: more than ``factor``

@@ -53,12 +53,21 @@ pub struct Objective {
     /// slice covers with the same kind of region (material over a vanishing outer contour,
     /// void over a vanishing hole), so that its cap would run into the other slice's region.
     pub w_buried: f64,
+    /// Weight of a vanishing contour's *continuation* ([`Features::continuation`]): how well
+    /// the contour, carried on as it moves from the slice beyond, lands on a contour of the
+    /// other slice of the interspace (Overlap).
+    pub w_cont: f64,
 }
+
+/// The default weight of a vanishing contour's continuation (see [`Objective::w_cont`]), fitted
+/// by `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
+pub const CONTINUATION_WEIGHT: f64 = 1.0;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];
 /// The weights an objective takes by name ([`Objective::by_name`]).
-pub const WEIGHTS: [&str; 8] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance"];
+pub const WEIGHTS: [&str; 9] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance",
+                                "continuation"];
 
 fn quoted(names: &[&str]) -> String {
     names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")
@@ -87,6 +96,7 @@ impl Objective {
                 "cover" => &mut o.w_cover,
                 "cover_radius" => &mut o.cover_radius,
                 "buried" => &mut o.w_buried,
+                "continuation" => &mut o.w_cont,
                 other => return Err(CoreError::OutOfRange(format!("unknown weight {other:?}; allowed: {}", quoted(&WEIGHTS)))),
             };
             *slot = v;
@@ -95,12 +105,13 @@ impl Objective {
     }
 
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0, w_cont: 0.0 }
     }
     pub fn overlap() -> Self {
-        // session 2's weights: the ones the cross-validation fits (issue 13) make the exact search
-        // several times slower (joins nearly free weaken its bound), see benchmarks/RESULTS.md
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0 }
+        // session 2's weights (those the cross-validation fits make the exact search several
+        // times slower: joins nearly free weaken its bound, see benchmarks/RESULTS.md), and the
+        // continuation's (issue 13 item 3), fitted with them fixed on every shared mesh
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0, w_cont: CONTINUATION_WEIGHT }
     }
 }
 
@@ -121,6 +132,10 @@ pub struct Features {
     /// cross[i * n + j]: distance between lower i and upper j projected on one plane (0 when
     /// their regions overlap)
     pub cross: Vec<f64>,
+    /// continuation[s][x] in [0, 1]: how well contour x of side s, carried on across the
+    /// interspace as it moves from the slice beyond, lands on a contour of the other side
+    /// ([`continuation_scores`]); all 0 unless given ([`Features::with_continuation`]).
+    pub continuation: [Vec<f64>; 2],
 }
 
 impl Features {
@@ -167,7 +182,22 @@ impl Features {
             overlap,
             gap: [gaps(lower), gaps(upper)],
             cross,
+            continuation: [vec![0.0; m], vec![0.0; n]],
         })
+    }
+
+    /// The same features with the contours' continuation scores (one per contour of each side,
+    /// each in [0, 1]; see [`continuation_scores`]).
+    pub fn with_continuation(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Result<Self> {
+        if lower.len() != self.m || upper.len() != self.n {
+            return Err(CoreError::OutOfRange(format!(
+                "continuation scores: {} and {} given for {} and {} contours", lower.len(), upper.len(), self.m, self.n)));
+        }
+        if let Some(x) = lower.iter().chain(&upper).find(|x| !(**x >= 0.0 && **x <= 1.0)) {
+            return Err(CoreError::OutOfRange(format!("continuation scores must lie in [0, 1], got {x}")));
+        }
+        self.continuation = [lower, upper];
+        Ok(self)
     }
 
     fn len(&self, side: usize) -> usize {
@@ -176,6 +206,82 @@ impl Features {
     fn gap(&self, side: usize, a: usize, b: usize) -> f64 {
         self.gap[side][a * self.len(side) + b]
     }
+}
+
+/// How near its nearest contour on the slice beyond must be (in the contour's equivalent
+/// radius) for a contour to be read as continuing from it ([`continuation_scores`]).
+pub const CONTINUES_WITHIN: f64 = 2.0;
+/// Beyond how many equivalent radii from the other side a landing point scores 0 (its score
+/// `exp(-d / r)` is then below 3e-9).
+pub const LANDING_REACH: f64 = 20.0;
+
+/// The continuation score of each contour of `mid`, one slice of an interspace, toward
+/// `toward`, the interspace's other slice, given `beyond`, the slice on `mid`'s other side
+/// (the depths give each contour's parity: outer contours and holes are scored apart).
+///
+/// A contour x (equivalent radius r, area centroid c) is read as continuing from the contour y
+/// of `beyond` of its parity nearest to it (their regions overlap, the largest overlap first,
+/// or their boundaries are within `CONTINUES_WITHIN` r). Carried on at the same step, it would
+/// reach the point p = 2 c − c_y on the plane of `toward`; its score is exp(−d / r), d the
+/// distance from p to the nearest region of `toward` of its parity (0 inside one, and the
+/// score 0 beyond `LANDING_REACH` r). With no such y (the end of a stack, or a contour that
+/// starts here) the score is 0. A high score says that x goes on into `toward`: a surface that
+/// ends it in the interspace instead is less plausible.
+pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Vec<Pt>], mid_depth: &[usize],
+                           toward: &[Vec<Pt>], toward_depth: &[usize]) -> Result<Vec<f64>> {
+    if beyond.len() != beyond_depth.len() || mid.len() != mid_depth.len() || toward.len() != toward_depth.len() {
+        return Err(CoreError::OutOfRange("contours and depths differ in length".into()));
+    }
+    use crate::geometry::{locate, point_segment_distance, BBox, Location};
+    let all: Vec<&[Pt]> = beyond.iter().chain(mid).chain(toward).map(|c| c.as_slice()).collect();
+    let tol = Tolerance::for_contours(&all);
+    let boxes = |cs: &[Vec<Pt>]| cs.iter().map(|c| BBox::of(c)).collect::<Vec<_>>();
+    let (bb, tb) = (boxes(beyond), boxes(toward));
+    let mut out = Vec::with_capacity(mid.len());
+    for (x, &dx) in mid.iter().zip(mid_depth) {
+        let r = (signed_area(x).abs() / std::f64::consts::PI).sqrt();
+        let bx = BBox::of(x);
+        // the contour it continues from: (gap, -overlap) least
+        let mut from: Option<(f64, f64, usize)> = None;
+        for (k, y) in beyond.iter().enumerate() {
+            if beyond_depth[k] % 2 != dx % 2 || crate::geometry::box_distance(&bx, &bb[k]) > CONTINUES_WITHIN * r {
+                continue;
+            }
+            let o = intersection_area(x, y, tol);
+            let gap = if o > 0.0 { 0.0 } else { boundary_distance(x, y) };
+            if gap <= CONTINUES_WITHIN * r && from.is_none_or(|(g, oo, _)| (gap, -o) < (g, -oo)) {
+                from = Some((gap, o, k));
+            }
+        }
+        let Some((_, _, k)) = from else {
+            out.push(0.0);
+            continue;
+        };
+        if !(r > 0.0) {
+            out.push(0.0);
+            continue;
+        }
+        let (c, cy) = (centroid(x), centroid(&beyond[k]));
+        let p = [2.0 * c[0] - cy[0], 2.0 * c[1] - cy[1]];
+        let pb = BBox { min: p, max: p };
+        let reach = LANDING_REACH * r;
+        let mut d = f64::INFINITY;
+        for (j, z) in toward.iter().enumerate() {
+            if toward_depth[j] % 2 != dx % 2 || crate::geometry::box_distance(&pb, &tb[j]) >= reach.min(d) {
+                continue;
+            }
+            if locate(p, z, tol) != Location::Outside {
+                d = 0.0;
+                break;
+            }
+            let m = z.len();
+            for e in 0..m {
+                d = d.min(point_segment_distance(p, z[e], z[(e + 1) % m]).0);
+            }
+        }
+        out.push(if d < reach { (-d / r).exp() } else { 0.0 });
+    }
+    Ok(out)
 }
 
 /// Cost model: the objective evaluated on parts.
@@ -243,9 +349,12 @@ impl Model<'_> {
         (0..self.f.len(side)).filter(|&y| y != x).map(|y| self.join_weight(self.f.gap(side, x, y))).fold(f64::INFINITY, f64::min)
     }
 
-    fn signs(&self, side: usize, members: &[usize]) -> Vec<f64> {
-        let d0 = members.iter().map(|&x| self.f.depth[side][x]).min().unwrap_or(0);
-        members.iter().map(|&x| if (self.f.depth[side][x] - d0) % 2 == 0 { 1.0 } else { -1.0 }).collect()
+    /// The sign of each member's region in a block (+1 at the block's top depth parity, −1 at
+    /// the other), as a function (this runs for every part the search tries).
+    fn signs(&self, side: usize, members: &[usize]) -> impl Fn(usize) -> f64 + '_ {
+        let depth = &self.f.depth[side];
+        let d0 = members.iter().map(|&x| depth[x]).min().unwrap_or(0);
+        move |x: usize| if (depth[x] - d0) % 2 == 0 { 1.0 } else { -1.0 }
     }
 
     /// Cost of a matched part (lower block `a`, upper block `b`), singular points included.
@@ -255,12 +364,14 @@ impl Model<'_> {
         let (sa, sb) = (self.signs(0, a), self.signs(1, b));
         match self.obj.kind {
             ObjectiveKind::Overlap => {
-                let area_a: f64 = a.iter().zip(&sa).map(|(&i, s)| s * self.f.area[0][i]).sum();
-                let area_b: f64 = b.iter().zip(&sb).map(|(&j, s)| s * self.f.area[1][j]).sum();
+                let n = self.f.n;
+                let area_a: f64 = a.iter().map(|&i| sa(i) * self.f.area[0][i]).sum();
+                let area_b: f64 = b.iter().map(|&j| sb(j) * self.f.area[1][j]).sum();
                 let mut ov = 0.0;
-                for (&i, si) in a.iter().zip(&sa) {
-                    for (&j, sj) in b.iter().zip(&sb) {
-                        ov += si * sj * self.f.overlap[i * self.f.n + j];
+                for &i in a {
+                    let si = sa(i);
+                    for &j in b {
+                        ov += si * sb(j) * self.f.overlap[i * n + j];
                     }
                 }
                 let union = area_a + area_b - ov;
@@ -268,27 +379,29 @@ impl Model<'_> {
                 let mut gap = f64::INFINITY;
                 for &i in a {
                     for &j in b {
-                        gap = gap.min(self.f.cross[i * self.f.n + j]);
+                        gap = gap.min(self.f.cross[i * n + j]);
                     }
                 }
                 let mut cover = 0.0;
                 if self.obj.w_cover > 0.0 {
-                    for (&i, si) in a.iter().zip(&sa) {
-                        let c: f64 = b.iter().zip(&sb).map(|(&j, sj)| si * sj * self.f.overlap[i * self.f.n + j]).sum();
+                    for &i in a {
+                        let si = sa(i);
+                        let c: f64 = b.iter().map(|&j| si * sb(j) * self.f.overlap[i * n + j]).sum();
                         cover += self.cover_scale(0, i) * (1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
                     }
-                    for (&j, sj) in b.iter().zip(&sb) {
-                        let c: f64 = a.iter().zip(&sa).map(|(&i, si)| si * sj * self.f.overlap[i * self.f.n + j]).sum();
+                    for &j in b {
+                        let sj = sb(j);
+                        let c: f64 = a.iter().map(|&i| sa(i) * sj * self.f.overlap[i * n + j]).sum();
                         cover += self.cover_scale(1, j) * (1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
                     }
                 }
                 self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing
             }
             ObjectiveKind::Paper => {
-                let cen = |side: usize, v: &[usize], s: &[f64]| -> Pt {
+                let cen = |side: usize, v: &[usize], s: &dyn Fn(usize) -> f64| -> Pt {
                     let (mut w, mut x, mut y) = (0.0, 0.0, 0.0);
-                    for (&k, sg) in v.iter().zip(s) {
-                        let a = sg * self.f.area[side][k];
+                    for &k in v {
+                        let a = s(k) * self.f.area[side][k];
                         w += a;
                         x += a * self.f.centroid[side][k][0];
                         y += a * self.f.centroid[side][k][1];
@@ -326,7 +439,8 @@ impl Model<'_> {
                 // scaled as the cover term is: a speck small against the spacing may close under the
                 // other slice's material within the interspace (it is below what the slices resolve)
                 let buried = if self.obj.w_buried != 0.0 { self.obj.w_buried * self.cover_scale(side, x) * self.buried(side, x) } else { 0.0 };
-                self.obj.w_sing + self.obj.w_vanish * r / self.f.h + buried
+                let cont = if self.obj.w_cont != 0.0 { self.obj.w_cont * self.f.continuation[side][x] } else { 0.0 };
+                self.obj.w_sing + self.obj.w_vanish * r / self.f.h + buried + cont
             }
             ObjectiveKind::Paper => self.obj.w_sing,
         }
@@ -384,15 +498,15 @@ pub fn canonical_cost(model: &Model, parts: &[(Vec<usize>, Vec<usize>)], e0: &[V
 
 /// The terms of the overlap objective that its weights multiply, in this order (the weight
 /// `cover_radius` is not a multiplier: it shapes the `cover` term).
-pub const TERMS: [&str; 7] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance"];
+pub const TERMS: [&str; 8] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance", "continuation"];
 
 /// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius`: its
 /// cost under weights `w` is `Σ w[k] · terms[k]` (used to fit the weights).
-pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> [f64; 7] {
-    let mut out = [0.0; 7];
+pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> [f64; TERMS.len()] {
+    let mut out = [0.0; TERMS.len()];
     for (k, name) in TERMS.iter().enumerate() {
         let mut obj = Objective { kind: ObjectiveKind::Overlap, w_sing: 0.0, w_overlap: 0.0, w_join: 0.0, w_vanish: 0.0,
-                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0 };
+                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0, w_cont: 0.0 };
         match *name {
             "singular_point" => obj.w_sing = 1.0,
             "overlap" => obj.w_overlap = 1.0,
@@ -400,6 +514,7 @@ pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usi
             "buried" => obj.w_buried = 1.0,
             "join" => obj.w_join = 1.0,
             "vanish" => obj.w_vanish = 1.0,
+            "continuation" => obj.w_cont = 1.0,
             _ => obj.w_dist = 1.0,
         }
         out[k] = canonical_cost(&Model { f, obj }, parts, e0);
@@ -448,66 +563,98 @@ pub fn fold_check(tree: &ContourTree, block_of: &[Option<usize>], nblocks: usize
 /// c[i][j]` and `Σu + Σv` is the optimum. Dropping rows and columns keeps them feasible, so the
 /// sum of the potentials left is a lower bound of the smaller problem.
 fn hungarian_duals(n: usize, c: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
-    if n == 0 {
-        return (0.0, Vec::new(), Vec::new());
-    }
-    let inf = f64::INFINITY;
-    let (mut u, mut v) = (vec![0.0; n + 1], vec![0.0; n + 1]);
-    let (mut p, mut way) = (vec![0usize; n + 1], vec![0usize; n + 1]);
-    let (mut minv, mut used) = (vec![inf; n + 1], vec![false; n + 1]);
-    for i in 1..=n {
-        p[0] = i;
-        let mut j0 = 0;
-        minv.fill(inf);
-        used.fill(false);
-        loop {
-            used[j0] = true;
-            let i0 = p[j0];
-            let mut delta = inf;
-            let mut j1 = 0;
-            for j in 1..=n {
-                if !used[j] {
-                    let cur = c[(i0 - 1) * n + (j - 1)] - u[i0] - v[j];
-                    if cur < minv[j] {
-                        minv[j] = cur;
-                        way[j] = j0;
-                    }
-                    if minv[j] < delta {
-                        delta = minv[j];
-                        j1 = j;
+    let mut w = Hungarian::default();
+    let h = w.solve(n, c);
+    (h, w.u[1..=n].to_vec(), w.v[1..=n].to_vec())
+}
+
+/// The buffers of [`hungarian_duals`], kept between calls (the search solves one assignment
+/// per node); after [`Hungarian::solve`], `u[1..=n]` and `v[1..=n]` hold the potentials.
+#[derive(Default)]
+struct Hungarian {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    p: Vec<usize>,
+    way: Vec<usize>,
+    minv: Vec<f64>,
+    used: Vec<bool>,
+}
+
+impl Hungarian {
+    fn solve(&mut self, n: usize, c: &[f64]) -> f64 {
+        let inf = f64::INFINITY;
+        for buf in [&mut self.u, &mut self.v] {
+            buf.clear();
+            buf.resize(n + 1, 0.0);
+        }
+        if n == 0 {
+            return 0.0;
+        }
+        self.p.clear();
+        self.p.resize(n + 1, 0);
+        self.way.clear();
+        self.way.resize(n + 1, 0);
+        self.minv.resize(n + 1, inf);
+        self.used.resize(n + 1, false);
+        let Hungarian { u, v, p, way, minv, used } = self;
+        let (minv, used) = (&mut minv[..n + 1], &mut used[..n + 1]);
+        for i in 1..=n {
+            p[0] = i;
+            let mut j0 = 0;
+            minv.fill(inf);
+            used.fill(false);
+            loop {
+                used[j0] = true;
+                let i0 = p[j0];
+                let mut delta = inf;
+                let mut j1 = 0;
+                let row = &c[(i0 - 1) * n..i0 * n];
+                for j in 1..=n {
+                    if !used[j] {
+                        let cur = row[j - 1] - u[i0] - v[j];
+                        if cur < minv[j] {
+                            minv[j] = cur;
+                            way[j] = j0;
+                        }
+                        if minv[j] < delta {
+                            delta = minv[j];
+                            j1 = j;
+                        }
                     }
                 }
-            }
-            if !delta.is_finite() {
-                return (inf, vec![0.0; n], vec![0.0; n]);
-            }
-            for j in 0..=n {
-                if used[j] {
-                    u[p[j]] += delta;
-                    v[j] -= delta;
-                } else {
-                    minv[j] -= delta;
+                if !delta.is_finite() {
+                    u.iter_mut().for_each(|x| *x = 0.0);
+                    v.iter_mut().for_each(|x| *x = 0.0);
+                    return inf;
+                }
+                for j in 0..=n {
+                    if used[j] {
+                        u[p[j]] += delta;
+                        v[j] -= delta;
+                    } else {
+                        minv[j] -= delta;
+                    }
+                }
+                j0 = j1;
+                if p[j0] == 0 {
+                    break;
                 }
             }
-            j0 = j1;
-            if p[j0] == 0 {
-                break;
+            loop {
+                let j1 = way[j0];
+                p[j0] = p[j1];
+                j0 = j1;
+                if j0 == 0 {
+                    break;
+                }
             }
         }
-        loop {
-            let j1 = way[j0];
-            p[j0] = p[j1];
-            j0 = j1;
-            if j0 == 0 {
-                break;
-            }
+        let mut total = 0.0;
+        for j in 1..=n {
+            total += c[(p[j] - 1) * n + (j - 1)];
         }
+        total
     }
-    let mut total = 0.0;
-    for j in 1..=n {
-        total += c[(p[j] - 1) * n + (j - 1)];
-    }
-    (total, u[1..].to_vec(), v[1..].to_vec())
 }
 
 const BIG: f64 = 1e12;
@@ -557,6 +704,31 @@ struct Search<'a> {
     /// pair_ok[i * n + j]: whether unplaced lower i and upper j may be a spine pair at this node
     /// (all true for flat slices; see `restrict_pairs`)
     pair_ok: Vec<bool>,
+    /// the rest bound's buffers, and the nodes' bounds no longer used (kept for the next nodes:
+    /// the search computes one bound per node)
+    scratch: std::cell::RefCell<Scratch>,
+    spare: std::cell::RefCell<Vec<Node>>,
+    /// `supersets_may_fit`'s buffer
+    gains: std::cell::RefCell<Vec<f64>>,
+    spare_options: std::cell::RefCell<Vec<Options>>,
+}
+
+/// The ways to place a node's contour (`Search::dfs`): (bound, the part's members as
+/// (start, members of the contour's side, of the other side) in `arena`, or None for the
+/// contour vanishing, cost, singular points).
+#[derive(Default)]
+struct Options {
+    list: Vec<(f64, Option<(usize, usize, usize)>, f64, usize)>,
+    arena: Vec<usize>,
+}
+
+/// Buffers of [`Search::rest_bound_duals`].
+#[derive(Default)]
+struct Scratch {
+    hung: Hungarian,
+    mat: Vec<f64>,
+    lo: Vec<usize>,
+    up: Vec<usize>,
 }
 
 const E0: usize = usize::MAX;
@@ -594,10 +766,22 @@ impl<'a> Search<'a> {
     /// dropping rows and columns gives a lower bound of any smaller problem (see `Node`).
     fn rest_bound_duals(&self) -> (f64, Node) {
         let (fm, fnn) = (self.model.f.m, self.model.f.n);
-        let lo: Vec<usize> = (0..fm).filter(|&i| self.state[0][i].is_none()).collect();
-        let up: Vec<usize> = (0..fnn).filter(|&j| self.state[1][j].is_none()).collect();
+        let mut node = self.spare.borrow_mut().pop().unwrap_or_else(|| Node {
+            duals: [Vec::new(), Vec::new()], free: Vec::new(), xl: Vec::new(), xu: Vec::new(), c_rem: 0, s_rem: 0 });
+        for (d, len) in node.duals.iter_mut().zip([fm, fnn]) {
+            d.clear();
+            d.resize(len, 0.0);
+        }
+        for x in [&mut node.free, &mut node.xl, &mut node.xu] {
+            x.clear();
+        }
+        let mut guard = self.scratch.borrow_mut();
+        let Scratch { hung, mat, lo, up } = &mut *guard;
+        lo.clear();
+        lo.extend((0..fm).filter(|&i| self.state[0][i].is_none()));
+        up.clear();
+        up.extend((0..fnn).filter(|&j| self.state[1][j].is_none()));
         let (p, q) = (lo.len(), up.len());
-        let mut node = Node { duals: [vec![0.0; fm], vec![0.0; fnn]], free: Vec::new(), xl: Vec::new(), xu: Vec::new(), c_rem: 0, s_rem: 0 };
         let rem = self.s as i64 - self.s_used as i64;
         if rem < (p as i64 - q as i64).abs() || (rem - (p + q) as i64) % 2 != 0 || rem as usize > p + q {
             return (f64::INFINITY, node);
@@ -610,28 +794,32 @@ impl<'a> Search<'a> {
         node.s_rem = s_rem;
         let n = p + fr + xu;
         debug_assert_eq!(n, q + fr + xl);
-        let c = self.rest_matrix(&lo, &up, fr, xl, xu, &self.pair);
-        let (h, u, v) = hungarian_duals(n, &c);
+        self.rest_matrix(mat, lo, up, fr, xl, xu, &self.pair);
+        let h = hung.solve(n, mat);
         if h >= BIG {
             return (f64::INFINITY, node);
         }
+        // (the potentials of the rows and columns, 1-based)
+        let (u, v) = (&hung.u, &hung.v);
         for (a, &i) in lo.iter().enumerate() {
-            node.duals[0][i] = u[a];
+            node.duals[0][i] = u[1 + a];
         }
         for (b, &j) in up.iter().enumerate() {
-            node.duals[1][j] = v[b];
+            node.duals[1][j] = v[1 + b];
         }
-        let sorted = |mut x: Vec<f64>| {
-            x.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
-            let mut pre = vec![0.0];
-            for (k, v) in x.iter().enumerate() {
-                pre.push(pre[k] + v);
+        // prefix sums of the values in ascending order, from 0
+        let sorted = |out: &mut Vec<f64>, vals: &mut dyn Iterator<Item = f64>| {
+            out.clear();
+            out.push(0.0);
+            out.extend(vals);
+            out[1..].sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+            for k in 1..out.len() {
+                out[k] += out[k - 1];
             }
-            pre
         };
-        node.free = sorted((0..fr).map(|k| u[p + k] + v[q + k]).collect());
-        node.xl = sorted((0..xl).map(|k| v[q + fr + k]).collect());
-        node.xu = sorted((0..xu).map(|k| u[p + fr + k]).collect());
+        sorted(&mut node.free, &mut (0..fr).map(|k| u[1 + p + k] + v[1 + q + k]));
+        sorted(&mut node.xl, &mut (0..xl).map(|k| v[1 + q + fr + k]));
+        sorted(&mut node.xu, &mut (0..xu).map(|k| u[1 + p + fr + k]));
         if fr == 0 {
             return (h, node);
         }
@@ -640,18 +828,20 @@ impl<'a> Search<'a> {
         // that spine pays, see `top_k_fixed`); the larger of the two bounds is kept, with its
         // duals.
         let n2 = p + xu;
-        let c2 = self.rest_matrix(&lo, &up, 0, xl, xu, &self.fat);
-        let (h2, u2, v2) = hungarian_duals(n2, &c2);
+        self.rest_matrix(mat, lo, up, 0, xl, xu, &self.fat);
+        let h2 = hung.solve(n2, mat);
         if h2 > h {
+            let (u2, v2) = (&hung.u, &hung.v);
             for (a, &i) in lo.iter().enumerate() {
-                node.duals[0][i] = u2[a];
+                node.duals[0][i] = u2[1 + a];
             }
             for (b, &j) in up.iter().enumerate() {
-                node.duals[1][j] = v2[b];
+                node.duals[1][j] = v2[1 + b];
             }
-            node.free = vec![0.0];
-            node.xl = sorted((0..xl).map(|k| v2[q + k]).collect());
-            node.xu = sorted((0..xu).map(|k| u2[p + k]).collect());
+            node.free.clear();
+            node.free.push(0.0);
+            sorted(&mut node.xl, &mut (0..xl).map(|k| v2[1 + q + k]));
+            sorted(&mut node.xu, &mut (0..xu).map(|k| u2[1 + p + k]));
             return (h2, node);
         }
         (h, node)
@@ -700,10 +890,11 @@ impl<'a> Search<'a> {
     /// `xl` lower-extra columns. A lower and an upper contour pay `spine_pair` as a part's spine,
     /// a contour with a free row or column its `spine` share, an extra its `unpaired` cost.
     #[allow(clippy::too_many_arguments)]
-    fn rest_matrix(&self, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64]) -> Vec<f64> {
+    fn rest_matrix(&self, c: &mut Vec<f64>, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64]) {
         let (p, q, fnn) = (lo.len(), up.len(), self.model.f.n);
         let n = p + fr + xu;
-        let mut c = vec![BIG; n * n];
+        c.clear();
+        c.resize(n * n, BIG);
         for (a, &i) in lo.iter().enumerate() {
             let r = a * n;
             for (b, &j) in up.iter().enumerate() {
@@ -729,7 +920,6 @@ impl<'a> Search<'a> {
                 c[r + b] = self.unpaired[1][j];
             }
         }
-        c
     }
 
     /// Cheap lower bound of the rest after removing `lower`/`upper` members as a part (matched:
@@ -955,13 +1145,16 @@ impl<'a> Search<'a> {
                 }
             }
         }
-        // options: (bound, kind) where kind 0 = E0, 1 = part (stored in `cands`)
-        let mut options: Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)> = Vec::new();
         let kth = self.kth();
         let (h0, node) = self.rest_bound_duals();
         if !h0.is_finite() || !(self.cost + h0 <= kth) {
+            self.spare.borrow_mut().push(node);
             return; // the rest cannot be completed (an infinite bound), or cannot fit
         }
+        // (the node's own buffers: a child's are its own)
+        let mut options = self.spare_options.borrow_mut().pop().unwrap_or_default();
+        options.list.clear();
+        options.arena.clear();
         // E0 of e and its unassigned descendants
         {
             let desc = self.descendants[side][e].clone();
@@ -978,7 +1171,7 @@ impl<'a> Search<'a> {
                 // (its rest's assignment bound) before it branches, and prunes there
                 let cheap = self.cost + c + Self::cheap_rest(&node, h0, gl, gu, false, ds);
                 if cheap <= kth && self.s_used + ds <= self.s {
-                    options.push((cheap, None, c, ds));
+                    options.list.push((cheap, None, c, ds));
                 }
             }
         }
@@ -994,17 +1187,18 @@ impl<'a> Search<'a> {
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
         let mut same: Vec<usize> = vec![e];
         self.grow_same(&pool_same, 0, &mut same, &pool_other, max_extra, kth, side, (h0, &node), &mut options);
-        options.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
+        self.spare.borrow_mut().push(node);
+        options.list.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
 
-        for (bound, part, c, ds) in options {
+        for k in 0..options.list.len() {
+            let (bound, part, c, ds) = options.list[k];
             if self.stopped || bound > self.kth() {
                 break;
             }
             match part {
                 None => {
-                    let desc = self.descendants[side][e].clone();
                     self.state[side][e] = Some(E0);
-                    for &d in &desc {
+                    for &d in &self.descendants[side][e] {
                         self.state[side][d] = Some(E0);
                     }
                     self.cost += c;
@@ -1012,12 +1206,13 @@ impl<'a> Search<'a> {
                     self.dfs(pos + 1);
                     self.s_used -= ds;
                     self.cost -= c;
-                    for &d in &desc {
+                    for &d in &self.descendants[side][e] {
                         self.state[side][d] = None;
                     }
                     self.state[side][e] = None;
                 }
-                Some((a, b)) => {
+                Some((start, na, nb)) => {
+                    let (a, b) = (options.arena[start..start + na].to_vec(), options.arena[start + na..start + na + nb].to_vec());
                     let pid = self.parts.len();
                     let (lo, up) = if side == 0 { (a, b) } else { (b, a) };
                     for &x in &lo {
@@ -1042,6 +1237,7 @@ impl<'a> Search<'a> {
                 }
             }
         }
+        self.spare_options.borrow_mut().push(options);
     }
 
     /// True (and the search stopped) once the deadline has passed; the clock is read every
@@ -1097,9 +1293,9 @@ impl<'a> Search<'a> {
         let xmax = |sd: usize| if sd == 0 { max_inc(&nd.xl) } else { max_inc(&nd.xu) };
         let fmax = max_inc(&nd.free).max(0.0);
         let gain = |sd: usize, y: usize| self.own[sd][y] + 0.5 * w_join * self.nn[sd][y] - nd.duals[sd][y] - xmax(sd) - fmax;
-        let mut gains: Vec<f64> = add_same.iter().map(|&y| gain(side, y)).chain(add_other.iter().map(|&y| gain(osd, y)))
-            .filter(|&g| g < 0.0)
-            .collect();
+        let mut gains = self.gains.borrow_mut();
+        gains.clear();
+        gains.extend(add_same.iter().map(|&y| gain(side, y)).chain(add_other.iter().map(|&y| gain(osd, y))).filter(|&g| g < 0.0));
         gains.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
         base + gains.iter().take(room).sum::<f64>() - 1e-9 <= kth
     }
@@ -1107,7 +1303,7 @@ impl<'a> Search<'a> {
     /// Chooses extra members of e's side (ascending), then members of the other side.
     #[allow(clippy::too_many_arguments)]
     fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, pool_other: &[usize], max_extra: usize,
-                 kth: f64, side: usize, node: (f64, &Node), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+                 kth: f64, side: usize, node: (f64, &Node), out: &mut Options) {
         if self.out_of_time() {
             return;
         }
@@ -1137,7 +1333,7 @@ impl<'a> Search<'a> {
 
     #[allow(clippy::too_many_arguments)]
     fn grow_other(&mut self, pool: &[usize], from: usize, same: &[usize], other: &mut Vec<usize>, max_extra: usize,
-                  kth: f64, side: usize, node: (f64, &Node), out: &mut Vec<(f64, Option<(Vec<usize>, Vec<usize>)>, f64, usize)>) {
+                  kth: f64, side: usize, node: (f64, &Node), out: &mut Options) {
         let extra = same.len() + other.len();
         if extra > max_extra.saturating_add(2) || self.out_of_time() {
             return;
@@ -1158,7 +1354,10 @@ impl<'a> Search<'a> {
                     let (gl, gu) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
                     let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, gl, gu, true, extra);
                     if cheap <= kth && c.is_finite() {
-                        out.push((cheap, Some((same.to_vec(), other.clone())), c, extra));
+                        let start = out.arena.len();
+                        out.arena.extend_from_slice(same);
+                        out.arena.extend_from_slice(other);
+                        out.list.push((cheap, Some((start, same.len(), other.len())), c, extra));
                     }
                     if k + 1 < pool.len() && self.supersets_may_fit(same, other, &[], &pool[k + 1..], max_extra - extra, kth, side, node) {
                         self.grow_other(pool, k + 1, same, other, max_extra, kth, side, node, out);
@@ -1396,6 +1595,10 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         rank_pos,
         block_ctx: None,
         pair_ok: vec![true; m * n],
+        scratch: Default::default(),
+        spare: Default::default(),
+        gains: Default::default(),
+        spare_options: Default::default(),
     };
     if k > 0 {
         search.dfs(0);
@@ -1528,7 +1731,12 @@ mod tests {
         let (lc, lp) = slice(&mut rng, cells, 2.0);
         let (uc, up) = slice(&mut rng, cells, 2.0);
         let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
-        let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        let mut f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        if seed % 2 == 1 {
+            // continuation scores (the default objective charges them to vanishing contours)
+            let (cl, cu) = ((0..lc.len()).map(|_| rng.next()).collect(), (0..uc.len()).map(|_| rng.next()).collect());
+            f = f.with_continuation(cl, cu).unwrap();
+        }
         let s = if s_fixed { Some(crate::count::min_singularities(&lt, &ut).unwrap()) } else { None };
         let total: u64 = match s {
             Some(s) => crate::count::count(&lt, &ut, Some(s)).unwrap().try_into().unwrap(),
@@ -1556,6 +1764,46 @@ mod tests {
             assert_eq!(a.parts, b.parts, "seed {seed} (cost {})", a.cost);
             assert_eq!(a.e0, b.e0, "seed {seed}");
         }
+    }
+
+    #[test]
+    fn continuation_scores_follow_the_motion() {
+        let sq = |x: f64, y: f64, a: f64| vec![[x, y], [x + a, y], [x + a, y + a], [x, y + a]];
+        // a square moving 2 a slice lands inside the next slice's square
+        let s = continuation_scores(&[sq(0.0, 0.0, 4.0)], &[1], &[sq(2.0, 0.0, 4.0)], &[1], &[sq(4.0, 0.0, 4.0)], &[1]).unwrap();
+        assert_eq!(s, vec![1.0]);
+        // the next slice's square lies off the path: exp(-d / r) with d the gap to it
+        let s = continuation_scores(&[sq(0.0, 0.0, 4.0)], &[1], &[sq(2.0, 0.0, 4.0)], &[1], &[sq(4.0, 10.0, 4.0)], &[1]).unwrap();
+        let (d, r) = (10.0 - 2.0, (16.0 / std::f64::consts::PI).sqrt()); // from (6, 2) up to y = 10
+        assert!((s[0] - (-d / r).exp()).abs() < 1e-12, "{s:?}");
+        // nothing beyond within two radii: no continuation; a hole does not continue an outer
+        // contour, nor land on one
+        let far = continuation_scores(&[sq(40.0, 0.0, 4.0)], &[1], &[sq(2.0, 0.0, 4.0)], &[1], &[sq(4.0, 0.0, 4.0)], &[1]).unwrap();
+        assert_eq!(far, vec![0.0]);
+        let hole = continuation_scores(&[sq(0.0, 0.0, 4.0)], &[2], &[sq(2.0, 0.0, 4.0)], &[1], &[sq(4.0, 0.0, 4.0)], &[1]).unwrap();
+        assert_eq!(hole, vec![0.0]);
+        let lands_on_hole = continuation_scores(&[sq(0.0, 0.0, 4.0)], &[1], &[sq(2.0, 0.0, 4.0)], &[1], &[sq(4.0, 0.0, 4.0)], &[2]).unwrap();
+        assert_eq!(lands_on_hole, vec![0.0]);
+        // of two contours beyond that overlap it, the larger overlap is the one it continues
+        let two = continuation_scores(&[sq(-1.0, 0.0, 4.0), sq(3.5, 0.0, 1.0)], &[1, 1], &[sq(2.0, 0.0, 4.0)], &[1],
+                                      &[sq(5.0, 0.0, 4.0)], &[1]).unwrap();
+        assert_eq!(two, vec![1.0]);
+        assert!(continuation_scores(&[], &[1], &[], &[], &[], &[]).is_err());
+    }
+
+    #[test]
+    fn a_vanishing_contour_pays_its_continuation() {
+        let (lc, uc) = (vec![circle(0.0, 0.0, 3.0), circle(20.0, 0.0, 3.0)], vec![circle(0.0, 0.0, 3.0)]);
+        let (lt, ut) = (ContourTree::from_parents(&[-1, -1]).unwrap(), ContourTree::from_parents(&[-1]).unwrap());
+        let base = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        let with = base.clone().with_continuation(vec![0.0, 0.75], vec![0.0]).unwrap();
+        let obj = Objective::overlap();
+        let (a, b) = (top_k(&lt, &ut, &base, obj, 1, None, u64::MAX), top_k(&lt, &ut, &with, obj, 1, None, u64::MAX));
+        assert_eq!(a.best[0].e0, [vec![1], vec![]]);
+        assert_eq!(b.best[0].e0, a.best[0].e0);
+        assert!((b.best[0].cost - a.best[0].cost - obj.w_cont * 0.75).abs() < 1e-12);
+        assert!(base.clone().with_continuation(vec![0.0], vec![0.0]).is_err());
+        assert!(base.with_continuation(vec![0.0, 1.5], vec![0.0]).is_err());
     }
 
     #[test]

@@ -18,6 +18,13 @@ fn ranked_to_raw(lt: &ContourTree, ut: &ContourTree, r: &ranking::Ranked) -> Res
     Ok((r.cost, r.singularities, lf, lp, uf, up, matching, pts))
 }
 
+fn with_continuation(f: ranking::Features, c: Option<(Vec<f64>, Vec<f64>)>) -> Result<ranking::Features, CoreError> {
+    match c {
+        Some((lower, upper)) => f.with_continuation(lower, upper),
+        None => Ok(f),
+    }
+}
+
 fn contours(points: &numpy::PyReadonlyArray2<'_, f64>, offsets: &[usize]) -> PyResult<Vec<Vec<Pt>>> {
     let p = points_of(points)?;
     check_offsets(p.len(), offsets)?;
@@ -33,7 +40,7 @@ fn contours(points: &numpy::PyReadonlyArray2<'_, f64>, offsets: &[usize]) -> PyR
 /// upper_block_parents, matching, singular_points). `brute=True` scores every candidate
 /// instead (for tests).
 #[pyfunction]
-#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false, time_limit=None))]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false, time_limit=None, continuation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn rank(
     py: Python<'_>,
@@ -51,6 +58,7 @@ pub fn rank(
     node_limit: u64,
     brute: bool,
     time_limit: Option<f64>,
+    continuation: Option<(Vec<f64>, Vec<f64>)>,
 ) -> PyResult<(Vec<RawRanked>, bool, u64)> {
     let deadline = match time_limit {
         Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
@@ -69,7 +77,7 @@ pub fn rank(
         if let Some(s) = s {
             toposlice_core::count::blocks_for(&lt, &ut, Some(s))?;
         }
-        let f = ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?;
+        let f = with_continuation(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation)?;
         let (best, exhaustive, nodes) = if brute {
             let mut all = ranking::brute_force(&lt, &ut, &f, obj, s)?;
             all.truncate(k);
@@ -98,12 +106,14 @@ pub fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_
 }
 
 /// candidate_terms(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets,
-///                 upper_parents, spacing, cover_radius, candidates) -> list of 7-tuples
+///                 upper_parents, spacing, cover_radius, candidates, continuation=None)
+///                 -> list of tuples (one value per term)
 ///
 /// The overlap objective's terms (`toposlice_core::rank::TERMS`) of each candidate, given by
 /// its components (lower contours, upper contours); a candidate's cost under weights `w` is
 /// the dot product (for fitting the weights).
 #[pyfunction]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, cover_radius, candidates, continuation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn candidate_terms(
     py: Python<'_>,
@@ -116,7 +126,8 @@ pub fn candidate_terms(
     spacing: f64,
     cover_radius: f64,
     candidates: Vec<Vec<(Vec<usize>, Vec<usize>)>>,
-) -> PyResult<Vec<[f64; 7]>> {
+    continuation: Option<(Vec<f64>, Vec<f64>)>,
+) -> PyResult<Vec<[f64; ranking::TERMS.len()]>> {
     if !(cover_radius.is_finite() && cover_radius >= 0.0) {
         return Err(out_of_range(format!("cover_radius must be a finite number >= 0, got {cover_radius}")));
     }
@@ -124,7 +135,7 @@ pub fn candidate_terms(
     let uc = contours(&upper_points, &upper_offsets)?;
     guarded(py, move || {
         let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
-        let f = ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?;
+        let f = with_continuation(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation)?;
         let mut out = Vec::with_capacity(candidates.len());
         for comps in &candidates {
             // validated as a candidate of these trees, then split into parts and vanishing contours
@@ -151,6 +162,31 @@ pub fn candidate_terms(
         }
         Ok(out)
     })
+}
+
+/// continuation_scores(beyond_points, beyond_offsets, beyond_depths, points, offsets, depths,
+///                     toward_points, toward_offsets, toward_depths) -> list of float
+///
+/// The continuation score of each contour of a slice toward the other slice of an interspace,
+/// given the slice beyond it (`toposlice_core::rank::continuation_scores`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn continuation_scores(
+    py: Python<'_>,
+    beyond_points: numpy::PyReadonlyArray2<'_, f64>,
+    beyond_offsets: Vec<usize>,
+    beyond_depths: Vec<usize>,
+    points: numpy::PyReadonlyArray2<'_, f64>,
+    offsets: Vec<usize>,
+    depths: Vec<usize>,
+    toward_points: numpy::PyReadonlyArray2<'_, f64>,
+    toward_offsets: Vec<usize>,
+    toward_depths: Vec<usize>,
+) -> PyResult<Vec<f64>> {
+    let b = contours(&beyond_points, &beyond_offsets)?;
+    let x = contours(&points, &offsets)?;
+    let t = contours(&toward_points, &toward_offsets)?;
+    guarded(py, move || ranking::continuation_scores(&b, &beyond_depths, &x, &depths, &t, &toward_depths))
 }
 
 /// priced_programme(sizes, lists, handle, short_handle, component, speck, start, last_group,

@@ -20,9 +20,14 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     slice covers with the same kind of region (material over a vanishing outer contour, void
     over a vanishing hole): a contour whose cap would run into the other slice's region is
     more likely joined than closed, unless it is small against the spacing (``f(x)`` as for
-    the cover: a speck of a planning system closes within the interspace).
+    the cover: a speck of a planning system closes within the interspace); plus
+    ``w_continuation continuation(x)`` where the interspace lies in a stack: how well ``x``,
+    carried on as it moves from its slice's neighbour beyond the interspace, lands on the other
+    slice's region (:func:`continuation_scores`): a limb that goes on is more likely joined
+    than ended.
     Default weights (session 2, tuned on the shared meshes): singular_point 0.6, cover 1,
-    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3. The weights that the
+    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3; continuation
+    fitted with those fixed (issue 13, ``--cross-validate --fixed-weights``). The weights that the
     leave-one-mesh-out protocol of ``benchmarks/topology_accuracy.py --cross-validate`` fits
     score better held out but make the exact search several times slower (``benchmarks/RESULTS.md``).
 
@@ -65,7 +70,7 @@ from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
 __all__ = ["OBJECTIVES", "WEIGHTS", "TERMS", "CALIBRATION", "Ranking", "rank_interspace", "inexact_note", "clusters",
-           "cost_terms", "confidence_from_margin"]
+           "cost_terms", "confidence_from_margin", "continuation_scores"]
 
 #: The objectives by name (defined in the core's ``rank`` module: adding one there adds it here,
 #: to the API's checks and to the CLI's choices).
@@ -211,24 +216,70 @@ def check_objective(objective: str) -> str:
     return objective
 
 
+def continuation_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
+    """The continuation score of each contour of an interspace's two slices: ``(lower (m,)
+    float64, upper (n,) float64)``, each in [0, 1].
+
+    Notes
+    -----
+    A contour of the lower slice is read as continuing from the contour of its depth parity
+    nearest to it on the slice below (``interspace.below``: regions that overlap, the largest
+    overlap first, or boundaries within 2 equivalent radii r). Carried on at the same step,
+    its area centroid c would reach ``2 c - c_below`` on the upper plane; its score is
+    ``exp(-d / r)``, d the distance from there to the nearest upper region of its parity (0
+    inside one; 0 beyond 20 r). The upper slice's contours alike, from ``interspace.above``
+    toward the lower plane. Without a slice beyond (the ends of the stack), or with no contour
+    near enough on it, a score is 0. A contour that would land on the other slice, yet
+    vanishes in the interspace, is less plausible: the overlap objective charges its score
+    times the ``continuation`` weight.
+
+    Examples
+    --------
+    >>> from toposlice.stack import ContourStack
+    >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+    >>> st = ContourStack.from_slices([(0.0, [sq(0, 4)]), (1.0, [sq(2, 4)]), (2.0, [sq(4, 4)])])
+    >>> lower, upper = continuation_scores(st.interspace(1))
+    >>> float(lower[0]), float(upper[0])  # the square moves 2 a slice: it lands on the next
+    (1.0, 0.0)
+    """
+    out = []
+    for sl, beyond, toward in ((interspace.lower, getattr(interspace, "below", None), interspace.upper),
+                               (interspace.upper, getattr(interspace, "above", None), interspace.lower)):
+        if beyond is None or not len(sl.contours) or not len(beyond.contours) or not len(toward.contours):
+            out.append(np.zeros(len(sl.contours)))
+            continue
+        (bp, bo), (xp, xo), (tp, to) = _pack(beyond.contours), _pack(sl.contours), _pack(toward.contours)
+        out.append(np.asarray(_core.continuation_scores(bp, bo, list(beyond.depths()), xp, xo, list(sl.depths()),
+                                                        tp, to, list(toward.depths())), dtype=np.float64))
+    return out[0], out[1]
+
+
 def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = None,
                     objective: str = DEFAULT_OBJECTIVE, weights: dict | None = None,
                     node_limit: int = NODE_LIMIT, time_limit: float | None = None,
-                    fast_path: bool = True, _brute: bool = False) -> Ranking:
+                    fast_path: bool = True, continuation=None, _brute: bool = False) -> Ranking:
     """Rank the candidates between two slices (see :meth:`toposlice.Interspace.ranked`).
 
     ``time_limit``: seconds for the exact search (default :data:`SEARCH_TIME_LIMIT`;
-    ``math.inf`` for none); ``fast_path``: when it runs out, rank by clusters (module notes).
+    ``math.inf`` for none); ``fast_path``: when it runs out, rank by clusters (module notes);
+    ``continuation``: the contours' continuation scores (:func:`continuation_scores`), or
+    None for none (two slices without a stack around them).
     """
     import dataclasses
 
+    if continuation is not None:
+        continuation = tuple(np.ascontiguousarray(c, dtype=np.float64) for c in continuation)
+        if len(continuation) != 2 or continuation[0].shape != (len(lower.contours),) \
+                or continuation[1].shape != (len(upper.contours),):
+            raise OutOfRangeError("continuation must be two arrays, one score per contour of each slice")
     r = _rank_interspace(lower, upper, k=k, singularities=singularities, objective=objective, weights=weights,
-                         node_limit=node_limit, time_limit=time_limit, fast_path=fast_path, _brute=_brute)
+                         node_limit=node_limit, time_limit=time_limit, fast_path=fast_path, _brute=_brute,
+                         continuation=continuation)
     return dataclasses.replace(r, custom_weights=bool(weights)) if weights else r
 
 
 def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node_limit, time_limit, fast_path,
-                     _brute) -> Ranking:
+                     _brute, continuation=None) -> Ranking:
     check_objective(objective)
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
         raise OutOfRangeError(f"k must be a non-negative integer, got {k!r}")
@@ -245,22 +296,22 @@ def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node
     m, n = len(lower.contours), len(upper.contours)
     if m + n > EXACT_CONTOURS and s is None and fast_path and k > 0 and not _brute:
         # beyond exact search (each node's bound is an assignment of m x n): clusters only
-        fast = _rank_by_clusters(lower, upper, k, objective, w, nodes, t)
+        fast = _rank_by_clusters(lower, upper, k, objective, w, nodes, t, continuation)
         if fast is not None:
             return fast
-    r = _rank_once(lower, upper, k, s, objective, w, nodes, t, _brute)
+    r = _rank_once(lower, upper, k, s, objective, w, nodes, t, _brute, continuation)
     if r.exhaustive or k == 0:
         return r
     fast = None
     if fast_path and s is None:
-        fast = _rank_by_clusters(lower, upper, k, objective, w, nodes, t)
+        fast = _rank_by_clusters(lower, upper, k, objective, w, nodes, t, continuation)
     if fast is not None and (not r.candidates or fast.candidates[0].cost <= r.candidates[0].cost + 1e-12):
         return fast
     if r.candidates:
         return r
     # the budget ran out before any candidate: every contour vanishes (always a candidate)
     if s is None or s == m + n:
-        v = _rank_once(lower, upper, 1, m + n, objective, w, nodes, float("inf"), True)
+        v = _rank_once(lower, upper, 1, m + n, objective, w, nodes, float("inf"), True, continuation)
         return Ranking(candidates=v.candidates, objective=objective, singularities=s, exhaustive=False,
                        nodes=0, trees=v.trees, method="partial")
     return r
@@ -268,7 +319,7 @@ def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node
 
 
 def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarray:
-    """The overlap objective's terms of each candidate: ``(n, 7) float64`` in :data:`TERMS`
+    """The overlap objective's terms of each candidate: ``(n, len(TERMS)) float64`` in :data:`TERMS`
     order, so that a candidate's cost under weights ``w`` is ``terms @ [w[t] for t in TERMS]``
     (``cover_radius`` shapes the ``cover`` term and is not a multiplier).
 
@@ -283,7 +334,7 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
     >>> from toposlice.stack import ContourStack
     >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
     >>> it = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(1, 3)])]).interspace(0)
-    >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5)
+    >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5, continuation=1)
     >>> best = it.ranked(1, weights=dict(w, cover_radius=1.0)).best
     >>> t = cost_terms(it, [best])
     >>> bool(np.isclose(t[0] @ [w[n] for n in TERMS], best.cost))
@@ -295,8 +346,10 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
         return np.zeros((0, len(TERMS)))
     lp, lo = _pack(lower.contours)
     up, uo = _pack(upper.contours)
+    cont = continuation_scores(interspace)
     raw = _core.candidate_terms(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
-                                float(upper.z - lower.z), float(cover_radius), comps)
+                                float(upper.z - lower.z), float(cover_radius), comps,
+                                (cont[0].tolist(), cont[1].tolist()))
     return np.asarray(raw, dtype=np.float64).reshape(-1, len(TERMS))
 
 
@@ -320,12 +373,13 @@ def _weights(weights) -> list:
     return out
 
 
-def _rank_once(lower, upper, k, s, objective, w, node_limit, time_limit, brute=False) -> Ranking:
+def _rank_once(lower, upper, k, s, objective, w, node_limit, time_limit, brute=False, continuation=None) -> Ranking:
     lp, lo = _pack(lower.contours)
     up, uo = _pack(upper.contours)
+    cont = None if continuation is None else (continuation[0].tolist(), continuation[1].tolist())
     raws, exhaustive, nodes = _core.rank(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                          float(upper.z - lower.z), objective, w, int(k), s, node_limit, brute,
-                                         None if time_limit == float("inf") else time_limit)
+                                         None if time_limit == float("inf") else time_limit, cont)
     cands = tuple(_wrap(None, raw[2:], rank=r, cost=raw[0]) for r, raw in enumerate(raws))
     return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes,
                    trees=(tuple(lower.contour_tree()), tuple(upper.contour_tree())),
@@ -407,7 +461,7 @@ def clusters(lower, upper, spacing: float, max_contours: int = CLUSTER_CONTOURS)
     return out
 
 
-def _rank_by_clusters(lower, upper, k, objective, w, node_limit, time_limit) -> Ranking | None:
+def _rank_by_clusters(lower, upper, k, objective, w, node_limit, time_limit, continuation=None) -> Ranking | None:
     import heapq
 
     groups = clusters(lower, upper, upper.z - lower.z)
@@ -416,7 +470,8 @@ def _rank_by_clusters(lower, upper, k, objective, w, node_limit, time_limit) -> 
     per = []  # per cluster: list of (cost, components in global indices)
     each = max(0.05, time_limit / len(groups))
     for lo, up in groups:
-        r = _rank_once(_subslice(lower, lo), _subslice(upper, up), k, None, objective, w, node_limit, each)
+        sub = None if continuation is None else (continuation[0][lo], continuation[1][up])
+        r = _rank_once(_subslice(lower, lo), _subslice(upper, up), k, None, objective, w, node_limit, each, False, sub)
         if not r.candidates:
             return None
         per.append([(c.cost, [(tuple(lo[a] for a in ca), tuple(up[b] for b in cb)) for ca, cb in c.components])

@@ -112,7 +112,7 @@ fn rounding_margin(chunks: &[&Chunks]) -> f64 {
 }
 
 /// Distance between two boxes (0 when they overlap).
-fn box_distance(a: &BBox, b: &BBox) -> f64 {
+pub fn box_distance(a: &BBox, b: &BBox) -> f64 {
     let dx = (a.min[0] - b.max[0]).max(b.min[0] - a.max[0]).max(0.0);
     let dy = (a.min[1] - b.max[1]).max(b.min[1] - a.max[1]).max(0.0);
     (dx * dx + dy * dy).sqrt()

@@ -547,7 +547,7 @@ pub fn split_self_touching(pts: &[Pt], tol: Tolerance) -> Vec<Vec<Pt>> {
 
 mod area;
 mod sdf;
-pub use area::{boundary_distance, centroid, intersection_area};
+pub use area::{boundary_distance, box_distance, centroid, intersection_area};
 pub use sdf::signed_distance_grid;
 
 #[cfg(test)]
