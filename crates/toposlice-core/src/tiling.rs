@@ -25,25 +25,36 @@ fn tri_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 struct Grid<'a> {
     p: &'a [[f64; 3]],
     q: &'a [[f64; 3]],
-    /// The two step costs of every span, `(i mod m) * n + (t mod n)`, computed once (the
-    /// divide and conquer visits each span about log n times); empty for very large pairs.
+    /// The two step costs of every span `(i, t)` the paths use (`i <= m`, `t <= 2 n`), at
+    /// `i * stride + t`, computed once (the divide and conquer visits each span about log n
+    /// times) and laid out unrolled (row m is row 0, column n + t is column t), so that no
+    /// index wraps; empty for very large pairs.
     cost_p: Vec<f64>,
     cost_q: Vec<f64>,
+    stride: usize,
 }
 
 impl<'a> Grid<'a> {
     fn new(p: &'a [[f64; 3]], q: &'a [[f64; 3]]) -> Self {
         let (m, n) = (p.len(), q.len());
-        let mut g = Grid { p, q, cost_p: Vec::new(), cost_q: Vec::new() };
+        let stride = 2 * n + 1;
+        let mut g = Grid { p, q, cost_p: Vec::new(), cost_q: Vec::new(), stride };
         if m * n <= 4_000_000 {
-            let mut cp = Vec::with_capacity(m * n);
-            let mut cq = Vec::with_capacity(m * n);
+            let mut cp = vec![0.0; (m + 1) * stride];
+            let mut cq = vec![0.0; (m + 1) * stride];
             for i in 0..m {
+                let row = i * stride;
                 for t in 0..n {
-                    cp.push(tri_area(p[i], p[(i + 1) % m], q[t]));
-                    cq.push(tri_area(p[i], q[t], q[(t + 1) % n]));
+                    cp[row + t] = tri_area(p[i], p[(i + 1) % m], q[t]);
+                    cq[row + t] = tri_area(p[i], q[t], q[(t + 1) % n]);
                 }
+                cp.copy_within(row..row + n, row + n);
+                cq.copy_within(row..row + n, row + n);
+                cp[row + 2 * n] = cp[row];
+                cq[row + 2 * n] = cq[row];
             }
+            cp.copy_within(0..stride, m * stride);
+            cq.copy_within(0..stride, m * stride);
             g.cost_p = cp;
             g.cost_q = cq;
         }
@@ -63,14 +74,15 @@ impl<'a> Grid<'a> {
         }
         self.cost_p[self.at(i, t)]
     }
-    /// The index of span `(i mod m, t mod n)` in the step costs (without a division for the
-    /// rows and columns the paths use, `i <= m` and `t < 2 n`).
+    /// The index of span `(i, t)` in the step costs (`i <= m` and `t <= 2 n` directly, others
+    /// reduced modulo m and n).
     #[inline]
     fn at(&self, i: usize, t: usize) -> usize {
         let (m, n) = (self.p.len(), self.q.len());
-        let i = if i < m { i } else if i < 2 * m { i - m } else { i % m };
-        let t = if t < n { t } else if t < 2 * n { t - n } else { t % n };
-        i * n + t
+        if i <= m && t <= 2 * n {
+            return i * self.stride + t;
+        }
+        (i % m) * self.stride + t % n
     }
     /// Cost of advancing on Q from span (i, t).
     #[inline]
