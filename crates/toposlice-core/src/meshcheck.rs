@@ -227,10 +227,12 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
         m
     });
     let mut entries: Vec<(u64, u32)> = Vec::new();
+    // each face's first cell along each axis (the cell of its box's lower corner)
+    let first: Vec<[usize; 3]> = boxes.iter().map(|(a, _)| [idx(*a, 0), idx(*a, 1), idx(*a, 2)]).collect();
     for (i, (a, b)) in boxes.iter().enumerate() {
-        for x in idx(*a, 0)..=idx(*b, 0) {
-            for y in idx(*a, 1)..=idx(*b, 1) {
-                for z in idx(*a, 2)..=idx(*b, 2) {
+        for x in first[i][0]..=idx(*b, 0) {
+            for y in first[i][1]..=idx(*b, 1) {
+                for z in first[i][2]..=idx(*b, 2) {
                     let c = cell_id(x, y, z);
                     if marked.as_ref().is_none_or(|m| m.contains(&c)) {
                         entries.push((c, i as u32));
@@ -260,7 +262,8 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     let mut out: Vec<(usize, usize)> = groups
         .par_iter()
         .flat_map_iter(|&(s0, s1)| {
-            let c = entries[s0].0;
+            let c = entries[s0].0 as usize;
+            let cell = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
             let list = &entries[s0..s1];
             let mut found = Vec::new();
             for (a, &(_, i)) in list.iter().enumerate() {
@@ -271,13 +274,15 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                             continue;
                         }
                     }
-                    let (bi, bj) = (boxes[i], boxes[j]);
-                    if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
+                    // test each pair once: in the cell of the lower corner of the boxes' overlap
+                    // (the cell index is monotone in the coordinate: that corner's cell is the
+                    // larger of the two first cells, axis by axis)
+                    let (fi, fj) = (first[i], first[j]);
+                    if (0..3).any(|k| fi[k].max(fj[k]) != cell[k]) {
                         continue;
                     }
-                    // test each pair once: in the cell of the lower corner of the boxes' overlap
-                    let corner = [bi.0[0].max(bj.0[0]), bi.0[1].max(bj.0[1]), bi.0[2].max(bj.0[2])];
-                    if cell_id(idx(corner, 0), idx(corner, 1), idx(corner, 2)) != c {
+                    let (bi, bj) = (boxes[i], boxes[j]);
+                    if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
                         continue;
                     }
                     if faces_cross(vertices, &faces[i], &faces[j]) {
