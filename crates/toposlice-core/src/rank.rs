@@ -764,7 +764,10 @@ impl<'a> Search<'a> {
     /// `p − c_rem` lower and `q − c_rem` upper contours are extras (a join's other member, or a
     /// vanishing contour), each paying a lower bound of its share. With the dual potentials,
     /// dropping rows and columns gives a lower bound of any smaller problem (see `Node`).
-    fn rest_bound_duals(&self) -> (f64, Node) {
+    ///
+    /// `slack`: the most the rest may cost for the node to be searched; a first bound above it
+    /// is returned as it is (the node is cut whatever the second would add).
+    fn rest_bound_duals(&self, slack: f64) -> (f64, Node) {
         let (fm, fnn) = (self.model.f.m, self.model.f.n);
         let mut node = self.spare.borrow_mut().pop().unwrap_or_else(|| Node {
             duals: [Vec::new(), Vec::new()], free: Vec::new(), xl: Vec::new(), xu: Vec::new(), c_rem: 0, s_rem: 0 });
@@ -820,7 +823,7 @@ impl<'a> Search<'a> {
         sorted(&mut node.free, &mut (0..fr).map(|k| u[1 + p + k] + v[1 + q + k]));
         sorted(&mut node.xl, &mut (0..xl).map(|k| v[1 + q + fr + k]));
         sorted(&mut node.xu, &mut (0..xu).map(|k| u[1 + p + fr + k]));
-        if fr == 0 {
+        if fr == 0 || !(h <= slack) {
             return (h, node);
         }
         // The same bound without free rows, every spine paying at least `fat` (its own
@@ -1146,7 +1149,7 @@ impl<'a> Search<'a> {
             }
         }
         let kth = self.kth();
-        let (h0, node) = self.rest_bound_duals();
+        let (h0, node) = self.rest_bound_duals(kth - self.cost);
         if !h0.is_finite() || !(self.cost + h0 <= kth) {
             self.spare.borrow_mut().push(node);
             return; // the rest cannot be completed (an infinite bound), or cannot fit
