@@ -118,10 +118,19 @@ def test_fertility_genus_4_one_component():
     st = ms.stack()
     res = st.best_topology(components=1, genus=4)
     assert (res.topology.components, res.topology.genus) == (1, 4) and res.exact
-    free = st.best_topology().topology
-    assert free.genus != 4  # the constraint changes the answer
     hits = sum(frozenset(c.components) == t.components for c, t in zip(res.topology.choices, ms.truths))
     assert hits >= len(ms.truths) - 1
+    # the per-interspace optimum already has the true genus here (the continuation term); it
+    # is then the constrained optimum too
+    free = st.best_topology().topology
+    assert free.cost <= res.topology.cost + 1e-9
+    if (free.components, free.genus) == (1, 4):
+        assert abs(free.cost - res.topology.cost) < 1e-9
+    # without that term the free optimum has another genus, and the constraint changes the answer
+    w = {"continuation": 0.0}
+    old = st.best_topology(components=1, genus=4, weights=w)
+    assert (old.topology.components, old.topology.genus) == (1, 4) and old.exact
+    assert st.best_topology(weights=w).topology.genus != 4
 
 
 @pytest.mark.parametrize("components,genus", [(1, None), (None, 1), (2, None), (None, 0), (1, 0), (2, 1)])

@@ -520,6 +520,18 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
 BUILDABLE_TRIES = 3
 
 
+def _fewest_handles_prices() -> dict:
+    from ..topology.stack_topology import PRICES
+
+    # every handle far dearer than any difference of interspace costs: the fewest handles first
+    return dict(PRICES, handle=PRICES["handle"] + 1e3, short_handle=PRICES["short_handle"] + 1e3)
+
+
+#: The prices of a choice made again to avoid a crossing, when the cheapest one would add a
+#: handle (see :func:`_buildable`).
+_FEWEST_HANDLES = _fewest_handles_prices()
+
+
 def _near_crossings(r: Reconstruction, n_its: int) -> list:
     """The interspaces whose choice may have made a crossing of ``r``: a block's surface bends
     toward its neighbours' (the morph, the smoothing), so a crossing in block k may come from
@@ -536,8 +548,10 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
     or beside an interspace whose whole-stack choice is not that interspace's own best (a join
     or a piece the prices asked for), the choice is excluded there and the whole stack is chosen again,
     exactly, over the others (up to :data:`BUILDABLE_TRIES` times, rebuilding only the touched
-    blocks); what still crosses then goes back to each interspace's own best there. The
-    surface with the fewest crossing pairs is kept, and a warning says what was changed."""
+    blocks); what still crosses then goes back to each interspace's own best there. A choice
+    made again never has more handles than the first one where a choice without them exists
+    (avoiding a crossing is no evidence of a handle). The surface with the fewest crossing pairs
+    is kept, and a warning says what was changed."""
     from ..errors import ToposliceError
     from ..topology.stack_topology import best_priced
 
@@ -555,6 +569,12 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
             excluded.setdefault(i, set()).add(cur.choices[i].components)
         try:
             chosen = best_priced(stack, rankings=ranked, exclude=excluded, **search)
+            if chosen.topology.genus > r.report.genus:
+                # a choice that avoids a crossing is no evidence of a handle: the one with the
+                # fewest handles first, kept where it has no more than the first choice had
+                fewest = best_priced(stack, rankings=ranked, exclude=excluded, prices=_FEWEST_HANDLES, **search)
+                if fewest.topology.genus <= r.report.genus:
+                    chosen = fewest
         except ToposliceError:
             break
         try:  # (a choice whose mesh is not its predicted surface ends the search)
