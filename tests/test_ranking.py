@@ -193,7 +193,9 @@ def test_a_contour_that_would_go_on_costs_more_to_end():
     comps = (((0,), (0,)), ((1,), ()), ((), (1,)))  # the limb ends, and a new one starts
     cands = {w: {c.components: c.cost for c in it.ranked(50, weights={"continuation": w})} for w in (0.0, 2.0)}
     lo, up = it.continuation()
-    assert math.isclose(cands[2.0][comps] - cands[0.0][comps], 2.0 * (lo[1] + up[1]))
+    # each vanishing contour's score, scaled as the cover term is (min(1, r / (cover_radius h)))
+    scale = [min(1.0, math.sqrt(a / math.pi) / it.spacing) for a in (it.lower.areas()[1], it.upper.areas()[1])]
+    assert math.isclose(cands[2.0][comps] - cands[0.0][comps], 2.0 * (scale[0] * lo[1] + scale[1] * up[1]))
     assert cands[2.0][(((0,), (0,)), ((1,), (1,)))] == cands[0.0][(((0,), (0,)), ((1,), (1,)))]
 
 

@@ -55,7 +55,8 @@ pub struct Objective {
     pub w_buried: f64,
     /// Weight of a vanishing contour's *continuation* ([`Features::continuation`]): how well
     /// the contour, carried on as it moves from the slice beyond, lands on a contour of the
-    /// other slice of the interspace (Overlap).
+    /// other slice of the interspace (Overlap), times min(1, r / (κ h)) as the cover term (a
+    /// speck small against the spacing may end within the interspace).
     pub w_cont: f64,
 }
 
@@ -439,7 +440,9 @@ impl Model<'_> {
                 // scaled as the cover term is: a speck small against the spacing may close under the
                 // other slice's material within the interspace (it is below what the slices resolve)
                 let buried = if self.obj.w_buried != 0.0 { self.obj.w_buried * self.cover_scale(side, x) * self.buried(side, x) } else { 0.0 };
-                let cont = if self.obj.w_cont != 0.0 { self.obj.w_cont * self.f.continuation[side][x] } else { 0.0 };
+                // scaled as the cover and buried terms are: a contour small against the spacing
+                // may end within the interspace whatever its neighbours do (a speck)
+                let cont = if self.obj.w_cont != 0.0 { self.obj.w_cont * self.cover_scale(side, x) * self.f.continuation[side][x] } else { 0.0 };
                 self.obj.w_sing + self.obj.w_vanish * r / self.f.h + buried + cont
             }
             ObjectiveKind::Paper => self.obj.w_sing,
@@ -1800,11 +1803,21 @@ mod tests {
         let (lt, ut) = (ContourTree::from_parents(&[-1, -1]).unwrap(), ContourTree::from_parents(&[-1]).unwrap());
         let base = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
         let with = base.clone().with_continuation(vec![0.0, 0.75], vec![0.0]).unwrap();
-        let obj = Objective::overlap();
+        let obj = Objective { w_cont: 1.0, ..Objective::overlap() };
         let (a, b) = (top_k(&lt, &ut, &base, obj, 1, None, u64::MAX), top_k(&lt, &ut, &with, obj, 1, None, u64::MAX));
         assert_eq!(a.best[0].e0, [vec![1], vec![]]);
         assert_eq!(b.best[0].e0, a.best[0].e0);
+        // (radius 3 against the spacing 2: its full weight, cover_radius 1)
         assert!((b.best[0].cost - a.best[0].cost - obj.w_cont * 0.75).abs() < 1e-12);
+        // a speck small against the spacing pays in proportion to its radius (r / (κ h))
+        let specks = (vec![circle(0.0, 0.0, 3.0), circle(20.0, 0.0, 0.5)], vec![circle(0.0, 0.0, 3.0)]);
+        let f0 = Features::new(&specks.0, &lt, &specks.1, &ut, 2.0).unwrap();
+        let f1 = f0.clone().with_continuation(vec![0.0, 0.75], vec![0.0]).unwrap();
+        let m0 = Model { f: &f0, obj };
+        let m1 = Model { f: &f1, obj };
+        let scale = m0.cover_scale(0, 1);
+        assert!(scale < 0.3);
+        assert!((m1.e0_cost(0, 1) - m0.e0_cost(0, 1) - 0.75 * scale).abs() < 1e-12);
         assert!(base.clone().with_continuation(vec![0.0], vec![0.0]).is_err());
         assert!(base.with_continuation(vec![0.0, 1.5], vec![0.0]).is_err());
     }

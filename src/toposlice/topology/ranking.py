@@ -21,7 +21,7 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     over a vanishing hole): a contour whose cap would run into the other slice's region is
     more likely joined than closed, unless it is small against the spacing (``f(x)`` as for
     the cover: a speck of a planning system closes within the interspace); plus
-    ``w_continuation continuation(x)`` where the interspace lies in a stack: how well ``x``,
+    ``w_continuation f(x) continuation(x)`` where the interspace lies in a stack: how well ``x``,
     carried on as it moves from its slice's neighbour beyond the interspace, lands on the other
     slice's region (:func:`continuation_scores`): a limb that goes on is more likely joined
     than ended.
@@ -231,7 +231,9 @@ def continuation_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
     toward the lower plane. Without a slice beyond (the ends of the stack), or with no contour
     near enough on it, a score is 0. A contour that would land on the other slice, yet
     vanishes in the interspace, is less plausible: the overlap objective charges its score
-    times the ``continuation`` weight.
+    times the ``continuation`` weight, scaled as the cover term is (``min(1, r / (cover_radius
+    h))``: a speck small against the spacing may end within the interspace whatever its
+    neighbours do).
 
     Examples
     --------
