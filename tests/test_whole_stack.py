@@ -316,3 +316,23 @@ def test_the_programme_gives_way_to_its_time_limit(monkeypatch):
     assert full.exact and full.candidates_considered > (1, 1)  # the proof needed longer lists
     assert not cut.exact and cut.candidates_considered == (1, 1)  # which the budget did not allow
     assert cut.topology.choices == tuple(it.ranked(1).best for it in stack.interspaces)
+
+
+@settings(max_examples=30, deadline=None)
+@given(small_stacks(), st.floats(-50, 50), st.floats(0.1, 10))
+def test_continuation_scores_are_probabilities_that_ignore_the_frame(stack, shift, scale):
+    """Every score lies in [0, 1], the end slices' outer sides have none, and moving or scaling
+    the whole stack (the spacing with it) changes nothing."""
+    moved = ContourStack.from_slices([(s.z * scale, [(np.asarray(c) + shift) * scale for c in s.contours])
+                                      for s in stack.slices])
+    its, mits = stack.interspaces, moved.interspaces
+    for k, (it, mit) in enumerate(zip(its, mits)):
+        lo, up = it.continuation()
+        assert lo.shape == (len(it.lower),) and up.shape == (len(it.upper),)
+        assert np.all((lo >= 0) & (lo <= 1)) and np.all((up >= 0) & (up <= 1))
+        if k == 0:
+            assert not lo.any()
+        if k == len(its) - 1:
+            assert not up.any()
+        mlo, mup = mit.continuation()
+        assert np.allclose(lo, mlo, atol=1e-6) and np.allclose(up, mup, atol=1e-6)
