@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from toposlice.mesh.check import written_crossings
-from toposlice.mesh.smoothing import tangent_sums, tangents
+from toposlice.mesh.smoothing import tangents
 
 
 def reference_hermite_bands(v, f, fixed, base_pairs=None, T=None):
@@ -27,7 +27,7 @@ def reference_hermite_bands(v, f, fixed, base_pairs=None, T=None):
     n_v = np.int64(len(v))
     n_fixed = int(fixed.sum())
     if T is None:  # vertical tangents of contour points from their neighbours above and below
-        T = tangents(v, n_fixed, [tangent_sums(v, f, n_fixed)])
+        T = tangents(v, n_fixed, [reference_tangent_sums(v, f, n_fixed)])
     fb = f[band]
     # rotate each band face so that its lone corner is last: (p, q, r), pq on one slice
     za, zb, zc = fz[fb[:, 0]], fz[fb[:, 1]], fz[fb[:, 2]]
@@ -145,3 +145,28 @@ def _split_faces(f, band, fb, inv, split, base):
     return np.concatenate(parts).astype(np.int64), np.concatenate(parent)
 
 
+
+
+def reference_tangent_sums(v, f, n_fixed):
+    """The numpy version of :func:`toposlice.mesh.smoothing.tangent_sums` (the core's now),
+    kept as its oracle: the sums and counts of the neighbours above and below each input point
+    along the faces' distinct edges."""
+    fz = v[:, 2]
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    n_v = np.int64(max(len(v), 1))
+    key = np.unique(e[:, 0].astype(np.int64) * n_v + e[:, 1])
+    e = np.c_[key // n_v, key % n_v]
+    e = np.concatenate([e, e[:, ::-1]])
+    e = e[e[:, 0] < n_fixed]
+    src, dst = e[:, 0], e[:, 1]
+    dz = fz[dst] - fz[src]
+    ids = np.unique(src)
+    pos = np.searchsorted(ids, src)
+    k = len(ids)
+    out = [ids]
+    for m in (dz > 0, dz < 0):
+        total = np.zeros((k, 3))
+        for c in range(3):
+            total[:, c] = np.bincount(pos[m], weights=v[dst[m], c], minlength=k)
+        out += [total, np.bincount(pos[m], minlength=k).astype(float)]
+    return tuple(out)

@@ -13,7 +13,7 @@ from toposlice.mesh.smoothing import _hermite_bands, smooth, tangents
 from toposlice.stack import ContourStack
 
 from conftest import circle, shared_file
-from hermite_reference import reference_hermite_bands
+from hermite_reference import reference_hermite_bands, reference_tangent_sums
 
 
 def blocks_of(stack):
@@ -46,6 +46,29 @@ def check_stack(stack):
         same(_hermite_bands(v, f, fixed, base_pairs=pairs, T=T), reference_hermite_bands(v, f, fixed, base_pairs=pairs, T=T))
         n += 1
     return n
+
+
+def test_the_core_sums_the_tangents_as_the_reference_does():
+    from toposlice.mesh.smoothing import tangent_sums
+
+    stack = toposlice.load(shared_file("rtstruct", "dicompyler-breast-rtss.dcm"), structure="Heart")
+    r = toposlice.reconstruct(stack, smoothing="none")
+    state = r._session["state"]
+    lay = state.layout
+    n = 0
+    for blk in state.blocks:
+        if len(blk.faces) == 0:
+            continue
+        ids, n_fixed, v, f = P.compact(lay, blk)
+        for a, b in zip(tangent_sums(v, f, n_fixed), reference_tangent_sums(v, f, n_fixed)):
+            assert a.shape == b.shape and np.array_equal(a, b)  # bit for bit
+        n += 1
+    assert n > 10
+    # no faces, and a vertex id past the vertices, are handled
+    empty = tangent_sums(np.zeros((0, 3)), np.zeros((0, 3), np.int64), 0)
+    assert all(len(x) == 0 for x in empty)
+    with pytest.raises(toposlice.ToposliceError):
+        tangent_sums(np.zeros((2, 3)), np.array([[0, 1, 5]]), 2)
 
 
 def test_the_core_refines_the_lt_lung_as_the_reference_does():

@@ -12,6 +12,46 @@ use crate::meshtopo::written_position;
 
 type V3 = [f64; 3];
 
+/// What the faces contribute to the vertical tangents of the input points (the vertices
+/// below `n_fixed`): per input point that starts an edge (ascending), the sums of the
+/// neighbours above and below it along the faces' distinct edges and their counts,
+/// `(ids, up_sum, up_n, down_sum, down_n)`. The sums run over the edges in order of
+/// `(smaller id, larger id)`, first from the smaller end, then from the larger (the order of
+/// the Python reference, `toposlice.mesh.smoothing`, so that the floating sums agree bit for
+/// bit).
+#[allow(clippy::type_complexity)]
+pub fn tangent_sums(v: &[V3], f: &[[usize; 3]], n_fixed: usize) -> (Vec<usize>, Vec<V3>, Vec<f64>, Vec<V3>, Vec<f64>) {
+    let mut edges: Vec<(usize, usize)> = Vec::with_capacity(3 * f.len());
+    for t in f {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.push((a.min(b), a.max(b)));
+        }
+    }
+    edges.sort_unstable();
+    edges.dedup();
+    let directed = || edges.iter().copied().chain(edges.iter().map(|&(a, b)| (b, a))).filter(|&(src, _)| src < n_fixed);
+    let mut ids: Vec<usize> = directed().map(|(src, _)| src).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut pos = vec![usize::MAX; n_fixed];
+    for (k, &i) in ids.iter().enumerate() {
+        pos[i] = k;
+    }
+    let k = ids.len();
+    let (mut up, mut up_n, mut down, mut down_n) = (vec![[0.0; 3]; k], vec![0.0; k], vec![[0.0; 3]; k], vec![0.0; k]);
+    for (src, dst) in directed() {
+        let dz = v[dst][2] - v[src][2];
+        let (sum, n) = if dz > 0.0 { (&mut up, &mut up_n) } else if dz < 0.0 { (&mut down, &mut down_n) } else { continue };
+        let p = pos[src];
+        for c in 0..3 {
+            sum[p][c] += v[dst][c];
+        }
+        n[p] += 1.0;
+    }
+    (ids, up, up_n, down, down_n)
+}
+
 /// The outcome of [`hermite_bands`].
 #[derive(Debug, Clone)]
 pub struct Refined {

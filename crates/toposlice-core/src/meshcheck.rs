@@ -229,7 +229,7 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     let mut entries: Vec<(u64, u32)> = Vec::new();
     // each face's first cell along each axis (the cell of its box's lower corner)
     let first: Vec<[usize; 3]> = boxes.iter().map(|(a, _)| [idx(*a, 0), idx(*a, 1), idx(*a, 2)]).collect();
-    for (i, (a, b)) in boxes.iter().enumerate() {
+    for (i, (_, b)) in boxes.iter().enumerate() {
         for x in first[i][0]..=idx(*b, 0) {
             for y in first[i][1]..=idx(*b, 1) {
                 for z in first[i][2]..=idx(*b, 2) {

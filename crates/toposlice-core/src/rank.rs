@@ -562,17 +562,12 @@ pub fn fold_check(tree: &ContourTree, block_of: &[Option<usize>], nblocks: usize
 }
 
 
-/// Min-cost perfect matching of a square matrix (Hungarian algorithm, O(N³)), with feasible dual potentials (rows, columns): `u[i] + v[j] <=
-/// c[i][j]` and `Σu + Σv` is the optimum. Dropping rows and columns keeps them feasible, so the
-/// sum of the potentials left is a lower bound of the smaller problem.
-fn hungarian_duals(n: usize, c: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
-    let mut w = Hungarian::default();
-    let h = w.solve(n, c);
-    (h, w.u[1..=n].to_vec(), w.v[1..=n].to_vec())
-}
-
-/// The buffers of [`hungarian_duals`], kept between calls (the search solves one assignment
-/// per node); after [`Hungarian::solve`], `u[1..=n]` and `v[1..=n]` hold the potentials.
+/// Min-cost perfect matching of a square matrix (Hungarian algorithm, O(N³)), with feasible
+/// dual potentials (rows, columns): `u[i] + v[j] <= c[i][j]` and `Σu + Σv` is the optimum.
+/// Dropping rows and columns keeps them feasible, so the sum of the potentials left is a lower
+/// bound of the smaller problem. Its buffers are kept between calls (the search solves one
+/// assignment per node); after [`Hungarian::solve`], `u[1..=n]` and `v[1..=n]` hold the
+/// potentials.
 #[derive(Default)]
 struct Hungarian {
     u: Vec<f64>,

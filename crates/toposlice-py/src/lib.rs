@@ -97,5 +97,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::marching_tetrahedra, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::voxelize, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::hermite_bands, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::tangent_sums, m)?)?;
     Ok(())
 }

@@ -244,6 +244,27 @@ pub fn voxelize<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>
 /// hermite_bands(vertices (V, 3), faces (F, 3), fixed (V,) bool, tangents (k, 3), base_pairs)
 ///     -> (vertices (V', 3), faces (F', 3), crossings or None)
 ///
+/// tangent_sums(vertices (V, 3), faces (F, 3), n_fixed) -> (ids (k,), up_sum (k, 3),
+/// up_n (k,), down_sum (k, 3), down_n (k,)): what the faces contribute to the vertical
+/// tangents of the input points (`toposlice_core::hermite::tangent_sums`).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn tangent_sums<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>, faces: numpy::PyReadonlyArray2<'_, i64>,
+                         n_fixed: usize)
+                         -> PyResult<(Bound<'py, numpy::PyArray1<i64>>, Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray1<f64>>,
+                                      Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray1<f64>>)> {
+    let verts = points3_of(&vertices)?;
+    let fs = faces_of(&faces, verts.len())?;
+    if n_fixed > verts.len() {
+        return Err(out_of_range("n_fixed is more than the vertices"));
+    }
+    let (ids, up, up_n, down, down_n) = guarded(py, move || Ok(toposlice_core::hermite::tangent_sums(&verts, &fs, n_fixed)))?;
+    let k = ids.len();
+    Ok((numpy::PyArray1::from_vec(py, ids.into_iter().map(|x| x as i64).collect()),
+        array2(py, up.into_iter().flatten().collect(), k, 3)?, numpy::PyArray1::from_vec(py, up_n),
+        array2(py, down.into_iter().flatten().collect(), k, 3)?, numpy::PyArray1::from_vec(py, down_n)))
+}
+
 /// Interpolating smoothing of the band faces (`toposlice_core::hermite`): the fixed vertices
 /// are the first k, `tangents` their vertical tangents, `base_pairs` the crossing face pairs
 /// of the input (inherited). Crossings are None when nothing was refined.

@@ -364,7 +364,10 @@ def smooth_blocks(lay: Layout, blocks: list, rebuilt: list, old: "State | None")
     from .smoothing import tangents
 
     reuse = old is not None and old.sums is not None
-    sums = [old.sums[k] if reuse and not rebuilt[k] else block_tangent_sums(lay, blk) for k, blk in enumerate(blocks)]
+    sums = [old.sums[k] if reuse and not rebuilt[k] else None for k in range(len(blocks))]
+    todo = [k for k, x in enumerate(sums) if x is None]
+    for k, x in zip(todo, in_parallel([lambda blk=blocks[k]: block_tangent_sums(lay, blk) for k in todo])):
+        sums[k] = x
     T = tangents(lay.points, lay.n, sums)
     smoothed = [old.smoothed[k] if reuse and not rebuilt[k] and np.array_equal(T[blk.fixed_ids(lay.n)],
                                                                               old.T[blk.fixed_ids(lay.n)])

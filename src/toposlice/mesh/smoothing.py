@@ -27,27 +27,14 @@ SMOOTHING = ("interpolating", "loop", "none")
 def tangent_sums(v, f, n_fixed):
     """What the faces ``f`` contribute to the vertical tangents of the input points (ids below
     ``n_fixed``): ``(ids, up_sum (k, 3), up_n (k,), down_sum (k, 3), down_n (k,))``, the sums
-    and counts of the neighbours above and below each point along the faces' distinct edges.
-    Sums of blocks that share no slanted edge add up (:func:`tangents`)."""
-    fz = v[:, 2]
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    n_v = np.int64(max(len(v), 1))
-    key = np.unique(e[:, 0].astype(np.int64) * n_v + e[:, 1])
-    e = np.c_[key // n_v, key % n_v]
-    e = np.concatenate([e, e[:, ::-1]])
-    e = e[e[:, 0] < n_fixed]
-    src, dst = e[:, 0], e[:, 1]
-    dz = fz[dst] - fz[src]
-    ids = np.unique(src)
-    pos = np.searchsorted(ids, src)
-    k = len(ids)
-    out = [ids]
-    for m in (dz > 0, dz < 0):
-        total = np.zeros((k, 3))
-        for c in range(3):
-            total[:, c] = np.bincount(pos[m], weights=v[dst[m], c], minlength=k)
-        out += [total, np.bincount(pos[m], minlength=k).astype(float)]
-    return tuple(out)
+    and counts of the neighbours above and below each point along the faces' distinct edges
+    (the core's ``tangent_sums``). Sums of blocks that share no slanted edge add up
+    (:func:`tangents`)."""
+    from .. import _core
+
+    v = np.ascontiguousarray(v, dtype=np.float64).reshape(-1, 3)
+    f = np.ascontiguousarray(f, dtype=np.int64).reshape(-1, 3)
+    return _core.tangent_sums(v, f, int(n_fixed))
 
 
 def tangents(v, n_fixed, sums) -> np.ndarray:
