@@ -62,7 +62,7 @@ pub struct Objective {
 
 /// The default weight of a vanishing contour's continuation (see [`Objective::w_cont`]), fitted
 /// by `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
-pub const CONTINUATION_WEIGHT: f64 = 5.0;
+pub const CONTINUATION_WEIGHT: f64 = 1.5;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];

@@ -392,7 +392,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 #:   holes only) costs nothing.
 #:
 #: Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.25, "short_handle": 3.0, "component": 2.0, "speck": 1.0}
+PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0, "speck": 1.0}
 
 
 def _check_prices(prices) -> dict:
