@@ -93,7 +93,7 @@ EXACT_CONTOURS = 48
 #: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
 #: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
 #: and weights with the number of singular points chosen by the objective.
-CALIBRATION = (0.4554871859617001, 1.9471010262858013, 0.4073749169596027)
+CALIBRATION = (0.08402795720456664, 2.32220608471126, 0.18885295941240476)
 MARGIN_CAP = 50.0
 
 
