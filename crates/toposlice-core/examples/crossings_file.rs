@@ -18,15 +18,19 @@ fn main() {
     }
     let mut best = f64::INFINITY;
     let mut pairs = 0;
+    let mut digest = 0u64;
     for _ in 0..3 {
         let t = std::time::Instant::now();
         pairs = 0;
+        digest = 0xcbf2_9ce4_8422_2325;
         for (v, f, a) in &meshes {
-            pairs += toposlice_core::meshcheck::self_intersections_among(v, f, a.as_deref(), 100_000).len();
+            let found = toposlice_core::meshcheck::self_intersections_among(v, f, a.as_deref(), 100_000);
+            pairs += found.len();
+            digest = found.iter().fold(digest, |h, &(i, j)| (h ^ (i as u64 * 1_000_003 + j as u64)).wrapping_mul(0x100_0000_01b3));
         }
         best = best.min(t.elapsed().as_secs_f64());
     }
 
-    println!("{} meshes, {} faces, {pairs} pairs, best {:.1} ms", meshes.len(), meshes.iter().map(|m| m.1.len()).sum::<usize>(),
+    println!("{} meshes, {} faces, {pairs} pairs (digest {digest:x}), best {:.1} ms", meshes.len(), meshes.iter().map(|m| m.1.len()).sum::<usize>(),
              best * 1e3);
 }
