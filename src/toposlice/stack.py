@@ -173,10 +173,16 @@ class Interspace:
         interspace's other slice: ``(lower (m,) float64, upper (n,) float64)``, each in [0, 1]
         (see :func:`toposlice.topology.ranking.continuation_scores`). The overlap objective
         charges a contour that vanishes in this interspace its score times the
-        ``continuation`` weight."""
-        from .topology.ranking import continuation_scores
+        ``continuation`` weight. Computed once per interspace (the arrays are read-only)."""
+        cached = self.__dict__.get("_continuation")
+        if cached is None:
+            from .topology.ranking import continuation_scores
 
-        return continuation_scores(self)
+            cached = continuation_scores(self)
+            for a in cached:
+                a.setflags(write=False)
+            object.__setattr__(self, "_continuation", cached)  # (a cache: the dataclass is frozen)
+        return cached
 
     def ranked(self, k: int = 20, *, singularities: int | None = None, objective: str = "overlap",
                weights: dict | None = None, time_limit: float | None = None):

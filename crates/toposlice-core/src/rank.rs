@@ -233,7 +233,7 @@ pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Ve
     if beyond.len() != beyond_depth.len() || mid.len() != mid_depth.len() || toward.len() != toward_depth.len() {
         return Err(CoreError::OutOfRange("contours and depths differ in length".into()));
     }
-    use crate::geometry::{locate, point_segment_distance, BBox, Location};
+    use crate::geometry::{box_distance, locate, nearest_on_polygon, BBox, Location};
     let all: Vec<&[Pt]> = beyond.iter().chain(mid).chain(toward).map(|c| c.as_slice()).collect();
     let tol = Tolerance::for_contours(&all);
     let boxes = |cs: &[Vec<Pt>]| cs.iter().map(|c| BBox::of(c)).collect::<Vec<_>>();
@@ -241,11 +241,15 @@ pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Ve
     let mut out = Vec::with_capacity(mid.len());
     for (x, &dx) in mid.iter().zip(mid_depth) {
         let r = (signed_area(x).abs() / std::f64::consts::PI).sqrt();
+        if !(r > 0.0) {
+            out.push(0.0);
+            continue;
+        }
         let bx = BBox::of(x);
         // the contour it continues from: (gap, -overlap) least
         let mut from: Option<(f64, f64, usize)> = None;
         for (k, y) in beyond.iter().enumerate() {
-            if beyond_depth[k] % 2 != dx % 2 || crate::geometry::box_distance(&bx, &bb[k]) > CONTINUES_WITHIN * r {
+            if beyond_depth[k] % 2 != dx % 2 || box_distance(&bx, &bb[k]) > CONTINUES_WITHIN * r {
                 continue;
             }
             let o = intersection_area(x, y, tol);
@@ -258,27 +262,20 @@ pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Ve
             out.push(0.0);
             continue;
         };
-        if !(r > 0.0) {
-            out.push(0.0);
-            continue;
-        }
         let (c, cy) = (centroid(x), centroid(&beyond[k]));
         let p = [2.0 * c[0] - cy[0], 2.0 * c[1] - cy[1]];
         let pb = BBox { min: p, max: p };
         let reach = LANDING_REACH * r;
         let mut d = f64::INFINITY;
         for (j, z) in toward.iter().enumerate() {
-            if toward_depth[j] % 2 != dx % 2 || crate::geometry::box_distance(&pb, &tb[j]) >= reach.min(d) {
+            if toward_depth[j] % 2 != dx % 2 || box_distance(&pb, &tb[j]) >= reach.min(d) {
                 continue;
             }
             if locate(p, z, tol) != Location::Outside {
                 d = 0.0;
                 break;
             }
-            let m = z.len();
-            for e in 0..m {
-                d = d.min(point_segment_distance(p, z[e], z[(e + 1) % m]).0);
-            }
+            d = d.min(nearest_on_polygon(&[p], z)[0].1);
         }
         out.push(if d < reach { (-d / r).exp() } else { 0.0 });
     }

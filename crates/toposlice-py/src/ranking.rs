@@ -32,8 +32,8 @@ fn contours(points: &numpy::PyReadonlyArray2<'_, f64>, offsets: &[usize]) -> PyR
 }
 
 /// rank(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents,
-///      spacing, objective, weights, k, singularities, node_limit, brute=False, time_limit=None)
-///      -> (list of raw ranked candidates, exhaustive, nodes)
+///      spacing, objective, weights, k, singularities, node_limit, brute=False, time_limit=None,
+///      continuation=None) -> (list of raw ranked candidates, exhaustive, nodes)
 ///
 /// The k best candidates of an interspace under an objective (exact unless `exhaustive` is
 /// False). Each item is (cost, singularities, lower_fate, lower_block_parents, upper_fate,

@@ -520,16 +520,10 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
 BUILDABLE_TRIES = 3
 
 
-def _fewest_handles_prices() -> dict:
-    from ..topology.stack_topology import PRICES
-
-    # every handle far dearer than any difference of interspace costs: the fewest handles first
-    return dict(PRICES, handle=PRICES["handle"] + 1e3, short_handle=PRICES["short_handle"] + 1e3)
-
-
-#: The prices of a choice made again to avoid a crossing, when the cheapest one would add a
-#: handle (see :func:`_buildable`).
-_FEWEST_HANDLES = _fewest_handles_prices()
+#: What each handle costs on top of its price when a choice made again to avoid a crossing
+#: would add one (see :func:`_buildable`): far more than any difference of interspace costs,
+#: so that the choice with the fewest handles is taken.
+FEWEST_HANDLES_SURCHARGE = 1e3
 
 
 def _near_crossings(r: Reconstruction, n_its: int) -> list:
@@ -553,8 +547,10 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
     (avoiding a crossing is no evidence of a handle). The surface with the fewest crossing pairs
     is kept, and a warning says what was changed."""
     from ..errors import ToposliceError
-    from ..topology.stack_topology import best_priced
+    from ..topology.stack_topology import PRICES, best_priced
 
+    fewest_handles = dict(PRICES, handle=PRICES["handle"] + FEWEST_HANDLES_SURCHARGE,
+                          short_handle=PRICES["short_handle"] + FEWEST_HANDLES_SURCHARGE)
     its = stack.interspaces
     excluded: dict = {}
     best = cur = r
@@ -572,7 +568,7 @@ def _buildable(stack, r: Reconstruction, ranked, options: dict, notes: list, pro
             if chosen.topology.genus > r.report.genus:
                 # a choice that avoids a crossing is no evidence of a handle: the one with the
                 # fewest handles first, kept where it has no more than the first choice had
-                fewest = best_priced(stack, rankings=ranked, exclude=excluded, prices=_FEWEST_HANDLES, **search)
+                fewest = best_priced(stack, rankings=ranked, exclude=excluded, prices=fewest_handles, **search)
                 if fewest.topology.genus <= r.report.genus:
                     chosen = fewest
         except ToposliceError:

@@ -245,8 +245,8 @@ def continuation_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
     (1.0, 0.0)
     """
     out = []
-    for sl, beyond, toward in ((interspace.lower, getattr(interspace, "below", None), interspace.upper),
-                               (interspace.upper, getattr(interspace, "above", None), interspace.lower)):
+    for sl, beyond, toward in ((interspace.lower, interspace.below, interspace.upper),
+                               (interspace.upper, interspace.above, interspace.lower)):
         if beyond is None or not len(sl.contours) or not len(beyond.contours) or not len(toward.contours):
             out.append(np.zeros(len(sl.contours)))
             continue
