@@ -577,7 +577,6 @@ struct Hungarian {
 
 impl Hungarian {
     fn solve(&mut self, n: usize, c: &[f64]) -> f64 {
-        let inf = f64::INFINITY;
         for buf in [&mut self.u, &mut self.v] {
             buf.clear();
             buf.resize(n + 1, 0.0);
@@ -587,68 +586,230 @@ impl Hungarian {
         }
         self.p.clear();
         self.p.resize(n + 1, 0);
-        self.way.clear();
-        self.way.resize(n + 1, 0);
-        self.minv.resize(n + 1, inf);
-        self.used.resize(n + 1, false);
-        let Hungarian { u, v, p, way, minv, used } = self;
-        let (minv, used) = (&mut minv[..n + 1], &mut used[..n + 1]);
+        self.buffers(n);
         for i in 1..=n {
-            p[0] = i;
-            let mut j0 = 0;
-            minv.fill(inf);
-            used.fill(false);
-            loop {
-                used[j0] = true;
-                let i0 = p[j0];
-                let mut delta = inf;
-                let mut j1 = 0;
-                let row = &c[(i0 - 1) * n..i0 * n];
-                for j in 1..=n {
-                    if !used[j] {
-                        let cur = row[j - 1] - u[i0] - v[j];
-                        if cur < minv[j] {
-                            minv[j] = cur;
-                            way[j] = j0;
-                        }
-                        if minv[j] < delta {
-                            delta = minv[j];
-                            j1 = j;
-                        }
-                    }
-                }
-                if !delta.is_finite() {
-                    u.iter_mut().for_each(|x| *x = 0.0);
-                    v.iter_mut().for_each(|x| *x = 0.0);
-                    return inf;
-                }
-                for j in 0..=n {
-                    if used[j] {
-                        u[p[j]] += delta;
-                        v[j] -= delta;
-                    } else {
-                        minv[j] -= delta;
-                    }
-                }
-                j0 = j1;
-                if p[j0] == 0 {
-                    break;
-                }
-            }
-            loop {
-                let j1 = way[j0];
-                p[j0] = p[j1];
-                j0 = j1;
-                if j0 == 0 {
-                    break;
-                }
+            if !self.augment(n, c, i) {
+                return self.infeasible();
             }
         }
         let mut total = 0.0;
         for j in 1..=n {
-            total += c[(p[j] - 1) * n + (j - 1)];
+            total += c[(self.p[j] - 1) * n + (j - 1)];
         }
         total
+    }
+
+    /// [`Self::solve`] from potentials `u`, `v` and a partial matching `p` (column → row, 0 for
+    /// none) already in place, as a parent node's solution restricted to a child's rows and
+    /// columns: each row's potential is first lowered as far as its reduced costs need (a
+    /// matrix entry may have grown), a matched pair no longer tight is unmatched, and only the
+    /// unmatched rows are augmented. Returns the sum of the potentials (the optimum: they are
+    /// feasible, and tight on the perfect matching found).
+    fn resume(&mut self, n: usize, c: &[f64]) -> f64 {
+        debug_assert!(self.u.len() == n + 1 && self.v.len() == n + 1 && self.p.len() == n + 1);
+        if n == 0 {
+            return 0.0;
+        }
+        self.buffers(n);
+        let Hungarian { u, v, p, used, .. } = self;
+        for i in 1..=n {
+            let row = &c[(i - 1) * n..i * n];
+            let least = (1..=n).map(|j| row[j - 1] - u[i] - v[j]).fold(f64::INFINITY, f64::min);
+            if least < 0.0 {
+                u[i] += least;
+            }
+        }
+        // (`used` marks the matched rows)
+        used.fill(false);
+        for j in 1..=n {
+            let i = p[j];
+            if i != 0 {
+                if c[(i - 1) * n + (j - 1)] - u[i] - v[j] > TIGHT {
+                    p[j] = 0;
+                } else {
+                    used[i] = true;
+                }
+            }
+        }
+        let free: Vec<usize> = (1..=n).filter(|&i| !used[i]).collect();
+        for i in free {
+            if !self.augment(n, c, i) {
+                return self.infeasible();
+            }
+        }
+        self.u[1..].iter().sum::<f64>() + self.v[1..].iter().sum::<f64>()
+    }
+
+    fn buffers(&mut self, n: usize) {
+        self.way.clear();
+        self.way.resize(n + 1, 0);
+        self.minv.resize(n + 1, f64::INFINITY);
+        self.used.resize(n + 1, false);
+    }
+
+    /// Potentials zeroed, and an infinite optimum: no perfect matching of finite cost.
+    fn infeasible(&mut self) -> f64 {
+        self.u.iter_mut().for_each(|x| *x = 0.0);
+        self.v.iter_mut().for_each(|x| *x = 0.0);
+        f64::INFINITY
+    }
+
+    /// Adds row `i` to the matching by a shortest augmenting path (reduced costs), keeping
+    /// the potentials feasible and tight on the matching; false if no path has a finite cost.
+    fn augment(&mut self, n: usize, c: &[f64], i: usize) -> bool {
+        let inf = f64::INFINITY;
+        let Hungarian { u, v, p, way, minv, used } = self;
+        let (minv, used) = (&mut minv[..n + 1], &mut used[..n + 1]);
+        p[0] = i;
+        let mut j0 = 0;
+        minv.fill(inf);
+        used.fill(false);
+        loop {
+            used[j0] = true;
+            let i0 = p[j0];
+            let mut delta = inf;
+            let mut j1 = 0;
+            let row = &c[(i0 - 1) * n..i0 * n];
+            for j in 1..=n {
+                if !used[j] {
+                    let cur = row[j - 1] - u[i0] - v[j];
+                    if cur < minv[j] {
+                        minv[j] = cur;
+                        way[j] = j0;
+                    }
+                    if minv[j] < delta {
+                        delta = minv[j];
+                        j1 = j;
+                    }
+                }
+            }
+            if !delta.is_finite() {
+                return false;
+            }
+            for j in 0..=n {
+                if used[j] {
+                    u[p[j]] += delta;
+                    v[j] -= delta;
+                } else {
+                    minv[j] -= delta;
+                }
+            }
+            j0 = j1;
+            if p[j0] == 0 {
+                break;
+            }
+        }
+        loop {
+            let j1 = way[j0];
+            p[j0] = p[j1];
+            j0 = j1;
+            if j0 == 0 {
+                break;
+            }
+        }
+        true
+    }
+}
+
+/// The most a matched pair's reduced cost may be to stay matched when a solution is resumed
+/// ([`Hungarian::resume`]): rounding of the parent's potentials, far below the search's
+/// resolution (1e-9 on costs of order 1).
+const TIGHT: f64 = 1e-9;
+
+/// One assignment of a node's rest bound, kept for its children to resume
+/// ([`Hungarian::resume`]): the layout of its rows (the unplaced lower contours `lo`, `fr` free
+/// rows, `xu` upper-extra rows) and columns (`up`, `fr` free columns, `xl` lower-extra
+/// columns), its potentials and its matching, 1-based.
+#[derive(Default)]
+struct Warm {
+    valid: bool,
+    lo: Vec<usize>,
+    up: Vec<usize>,
+    fr: usize,
+    xl: usize,
+    xu: usize,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    p: Vec<usize>,
+}
+
+impl Warm {
+    fn save(&mut self, hung: &Hungarian, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, ok: bool) {
+        self.valid = ok;
+        if !ok {
+            return;
+        }
+        self.lo.clear();
+        self.lo.extend_from_slice(lo);
+        self.up.clear();
+        self.up.extend_from_slice(up);
+        (self.fr, self.xl, self.xu) = (fr, xl, xu);
+        self.u.clear();
+        self.u.extend_from_slice(&hung.u);
+        self.v.clear();
+        self.v.extend_from_slice(&hung.v);
+        self.p.clear();
+        self.p.extend_from_slice(&hung.p);
+    }
+
+    /// Puts this (a parent's) solution, restricted to a child's layout, into `hung`'s
+    /// potentials and matching; false (and `hung` untouched) where the child's rows or columns
+    /// are not among this solution's. The free and extra rows and columns are interchangeable:
+    /// the child keeps the first ones.
+    fn restrict_into(&self, hung: &mut Hungarian, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, map: &mut Vec<usize>) -> bool {
+        if !self.valid || fr > self.fr || xl > self.xl || xu > self.xu {
+            return false;
+        }
+        const NONE: usize = usize::MAX;
+        // the parent's index (0-based) of each of the child's rows, then columns
+        let index = |child: &[usize], parent: &[usize], free: usize, extra: usize, map: &mut Vec<usize>| -> bool {
+            let mut k = 0;
+            for &x in child {
+                while k < parent.len() && parent[k] < x {
+                    k += 1;
+                }
+                if k == parent.len() || parent[k] != x {
+                    return false;
+                }
+                map.push(k);
+            }
+            map.extend(parent.len()..parent.len() + free);
+            map.extend(parent.len() + self.fr..parent.len() + self.fr + extra);
+            true
+        };
+        map.clear();
+        if !index(lo, &self.lo, fr, xu, map) {
+            return false;
+        }
+        let rows = map.len();
+        if !index(up, &self.up, fr, xl, map) {
+            return false;
+        }
+        let n = rows;
+        if map.len() != 2 * n {
+            return false;
+        }
+        let pn = self.lo.len() + self.fr + self.xu;
+        // the child's row (1-based) of each of the parent's rows, or NONE
+        let child_row = &mut hung.way; // (free until the solve: a buffer)
+        child_row.clear();
+        child_row.resize(pn + 1, NONE);
+        for (a, &pr) in map[..n].iter().enumerate() {
+            child_row[1 + pr] = 1 + a;
+        }
+        hung.u.clear();
+        hung.u.push(0.0);
+        hung.u.extend(map[..n].iter().map(|&pr| self.u[1 + pr]));
+        hung.v.clear();
+        hung.v.push(0.0);
+        hung.v.extend(map[n..].iter().map(|&pc| self.v[1 + pc]));
+        hung.p.clear();
+        hung.p.push(0);
+        hung.p.extend(map[n..].iter().map(|&pc| {
+            let r = child_row[self.p[1 + pc]];
+            if r == NONE { 0 } else { r }
+        }));
+        true
     }
 }
 
@@ -695,7 +856,17 @@ struct Search<'a> {
     rank_pos: [Vec<usize>; 2],
     /// while a node's parts are enumerated: the reduced node of each contour placed before the
     /// node's contour e (its side's scan, see `folds_so_far`), and e's reduced parent
-    block_ctx: Option<(Vec<usize>, usize)>,
+    block_ctx: Option<usize>,
+    /// the reduced node of each contour at the current node, per side, where known (see
+    /// `folds_so_far`; read while the node's parts are enumerated, before its children)
+    rmap: [Vec<usize>; 2],
+    /// `folds_so_far`'s and `restrict_pairs`' buffers
+    qpar: [Vec<usize>; 2],
+    parent_part: [Vec<Option<usize>>; 2],
+    below_parts: [Vec<u64>; 2],
+    /// the members a node's parts may take (see `dfs`), and members' lists no longer used
+    pools: [Vec<usize>; 2],
+    spare_members: Vec<Vec<usize>>,
     /// pair_ok[i * n + j]: whether unplaced lower i and upper j may be a spine pair at this node
     /// (all true for flat slices; see `restrict_pairs`)
     pair_ok: Vec<bool>,
@@ -706,6 +877,35 @@ struct Search<'a> {
     /// `supersets_may_fit`'s buffer
     gains: std::cell::RefCell<Vec<f64>>,
     spare_options: std::cell::RefCell<Vec<Options>>,
+    /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
+    /// the number of placements above the current node (its depth in the search tree)
+    level: usize,
+    /// the rest bound's assignments at each level of the current path (with free rows, and
+    /// without: see `rest_bound_duals`), for the children to resume
+    warm: std::cell::RefCell<Vec<[Warm; 2]>>,
+    part_memo: Option<std::collections::HashMap<(u64, u64), f64, std::hash::BuildHasherDefault<MaskHasher>>>,
+}
+
+/// The most part costs a search remembers (about 40 bytes each).
+const PART_MEMO_ENTRIES: usize = 1 << 20;
+
+/// A hasher for pairs of bit sets (multiply and rotate; the keys are not chosen by an adversary
+/// who could exploit collisions: they are parts of the interspace being searched).
+#[derive(Default)]
+struct MaskHasher(u64);
+
+impl std::hash::Hasher for MaskHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
 }
 
 /// The ways to place a node's contour (`Search::dfs`): (bound, the part's members as
@@ -724,6 +924,8 @@ struct Scratch {
     mat: Vec<f64>,
     lo: Vec<usize>,
     up: Vec<usize>,
+    /// [`Warm::restrict_into`]'s buffer
+    map: Vec<usize>,
 }
 
 const E0: usize = usize::MAX;
@@ -774,7 +976,7 @@ impl<'a> Search<'a> {
             x.clear();
         }
         let mut guard = self.scratch.borrow_mut();
-        let Scratch { hung, mat, lo, up } = &mut *guard;
+        let Scratch { hung, mat, lo, up, map } = &mut *guard;
         lo.clear();
         lo.extend((0..fm).filter(|&i| self.state[0][i].is_none()));
         up.clear();
@@ -793,7 +995,19 @@ impl<'a> Search<'a> {
         let n = p + fr + xu;
         debug_assert_eq!(n, q + fr + xl);
         self.rest_matrix(mat, lo, up, fr, xl, xu, &self.pair);
-        let h = hung.solve(n, mat);
+        // (resumed from the parent node's solution where there is one: the child's problem is
+        // the parent's without the rows and columns of what was placed)
+        let level = self.level;
+        let mut warm = self.warm.borrow_mut();
+        if warm.len() <= level {
+            warm.resize_with(level + 1, Default::default);
+        }
+        let (before, after) = warm.split_at_mut(level);
+        let (parent, own) = (before.last(), &mut after[0]);
+        let resumed = parent.is_some_and(|w| w[0].restrict_into(hung, lo, up, fr, xl, xu, map));
+        let h = if resumed { hung.resume(n, mat) } else { hung.solve(n, mat) };
+        own[0].save(hung, lo, up, fr, xl, xu, h < BIG);
+        own[1].valid = false;
         if h >= BIG {
             return (f64::INFINITY, node);
         }
@@ -827,7 +1041,9 @@ impl<'a> Search<'a> {
         // duals.
         let n2 = p + xu;
         self.rest_matrix(mat, lo, up, 0, xl, xu, &self.fat);
-        let h2 = hung.solve(n2, mat);
+        let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
+        let h2 = if resumed { hung.resume(n2, mat) } else { hung.solve(n2, mat) };
+        own[1].save(hung, lo, up, 0, xl, xu, h2 < BIG);
         if h2 > h {
             let (u2, v2) = (&hung.u, &hung.v);
             for (a, &i) in lo.iter().enumerate() {
@@ -853,19 +1069,52 @@ impl<'a> Search<'a> {
     /// member of N's block there (a contour that maps to a node has an ancestor or itself in
     /// that node's block, see `spine`). So it pairs as a spine only with the other side's strict
     /// descendants of N's members.
-    fn restrict_pairs(&mut self, lower_rmap: &[usize], upper_rmap: &[usize]) {
-        let part_of_parent = |side: usize, rmap: &[usize], x: usize| -> Option<usize> {
-            let p = self.trees[side].parent(x)?;
-            let placed = matches!(self.state[side][p], Some(b) if b != E0);
-            (self.state[side][x].is_none() && placed && rmap[p] != UNKNOWN && rmap[p] >= 1).then(|| rmap[p] - 1)
-        };
-        let lower: Vec<Option<usize>> = (0..self.model.f.m).map(|i| part_of_parent(0, lower_rmap, i)).collect();
-        let upper: Vec<Option<usize>> = (0..self.model.f.n).map(|j| part_of_parent(1, upper_rmap, j)).collect();
+    fn restrict_pairs(&mut self) {
+        let np = self.parts.len();
+        for side in 0..2 {
+            let tree = self.trees[side];
+            let (state, rmap) = (&self.state[side], &self.rmap[side]);
+            let pp = &mut self.parent_part[side];
+            pp.clear();
+            pp.extend((0..tree.len()).map(|x| {
+                let p = tree.parent(x)?;
+                let placed = matches!(state[p], Some(b) if b != E0);
+                (state[x].is_none() && placed && rmap[p] != UNKNOWN && rmap[p] >= 1).then(|| rmap[p] - 1)
+            }));
+            // the parts each contour descends from (strictly), as bits (up to 64 parts)
+            if np <= 64 {
+                let below = &mut self.below_parts[side];
+                below.clear();
+                below.extend((0..tree.len()).map(|y| {
+                    let mut bits = 0u64;
+                    let mut a = tree.parent(y);
+                    while let Some(p) = a {
+                        if let Some(b) = state[p] {
+                            if b != E0 {
+                                bits |= 1 << b;
+                            }
+                        }
+                        a = tree.parent(p);
+                    }
+                    bits
+                }));
+            }
+        }
         let n = self.model.f.n;
+        let [lower, upper] = &self.parent_part;
         for (i, li) in lower.iter().enumerate() {
+            if self.state[0][i].is_some() {
+                continue; // (only unplaced pairs are read)
+            }
             for (j, uj) in upper.iter().enumerate() {
-                self.pair_ok[i * n + j] = li.is_none_or(|p| self.descends_from_part(1, j, p))
-                    && uj.is_none_or(|p| self.descends_from_part(0, i, p));
+                if self.state[1][j].is_some() {
+                    continue;
+                }
+                self.pair_ok[i * n + j] = if np <= 64 {
+                    li.is_none_or(|p| self.below_parts[1][j] >> p & 1 == 1) && uj.is_none_or(|p| self.below_parts[0][i] >> p & 1 == 1)
+                } else {
+                    li.is_none_or(|p| self.descends_from_part(1, j, p)) && uj.is_none_or(|p| self.descends_from_part(0, i, p))
+                };
             }
         }
     }
@@ -995,8 +1244,8 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Whether the contours placed so far can still form valid folds, and the reduced node of
-    /// each placed contour where it is known (else [`UNKNOWN`]), per side.
+    /// Whether the contours placed so far can still form valid folds; and (in `rmap`) the
+    /// reduced node of each placed contour where it is known (else [`UNKNOWN`]), per side.
     ///
     /// [`fold_check`] is one scan in tree order (parents first), and a contour's step reads
     /// only its parent's reduced node and its block's reduced parent, set by the block's first
@@ -1005,15 +1254,16 @@ impl<'a> Search<'a> {
     /// known to fail refuses every completion. Where a step passes only if an unknown equals a
     /// known value, it is taken to (a completion where it does not fails at that step anyway).
     /// Then each part's lower and upper blocks must have corresponding parents, where known.
-    fn folds_so_far(&self) -> Option<[Vec<usize>; 2]> {
+    fn folds_so_far(&mut self) -> bool {
         let np = self.parts.len();
         const UNSET: usize = usize::MAX;
-        let mut out = [Vec::new(), Vec::new()];
-        let mut qpars = [Vec::new(), Vec::new()];
         for side in 0..2 {
             let tree = self.trees[side];
-            let mut qpar = vec![UNSET; np + 1];
-            let mut rmap = vec![UNKNOWN; tree.len()];
+            let (qpar, rmap) = (&mut self.qpar[side], &mut self.rmap[side]);
+            qpar.clear();
+            qpar.resize(np + 1, UNSET);
+            rmap.clear();
+            rmap.resize(tree.len(), UNKNOWN);
             for &c in tree.order() {
                 let b = match self.state[side][c] {
                     Some(b) if b != E0 => b,
@@ -1023,7 +1273,7 @@ impl<'a> Search<'a> {
                 let x = match tree.parent(c) {
                     None => 0,
                     Some(p) => match self.state[side][p] {
-                        Some(E0) => return None, // a survivor's parent survives
+                        Some(E0) => return false, // a survivor's parent survives
                         None => UNKNOWN,
                         Some(_) => rmap[p],
                     },
@@ -1037,7 +1287,7 @@ impl<'a> Search<'a> {
                 rmap[c] = match (x == UNKNOWN, q == UNKNOWN) {
                     (false, false) if x == q => node,
                     (false, false) if x == node => q,
-                    (false, false) => return None,
+                    (false, false) => return false,
                     (false, true) if x == node => UNKNOWN,
                     (false, true) => {
                         qpar[node] = x; // passes only if the block's parent is x
@@ -1046,17 +1296,15 @@ impl<'a> Search<'a> {
                     (true, _) => UNKNOWN,
                 };
             }
-            out[side] = rmap;
-            qpars[side] = qpar;
         }
         // a part matches lower block p with upper block p: their parents must correspond
         for node in 1..=np {
-            let (lq, uq) = (qpars[0][node], qpars[1][node]);
+            let (lq, uq) = (self.qpar[0][node], self.qpar[1][node]);
             if lq != UNSET && uq != UNSET && lq != UNKNOWN && uq != UNKNOWN && lq != uq {
-                return None;
+                return false;
             }
         }
-        Some(out)
+        true
     }
 
     /// Whether a block of side `side` with members `same` (in tree order; with `first_placed`,
@@ -1077,14 +1325,14 @@ impl<'a> Search<'a> {
         let first = *same.iter().min_by_key(|&&y| self.rank_pos[side][y]).unwrap();
         // the block's reduced parent is a node made already (or the root), never one made later
         let known_parent = tree.parent(first).is_none_or(|q| self.state[side][q].is_some());
-        let ctx = if first_placed { self.block_ctx.as_ref() } else { None };
+        let ctx = if first_placed { self.block_ctx.map(|xe| (&self.rmap[side], xe)) } else { None };
         for &y in same {
             if y == first {
                 continue;
             }
             let Some(p) = tree.parent(y) else {
                 if let Some((_, xe)) = ctx {
-                    if *xe != 0 {
+                    if xe != 0 {
                         return false;
                     }
                 }
@@ -1097,7 +1345,7 @@ impl<'a> Search<'a> {
                 Some(E0) => return false,
                 Some(_) => {
                     if let Some((rmap, xe)) = ctx {
-                        if self.rank_pos[side][p] < self.rank_pos[side][first] && rmap[p] != UNKNOWN && rmap[p] != *xe {
+                        if self.rank_pos[side][p] < self.rank_pos[side][first] && rmap[p] != UNKNOWN && rmap[p] != xe {
                             return false;
                         }
                     }
@@ -1132,14 +1380,15 @@ impl<'a> Search<'a> {
         // reduced nodes that restrict the bound's spine pairs and the parts grown below
         self.block_ctx = None;
         if !(self.trees[0].is_flat() && self.trees[1].is_flat()) {
-            let Some([lower_rmap, upper_rmap]) = self.folds_so_far() else { return };
-            self.restrict_pairs(&lower_rmap, &upper_rmap);
-            let rmap = if side == 0 { lower_rmap } else { upper_rmap };
+            if !self.folds_so_far() {
+                return;
+            }
+            self.restrict_pairs();
             if !self.trees[side].is_flat() {
                 // (every contour before e in tree order is placed, so its reduced node is known)
-                let xe = self.trees[side].parent(e).map_or(0, |p| rmap[p]);
+                let xe = self.trees[side].parent(e).map_or(0, |p| self.rmap[side][p]);
                 if xe != UNKNOWN {
-                    self.block_ctx = Some((rmap, xe));
+                    self.block_ctx = Some(xe);
                 }
             }
         }
@@ -1155,19 +1404,18 @@ impl<'a> Search<'a> {
         options.arena.clear();
         // E0 of e and its unassigned descendants
         {
-            let desc = self.descendants[side][e].clone();
+            let desc = &self.descendants[side][e];
             if desc.iter().all(|&d| self.state[side][d].is_none()) {
                 let mut c = self.model.e0_cost(side, e);
-                for &d in &desc {
+                for &d in desc {
                     c += self.model.e0_cost(side, d);
                 }
                 let ds = 1 + desc.len();
-                let mut gone = desc.clone();
-                gone.push(e);
-                let (gl, gu): (&[usize], &[usize]) = if side == 0 { (&gone, &[]) } else { (&[], &gone) };
+                let duals = desc.iter().map(|&d| node.duals[side][d]).sum::<f64>() + node.duals[side][e];
+                let (gl, gu) = if side == 0 { (ds, 0) } else { (0, ds) };
                 // the cheap bound orders the options; the child node computes the full one
                 // (its rest's assignment bound) before it branches, and prunes there
-                let cheap = self.cost + c + Self::cheap_rest(&node, h0, gl, gu, false, ds);
+                let cheap = self.cost + c + Self::cheap_rest_counts(&node, h0, gl, gu, false, ds, duals);
                 if cheap <= kth && self.s_used + ds <= self.s {
                     options.list.push((cheap, None, c, ds));
                 }
@@ -1176,15 +1424,18 @@ impl<'a> Search<'a> {
         // matched parts containing e
         // the members a part may take, each side in its tree order (parents first: a member's
         // parent outside the part is never added later, see `block_may_fold`)
-        let in_tree_order = |sd: usize, skip: usize| -> Vec<usize> {
-            self.trees[sd].order().iter().copied().filter(|&x| x != skip && self.state[sd][x].is_none()).collect()
+        let [mut pool_same, mut pool_other] = std::mem::take(&mut self.pools);
+        let in_tree_order = |out: &mut Vec<usize>, sd: usize, skip: usize| {
+            out.clear();
+            out.extend(self.trees[sd].order().iter().copied().filter(|&x| x != skip && self.state[sd][x].is_none()));
         };
-        let pool_same = in_tree_order(side, e);
-        let pool_other = in_tree_order(other, usize::MAX);
+        in_tree_order(&mut pool_same, side, e);
+        in_tree_order(&mut pool_other, other, usize::MAX);
         let max_extra = self.s - self.s_used; // members beyond the first pair
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
         let mut same: Vec<usize> = vec![e];
         self.grow_same(&pool_same, 0, &mut same, &pool_other, max_extra, kth, side, (h0, &node), &mut options);
+        self.pools = [pool_same, pool_other];
         self.spare.borrow_mut().push(node);
         options.list.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
 
@@ -1201,7 +1452,9 @@ impl<'a> Search<'a> {
                     }
                     self.cost += c;
                     self.s_used += ds;
+                    self.level += 1;
                     self.dfs(pos + 1);
+                    self.level -= 1;
                     self.s_used -= ds;
                     self.cost -= c;
                     for &d in &self.descendants[side][e] {
@@ -1210,7 +1463,12 @@ impl<'a> Search<'a> {
                     self.state[side][e] = None;
                 }
                 Some((start, na, nb)) => {
-                    let (a, b) = (options.arena[start..start + na].to_vec(), options.arena[start + na..start + na + nb].to_vec());
+                    let mut a = self.spare_members.pop().unwrap_or_default();
+                    let mut b = self.spare_members.pop().unwrap_or_default();
+                    a.clear();
+                    a.extend_from_slice(&options.arena[start..start + na]);
+                    b.clear();
+                    b.extend_from_slice(&options.arena[start + na..start + na + nb]);
                     let pid = self.parts.len();
                     let (lo, up) = if side == 0 { (a, b) } else { (b, a) };
                     for &x in &lo {
@@ -1222,7 +1480,9 @@ impl<'a> Search<'a> {
                     self.cost += c;
                     self.s_used += ds;
                     self.parts.push((lo, up));
+                    self.level += 1;
                     self.dfs(pos + 1);
+                    self.level -= 1;
                     let (lo, up) = self.parts.pop().unwrap();
                     self.s_used -= ds;
                     self.cost -= c;
@@ -1232,10 +1492,29 @@ impl<'a> Search<'a> {
                     for &x in &up {
                         self.state[1][x] = None;
                     }
+                    self.spare_members.push(lo);
+                    self.spare_members.push(up);
                 }
             }
         }
         self.spare_options.borrow_mut().push(options);
+    }
+
+    /// [`Model::part_cost`] of the search's model, remembered by member sets: the search meets
+    /// the same part at many nodes. (A part's cost does not depend on the node; the first
+    /// evaluation's value is kept, whatever order its members come in.)
+    fn memo_part_cost(&mut self, a: &[usize], b: &[usize]) -> f64 {
+        let Some(memo) = self.part_memo.as_mut() else { return self.model.part_cost(a, b) };
+        let mask = |v: &[usize]| v.iter().fold(0u64, |m, &x| m | (1u64 << x));
+        let key = (mask(a), mask(b));
+        if let Some(&c) = memo.get(&key) {
+            return c;
+        }
+        let c = self.model.part_cost(a, b);
+        if memo.len() < PART_MEMO_ENTRIES {
+            memo.insert(key, c);
+        }
+        c
     }
 
     /// True (and the search stopped) once the deadline has passed; the clock is read every
@@ -1260,9 +1539,12 @@ impl<'a> Search<'a> {
     /// largest positive one of the free pairs. Only members whose net change is negative are
     /// counted, the most negative `room` of them. With `other` empty, the part's first member
     /// of the other side (its spine's) is the cheapest of `add_other`.
+    ///
+    /// Returns [whether the part itself may fit (with `other` empty: a part of `same` and one
+    /// member of `add_other`), whether it or a superset may].
     #[allow(clippy::too_many_arguments)]
     fn supersets_may_fit(&self, same: &[usize], other: &[usize], add_same: &[usize], add_other: &[usize], room: usize,
-                         kth: f64, side: usize, node: (f64, &Node)) -> bool {
+                         kth: f64, side: usize, node: (f64, &Node)) -> [bool; 2] {
         let (h0, nd) = node;
         let osd = 1 - side;
         let w_join = self.model.obj.w_join;
@@ -1282,10 +1564,10 @@ impl<'a> Search<'a> {
         let (np, nq) = if side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
         let base = self.cost + part_lb + spine + Self::cheap_rest_counts(nd, h0, np, nq, true, extra, duals);
         if !base.is_finite() || !(base - 1e-9 <= kth) {
-            return false; // no superset is feasible (an infinite bound), or none can fit
+            return [false, false]; // no superset is feasible (an infinite bound), or none can fit
         }
         if room == 0 {
-            return true;
+            return [true, true];
         }
         let max_inc = |pre: &[f64]| if pre.len() >= 2 { pre[pre.len() - 1] - pre[pre.len() - 2] } else { 0.0 };
         let xmax = |sd: usize| if sd == 0 { max_inc(&nd.xl) } else { max_inc(&nd.xu) };
@@ -1295,7 +1577,7 @@ impl<'a> Search<'a> {
         gains.clear();
         gains.extend(add_same.iter().map(|&y| gain(side, y)).chain(add_other.iter().map(|&y| gain(osd, y))).filter(|&g| g < 0.0));
         gains.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
-        base + gains.iter().take(room).sum::<f64>() - 1e-9 <= kth
+        [true, base + gains.iter().take(room).sum::<f64>() - 1e-9 <= kth]
     }
 
     /// Chooses extra members of e's side (ascending), then members of the other side.
@@ -1313,7 +1595,7 @@ impl<'a> Search<'a> {
             return;
         }
         // a bound over every part that adds members of this side (and any of the other)
-        if !self.supersets_may_fit(same, &[], &pool[from..], pool_other, max_extra - (same.len() - 1), kth, side, node) {
+        if !self.supersets_may_fit(same, &[], &pool[from..], pool_other, max_extra - (same.len() - 1), kth, side, node)[1] {
             return;
         }
         for k in from..pool.len() {
@@ -1346,18 +1628,24 @@ impl<'a> Search<'a> {
                 let lb = self.cost + self.model.obj.w_sing * extra as f64
                     + self.model.obj.w_join * (join_lb(side, same) + join_lb(1 - side, other));
                 if lb <= kth {
+                    // (the bound over the part and its supersets first: a part it refuses would
+                    // be refused below, at the price of its cost)
+                    let more = k + 1 < pool.len();
+                    let [fits, grows] = self.supersets_may_fit(same, other, &[], if more { &pool[k + 1..] } else { &[] }, max_extra - extra,
+                                                               kth, side, node);
                     let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
-                    let c = if self.parity_ok(a, b) { self.model.part_cost(a, b) } else { f64::INFINITY };
-                    // (an impossible part has an infinite cost and is never applied)
-                    let (gl, gu) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
-                    let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, gl, gu, true, extra);
-                    if cheap <= kth && c.is_finite() {
-                        let start = out.arena.len();
-                        out.arena.extend_from_slice(same);
-                        out.arena.extend_from_slice(other);
-                        out.list.push((cheap, Some((start, same.len(), other.len())), c, extra));
+                    if fits && self.parity_ok(a, b) {
+                        let c = self.memo_part_cost(a, b);
+                        let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, a, b, true, extra);
+                        // (an impossible part has an infinite cost and is never applied)
+                        if cheap <= kth && c.is_finite() {
+                            let start = out.arena.len();
+                            out.arena.extend_from_slice(same);
+                            out.arena.extend_from_slice(other);
+                            out.list.push((cheap, Some((start, same.len(), other.len())), c, extra));
+                        }
                     }
-                    if k + 1 < pool.len() && self.supersets_may_fit(same, other, &[], &pool[k + 1..], max_extra - extra, kth, side, node) {
+                    if more && grows {
                         self.grow_other(pool, k + 1, same, other, max_extra, kth, side, node, out);
                     }
                 }
@@ -1592,11 +1880,20 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         descendants,
         rank_pos,
         block_ctx: None,
+        rmap: Default::default(),
+        qpar: Default::default(),
+        parent_part: Default::default(),
+        below_parts: Default::default(),
+        pools: Default::default(),
+        spare_members: Vec::new(),
         pair_ok: vec![true; m * n],
         scratch: Default::default(),
         spare: Default::default(),
         gains: Default::default(),
         spare_options: Default::default(),
+        level: 0,
+        warm: Default::default(),
+        part_memo: (m <= 64 && n <= 64).then(Default::default),
     };
     if k > 0 {
         search.dfs(0);
@@ -1812,6 +2109,70 @@ mod tests {
         assert!((m1.e0_cost(0, 1) - m0.e0_cost(0, 1) - 0.75 * scale).abs() < 1e-12);
         assert!(base.clone().with_continuation(vec![0.0], vec![0.0]).is_err());
         assert!(base.with_continuation(vec![0.0, 1.5], vec![0.0]).is_err());
+    }
+
+    /// Brute-force optimum of a small assignment.
+    fn assignment_by_permutations(n: usize, c: &[f64]) -> f64 {
+        fn go(row: usize, n: usize, c: &[f64], used: &mut Vec<bool>) -> f64 {
+            if row == n {
+                return 0.0;
+            }
+            let mut best = f64::INFINITY;
+            for j in 0..n {
+                if !used[j] {
+                    used[j] = true;
+                    best = best.min(c[row * n + j] + go(row + 1, n, c, used));
+                    used[j] = false;
+                }
+            }
+            best
+        }
+        go(0, n, c, &mut vec![false; n])
+    }
+
+    #[test]
+    fn a_resumed_assignment_is_optimal_with_feasible_potentials() {
+        // a child's problem: the parent's without some rows and columns, some entries raised
+        // (a pair no longer allowed); resumed from the parent's solution, it must find the
+        // optimum, with potentials feasible and summing to it
+        let mut rng = Rng(0x5eed_1234_9876_abcd);
+        for case in 0..300 {
+            let n = 2 + case % 6;
+            let c: Vec<f64> = (0..n * n).map(|_| (10.0 * rng.next()).floor() + if rng.next() < 0.1 { BIG } else { 0.0 }).collect();
+            let mut parent = Hungarian::default();
+            let h = parent.solve(n, &c);
+            if h >= BIG {
+                continue;
+            }
+            let rows: Vec<usize> = (0..n).filter(|_| rng.next() < 0.7).collect();
+            let cols: Vec<usize> = (0..n).filter(|_| rng.next() < 0.7).take(rows.len()).collect();
+            let rows = &rows[..cols.len()];
+            let k = rows.len();
+            let mut sub: Vec<f64> = rows.iter().flat_map(|&i| cols.iter().map(move |&j| (i, j))).map(|(i, j)| c[i * n + j]).collect();
+            for x in sub.iter_mut() {
+                if rng.next() < 0.1 {
+                    *x += 5.0;
+                }
+            }
+            let mut child = Hungarian { u: vec![0.0], v: vec![0.0], p: vec![0], ..Default::default() };
+            child.u.extend(rows.iter().map(|&i| parent.u[1 + i]));
+            child.v.extend(cols.iter().map(|&j| parent.v[1 + j]));
+            child.p.extend(cols.iter().map(|&j| rows.iter().position(|&i| i + 1 == parent.p[1 + j]).map_or(0, |a| a + 1)));
+            let got = child.resume(k, &sub);
+            let want = assignment_by_permutations(k, &sub);
+            if want >= BIG {
+                assert!(got >= BIG, "case {case}: {got} for an infeasible child");
+                continue;
+            }
+            assert!((got - want).abs() < 1e-9, "case {case}: resumed {got}, optimum {want}");
+            for a in 0..k {
+                for b in 0..k {
+                    assert!(child.u[1 + a] + child.v[1 + b] <= sub[a * k + b] + 1e-9, "case {case}: infeasible potentials");
+                }
+            }
+            let mut cold = Hungarian::default();
+            assert!((cold.solve(k, &sub) - want).abs() < 1e-9);
+        }
     }
 
     #[test]
