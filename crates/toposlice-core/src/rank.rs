@@ -1416,7 +1416,7 @@ impl<'a> Search<'a> {
                 // the cheap bound orders the options; the child node computes the full one
                 // (its rest's assignment bound) before it branches, and prunes there
                 let cheap = self.cost + c + Self::cheap_rest_counts(&node, h0, gl, gu, false, ds, duals);
-                if cheap <= kth && self.s_used + ds <= self.s {
+                if cheap <= kth && cheap.is_finite() && self.s_used + ds <= self.s {
                     options.list.push((cheap, None, c, ds));
                 }
             }
@@ -1431,6 +1431,26 @@ impl<'a> Search<'a> {
         };
         in_tree_order(&mut pool_same, side, e);
         in_tree_order(&mut pool_other, other, usize::MAX);
+        if !(self.trees[0].is_flat() && self.trees[1].is_flat()) {
+            // A part's blocks have corresponding reduced parents: e's block has e's parent's
+            // reduced node xe (e is its first member in tree order). A member y of the other
+            // block whose parent is outside the block steps (in the scan of `fold_check`) to
+            // its block's reduced parent only if its parent maps there: a root to 0, a placed
+            // parent to its reduced node, which where known now is final (a completion either
+            // keeps it or fails the scan). So, with xe known, the other members are those
+            // whose parent is unplaced (it may join the part), or maps to xe or is not known.
+            let xs = if self.trees[side].is_flat() { 0 } else { self.block_ctx.unwrap_or(UNKNOWN) };
+            if xs != UNKNOWN {
+                let (tree, state, rmap) = (self.trees[other], &self.state[other], &self.rmap[other]);
+                pool_other.retain(|&y| match tree.parent(y) {
+                    None => xs == 0,
+                    Some(p) => match state[p] {
+                        Some(b) if b != E0 => rmap[p] == UNKNOWN || rmap[p] == xs,
+                        _ => true,
+                    },
+                });
+            }
+        }
         let max_extra = self.s - self.s_used; // members beyond the first pair
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
         let mut same: Vec<usize> = vec![e];
@@ -1638,7 +1658,7 @@ impl<'a> Search<'a> {
                         let c = self.memo_part_cost(a, b);
                         let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, a, b, true, extra);
                         // (an impossible part has an infinite cost and is never applied)
-                        if cheap <= kth && c.is_finite() {
+                        if cheap <= kth && cheap.is_finite() {
                             let start = out.arena.len();
                             out.arena.extend_from_slice(same);
                             out.arena.extend_from_slice(other);
