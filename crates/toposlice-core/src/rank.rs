@@ -813,7 +813,10 @@ impl Warm {
     }
 }
 
-const BIG: f64 = 1e12;
+/// The cost of a pairing not allowed in an assignment: infinite, so that a row with no finite
+/// augmenting path stops the assignment at once ([`Hungarian::augment`]) rather than after
+/// it has carried huge potentials through.
+const BIG: f64 = f64::INFINITY;
 
 struct Search<'a> {
     /// the objective the search minimises (without the constant singular-point costs when s is fixed)
@@ -874,8 +877,9 @@ struct Search<'a> {
     /// the search computes one bound per node)
     scratch: std::cell::RefCell<Scratch>,
     spare: std::cell::RefCell<Vec<Node>>,
-    /// `supersets_may_fit`'s buffer
-    gains: std::cell::RefCell<Vec<f64>>,
+    /// the node's [`Reach`] (a buffer), and the side of its contour e
+    reach_buf: Reach,
+    e_side: usize,
     spare_options: std::cell::RefCell<Vec<Options>>,
     /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
     /// the number of placements above the current node (its depth in the search tree)
@@ -931,6 +935,40 @@ struct Scratch {
 const E0: usize = usize::MAX;
 /// A reduced node not known yet (see `Search::folds_so_far`).
 const UNKNOWN: usize = usize::MAX - 1;
+
+/// What the fold checks of a block's members need of its first member ([`Search::fold_of`]).
+struct Fold {
+    first: usize,
+    known_parent: bool,
+    /// the block's reduced parent, where known
+    ctx: Option<usize>,
+}
+
+/// A running sum over a block's members: nearest-neighbour join weights, own coverage shares,
+/// dual potentials (in the order the members were added).
+#[derive(Clone, Copy, Default)]
+struct Sums {
+    len: usize,
+    nn: f64,
+    own: f64,
+    duals: f64,
+}
+
+/// What the enumeration of a node's parts reads (see `Search::dfs`): the node's bound, the
+/// members the parts may take, and for the bound over supersets, the cumulative sums of the
+/// sorted negative gains (see `supersets_may_fit`) of each suffix of the other side's pool
+/// (`other_cum`) and of each suffix of e's side's pool with all of the other's (`same_cum`),
+/// flattened (`*_at[k]`: where suffix k starts, and its length).
+#[derive(Default)]
+struct Reach {
+    other_cum: Vec<f64>,
+    other_at: Vec<(usize, usize)>,
+    same_cum: Vec<f64>,
+    same_at: Vec<(usize, usize)>,
+    /// the least (own share − dual) of the other side's pool: a spine partner's bound
+    spine: f64,
+    sorted: Vec<f64>,
+}
 
 /// Dual information of a node's rest bound (prefix sums of the smallest potentials of the
 /// interchangeable rows and columns, so that dropping d of them costs `prefix[d]`).
@@ -1307,58 +1345,56 @@ impl<'a> Search<'a> {
         true
     }
 
-    /// Whether a block of side `side` with members `same` (in tree order; with `first_placed`,
-    /// the first is the node's contour, every contour before which is placed, so its reduced
-    /// parent is known) can be part of a valid fold, whatever members later in tree order it
-    /// takes besides. In the scan of [`fold_check`] a member's parent must map
+    /// Whether a block of side `side` (its members in tree order; the first either the node's
+    /// contour, every contour before which is placed, so that its reduced parent is known, or
+    /// not) can be part of a valid fold, whatever members later in tree order it takes
+    /// besides. In the scan of [`fold_check`] a member's parent must map
     /// to the block's reduced parent or lie in the block itself. A parent outside the block
     /// that is not placed yet will lie in a block made later (it cannot vanish: a member
     /// descends from it), which maps to that new block unless the parent's own parent lies in
     /// it too: so with that grandparent placed (or in this block, or absent) the member is
     /// refused. With `first_placed`, a parent placed before the first member has a known
     /// reduced node, which must be the block's reduced parent.
-    fn block_may_fold(&self, side: usize, same: &[usize], first_placed: bool) -> bool {
+    ///
+    /// A member's step reads only its parent and grandparent, which come before it in tree
+    /// order: so the members are checked one at a time as the block grows (`member_may_fold`
+    /// for the member just added, the block holding it and those before it), with
+    /// `Fold::of(first)` for the block's first member.
+    fn member_may_fold(&self, side: usize, fold: &Fold, block: &[usize], y: usize) -> bool {
         let tree = self.trees[side];
-        if tree.is_flat() || same.len() < 2 {
+        if tree.is_flat() || y == fold.first {
             return true;
         }
-        let first = *same.iter().min_by_key(|&&y| self.rank_pos[side][y]).unwrap();
-        // the block's reduced parent is a node made already (or the root), never one made later
-        let known_parent = tree.parent(first).is_none_or(|q| self.state[side][q].is_some());
-        let ctx = if first_placed { self.block_ctx.map(|xe| (&self.rmap[side], xe)) } else { None };
-        for &y in same {
-            if y == first {
-                continue;
+        let Some(p) = tree.parent(y) else {
+            return fold.ctx.is_none_or(|xe| xe == 0);
+        };
+        if block.contains(&p) {
+            return true;
+        }
+        match self.state[side][p] {
+            Some(E0) => false,
+            Some(_) => {
+                let rmap = &self.rmap[side];
+                fold.ctx.is_none_or(|xe| !(self.rank_pos[side][p] < self.rank_pos[side][fold.first] && rmap[p] != UNKNOWN && rmap[p] != xe))
             }
-            let Some(p) = tree.parent(y) else {
-                if let Some((_, xe)) = ctx {
-                    if xe != 0 {
-                        return false;
-                    }
-                }
-                continue;
-            };
-            if same.contains(&p) {
-                continue;
-            }
-            match self.state[side][p] {
-                Some(E0) => return false,
-                Some(_) => {
-                    if let Some((rmap, xe)) = ctx {
-                        if self.rank_pos[side][p] < self.rank_pos[side][first] && rmap[p] != UNKNOWN && rmap[p] != xe {
-                            return false;
-                        }
-                    }
-                }
-                None => {
-                    let lifted = tree.parent(p).is_some_and(|q| self.state[side][q].is_none() && !same.contains(&q));
-                    if known_parent && !lifted {
-                        return false;
-                    }
-                }
+            None => {
+                let lifted = tree.parent(p).is_some_and(|q| self.state[side][q].is_none() && !block.contains(&q));
+                !fold.known_parent || lifted
             }
         }
-        true
+    }
+
+    /// [`Fold`] of a block of side `side` whose first member in tree order is `first`; with
+    /// `first_placed` (the node's contour, every contour before which is placed), its reduced
+    /// parent is known where `block_ctx` is.
+    fn fold_of(&self, side: usize, first: usize, first_placed: bool) -> Fold {
+        let tree = self.trees[side];
+        Fold {
+            first,
+            // the block's reduced parent is a node made already (or the root), never one made later
+            known_parent: tree.parent(first).is_none_or(|q| self.state[side][q].is_some()),
+            ctx: if first_placed { self.block_ctx } else { None },
+        }
     }
 
     fn dfs(&mut self, mut pos: usize) {
@@ -1454,7 +1490,12 @@ impl<'a> Search<'a> {
         let max_extra = self.s - self.s_used; // members beyond the first pair
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
         let mut same: Vec<usize> = vec![e];
-        self.grow_same(&pool_same, 0, &mut same, &pool_other, max_extra, kth, side, (h0, &node), &mut options);
+        let mut reach = std::mem::take(&mut self.reach_buf);
+        self.reach(&mut reach, side, &node, &pool_same, &pool_other);
+        self.e_side = side;
+        let ss = self.add(side, Sums::default(), e, &node);
+        self.grow_same(&pool_same, 0, &mut same, ss, &pool_other, max_extra, kth, side, (h0, &node), &reach, &mut options);
+        self.reach_buf = reach;
         self.pools = [pool_same, pool_other];
         self.spare.borrow_mut().push(node);
         options.list.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
@@ -1560,99 +1601,128 @@ impl<'a> Search<'a> {
     /// counted, the most negative `room` of them. With `other` empty, the part's first member
     /// of the other side (its spine's) is the cheapest of `add_other`.
     ///
-    /// Returns [whether the part itself may fit (with `other` empty: a part of `same` and one
-    /// member of `add_other`), whether it or a superset may].
-    #[allow(clippy::too_many_arguments)]
-    fn supersets_may_fit(&self, same: &[usize], other: &[usize], add_same: &[usize], add_other: &[usize], room: usize,
-                         kth: f64, side: usize, node: (f64, &Node)) -> [bool; 2] {
+    /// `gains`: the sum of the most negative `room` gains of the members that may be added
+    /// (from [`Reach`]). Returns [whether the part itself may fit (with `other` empty: a part of
+    /// `same` and one member of the other side's pool), whether it or a superset may].
+    fn supersets_may_fit(&self, same: Sums, other: Sums, gains: f64, kth: f64, node: (f64, &Node), reach: &Reach) -> [bool; 2] {
         let (h0, nd) = node;
-        let osd = 1 - side;
         let w_join = self.model.obj.w_join;
-        let join_lb = |s: usize, v: &[usize]| if v.len() > 1 { 0.5 * v.iter().map(|&y| self.nn[s][y]).sum::<f64>() } else { 0.0 };
-        let part_lb = w_join * (join_lb(side, same) + join_lb(osd, other))
-            + same.iter().map(|&y| self.own[side][y]).sum::<f64>()
-            + other.iter().map(|&y| self.own[osd][y]).sum::<f64>();
-        let duals = same.iter().map(|&y| nd.duals[side][y]).sum::<f64>() + other.iter().map(|&y| nd.duals[osd][y]).sum::<f64>();
-        let (n_side, n_osd, spine) = if other.is_empty() {
-            // the spine's partner: at least the least (own share − dual) among the candidates
-            let best = add_other.iter().map(|&y| self.own[osd][y] - nd.duals[osd][y]).fold(f64::INFINITY, f64::min);
-            (same.len(), 1, best)
-        } else {
-            (same.len(), other.len(), 0.0)
-        };
+        let join_lb = |v: &Sums| if v.len > 1 { 0.5 * v.nn } else { 0.0 };
+        let part_lb = w_join * (join_lb(&same) + join_lb(&other)) + same.own + other.own;
+        let duals = same.duals + other.duals;
+        // (with `other` empty, the spine's partner: at least the least (own share − dual))
+        let (n_side, n_osd, spine) = if other.len == 0 { (same.len, 1, reach.spine) } else { (same.len, other.len, 0.0) };
         let extra = n_side + n_osd - 2;
-        let (np, nq) = if side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
+        let (np, nq) = if self.e_side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
         let base = self.cost + part_lb + spine + Self::cheap_rest_counts(nd, h0, np, nq, true, extra, duals);
         if !base.is_finite() || !(base - 1e-9 <= kth) {
             return [false, false]; // no superset is feasible (an infinite bound), or none can fit
         }
-        if room == 0 {
-            return [true, true];
-        }
+        [true, base + gains - 1e-9 <= kth]
+    }
+
+    /// The node's [`Reach`]: each member's gain is the most it can lower the bound of a part's
+    /// superset (its part terms less what the rest's bound loses, see `supersets_may_fit`).
+    fn reach(&self, reach: &mut Reach, side: usize, nd: &Node, pool_same: &[usize], pool_other: &[usize]) {
+        let osd = 1 - side;
+        let w_join = self.model.obj.w_join;
         let max_inc = |pre: &[f64]| if pre.len() >= 2 { pre[pre.len() - 1] - pre[pre.len() - 2] } else { 0.0 };
         let xmax = |sd: usize| if sd == 0 { max_inc(&nd.xl) } else { max_inc(&nd.xu) };
         let fmax = max_inc(&nd.free).max(0.0);
         let gain = |sd: usize, y: usize| self.own[sd][y] + 0.5 * w_join * self.nn[sd][y] - nd.duals[sd][y] - xmax(sd) - fmax;
-        let mut gains = self.gains.borrow_mut();
-        gains.clear();
-        gains.extend(add_same.iter().map(|&y| gain(side, y)).chain(add_other.iter().map(|&y| gain(osd, y))).filter(|&g| g < 0.0));
-        gains.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
-        [true, base + gains.iter().take(room).sum::<f64>() - 1e-9 <= kth]
+        // the suffixes, from the last: each adds one gain (if negative) to the sorted list
+        let suffixes = |pool: &[usize], sd: usize, sorted: &mut Vec<f64>, cum: &mut Vec<f64>, at: &mut Vec<(usize, usize)>| {
+            cum.clear();
+            at.clear();
+            at.resize(pool.len() + 1, (0, 0));
+            for k in (0..=pool.len()).rev() {
+                if k < pool.len() {
+                    let g = gain(sd, pool[k]);
+                    if g < 0.0 {
+                        let pos = sorted.partition_point(|&x| x <= g);
+                        sorted.insert(pos, g);
+                    }
+                }
+                at[k] = (cum.len(), sorted.len() + 1);
+                cum.push(0.0);
+                for &g in sorted.iter() {
+                    let last = *cum.last().unwrap();
+                    cum.push(last + g);
+                }
+            }
+        };
+        let Reach { other_cum, other_at, same_cum, same_at, spine, sorted } = reach;
+        sorted.clear();
+        suffixes(pool_other, osd, sorted, other_cum, other_at);
+        // (`sorted` now holds every negative gain of the other side's pool)
+        suffixes(pool_same, side, sorted, same_cum, same_at);
+        *spine = pool_other.iter().map(|&y| self.own[osd][y] - nd.duals[osd][y]).fold(f64::INFINITY, f64::min);
+    }
+
+    /// The sum of the `room` most negative gains of a suffix (see [`Reach`]).
+    fn most_negative(cum: &[f64], at: (usize, usize), room: usize) -> f64 {
+        cum[at.0 + room.min(at.1 - 1)]
+    }
+
+    fn add(&self, sd: usize, sums: Sums, y: usize, nd: &Node) -> Sums {
+        Sums { len: sums.len + 1, nn: sums.nn + self.nn[sd][y], own: sums.own + self.own[sd][y], duals: sums.duals + nd.duals[sd][y] }
     }
 
     /// Chooses extra members of e's side (ascending), then members of the other side.
     #[allow(clippy::too_many_arguments)]
-    fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, pool_other: &[usize], max_extra: usize,
-                 kth: f64, side: usize, node: (f64, &Node), out: &mut Options) {
+    fn grow_same(&mut self, pool: &[usize], from: usize, same: &mut Vec<usize>, ss: Sums, pool_other: &[usize], max_extra: usize,
+                 kth: f64, side: usize, node: (f64, &Node), reach: &Reach, out: &mut Options) {
         if self.out_of_time() {
             return;
         }
         let mut other: Vec<usize> = Vec::new();
-        if self.block_may_fold(side, same, true) {
-            self.grow_other(pool_other, 0, same, &mut other, max_extra, kth, side, node, out);
-        }
+        self.grow_other(pool_other, 0, same, ss, &mut other, Sums::default(), max_extra, kth, side, node, reach, out);
         if same.len() - 1 >= max_extra || from >= pool.len() {
             return;
         }
         // a bound over every part that adds members of this side (and any of the other)
-        if !self.supersets_may_fit(same, &[], &pool[from..], pool_other, max_extra - (same.len() - 1), kth, side, node)[1] {
+        let gains = Self::most_negative(&reach.same_cum, reach.same_at[from], max_extra - (same.len() - 1));
+        if !self.supersets_may_fit(ss, Sums::default(), gains, kth, node, reach)[1] {
             return;
         }
+        let fold = self.fold_of(side, same[0], true);
         for k in from..pool.len() {
             let x = pool[k];
             same.push(x);
+            let ss2 = self.add(side, ss, x, node.1);
             // monotone bound for any part containing `same`: its joins and singular points
-            let lb = self.cost + self.model.obj.w_sing * (same.len() - 1) as f64
-                + self.model.obj.w_join * 0.5 * same.iter().map(|&y| self.nn[side][y]).sum::<f64>();
-            if lb <= kth && self.block_may_fold(side, same, true) {
-                self.grow_same(pool, k + 1, same, pool_other, max_extra, kth, side, node, out);
+            let lb = self.cost + self.model.obj.w_sing * (same.len() - 1) as f64 + self.model.obj.w_join * 0.5 * ss2.nn;
+            if lb <= kth && self.member_may_fold(side, &fold, same, x) {
+                self.grow_same(pool, k + 1, same, ss2, pool_other, max_extra, kth, side, node, reach, out);
             }
             same.pop();
         }
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn grow_other(&mut self, pool: &[usize], from: usize, same: &[usize], other: &mut Vec<usize>, max_extra: usize,
-                  kth: f64, side: usize, node: (f64, &Node), out: &mut Options) {
+    fn grow_other(&mut self, pool: &[usize], from: usize, same: &[usize], ss: Sums, other: &mut Vec<usize>, os: Sums, max_extra: usize,
+                  kth: f64, side: usize, node: (f64, &Node), reach: &Reach, out: &mut Options) {
         let extra = same.len() + other.len();
         if extra > max_extra.saturating_add(2) || self.out_of_time() {
             return;
         }
+        let osd = 1 - side;
+        let fold = other.first().map(|&f| self.fold_of(osd, f, false));
+        let join_lb = |v: &Sums| if v.len > 1 { 0.5 * v.nn } else { 0.0 };
         for k in from..pool.len() {
             let x = pool[k];
             other.push(x);
             let extra = same.len() + other.len() - 2;
             // (members come in tree order: a block refused here stays refused as it grows)
-            if extra <= max_extra && self.block_may_fold(1 - side, other, false) {
-                let join_lb = |s: usize, v: &[usize]| if v.len() > 1 { 0.5 * v.iter().map(|&y| self.nn[s][y]).sum::<f64>() } else { 0.0 };
-                let lb = self.cost + self.model.obj.w_sing * extra as f64
-                    + self.model.obj.w_join * (join_lb(side, same) + join_lb(1 - side, other));
+            if extra <= max_extra && fold.as_ref().is_none_or(|f| self.member_may_fold(osd, f, other, x)) {
+                let os2 = self.add(osd, os, x, node.1);
+                let lb = self.cost + self.model.obj.w_sing * extra as f64 + self.model.obj.w_join * (join_lb(&ss) + join_lb(&os2));
                 if lb <= kth {
                     // (the bound over the part and its supersets first: a part it refuses would
                     // be refused below, at the price of its cost)
                     let more = k + 1 < pool.len();
-                    let [fits, grows] = self.supersets_may_fit(same, other, &[], if more { &pool[k + 1..] } else { &[] }, max_extra - extra,
-                                                               kth, side, node);
+                    let gains = Self::most_negative(&reach.other_cum, reach.other_at[k + 1], max_extra - extra);
+                    let [fits, grows] = self.supersets_may_fit(ss, os2, gains, kth, node, reach);
                     let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
                     if fits && self.parity_ok(a, b) {
                         let c = self.memo_part_cost(a, b);
@@ -1666,7 +1736,7 @@ impl<'a> Search<'a> {
                         }
                     }
                     if more && grows {
-                        self.grow_other(pool, k + 1, same, other, max_extra, kth, side, node, out);
+                        self.grow_other(pool, k + 1, same, ss, other, os2, max_extra, kth, side, node, reach, out);
                     }
                 }
             }
@@ -1909,7 +1979,8 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         pair_ok: vec![true; m * n],
         scratch: Default::default(),
         spare: Default::default(),
-        gains: Default::default(),
+        reach_buf: Default::default(),
+        e_side: 0,
         spare_options: Default::default(),
         level: 0,
         warm: Default::default(),
