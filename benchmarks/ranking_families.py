@@ -15,10 +15,10 @@ Families (circles of 32 points, slices 5 apart unless said):
 - ``lung``: the breast Lt Lung's interspaces with the most contours (its real geometry).
 
 For each case: the time of ``ranked(20, singularities=s)`` (s = 4 for 12-12, 3 for 7-6) with the
-default objective, with a budget of ``--budget`` seconds (past it the result is not exact and
-the time is reported as "> budget").
+default objective, best of ``--repeat`` runs, with a budget of ``--budget`` seconds (past it
+the result is not exact and the time is reported as "> budget").
 
-    .venv/bin/python benchmarks/ranking_families.py [--seeds 5] [--budget 10] [--json]
+    .venv/bin/python benchmarks/ranking_families.py [--seeds 5] [--repeat 3] [--budget 10] [--json]
 """
 
 from __future__ import annotations
@@ -107,17 +107,21 @@ def layout(family: str, m: int, n: int, seed: int):
     return st.interspace(0)
 
 
-def timed(it, s, budget):
-    t0 = time.perf_counter()
-    r = it.ranked(20, singularities=s, time_limit=budget)
-    dt = time.perf_counter() - t0
-    return dt, bool(r.exhaustive)
+def timed(it, s, budget, repeat):
+    best, exact = math.inf, True
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        r = it.ranked(20, singularities=s, time_limit=budget)
+        best = min(best, time.perf_counter() - t0)
+        exact &= bool(r.exhaustive)
+    return best, exact
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--budget", type=float, default=10.0)
+    ap.add_argument("--repeat", type=int, default=3, help="time each case this many times, keep the best")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows = []
@@ -131,7 +135,7 @@ def main() -> int:
                 s_use = s
                 if family in ("nested", "holes"):  # nested trees: the minimum may exceed s
                     s_use = max(s, it.minimum_singularities())
-                dt, ex = timed(it, s_use, args.budget)
+                dt, ex = timed(it, s_use, args.budget, args.repeat)
                 times.append(dt)
                 exact += ex
             rows.append(dict(family=family, case=f"{m}-{n} s={s}", n=len(times), exact=exact,
@@ -141,7 +145,7 @@ def main() -> int:
         its = sorted(st.interspaces, key=lambda it: -(len(it.lower) + len(it.upper)))[:args.seeds]
         times, exact = [], 0
         for it in its:
-            dt, ex = timed(it, None, args.budget)
+            dt, ex = timed(it, None, args.budget, args.repeat)
             times.append(dt)
             exact += ex
         rows.append(dict(family="lung", case=f"Lt Lung's {len(its)} largest, s chosen", n=len(times), exact=exact,
@@ -149,7 +153,7 @@ def main() -> int:
     if args.json:
         print(json.dumps(rows))
         return 0
-    print(f"exact top-20, budget {args.budget:g} s ({args.seeds} seeds a family)")
+    print(f"exact top-20, budget {args.budget:g} s ({args.seeds} seeds a family, best of {args.repeat})")
     print(f"{'family':10s} {'case':28s} {'exact':>7s} {'median':>10s} {'max':>10s}")
     for r in rows:
         over = r["exact"] < r["n"]

@@ -573,6 +573,8 @@ struct Hungarian {
     way: Vec<usize>,
     minv: Vec<f64>,
     used: Vec<bool>,
+    /// the rows [`Hungarian::resume`] augments
+    free: Vec<usize>,
 }
 
 impl Hungarian {
@@ -611,12 +613,14 @@ impl Hungarian {
             return 0.0;
         }
         self.buffers(n);
-        let Hungarian { u, v, p, used, .. } = self;
+        let Hungarian { u, v, p, used, free, .. } = self;
         for i in 1..=n {
             let row = &c[(i - 1) * n..i * n];
             let least = (1..=n).map(|j| row[j - 1] - u[i] - v[j]).fold(f64::INFINITY, f64::min);
             if least < 0.0 {
                 u[i] += least;
+            } else if least == f64::INFINITY {
+                return self.infeasible(); // a row with no pairing allowed
             }
         }
         // (`used` marks the matched rows)
@@ -631,9 +635,10 @@ impl Hungarian {
                 }
             }
         }
-        let free: Vec<usize> = (1..=n).filter(|&i| !used[i]).collect();
-        for i in free {
-            if !self.augment(n, c, i) {
+        free.clear();
+        free.extend((1..=n).filter(|&i| !used[i]));
+        for k in 0..self.free.len() {
+            if !self.augment(n, c, self.free[k]) {
                 return self.infeasible();
             }
         }
@@ -658,7 +663,7 @@ impl Hungarian {
     /// the potentials feasible and tight on the matching; false if no path has a finite cost.
     fn augment(&mut self, n: usize, c: &[f64], i: usize) -> bool {
         let inf = f64::INFINITY;
-        let Hungarian { u, v, p, way, minv, used } = self;
+        let Hungarian { u, v, p, way, minv, used, .. } = self;
         let (minv, used) = (&mut minv[..n + 1], &mut used[..n + 1]);
         p[0] = i;
         let mut j0 = 0;
@@ -1664,6 +1669,29 @@ impl<'a> Search<'a> {
         cum[at.0 + room.min(at.1 - 1)]
     }
 
+    /// Whether the rest can still take the contours a part (lower `a`, upper `b`) leaves
+    /// without a spine partner. A child of a block's first member that stays out of the part
+    /// may be a spine (see `restrict_pairs`) only with a strict descendant of the other
+    /// block's members; where the other block has no unplaced descendant outside the part,
+    /// every such child must be an extra, and the rest has `xl − (|a| − 1)` lower and
+    /// `xu − (|b| − 1)` upper extras.
+    fn extras_fit(&self, a: &[usize], b: &[usize], nd: &Node) -> bool {
+        if self.trees[0].is_flat() && self.trees[1].is_flat() {
+            return true;
+        }
+        let blocks = [a, b];
+        let free_below = |sd: usize| blocks[sd].iter().any(|&y| self.descendants[sd][y].iter().any(|&d| self.state[sd][d].is_none() && !blocks[sd].contains(&d)));
+        let stranded = |sd: usize| {
+            let first = *blocks[sd].iter().min_by_key(|&&y| self.rank_pos[sd][y]).unwrap();
+            self.trees[sd].children(first).iter().filter(|&&c| self.state[sd][c].is_none() && !blocks[sd].contains(&c)).count()
+        };
+        let room = [nd.xl.len() - 1, nd.xu.len() - 1];
+        (0..2).all(|sd| {
+            let left = (room[sd] + 1).saturating_sub(blocks[sd].len());
+            free_below(1 - sd) || stranded(sd) <= left
+        })
+    }
+
     fn add(&self, sd: usize, sums: Sums, y: usize, nd: &Node) -> Sums {
         Sums { len: sums.len + 1, nn: sums.nn + self.nn[sd][y], own: sums.own + self.own[sd][y], duals: sums.duals + nd.duals[sd][y] }
     }
@@ -1675,8 +1703,10 @@ impl<'a> Search<'a> {
         if self.out_of_time() {
             return;
         }
-        let mut other: Vec<usize> = Vec::new();
+        let mut other = self.spare_members.pop().unwrap_or_default();
+        other.clear();
         self.grow_other(pool_other, 0, same, ss, &mut other, Sums::default(), max_extra, kth, side, node, reach, out);
+        self.spare_members.push(other);
         if same.len() - 1 >= max_extra || from >= pool.len() {
             return;
         }
@@ -1724,7 +1754,7 @@ impl<'a> Search<'a> {
                     let gains = Self::most_negative(&reach.other_cum, reach.other_at[k + 1], max_extra - extra);
                     let [fits, grows] = self.supersets_may_fit(ss, os2, gains, kth, node, reach);
                     let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
-                    if fits && self.parity_ok(a, b) {
+                    if fits && self.parity_ok(a, b) && self.extras_fit(a, b, node.1) {
                         let c = self.memo_part_cost(a, b);
                         let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, a, b, true, extra);
                         // (an impossible part has an infinite cost and is never applied)
