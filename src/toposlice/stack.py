@@ -251,12 +251,15 @@ class ContourStack:
         (:mod:`toposlice.geometry.frame`); meshes are returned in patient coordinates.
     """
 
-    __slots__ = ("slices", "units", "source")
+    __slots__ = ("slices", "units", "source", "_interspaces")
 
     def __init__(self, slices: Sequence[Slice], *, units: str = "mm", source: dict | None = None):
         self.slices = tuple(slices)
         self.units = units
         self.source = dict(source or {})
+        # (the interspaces made so far, with the slices they were made of: an interspace
+        # caches what it computes once, such as its continuation scores)
+        self._interspaces = ((), {})
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
@@ -413,8 +416,15 @@ class ContourStack:
 
     def _interspace(self, i: int) -> Interspace:
         s = self.slices
-        return Interspace(i, s[i], s[i + 1], below=s[i - 1] if i > 0 else None,
-                          above=s[i + 2] if i + 2 < len(s) else None)
+        made, cache = self._interspaces
+        if made is not s:  # (new slices: what was cached describes others)
+            cache = {}
+            self._interspaces = (s, cache)
+        it = cache.get(i)
+        if it is None:
+            it = cache[i] = Interspace(i, s[i], s[i + 1], below=s[i - 1] if i > 0 else None,
+                                       above=s[i + 2] if i + 2 < len(s) else None)
+        return it
 
     @property
     def interspaces(self) -> list[Interspace]:

@@ -87,6 +87,16 @@ fn norm(a: Pt) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The square of [`point_segment_distance`]'s distance (the same arithmetic, without the root).
+pub fn point_segment_distance_squared(p: Pt, a: Pt, b: Pt) -> f64 {
+    let ab = sub(b, a);
+    let l2 = dot(ab, ab);
+    let t = if l2 > 0.0 { (dot(sub(p, a), ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let c = [a[0] + t * ab[0], a[1] + t * ab[1]];
+    let d = sub(p, c);
+    dot(d, d)
+}
+
 /// Distance from `p` to segment `ab`, and the parameter of the closest point.
 pub fn point_segment_distance(p: Pt, a: Pt, b: Pt) -> (f64, f64) {
     let ab = sub(b, a);

@@ -49,6 +49,7 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
         for j in 0..ny {
             let y = ys[j];
             let (ci, cj) = cell(x, y);
+            // (squared distances: the square root, monotone, is taken once at the end)
             let mut best = f64::INFINITY;
             let mut r = 0usize;
             loop {
@@ -61,7 +62,7 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
                         }
                         for &k in &buckets[bi * by + bj] {
                             let (a, b) = segs[k as usize];
-                            let d = point_segment_distance([x, y], a, b).0;
+                            let d = point_segment_distance_squared([x, y], a, b);
                             if d < best {
                                 best = d;
                             }
@@ -70,12 +71,12 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
                 }
                 // a segment in no bucket of rings 0..r lies at least r * bsize away
                 let covered = ilo == 0 && jlo == 0 && ihi == bx - 1 && jhi == by - 1;
-                if covered || best <= r as f64 * bsize {
+                if covered || best.sqrt() <= r as f64 * bsize {
                     break;
                 }
                 r += 1;
             }
-            out[i * ny + j] = best;
+            out[i * ny + j] = best.sqrt();
         }
     }
     // even-odd inside test by scanlines along y for each grid column x
