@@ -42,13 +42,14 @@ pub fn boundary_distance(p: &[Pt], q: &[Pt]) -> f64 {
         }
     }
     pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // (squared distances: the square root, monotone, is taken where a distance is compared)
     let mut best = f64::INFINITY;
     // chunk i's vertices (the first ends of its edges) against chunk j's edges
     let visit = |best: &mut f64, a: &[Pt], ca: &Chunks, i: usize, b: &[Pt], cb: &Chunks, j: usize| {
         let m = b.len();
         for &v in &a[ca.edges(i)] {
             for e in cb.edges(j) {
-                let d = point_segment_distance(v, b[e], b[(e + 1) % m]).0;
+                let d = point_segment_distance_squared(v, b[e], b[(e + 1) % m]);
                 if d < *best {
                     *best = d;
                 }
@@ -56,13 +57,13 @@ pub fn boundary_distance(p: &[Pt], q: &[Pt]) -> f64 {
         }
     };
     for &(lb, i, j) in &pairs {
-        if lb > best + margin {
+        if lb > best.sqrt() + margin {
             break;
         }
         visit(&mut best, p, &cp, i, q, &cq, j);
         visit(&mut best, q, &cq, j, p, &cp, i);
     }
-    best
+    best.sqrt()
 }
 
 /// Runs of [`CHUNK`] consecutive edges of a closed polygon with their bounding boxes: the
