@@ -1358,13 +1358,13 @@ impl<'a> Search<'a> {
     /// that is not placed yet will lie in a block made later (it cannot vanish: a member
     /// descends from it), which maps to that new block unless the parent's own parent lies in
     /// it too: so with that grandparent placed (or in this block, or absent) the member is
-    /// refused. With `first_placed`, a parent placed before the first member has a known
-    /// reduced node, which must be the block's reduced parent.
+    /// refused. When the first member is the node's contour (`Fold::ctx`), a parent placed
+    /// before it has a known reduced node, which must be the block's reduced parent.
     ///
     /// A member's step reads only its parent and grandparent, which come before it in tree
-    /// order: so the members are checked one at a time as the block grows (`member_may_fold`
-    /// for the member just added, the block holding it and those before it), with
-    /// `Fold::of(first)` for the block's first member.
+    /// order: so the members are checked one at a time as the block grows (this checks `y`,
+    /// the member just added, against `block`, which holds it and those before it), with
+    /// [`Self::fold_of`] the block's first member.
     fn member_may_fold(&self, side: usize, fold: &Fold, block: &[usize], y: usize) -> bool {
         let tree = self.trees[side];
         if tree.is_flat() || y == fold.first {
@@ -1464,7 +1464,7 @@ impl<'a> Search<'a> {
         }
         // matched parts containing e
         // the members a part may take, each side in its tree order (parents first: a member's
-        // parent outside the part is never added later, see `block_may_fold`)
+        // parent outside the part is never added later, see `member_may_fold`)
         let [mut pool_same, mut pool_other] = std::mem::take(&mut self.pools);
         let in_tree_order = |out: &mut Vec<usize>, sd: usize, skip: usize| {
             out.clear();
