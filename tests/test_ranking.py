@@ -218,3 +218,16 @@ def test_top_k_is_exact_with_continuation_scores(seed):
     brute = rank_interspace(it.lower, it.upper, k=10, continuation=cont, _brute=True)
     assert [c.components for c in exact] == [c.components for c in brute]
     assert all(math.isclose(a.cost, b.cost, abs_tol=1e-9) for a, b in zip(exact, brute))
+
+
+def test_a_stack_keeps_its_interspaces_until_its_slices_change():
+    """An interspace caches what it computes once (its continuation scores): the stack hands
+    out the same interspace each time, and new ones once its slices are replaced."""
+    st = _three_slices(1.5)
+    it = st.interspace(1)
+    assert st.interspace(1) is it and st.interspaces[1] is it
+    assert st.interspace(1).continuation() is it.continuation()
+    st.slices = st.slices[:2] + (ContourStack.from_slices([(5.0, [circle(0, 0, 6)])]).slices[0],)
+    fresh = st.interspace(1)
+    assert fresh is not it and fresh.upper.z == 5.0
+    assert fresh.continuation()[0].shape == (2,)
