@@ -1739,8 +1739,16 @@ impl<'a> Search<'a> {
         let osd = 1 - side;
         let fold = other.first().map(|&f| self.fold_of(osd, f, false));
         let join_lb = |v: &Sums| if v.len > 1 { 0.5 * v.nn } else { 0.0 };
+        // (the pools are in breadth-first order, so a block's first member is one of its
+        // shallowest: the part's depth parity, `parity_ok`, is that of e and of the other
+        // block's first member, and a first member of the wrong parity rules out every part
+        // grown from it)
+        let first_parity = if other.is_empty() { Some(self.model.f.depth[side][same[0]] % 2) } else { None };
         for k in from..pool.len() {
             let x = pool[k];
+            if first_parity.is_some_and(|d| self.model.f.depth[osd][x] % 2 != d) {
+                continue;
+            }
             other.push(x);
             let extra = same.len() + other.len() - 2;
             // (members come in tree order: a block refused here stays refused as it grows)
