@@ -875,6 +875,10 @@ struct Search<'a> {
     /// the members a node's parts may take (see `dfs`), and members' lists no longer used
     pools: [Vec<usize>; 2],
     spare_members: Vec<Vec<usize>>,
+    /// the node's possible spine partners (see `allowed_partners`)
+    allow: [Vec<u64>; 2],
+    critical: [Vec<usize>; 2],
+    allow_ready: bool,
     /// pair_ok[i * n + j]: whether unplaced lower i and upper j may be a spine pair at this node
     /// (all true for flat slices; see `restrict_pairs`)
     pair_ok: Vec<bool>,
@@ -1494,6 +1498,7 @@ impl<'a> Search<'a> {
         }
         let max_extra = self.s - self.s_used; // members beyond the first pair
         // enumerate: same-side extra members S (subset of pool_same), other-side members B (nonempty)
+        self.allow_ready = false;
         let mut same: Vec<usize> = vec![e];
         let mut reach = std::mem::take(&mut self.reach_buf);
         self.reach(&mut reach, side, &node, &pool_same, &pool_other);
@@ -1692,6 +1697,64 @@ impl<'a> Search<'a> {
         })
     }
 
+    /// Each unplaced contour's possible spine partners at this node (`allow`, bits of the other
+    /// side's contours; empty past 64 contours a side): unplaced, of its depth parity, and
+    /// allowed by `restrict_pairs` (which only ever allows fewer as more is placed).
+    fn allowed_partners(&mut self) {
+        let (m, n) = (self.model.f.m, self.model.f.n);
+        for sd in 0..2 {
+            self.allow[sd].clear();
+            self.critical[sd].clear();
+        }
+        if m > 64 || n > 64 || (self.trees[0].is_flat() && self.trees[1].is_flat()) {
+            return; // (flat slices: every pair of contours may be a spine)
+        }
+        self.allow[0].resize(m, 0);
+        self.allow[1].resize(n, 0);
+        for i in (0..m).filter(|&i| self.state[0][i].is_none()) {
+            for j in (0..n).filter(|&j| self.state[1][j].is_none()) {
+                if self.pair_ok[i * n + j] && self.pair[i * n + j] < BIG {
+                    self.allow[0][i] |= 1 << j;
+                    self.allow[1][j] |= 1 << i;
+                }
+            }
+        }
+        // (a part's block has at most 1 + s − s_used members: only a contour with no more
+        // partners than that can lose them all to one part)
+        let most = 1 + self.s - self.s_used;
+        for sd in 0..2 {
+            let (allow, state) = (&self.allow[sd], &self.state[sd]);
+            self.critical[sd].extend((0..allow.len()).filter(|&x| state[x].is_none() && (allow[x].count_ones() as usize) <= most));
+        }
+    }
+
+    /// Whether the rest can make a spine of every contour a part (lower `a`, upper `b`) leaves
+    /// that needs to be one. A contour left with no possible partner outside the part (see
+    /// `allowed_partners`) is outermost in no part to come (the spine pairs of a valid part
+    /// are its outermost members, which `restrict_pairs` allows): it vanishes or joins a part
+    /// below another member, an extra; the rest has `xl − (|a| − 1)` lower and
+    /// `xu − (|b| − 1)` upper extras.
+    fn partners_fit(&mut self, a: &[usize], b: &[usize], nd: &Node) -> bool {
+        if !self.allow_ready {
+            self.allowed_partners(); // (once a node, where a part first gets this far)
+            self.allow_ready = true;
+        }
+        if self.allow[0].is_empty() {
+            return true;
+        }
+        let mask = |v: &[usize]| v.iter().fold(0u64, |m, &x| m | (1u64 << x));
+        let blocks = [a, b];
+        let masks = [mask(a), mask(b)];
+        let room = [nd.xl.len() - 1, nd.xu.len() - 1];
+        (0..2).all(|sd| {
+            let left = (room[sd] + 1).saturating_sub(blocks[sd].len());
+            self.critical[sd].len() <= left || {
+                let stranded = self.critical[sd].iter().filter(|&&x| masks[sd] >> x & 1 == 0 && self.allow[sd][x] & !masks[1 - sd] == 0).count();
+                stranded <= left
+            }
+        })
+    }
+
     fn add(&self, sd: usize, sums: Sums, y: usize, nd: &Node) -> Sums {
         Sums { len: sums.len + 1, nn: sums.nn + self.nn[sd][y], own: sums.own + self.own[sd][y], duals: sums.duals + nd.duals[sd][y] }
     }
@@ -1762,7 +1825,7 @@ impl<'a> Search<'a> {
                     let gains = Self::most_negative(&reach.other_cum, reach.other_at[k + 1], max_extra - extra);
                     let [fits, grows] = self.supersets_may_fit(ss, os2, gains, kth, node, reach);
                     let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
-                    if fits && self.parity_ok(a, b) && self.extras_fit(a, b, node.1) {
+                    if fits && self.parity_ok(a, b) && self.extras_fit(a, b, node.1) && self.partners_fit(a, b, node.1) {
                         let c = self.memo_part_cost(a, b);
                         let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, a, b, true, extra);
                         // (an impossible part has an infinite cost and is never applied)
@@ -2014,6 +2077,9 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         below_parts: Default::default(),
         pools: Default::default(),
         spare_members: Vec::new(),
+        allow: Default::default(),
+        critical: Default::default(),
+        allow_ready: false,
         pair_ok: vec![true; m * n],
         scratch: Default::default(),
         spare: Default::default(),
