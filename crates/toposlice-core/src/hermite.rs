@@ -17,8 +17,8 @@ type V3 = [f64; 3];
 /// neighbours above and below it along the faces' distinct edges and their counts,
 /// `(ids, up_sum, up_n, down_sum, down_n)`. The sums run over the edges in order of
 /// `(smaller id, larger id)`, first from the smaller end, then from the larger (the order of
-/// the Python reference, `toposlice.mesh.smoothing`, so that the floating sums agree bit for
-/// bit).
+/// the numpy reference, `reference_tangent_sums` in `tests/hermite_reference.py`, so that the
+/// floating sums agree bit for bit).
 #[allow(clippy::type_complexity)]
 pub fn tangent_sums(v: &[V3], f: &[[usize; 3]], n_fixed: usize) -> (Vec<usize>, Vec<V3>, Vec<f64>, Vec<V3>, Vec<f64>) {
     let mut edges: Vec<(usize, usize)> = Vec::with_capacity(3 * f.len());

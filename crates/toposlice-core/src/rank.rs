@@ -862,8 +862,8 @@ struct Search<'a> {
     descendants: [Vec<Vec<usize>>; 2],
     /// position of each contour in its side's tree order
     rank_pos: [Vec<usize>; 2],
-    /// while a node's parts are enumerated: the reduced node of each contour placed before the
-    /// node's contour e (its side's scan, see `folds_so_far`), and e's reduced parent
+    /// while a node's parts are enumerated: the reduced node of e's parent (e's block's reduced
+    /// parent, see `folds_so_far`), where known
     block_ctx: Option<usize>,
     /// the reduced node of each contour at the current node, per side, where known (see
     /// `folds_so_far`; read while the node's parts are enumerated, before its children)
@@ -886,16 +886,15 @@ struct Search<'a> {
     /// the search computes one bound per node)
     scratch: std::cell::RefCell<Scratch>,
     spare: std::cell::RefCell<Vec<Node>>,
-    /// the node's [`Reach`] (a buffer), and the side of its contour e
+    /// the node's [`Reach`] (a buffer)
     reach_buf: Reach,
-    e_side: usize,
     spare_options: std::cell::RefCell<Vec<Options>>,
-    /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
     /// the number of placements above the current node (its depth in the search tree)
     level: usize,
     /// the rest bound's assignments at each level of the current path (with free rows, and
     /// without: see `rest_bound_duals`), for the children to resume
     warm: std::cell::RefCell<Vec<[Warm; 2]>>,
+    /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
     part_memo: Option<std::collections::HashMap<(u64, u64), f64, std::hash::BuildHasherDefault<MaskHasher>>>,
 }
 
@@ -1502,7 +1501,6 @@ impl<'a> Search<'a> {
         let mut same: Vec<usize> = vec![e];
         let mut reach = std::mem::take(&mut self.reach_buf);
         self.reach(&mut reach, side, &node, &pool_same, &pool_other);
-        self.e_side = side;
         let ss = self.add(side, Sums::default(), e, &node);
         self.grow_same(&pool_same, 0, &mut same, ss, &pool_other, max_extra, kth, side, (h0, &node), &reach, &mut options);
         self.reach_buf = reach;
@@ -1614,7 +1612,8 @@ impl<'a> Search<'a> {
     /// `gains`: the sum of the most negative `room` gains of the members that may be added
     /// (from [`Reach`]). Returns [whether the part itself may fit (with `other` empty: a part of
     /// `same` and one member of the other side's pool), whether it or a superset may].
-    fn supersets_may_fit(&self, same: Sums, other: Sums, gains: f64, kth: f64, node: (f64, &Node), reach: &Reach) -> [bool; 2] {
+    #[allow(clippy::too_many_arguments)]
+    fn supersets_may_fit(&self, side: usize, same: Sums, other: Sums, gains: f64, kth: f64, node: (f64, &Node), reach: &Reach) -> [bool; 2] {
         let (h0, nd) = node;
         let w_join = self.model.obj.w_join;
         let join_lb = |v: &Sums| if v.len > 1 { 0.5 * v.nn } else { 0.0 };
@@ -1623,7 +1622,7 @@ impl<'a> Search<'a> {
         // (with `other` empty, the spine's partner: at least the least (own share − dual))
         let (n_side, n_osd, spine) = if other.len == 0 { (same.len, 1, reach.spine) } else { (same.len, other.len, 0.0) };
         let extra = n_side + n_osd - 2;
-        let (np, nq) = if self.e_side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
+        let (np, nq) = if side == 0 { (n_side, n_osd) } else { (n_osd, n_side) };
         let base = self.cost + part_lb + spine + Self::cheap_rest_counts(nd, h0, np, nq, true, extra, duals);
         if !base.is_finite() || !(base - 1e-9 <= kth) {
             return [false, false]; // no superset is feasible (an infinite bound), or none can fit
@@ -1674,29 +1673,6 @@ impl<'a> Search<'a> {
         cum[at.0 + room.min(at.1 - 1)]
     }
 
-    /// Whether the rest can still take the contours a part (lower `a`, upper `b`) leaves
-    /// without a spine partner. A child of a block's first member that stays out of the part
-    /// may be a spine (see `restrict_pairs`) only with a strict descendant of the other
-    /// block's members; where the other block has no unplaced descendant outside the part,
-    /// every such child must be an extra, and the rest has `xl − (|a| − 1)` lower and
-    /// `xu − (|b| − 1)` upper extras.
-    fn extras_fit(&self, a: &[usize], b: &[usize], nd: &Node) -> bool {
-        if self.trees[0].is_flat() && self.trees[1].is_flat() {
-            return true;
-        }
-        let blocks = [a, b];
-        let free_below = |sd: usize| blocks[sd].iter().any(|&y| self.descendants[sd][y].iter().any(|&d| self.state[sd][d].is_none() && !blocks[sd].contains(&d)));
-        let stranded = |sd: usize| {
-            let first = *blocks[sd].iter().min_by_key(|&&y| self.rank_pos[sd][y]).unwrap();
-            self.trees[sd].children(first).iter().filter(|&&c| self.state[sd][c].is_none() && !blocks[sd].contains(&c)).count()
-        };
-        let room = [nd.xl.len() - 1, nd.xu.len() - 1];
-        (0..2).all(|sd| {
-            let left = (room[sd] + 1).saturating_sub(blocks[sd].len());
-            free_below(1 - sd) || stranded(sd) <= left
-        })
-    }
-
     /// Each unplaced contour's possible spine partners at this node (`allow`, bits of the other
     /// side's contours; empty past 64 contours a side): unplaced, of its depth parity, and
     /// allowed by `restrict_pairs` (which only ever allows fewer as more is placed).
@@ -1706,8 +1682,8 @@ impl<'a> Search<'a> {
             self.allow[sd].clear();
             self.critical[sd].clear();
         }
-        if m > 64 || n > 64 || (self.trees[0].is_flat() && self.trees[1].is_flat()) {
-            return; // (flat slices: every pair of contours may be a spine)
+        if m > 64 || n > 64 {
+            return;
         }
         self.allow[0].resize(m, 0);
         self.allow[1].resize(n, 0);
@@ -1728,30 +1704,41 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Whether the rest can make a spine of every contour a part (lower `a`, upper `b`) leaves
-    /// that needs to be one. A contour left with no possible partner outside the part (see
-    /// `allowed_partners`) is outermost in no part to come (the spine pairs of a valid part
-    /// are its outermost members, which `restrict_pairs` allows): it vanishes or joins a part
-    /// below another member, an extra; the rest has `xl − (|a| − 1)` lower and
-    /// `xu − (|b| − 1)` upper extras.
-    fn partners_fit(&mut self, a: &[usize], b: &[usize], nd: &Node) -> bool {
+    /// Whether the rest has extras enough for the contours a part (lower `a`, upper `b`) leaves
+    /// with no spine partner: the rest has `xl − (|a| − 1)` lower and `xu − (|b| − 1)` upper
+    /// extras (a contour that vanishes, or joins a part below another member), and each of
+    /// these needs one, on its side:
+    /// - the children of a block's first member that stay out of the part, where the other
+    ///   block has no unplaced descendant outside the part: such a child may be a spine (see
+    ///   `restrict_pairs`) only with a strict descendant of the other block's members;
+    /// - the contours with no possible partner outside the part (see `allowed_partners`): the
+    ///   spine pairs of a valid part are its outermost members, which `restrict_pairs` allows.
+    ///
+    /// Each count alone must fit (the two may share contours).
+    fn rest_has_extras(&mut self, a: &[usize], b: &[usize], nd: &Node) -> bool {
+        if self.trees[0].is_flat() && self.trees[1].is_flat() {
+            return true; // (flat slices: every pair of contours may be a spine)
+        }
         if !self.allow_ready {
             self.allowed_partners(); // (once a node, where a part first gets this far)
             self.allow_ready = true;
         }
-        if self.allow[0].is_empty() {
-            return true;
-        }
-        let mask = |v: &[usize]| v.iter().fold(0u64, |m, &x| m | (1u64 << x));
         let blocks = [a, b];
-        let masks = [mask(a), mask(b)];
+        let masks = (!self.allow[0].is_empty()).then(|| blocks.map(|v| v.iter().fold(0u64, |m, &x| m | (1u64 << x))));
         let room = [nd.xl.len() - 1, nd.xu.len() - 1];
         (0..2).all(|sd| {
             let left = (room[sd] + 1).saturating_sub(blocks[sd].len());
-            self.critical[sd].len() <= left || {
-                let stranded = self.critical[sd].iter().filter(|&&x| masks[sd] >> x & 1 == 0 && self.allow[sd][x] & !masks[1 - sd] == 0).count();
-                stranded <= left
-            }
+            let free_below = || blocks[1 - sd].iter().any(|&y| self.descendants[1 - sd][y].iter().any(|&d| self.state[1 - sd][d].is_none() && !blocks[1 - sd].contains(&d)));
+            let children_left = || {
+                let first = *blocks[sd].iter().min_by_key(|&&y| self.rank_pos[sd][y]).unwrap();
+                self.trees[sd].children(first).iter().filter(|&&c| self.state[sd][c].is_none() && !blocks[sd].contains(&c)).count()
+            };
+            let partnerless = |masks: &[u64; 2]| {
+                let critical = &self.critical[sd];
+                critical.len() <= left
+                    || critical.iter().filter(|&&x| masks[sd] >> x & 1 == 0 && self.allow[sd][x] & !masks[1 - sd] == 0).count() <= left
+            };
+            (free_below() || children_left() <= left) && masks.as_ref().is_none_or(partnerless)
         })
     }
 
@@ -1775,7 +1762,7 @@ impl<'a> Search<'a> {
         }
         // a bound over every part that adds members of this side (and any of the other)
         let gains = Self::most_negative(&reach.same_cum, reach.same_at[from], max_extra - (same.len() - 1));
-        if !self.supersets_may_fit(ss, Sums::default(), gains, kth, node, reach)[1] {
+        if !self.supersets_may_fit(side, ss, Sums::default(), gains, kth, node, reach)[1] {
             return;
         }
         let fold = self.fold_of(side, same[0], true);
@@ -1823,9 +1810,10 @@ impl<'a> Search<'a> {
                     // be refused below, at the price of its cost)
                     let more = k + 1 < pool.len();
                     let gains = Self::most_negative(&reach.other_cum, reach.other_at[k + 1], max_extra - extra);
-                    let [fits, grows] = self.supersets_may_fit(ss, os2, gains, kth, node, reach);
+                    let [fits, grows] = self.supersets_may_fit(side, ss, os2, gains, kth, node, reach);
                     let (a, b) = if side == 0 { (same, &other[..]) } else { (&other[..], same) };
-                    if fits && self.parity_ok(a, b) && self.extras_fit(a, b, node.1) && self.partners_fit(a, b, node.1) {
+                    debug_assert!(self.parity_ok(a, b)); // (see `first_parity`)
+                    if fits && self.rest_has_extras(a, b, node.1) {
                         let c = self.memo_part_cost(a, b);
                         let cheap = self.cost + c + Self::cheap_rest(node.1, node.0, a, b, true, extra);
                         // (an impossible part has an infinite cost and is never applied)
@@ -2084,7 +2072,6 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         scratch: Default::default(),
         spare: Default::default(),
         reach_buf: Default::default(),
-        e_side: 0,
         spare_options: Default::default(),
         level: 0,
         warm: Default::default(),
