@@ -100,7 +100,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
     log(f"collected {len(cuts)} cuts, {sum(1 for c in cuts for x in c.items if x)} interspaces in the model "
         f"in {time.perf_counter() - t0:.0f} s")
     groups = sorted({c.mesh for c in cuts})
-    per, calib_rows = {}, []
+    per, calib_rows, stack_calib = {}, [], []
 
     def fit(train_cuts_idx):
         items = [x for ci in train_cuts_idx for x in cuts[ci].items if x is not None]
@@ -113,15 +113,25 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
             ranks.append(frozenset(lst[0][1]) == x.truth)
             margins.append(lst[1][0] - lst[0][0] if len(lst) > 1 else 50.0)
         beta = cv.fit_logistic(cv.calibration_features(np.array(margins)), np.array(ranks, dtype=float))
-        return w, prices, beta
+        # the confidence of the ranking in context: its margins on the training cuts whose
+        # interspaces all have pools
+        s_hits, s_margins = [], []
+        for ci in train_cuts_idx:
+            if cuts[ci].truth_cg is not None:
+                for h1, _, m in cv.stack_scores(cuts[ci], cv.pool_rankings(cuts[ci].items, w), prices):
+                    s_hits.append(h1)
+                    s_margins.append(min(m, 50.0))
+        beta_s = cv.fit_logistic(cv.calibration_features(np.array(s_margins)), np.array(s_hits, dtype=float))
+        return w, prices, beta, beta_s
 
     for g in groups:
         train = [ci for ci, c in enumerate(cuts) if c.mesh != g]
         test = [ci for ci, c in enumerate(cuts) if c.mesh == g]
         t1 = time.perf_counter()
-        w, prices, beta = fit(train)
+        w, prices, beta, beta_s = fit(train)
         row = dict(n=0, top1=0, top5=0, cuts=0, whole=0, local=0, top1_default=0, top5_default=0,
-                   weights=w, prices=prices, calibration=beta.tolist())
+                   stack_top1=0, stack_top5=0, weights=w, prices=prices, calibration=beta.tolist(),
+                   stack_calibration=beta_s.tolist())
         for ci in test:
             cut = cuts[ci]
             items = [x for x in cut.items if x is not None]
@@ -135,10 +145,14 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
                 row["top5_default"] += d5
                 p = float(cv.probability([m], beta)[0])
                 calib_rows.append((p, h1, m))
+            st = cut.stack
+            lists = [[(c.cost, c.components) for c in it.ranked(20, weights=w).candidates] for it in st.interspaces]
+            for h1, h5, m in cv.stack_scores(cut, lists, prices):
+                row["stack_top1"] += h1
+                row["stack_top5"] += h5
+                stack_calib.append((float(cv.probability([min(m, 50.0)], beta_s)[0]), h1, m))
             if cut.truth_cg is not None:
-                st = cut.stack
                 sizes = [len(s) for s in st.slices]
-                lists = [[(c.cost, c.components) for c in it.ranked(20, weights=w).candidates] for it in st.interspaces]
                 _, idx, _ = _priced_dp(sizes, lists, prices, end_regions(st), piece_levels(st, prices["piece_radius"]))
                 k, _, gg = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(idx)], end_regions(st))
                 kl, _, gl = surface_summary(sizes, [lst[0][1] for lst in lists], end_regions(st))
@@ -148,35 +162,45 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
         per[g] = row
         log(f"held out {g}: {row['n']} interspaces, top-1 {100 * row['top1'] / max(row['n'], 1):.1f}% "
             f"(previous weights {100 * row['top1_default'] / max(row['n'], 1):.1f}%), top-5 {100 * row['top5'] / max(row['n'], 1):.1f}%, "
+            f"in context top-1 {100 * row['stack_top1'] / max(row['n'], 1):.1f}% top-5 {100 * row['stack_top5'] / max(row['n'], 1):.1f}%, "
             f"whole stack {row['whole']}/{row['cuts']} (local {row['local']}/{row['cuts']}), "
             f"continuation weight {w['continuation']}, prices {prices}, {time.perf_counter() - t1:.0f} s")
-    w_all, prices_all, beta_all = fit(list(range(len(cuts))))
-    table = []
-    ps = np.array([r[0] for r in calib_rows])
-    hs = np.array([r[1] for r in calib_rows], dtype=float)
-    for lo, hi in zip(BINS[:-1], BINS[1:]):
-        sel = (ps >= lo) & (ps < hi)
-        table.append(dict(lo=lo, hi=min(hi, 1.0), n=int(sel.sum()), mean_p=float(ps[sel].mean()) if sel.any() else None,
-                          top1=float(hs[sel].mean()) if sel.any() else None))
-    hi_sel = ps >= 0.9
-    return dict(per_mesh=per, reliability=table,
-                confident=dict(n=int(hi_sel.sum()), top1=float(hs[hi_sel].mean()) if hi_sel.any() else None,
-                               share=float(hi_sel.mean())),
-                shipped=dict(weights=w_all, prices=prices_all, calibration=beta_all.tolist()),
+    w_all, prices_all, beta_all, beta_s_all = fit(list(range(len(cuts))))
+
+    def reliability(rows):
+        table = []
+        ps = np.array([r[0] for r in rows])
+        hs = np.array([r[1] for r in rows], dtype=float)
+        for lo, hi in zip(BINS[:-1], BINS[1:]):
+            sel = (ps >= lo) & (ps < hi)
+            table.append(dict(lo=lo, hi=min(hi, 1.0), n=int(sel.sum()), mean_p=float(ps[sel].mean()) if sel.any() else None,
+                              top1=float(hs[sel].mean()) if sel.any() else None))
+        hi_sel = ps >= 0.9
+        return table, dict(n=int(hi_sel.sum()), top1=float(hs[hi_sel].mean()) if hi_sel.any() else None,
+                           share=float(hi_sel.mean()))
+
+    table, confident = reliability(calib_rows)
+    s_table, s_confident = reliability(stack_calib)
+    return dict(per_mesh=per, reliability=table, confident=confident, stack_reliability=s_table,
+                stack_confident=s_confident,
+                shipped=dict(weights=w_all, prices=prices_all, calibration=beta_all.tolist(),
+                             stack_calibration=beta_s_all.tolist()),
                 fixed_weights=fixed_weights is not None, seconds=time.perf_counter() - t0)
 
 
 def print_cv(out):
     per = out["per_mesh"]
     tot = {k: sum(r[k] for r in per.values()) for k in ("n", "top1", "top5", "cuts", "whole", "local",
-                                                         "top1_default", "top5_default")}
+                                                         "top1_default", "top5_default", "stack_top1", "stack_top5")}
     print("leave-one-mesh-out cross-validation (fitted on the other meshes, scored on the held-out one)")
-    print(f"{'held out':10s} {'interspaces':>11s} {'top-1':>7s} {'top-5':>7s} {'top-1 prev':>10s} {'whole (C,G)':>12s} {'local (C,G)':>12s}  prices")
+    print(f"{'held out':10s} {'interspaces':>11s} {'top-1':>7s} {'top-5':>7s} {'top-1 prev':>10s} {'in context 1':>12s} {'5':>6s} "
+          f"{'whole (C,G)':>12s} {'local (C,G)':>12s}  prices")
     for g, r in list(per.items()) + [("overall", tot)]:
         n = max(r["n"], 1)
         c = max(r["cuts"], 1)
         pr = r.get("prices", "")
         print(f"{g:10s} {r['n']:11d} {100 * r['top1'] / n:6.1f}% {100 * r['top5'] / n:6.1f}% {100 * r['top1_default'] / n:9.1f}% "
+              f"{100 * r['stack_top1'] / n:11.1f}% {100 * r['stack_top5'] / n:5.1f}% "
               f"{100 * r['whole'] / c:5.1f}% ({r['whole']}/{r['cuts']}) {100 * r['local'] / c:5.1f}% ({r['local']}/{r['cuts']})  {pr}")
     print("reliability of the confidence (held out): bin, interspaces, mean confidence, top-1 right")
     for b in out["reliability"]:
@@ -184,6 +208,13 @@ def print_cv(out):
             print(f"  [{b['lo']:.2f}, {b['hi']:.2f}) {b['n']:6d}  {b['mean_p']:.3f}  {b['top1']:.3f}")
     cf = out["confident"]
     print(f"confidence >= 0.9: {cf['n']} interspaces ({100 * cf['share']:.1f}%), top-1 right {100 * (cf['top1'] or 0):.2f}%")
+    print("reliability of the confidence in context (held out): bin, interspaces, mean confidence, top-1 in context right")
+    for b in out["stack_reliability"]:
+        if b["n"]:
+            print(f"  [{b['lo']:.2f}, {b['hi']:.2f}) {b['n']:6d}  {b['mean_p']:.3f}  {b['top1']:.3f}")
+    cf = out["stack_confident"]
+    print(f"confidence in context >= 0.9: {cf['n']} interspaces ({100 * cf['share']:.1f}%), top-1 in context right "
+          f"{100 * (cf['top1'] or 0):.2f}%")
     print(f"fitted on all meshes (to ship): {out['shipped']}")
     print(f"{out['seconds']:.0f} s; command: python benchmarks/topology_accuracy.py --cross-validate"
           + (" --fixed-weights" if out.get("fixed_weights") else ""))

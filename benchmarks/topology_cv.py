@@ -193,6 +193,32 @@ def exact_scores(items, weights: dict):
     return rows
 
 
+def stack_order(marginals) -> list:
+    """Indices of an interspace's listed candidates by their whole-stack cost (the priced
+    programme's max-marginal), ties in list order (the local ranking)."""
+    return sorted(range(len(marginals)), key=lambda j: (marginals[j], j))
+
+
+def stack_scores(cut, lists, prices: dict) -> list:
+    """Per item of ``cut`` in the model: (top-1 hit, top-5 hit, margin) of the ranking *in
+    context*, each interspace's listed candidates ordered by the least priced whole-stack cost
+    of a topology through them (``lists``: every interspace's ``(cost, components)`` list)."""
+    from toposlice.topology.stack_topology import _Programme, end_regions, piece_levels
+
+    st = cut.stack
+    mm = _Programme([len(s) for s in st.slices], lists, end_regions(st),
+                    piece_levels(st, prices["piece_radius"])).marginals(prices)
+    rows = []
+    for x in cut.items:
+        if x is None:
+            continue
+        order = stack_order(mm[x.index])
+        hits = [frozenset(lists[x.index][j][1]) == x.truth for j in order[:5]]
+        margin = mm[x.index][order[1]] - mm[x.index][order[0]] if len(order) > 1 else math.inf
+        rows.append((bool(hits and hits[0]), any(hits), margin))
+    return rows
+
+
 def sigmoid(z):
     return 1.0 / (1.0 + np.exp(-z))
 

@@ -199,6 +199,119 @@ fn top_caps(st: &State, last_group: Option<&[usize]>) -> Step {
     Step { closed: (count(SIGNIFICANT), count(SPECK)), handles, short }
 }
 
+/// The checked inputs' start: the state below the first slice (each contour labelled by its
+/// end region).
+fn start_state(shape: &StackShape, lists: &[Vec<Listed>]) -> Result<State> {
+    let n_its = lists.len();
+    if shape.sizes.len() != n_its + 1 || shape.levels.len() != shape.sizes.len()
+        || shape.levels.iter().zip(&shape.sizes).any(|(l, &n)| l.as_ref().is_some_and(|l| l.len() != n || l.iter().any(|&x| x > SIGNIFICANT)))
+    {
+        return Err(CoreError::Internal("the priced programme's lists do not fit the stack".into()));
+    }
+    if lists.iter().any(|l| l.is_empty()) {
+        return Err(CoreError::Internal("an interspace's list is empty".into()));
+    }
+    if shape.start.len() != shape.sizes[0] || shape.last_group.as_ref().is_some_and(|l| l.len() != shape.sizes[n_its]) {
+        return Err(CoreError::Internal("the end regions do not fit the stack".into()));
+    }
+    let labels: Vec<u32> = shape.start.iter().map(|&x| x as u32).collect();
+    let nl = shape.start.iter().map(|&x| x + 1).max().unwrap_or(0);
+    let mut levels = vec![CAVITY; nl];
+    for (j, &lab) in shape.start.iter().enumerate() {
+        levels[lab] = levels[lab].max(shape.levels[0].as_ref().map_or(SIGNIFICANT, |l| l[j]));
+    }
+    Ok(State { groups: labels.clone(), labels, levels, closed_significant: false, closed_speck: false })
+}
+
+/// What a step's handles and closed pieces cost.
+fn step_price(s: &Step, prices: Prices) -> f64 {
+    prices.handle * (s.handles - s.short) as f64 + prices.short_handle * s.short as f64
+        + prices.component * s.closed.0 as f64 + prices.speck * s.closed.1 as f64
+}
+
+/// What a path that ends in state `st` pays at the top: the caps' handles and pieces, less the
+/// first piece of the surface, which is free (a significant one if there is one, else a speck).
+fn top_price(st: &State, shape: &StackShape, prices: Prices) -> f64 {
+    let top = top_caps(st, shape.last_group.as_deref());
+    let first = if top.closed.0 >= 1 || st.closed_significant {
+        prices.component
+    } else if top.closed.1 >= 1 || st.closed_speck {
+        prices.speck
+    } else {
+        0.0
+    };
+    step_price(&top, prices) - first
+}
+
+/// The max-marginals of the priced programme: `out[i][j]` is the least priced cost of a path
+/// over `lists` whose candidate at interspace `i` is `lists[i][j]` (what the whole-stack choice
+/// would cost if that interspace took that candidate). The least entry of every row is the
+/// programme's optimum ([`priced_programme`]'s cost), reached at its path's candidate.
+///
+/// The forward pass of [`priced_programme`] that keeps each layer's states and transitions,
+/// then a backward pass of the least cost from each state to the top: a transition from state
+/// `s` by candidate `j` to `t` lies on paths costing at best `forward(s) + its cost +
+/// backward(t)`.
+pub fn priced_marginals(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices,
+                        deadline: Option<std::time::Instant>) -> Result<Vec<Vec<f64>>> {
+    let start = start_state(shape, lists)?;
+    let mut states: Vec<State> = vec![start];
+    let mut forward: Vec<f64> = vec![0.0];
+    // per interspace: (from, candidate, to, cost of the step) and the layer's forward costs
+    let mut layers: Vec<(Vec<(u32, u32, u32, f64)>, Vec<f64>)> = Vec::with_capacity(lists.len());
+    for (i, list) in lists.iter().enumerate() {
+        let n_up = shape.sizes[i + 1];
+        let lv = shape.levels[i + 1].as_deref();
+        let mut index: HashMap<State, u32> = HashMap::new();
+        let mut next: Vec<State> = Vec::new();
+        let mut next_cost: Vec<f64> = Vec::new();
+        let mut edges = Vec::with_capacity(states.len() * list.len());
+        for (s, st) in states.iter().enumerate() {
+            if s % 64 == 0 && deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                return Err(CoreError::TooLarge(format!("the priced programme ran out of time at interspace {i}")));
+            }
+            for (j, (c, comps)) in list.iter().enumerate() {
+                let (new, did) = step(st, comps, n_up, lv)?;
+                let w = c + step_price(&did, prices);
+                let t = match index.get(&new) {
+                    Some(&t) => t,
+                    None => {
+                        let t = next.len() as u32;
+                        index.insert(new.clone(), t);
+                        next.push(new);
+                        next_cost.push(f64::INFINITY);
+                        t
+                    }
+                };
+                let v = forward[s] + w;
+                if v < next_cost[t as usize] {
+                    next_cost[t as usize] = v;
+                }
+                edges.push((s as u32, j as u32, t, w));
+            }
+        }
+        layers.push((edges, std::mem::replace(&mut forward, next_cost)));
+        states = next;
+    }
+    let mut backward: Vec<f64> = states.iter().map(|st| top_price(st, shape, prices)).collect();
+    let mut out: Vec<Vec<f64>> = lists.iter().map(|l| vec![f64::INFINITY; l.len()]).collect();
+    for (i, (edges, fwd)) in layers.iter().enumerate().rev() {
+        let mut back = vec![f64::INFINITY; fwd.len()];
+        for &(s, j, t, w) in edges {
+            let rest = w + backward[t as usize];
+            if rest < back[s as usize] {
+                back[s as usize] = rest;
+            }
+            let through = fwd[s as usize] + rest;
+            if through < out[i][j as usize] {
+                out[i][j as usize] = through;
+            }
+        }
+        backward = back;
+    }
+    Ok(out)
+}
+
 /// The outcome of [`priced_programme`].
 #[derive(Debug, Clone)]
 pub struct PricedPath {
@@ -253,28 +366,8 @@ pub fn priced_programme(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
 pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices,
                               deadline: Option<std::time::Instant>) -> Result<PricedPath> {
     let n_its = lists.len();
-    if shape.sizes.len() != n_its + 1 || shape.levels.len() != shape.sizes.len()
-        || shape.levels.iter().zip(&shape.sizes).any(|(l, &n)| l.as_ref().is_some_and(|l| l.len() != n || l.iter().any(|&x| x > SIGNIFICANT)))
-    {
-        return Err(CoreError::Internal("the priced programme's lists do not fit the stack".into()));
-    }
-    if lists.iter().any(|l| l.is_empty()) {
-        return Err(CoreError::Internal("an interspace's list is empty".into()));
-    }
-    if shape.start.len() != shape.sizes[0] || shape.last_group.as_ref().is_some_and(|l| l.len() != shape.sizes[n_its]) {
-        return Err(CoreError::Internal("the end regions do not fit the stack".into()));
-    }
-    let price = |s: &Step| prices.handle * (s.handles - s.short) as f64 + prices.short_handle * s.short as f64
-        + prices.component * s.closed.0 as f64 + prices.speck * s.closed.1 as f64;
-    let start = {
-        let labels: Vec<u32> = shape.start.iter().map(|&x| x as u32).collect();
-        let nl = shape.start.iter().map(|&x| x + 1).max().unwrap_or(0);
-        let mut levels = vec![CAVITY; nl];
-        for (j, &lab) in shape.start.iter().enumerate() {
-            levels[lab] = levels[lab].max(shape.levels[0].as_ref().map_or(SIGNIFICANT, |l| l[j]));
-        }
-        State { groups: labels.clone(), labels, levels, closed_significant: false, closed_speck: false }
-    };
+    let start = start_state(shape, lists)?;
+    let price = |s: &Step| step_price(s, prices);
     let mut layer: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
     layer.insert(start, (0.0, Vec::new()));
     let mut prefix = Vec::with_capacity(n_its);
@@ -307,16 +400,7 @@ pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices:
     }
     let mut best: Option<(f64, Vec<u32>)> = None;
     for (st, (cost, path)) in &layer {
-        // the first piece of the surface is free: a significant one if there is one, else a speck
-        let top = top_caps(st, shape.last_group.as_deref());
-        let first = if top.closed.0 >= 1 || st.closed_significant {
-            prices.component
-        } else if top.closed.1 >= 1 || st.closed_speck {
-            prices.speck
-        } else {
-            0.0
-        };
-        let val = cost + (price(&top) - first);
+        let val = cost + top_price(st, shape, prices);
         if better(val, path, None, best.as_ref()) {
             best = Some((val, path.clone()));
         }
@@ -405,6 +489,95 @@ mod tests {
     }
 
     #[test]
+    fn the_marginals_are_the_best_path_through_each_candidate() {
+        // every pair of candidates of two interspaces, priced alone: the marginal of (i, j) is the
+        // least over the paths through it, and each row's least is the programme's optimum
+        let mut sh = shape(&[3, 2, 1]);
+        sh.levels = vec![Some(vec![SIGNIFICANT, SPECK, SPECK]), Some(vec![SPECK, SIGNIFICANT]), Some(vec![SPECK])];
+        let l0 = vec![(0.5, vec![(vec![0], vec![0]), (vec![1], vec![1]), (vec![2], vec![])]),
+                      (0.1, vec![(vec![0], vec![]), (vec![1, 2], vec![0, 1])]),
+                      (0.3, vec![(vec![0, 1], vec![0]), (vec![2], vec![1])]),
+                      (2.0, vec![(vec![0, 1, 2], vec![0, 1])])];
+        let l1 = vec![(0.25, vec![(vec![0], vec![]), (vec![1], vec![0])]),
+                      (0.5, vec![(vec![0, 1], vec![0])]),
+                      (0.05, vec![(vec![0], vec![0]), (vec![1], vec![])])];
+        let lists = vec![l0, l1];
+        for prices in [Prices { handle: 1.0, short_handle: 3.0, component: 3.0, speck: 1.0 },
+                       Prices { handle: 0.0, short_handle: 0.0, component: 2.0, speck: 0.5 },
+                       Prices { handle: 0.5, short_handle: 0.25, component: 0.5, speck: 2.0 }] {
+            let got = priced_marginals(&sh, &lists, prices, None).unwrap();
+            let mut brute = vec![vec![f64::INFINITY; 4], vec![f64::INFINITY; 3]];
+            for a in 0..lists[0].len() {
+                for b in 0..lists[1].len() {
+                    let one = vec![vec![lists[0][a].clone()], vec![lists[1][b].clone()]];
+                    let cost = priced_programme(&sh, &one, prices).unwrap().cost;
+                    brute[0][a] = brute[0][a].min(cost);
+                    brute[1][b] = brute[1][b].min(cost);
+                }
+            }
+            let best = priced_programme(&sh, &lists, prices).unwrap();
+            for i in 0..2 {
+                for (g, w) in got[i].iter().zip(&brute[i]) {
+                    assert!((g - w).abs() < 1e-12, "interspace {i}: {g} against {w}");
+                }
+                let least = got[i].iter().cloned().fold(f64::INFINITY, f64::min);
+                assert!((least - best.cost).abs() < 1e-12);
+                assert!((got[i][best.path[i]] - best.cost).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn the_marginals_equal_brute_force_on_random_lists() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        for _ in 0..200 {
+            let sizes: Vec<usize> = (0..4).map(|_| 1 + rnd(3)).collect();
+            let mut sh = shape(&sizes);
+            sh.levels = sizes.iter().map(|&n| Some((0..n).map(|_| rnd(3) as u8).collect())).collect();
+            let lists: Vec<Vec<Listed>> = (0..3).map(|i| {
+                (0..1 + rnd(3)).map(|_| {
+                    let k = 1 + rnd(3);
+                    let mut comps = vec![(Vec::new(), Vec::new()); k];
+                    for j in 0..sizes[i] {
+                        comps[rnd(k)].0.push(j);
+                    }
+                    for j in 0..sizes[i + 1] {
+                        comps[rnd(k)].1.push(j);
+                    }
+                    comps.retain(|c: &(Vec<usize>, Vec<usize>)| !c.0.is_empty() || !c.1.is_empty());
+                    (rnd(100) as f64 / 50.0, comps)
+                }).collect()
+            }).collect();
+            let prices = Prices { handle: rnd(3) as f64 * 0.5, short_handle: rnd(4) as f64, component: rnd(4) as f64,
+                                  speck: rnd(3) as f64 * 0.5 };
+            let got = priced_marginals(&sh, &lists, prices, None).unwrap();
+            let mut brute: Vec<Vec<f64>> = lists.iter().map(|l| vec![f64::INFINITY; l.len()]).collect();
+            for a in 0..lists[0].len() {
+                for b in 0..lists[1].len() {
+                    for c in 0..lists[2].len() {
+                        let one = vec![vec![lists[0][a].clone()], vec![lists[1][b].clone()], vec![lists[2][c].clone()]];
+                        let cost = priced_programme(&sh, &one, prices).unwrap().cost;
+                        for (i, j) in [(0, a), (1, b), (2, c)] {
+                            brute[i][j] = brute[i][j].min(cost);
+                        }
+                    }
+                }
+            }
+            for i in 0..3 {
+                for (g, w) in got[i].iter().zip(&brute[i]) {
+                    assert!((g - w).abs() < 1e-9, "{sizes:?} interspace {i}: {g} against {w}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bad_lists_are_errors_not_panics() {
         let sh = shape(&[1, 1]);
         let bad = vec![vec![(1.0, vec![(vec![3], vec![0])])]];
@@ -412,5 +585,7 @@ mod tests {
         assert!(priced_programme(&sh, &bad, p).is_err());
         assert!(priced_programme(&sh, &[vec![]], p).is_err());
         assert!(priced_programme(&sh, &[], p).is_err());
+        assert!(priced_marginals(&sh, &bad, p, None).is_err());
+        assert!(priced_marginals(&sh, &[], p, None).is_err());
     }
 }

@@ -82,6 +82,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ranking::candidate_terms, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::continuation_scores, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::priced_programme, m)?)?;
+    m.add_function(wrap_pyfunction!(ranking::priced_marginals, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::tile, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::tile3, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::stitch3, m)?)?;

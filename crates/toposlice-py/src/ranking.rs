@@ -213,18 +213,56 @@ pub fn priced_programme(
     levels: Vec<Option<Vec<u8>>>,
     seconds: Option<f64>,
 ) -> PyResult<(f64, Vec<usize>, Vec<f64>)> {
-    let deadline = match seconds {
-        None => None,
-        Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
-        Some(t) => return Err(out_of_range(format!("seconds must be a finite number >= 0, got {t}"))),
-    };
+    let deadline = programme_deadline(seconds)?;
+    check_prices(handle, short_handle, component, speck)?;
+    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
+    let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
+    let out = guarded(py, move || toposlice_core::priced::priced_programme_until(&shape, &lists, prices, deadline))?;
+    Ok((out.cost, out.path, out.prefix))
+}
+
+/// priced_marginals(sizes, lists, handle, short_handle, component, speck, start, last_group,
+///                  levels, seconds=None) -> marginals
+///
+/// The programme's max-marginals (`toposlice_core::priced::priced_marginals`):
+/// `marginals[i][j]`, the least priced cost of a whole-stack path whose candidate at
+/// interspace `i` is `lists[i][j]`. The arguments are [`priced_programme`]'s.
+#[pyfunction]
+#[pyo3(signature = (sizes, lists, handle, short_handle, component, speck, start, last_group, levels, seconds=None))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+pub fn priced_marginals(
+    py: Python<'_>,
+    sizes: Vec<usize>,
+    lists: Vec<Vec<(f64, Vec<(Vec<usize>, Vec<usize>)>)>>,
+    handle: f64,
+    short_handle: f64,
+    component: f64,
+    speck: f64,
+    start: Vec<usize>,
+    last_group: Option<Vec<usize>>,
+    levels: Vec<Option<Vec<u8>>>,
+    seconds: Option<f64>,
+) -> PyResult<Vec<Vec<f64>>> {
+    let deadline = programme_deadline(seconds)?;
+    check_prices(handle, short_handle, component, speck)?;
+    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
+    let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
+    guarded(py, move || toposlice_core::priced::priced_marginals(&shape, &lists, prices, deadline))
+}
+
+fn programme_deadline(seconds: Option<f64>) -> PyResult<Option<std::time::Instant>> {
+    match seconds {
+        None => Ok(None),
+        Some(t) if t.is_finite() && t >= 0.0 => Ok(Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9)))),
+        Some(t) => Err(out_of_range(format!("seconds must be a finite number >= 0, got {t}"))),
+    }
+}
+
+fn check_prices(handle: f64, short_handle: f64, component: f64, speck: f64) -> PyResult<()> {
     for (name, v) in [("handle", handle), ("short_handle", short_handle), ("component", component), ("speck", speck)] {
         if !v.is_finite() || v < 0.0 {
             return Err(out_of_range(format!("price {name:?} must be a finite number >= 0, got {v}")));
         }
     }
-    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
-    let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
-    let out = guarded(py, move || toposlice_core::priced::priced_programme_until(&shape, &lists, prices, deadline))?;
-    Ok((out.cost, out.path, out.prefix))
+    Ok(())
 }

@@ -679,6 +679,17 @@ class _Programme:
                                                     seconds)
         return cost, tuple(path), prefix
 
+    def marginals(self, prices: dict, seconds: float | None = None) -> list:
+        """Per interspace and listed candidate, the least priced cost of a topology over the
+        lists that takes that candidate there (the max-marginals of :meth:`run`; each
+        interspace's least is the optimum, at the candidate :meth:`run` chooses or one tied
+        with it)."""
+        from .. import _core
+
+        return _core.priced_marginals(self.sizes, self.lists, float(prices["handle"]), float(prices["short_handle"]),
+                                      float(prices["component"]), float(prices["speck"]), self.start, self.last,
+                                      self.levels, seconds)
+
 
 def _priced_dp(sizes, lists, prices: dict, regions, levels=None):
     """:class:`_Programme` run once: ``(priced cost, candidate indices, prefix)``."""
