@@ -80,6 +80,53 @@ def test_best_priced_equals_the_brute_force_optimum(stack, ab):
     assert priced_cost(t, prices, stack) == pytest.approx(brute_priced(stack, prices), abs=1e-9)
 
 
+@settings(max_examples=20, deadline=None)
+@given(small_stacks(), st.sampled_from([(0.0, 3.0, 2.0, 1.0), (1.0, 1.0, 0.5, 0.5), (0.0, 0.0, 5.0, 0.0)]))
+def test_the_ranking_in_context_is_the_brute_force_best_through_each_candidate(stack, ab):
+    """With every candidate listed, each interspace's candidates in context cost what the
+    cheapest priced topology through them costs (every combination tried), in ascending order;
+    the first is the whole-stack choice's cost."""
+    prices = {"handle": ab[0], "short_handle": ab[1], "component": ab[2], "speck": ab[3]}
+    its = stack.interspaces
+    lists = [list(it.ranked(10_000).candidates) for it in its]
+    if math.prod(len(x) for x in lists) > 5_000:
+        return
+    sizes, regions = [len(s) for s in stack.slices], end_regions(stack)
+    through: dict = {}
+    for combo in itertools.product(*lists):
+        cost = priced_cost(StackTopology.of(sizes, list(combo), regions), prices, stack)
+        for i, c in enumerate(combo):
+            key = (i, c.components)
+            through[key] = min(through.get(key, math.inf), cost)
+    got = best_priced(stack, prices=prices, start=10_000, in_context=True)
+    best = priced_cost(got.topology, prices, stack)
+    assert len(got.in_context) == len(its)
+    for ctx in got.in_context:
+        assert len(ctx.candidates) == len(lists[ctx.index])
+        for c, cost in zip(ctx.candidates, ctx.stack_costs):
+            assert cost == pytest.approx(through[(ctx.index, c.components)], abs=1e-9)
+        assert list(ctx.stack_costs) == sorted(ctx.stack_costs)
+        assert ctx.stack_costs[0] == pytest.approx(best, abs=1e-9)
+        assert through[(ctx.index, got.topology.choices[ctx.index].components)] == pytest.approx(best, abs=1e-9)
+        if len(ctx.candidates) > 1:
+            assert ctx.margin == pytest.approx(ctx.stack_costs[1] - ctx.stack_costs[0])
+            assert 0.0 < ctx.confidence < 1.0
+        else:
+            assert ctx.margin == math.inf and ctx.confidence == 1.0
+
+
+def test_the_ranking_in_context_starts_with_the_automatic_choice():
+    stack = toposlice.load(shared_file("rtstruct", "dicompyler-breast-rtss.dcm"), structure="Heart")
+    ctx = stack.ranked_in_context()
+    auto = best_priced(stack).topology
+    optimum = priced_cost(auto, {}, stack)
+    assert [c.index for c in ctx] == list(range(len(stack.interspaces)))
+    for c, pick in zip(ctx, auto.choices):
+        assert c.stack_costs[0] == pytest.approx(optimum, abs=1e-9)
+        tied = [x.components for x, v in zip(c.candidates, c.stack_costs) if v <= c.stack_costs[0] + 1e-9]
+        assert pick.components in tied
+
+
 def test_the_certificate_allows_for_the_first_piece_given_back():
     """Found by the property test above: the programme charges a piece as it closes and gives
     the first piece's price back at the top, so the bound on an unlisted candidate must allow for
@@ -262,6 +309,9 @@ def test_enumerate_json_has_confidence_and_the_whole_stack_choice(capsys):
         c = row["confidence"]
         assert 0.0 < c["probability"] <= 1.0
         assert row["chosen"]["components"] and "rank" in row["chosen"]
+        ctx = row["in_context"]  # the candidates by their whole-stack cost: the choice first
+        assert ctx["ranks"][0] == row["chosen"]["rank"] or ctx["stack_costs"][0] >= ctx["stack_costs"][1] - 1e-9
+        assert ctx["stack_costs"] == sorted(ctx["stack_costs"]) and 0.0 < ctx["probability"] <= 1.0
     assert main(["enumerate", str(path), "--structure", "Heart", "--top", "2", "--json", "--topology", "local"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["topology"]["mode"] == "local" and "chosen" not in doc["interspaces"][0]

@@ -23,7 +23,7 @@ from .topology import (
 )
 from .limits import MAX_TOP
 from .io import FORMATS
-from .mesh.reconstruct import END_CAPS, GAPS, JOINS, TOPOLOGY_MODES, WHOLE_STACK_LIMIT, WHOLE_STACK_START
+from .mesh.reconstruct import END_CAPS, GAPS, JOINS, TOPOLOGY_MODES, WHOLE_STACK_LIMIT
 from .mesh.smoothing import SMOOTHING
 from .topology.paper import TABLES
 from .topology.ranking import OBJECTIVES, SEARCH_TIME_LIMIT, inexact_note
@@ -359,7 +359,10 @@ def _cmd_enumerate(args) -> int:
         _warn(stack.describe_gaps())
     bar = _progress_bar(getattr(args, "progress", "auto"))
     whole = args.topology == "auto" and args.singularities is None and args.interspace is None
-    depth = max(args.top, 2, WHOLE_STACK_START if whole else 0)
+    # (lists of 20 in the whole stack: the confidence in context is calibrated on those)
+    from .topology.stack_topology import IN_CONTEXT_LISTS
+
+    depth = max(args.top, 2, IN_CONTEXT_LISTS if whole else 0)
     for n_done, it in enumerate(chosen):
         if bar is not None:
             bar(n_done, len(chosen), "ranking")
@@ -372,13 +375,14 @@ def _cmd_enumerate(args) -> int:
         out.append((it, r, s, count))
     if bar is not None:
         bar(None, None)
-    summary, picks = None, [None] * len(out)
+    summary, picks, contexts = None, [None] * len(out), [None] * len(out)
     if whole:
         from .topology.stack_topology import best_priced
 
         res = best_priced(stack, objective=args.objective, time_limit=args.search_time,
-                          rankings=[r for _, r, _, _ in out], limit=WHOLE_STACK_LIMIT)
+                          rankings=[r for _, r, _, _ in out], limit=WHOLE_STACK_LIMIT, in_context=True)
         topo = res.topology
+        contexts = res.in_context
         summary = {"mode": "auto", "components": topo.components, "genus": topo.genus,
                    "short_handles": topo.short_handles, "cost": topo.cost, "exact": res.exact}
         for k, ((it, r, _, _), c) in enumerate(zip(out, topo.choices)):
@@ -389,6 +393,13 @@ def _cmd_enumerate(args) -> int:
     def conf(r):
         return {"margin": None if r.margin is None or r.margin == float("inf") else r.margin,
                 "probability": r.confidence}
+
+    def in_context(ctx):
+        # the listed candidates by their least whole-stack cost: their own ranks, those costs
+        return {"ranks": [c.rank for c in ctx.candidates[:args.top]],
+                "stack_costs": list(ctx.stack_costs[:args.top]),
+                "margin": None if ctx.margin == float("inf") else ctx.margin,
+                "probability": ctx.confidence}
 
     if args.json:
         doc = {"source": {k: v for k, v in stack.source.items() if isinstance(v, (str, int, float))},
@@ -404,7 +415,9 @@ def _cmd_enumerate(args) -> int:
                                                        for p in c.singular_points]} for c in r.candidates[:args.top]],
                }, **({"chosen": {"rank": pick[0], "cost": pick[1].cost, "singularities": pick[1].singularities,
                                  "components": [[list(a), list(b)] for a, b in pick[1].components]}}
-                     if pick is not None else {})) for (it, r, s, count), pick in zip(out, picks)]}
+                     if pick is not None else {}),
+                  **({"in_context": in_context(ctx)} if ctx is not None else {}))
+                   for (it, r, s, count), pick, ctx in zip(out, picks, contexts)]}
         print(json.dumps(doc))
         return 0
     if summary is not None:
@@ -412,13 +425,14 @@ def _cmd_enumerate(args) -> int:
               f"genus {summary['genus']} ({summary['short_handles']} of its holes on one slice only), "
               f"cost {summary['cost']:.4f}" + ("" if summary["exact"] else
                                                                          " (not proved optimal beyond the lists)"))
-    for (it, r, s, count), pick in zip(out, picks):
+    for (it, r, s, count), pick, ctx in zip(out, picks, contexts):
         how = "given" if args.singularities is not None else "chosen by the objective"
         p = r.confidence
         print(f"interspace {it.index} (z {it.lower.z:.6g} -> {it.upper.z:.6g}): {len(it.upper)}-{len(it.lower)} contours, "
               f"{s} singular points ({how}), {count} candidates; top {min(len(r), args.top)} by {args.objective}"
               + ("" if r.exhaustive else " (search stopped early: not exact)")
-              + ("" if p is None else f"; confidence {p:.3f}"))
+              + ("" if p is None else f"; confidence {p:.3f}")
+              + ("" if ctx is None else f", in the whole stack {ctx.confidence:.3f}"))
         for c in r.candidates[:args.top]:
             comps = "  ".join(f"{list(lo) if lo else '-'}~{list(up) if up else '-'}" for lo, up in c.components)
             mark = "  <- whole-stack choice" if pick is not None and pick[0] == c.rank and c.rank != 0 else ""

@@ -542,6 +542,31 @@ class ContourStack:
         return best_constrained(self, components=components, genus=genus, singularities=singularities,
                                 objective=objective, weights=weights, caps=caps, time_limit=time_limit)
 
+    def ranked_in_context(self, *, objective: str = "overlap", prices: dict | None = None,
+                          time_limit: float | None = None) -> tuple:
+        """Every interspace's candidates ranked *in context*: by the least priced whole-stack
+        cost of a topology that takes the candidate there, with the margin to the next and a
+        calibrated confidence (:class:`~toposlice.topology.stack_topology.InContext`, one per
+        interspace). The first of each is the choice of ``reconstruct(topology="auto")``
+        (:func:`~toposlice.topology.stack_topology.best_priced`); an interspace's own ranking
+        (:meth:`Interspace.ranked`) ignores its neighbours.
+
+        Examples
+        --------
+        >>> from toposlice.demo import sample_stacks
+        >>> from toposlice.topology.stack_topology import best_priced
+        >>> st = sample_stacks()["branch"]
+        >>> ctx = st.ranked_in_context()
+        >>> [c.best.components for c in ctx] == [c.components for c in best_priced(st).topology.choices]
+        True
+        >>> all(c.stack_costs[0] <= c.stack_costs[-1] for c in ctx)
+        True
+        """
+        from .topology.stack_topology import IN_CONTEXT_LISTS, best_priced
+
+        return best_priced(self, objective=objective, prices=prices, time_limit=time_limit, start=IN_CONTEXT_LISTS,
+                           in_context=True).in_context
+
     def save(self, path) -> None:
         """Write the stack as toposlice JSON (SPEC §9); reading it back gives the same stack."""
         from .io.json_stack import save

@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 from ..unionfind import UnionFind
 
-__all__ = ["CAPS", "PRICES", "PIECE_MIN_RADIUS", "StackTopology", "end_regions", "k_best_topologies", "surface_summary",
-           "best_priced", "piece_counts", "piece_levels", "significant_contours", "significant_pieces"]
+__all__ = ["CAPS", "PRICES", "PIECE_MIN_RADIUS", "CALIBRATION_IN_CONTEXT", "IN_CONTEXT_LISTS", "StackTopology", "InContext",
+           "end_regions", "k_best_topologies", "surface_summary", "best_priced", "piece_counts", "piece_levels",
+           "significant_contours", "significant_pieces"]
 
 CAPS = ("regions", "contours")
 
@@ -251,6 +252,57 @@ class ConstrainedChoice:
     topology: StackTopology
     exact: bool
     candidates_considered: tuple
+    #: with ``best_priced(..., in_context=True)``: an :class:`InContext` per interspace
+    in_context: tuple | None = None
+
+
+#: The calibration of the confidence in context (:attr:`InContext.confidence`), the logistic
+#: coefficients of :func:`toposlice.topology.ranking.confidence_from_margin` fitted on the
+#: margins in context of the cross-validation's meshes
+#: (``benchmarks/topology_accuracy.py --cross-validate --fixed-weights``, "in context").
+CALIBRATION_IN_CONTEXT = (0.12763686151365625, 2.1013174910515517, 0.11579045760618385)
+#: How many candidates of each interspace the ranking in context starts from (the lists the
+#: cross-validation calibrated its confidence on).
+IN_CONTEXT_LISTS = 20
+
+
+@dataclass(frozen=True)
+class InContext:
+    """One interspace's candidates ranked *in context*: by the least priced whole-stack cost of
+    a topology that takes the candidate there (the max-marginal of :func:`best_priced`'s
+    programme), so that the first is the whole-stack choice's and the margin says how much the
+    whole stack would pay for another.
+
+    Attributes
+    ----------
+    index : int
+        The interspace.
+    candidates : tuple of Candidate
+        The listed candidates in that order (ties: the interspace's own order); each keeps its
+        own ``rank`` and ``cost``.
+    stack_costs : tuple of float
+        ``stack_costs[j]``: the least priced whole-stack cost of a topology over the ranked
+        lists (each interspace's ``start`` best, longer where :func:`best_priced`'s proof grew
+        them) through ``candidates[j]``, ascending. The first is the optimum (proved when
+        ``ConstrainedChoice.exact``); a later one could be undercut by a topology through
+        candidates beyond the lists.
+    margin : float
+        ``stack_costs[1] - stack_costs[0]`` (inf when one candidate is listed), over the lists
+        as the cross-validation measures it (lists of 20).
+    confidence : float
+        The calibrated probability that ``candidates[0]`` is the true one
+        (:data:`CALIBRATION_IN_CONTEXT`, fitted on those margins).
+    """
+
+    index: int
+    candidates: tuple
+    stack_costs: tuple
+    margin: float
+    confidence: float
+
+    @property
+    def best(self):
+        return self.candidates[0] if self.candidates else None
 
 
 def best_constrained(stack, *, components: int | None = None, genus: int | None = None,
@@ -477,7 +529,8 @@ def significant_pieces(stack, choices) -> int:
 
 def best_priced(stack, *, prices: dict | None = None, singularities: dict | None = None, objective: str = "overlap",
                 weights: dict | None = None, caps: str = "regions", time_limit: float | None = None,
-                start: int = 20, limit: int = 320, rankings=None, exclude: dict | None = None) -> ConstrainedChoice:
+                start: int = 20, limit: int = 320, rankings=None, exclude: dict | None = None,
+                in_context: bool = False) -> ConstrainedChoice:
     """The whole-stack topology of least *priced* cost: the sum of its interspaces' costs plus
     ``prices["short_handle"]`` per handle whose hole spans one slice only (:func:`short_handles`),
     ``prices["handle"]`` per other handle, ``prices["component"]`` per significant piece and
@@ -505,6 +558,10 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
         ``{interspace: set of components}``: candidates (by their ``components``) that the
         topology may not use there (e.g. one whose surface could not be built without
         crossings); the search stays exact over the others.
+    in_context : bool, optional
+        Also rank every interspace's listed candidates by the least priced whole-stack cost
+        through them (:class:`InContext`, in ``ConstrainedChoice.in_context``): one backward
+        pass of the programme more.
 
     Examples
     --------
@@ -604,6 +661,9 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             ba = sum_a - ma[i] + last[i] - alpha_min * n_contours[i] + alpha_min * c0
             return max(b0, ba)
 
+        # what the choice was made on (the lists may grow below; a programme past the time
+        # leaves this choice standing)
+        made_on = (lists, allowed, list(ranked))
         need = [i for i in range(len(its)) if not complete[i] and bound(i) < cost - 1e-9]
         if not need:
             exact = all(r.exhaustive for r in ranked)
@@ -622,8 +682,29 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                 except ToposliceError:  # beyond exact counting: grow to the limit
                     totals[i] = limit
             ks[i] = min(limit, ks[i] * 4, totals[i])
+    ranked_in_context = None
+    if in_context:
+        l_, a_, r_ = made_on
+        ranked_in_context = _in_context(sizes, l_, regions, levels, p, r_, a_)
     return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=exact,
-                             candidates_considered=considered)
+                             candidates_considered=considered, in_context=ranked_in_context)
+
+
+def _in_context(sizes, lists, regions, levels, prices, ranked, allowed) -> tuple:
+    """:class:`InContext` of every interspace: the programme's max-marginals over ``lists``
+    (``allowed[i][j]``: the candidate of ``ranked[i]`` behind ``lists[i][j]``)."""
+    from .ranking import confidence_from_margin
+
+    mm = _Programme(sizes, lists, regions, levels).marginals(prices)
+    out = []
+    for i, row in enumerate(mm):
+        order = sorted(range(len(row)), key=lambda j: (row[j], j))
+        costs = tuple(float(row[j]) for j in order)
+        margin = costs[1] - costs[0] if len(costs) > 1 else math.inf
+        out.append(InContext(index=i, candidates=tuple(ranked[i].candidates[allowed[i][j]] for j in order),
+                             stack_costs=costs, margin=float(margin),
+                             confidence=confidence_from_margin(margin, CALIBRATION_IN_CONTEXT)))
+    return tuple(out)
 
 
 def _start_labels(sizes, regions) -> list:
