@@ -444,8 +444,14 @@ def test_interspaces_to_check_follow_the_confidence(ring_session):
     from toposlice.web.session import CONFIDENCE_THRESHOLD
 
     doc = client(ring_session).get("/api/stack", headers=AUTH).json()
-    for it, raw in zip(doc["interspaces"], ring_session.stack.interspaces):
+    contexts = ring_session.stack.ranked_in_context()
+    chosen = ring_session.choices
+    for it, raw, ctx, c in zip(doc["interspaces"], ring_session.stack.interspaces, contexts, chosen):
         want = raw.ranked(20).confidence
         assert it["confidence"] == pytest.approx(want)
         assert it["close_call"] == (want is not None and want < CONFIDENCE_THRESHOLD)
-        assert it["ambiguous"] == (it["close_call"] or it["chosen_rank"] != 0)
+        assert it["context_confidence"] == pytest.approx(ctx.confidence)
+        if c.components == ctx.best.components:  # the automatic choice: its confidence in context says
+            assert it["ambiguous"] == (ctx.confidence < CONFIDENCE_THRESHOLD)
+        else:
+            assert it["ambiguous"] == (it["close_call"] or it["chosen_rank"] != 0)

@@ -84,10 +84,14 @@ function renderInterspaces(): void {
     if (ambiguous) amb++;
     li.className = (ambiguous ? "ambiguous " : "") + (i === current ? "current" : "");
     const z = `${it.z[0].toFixed(1)}…${it.z[1].toFixed(1)}`;
-    const conf = it.confidence === null ? "" : ` ${Math.round(100 * it.confidence)}%`;
+    // the automatic choice's confidence in the whole stack where the server has it
+    const shown = it.context_confidence ?? it.confidence;
+    const conf = shown === null || shown === undefined ? "" : ` ${Math.round(100 * shown)}%`;
     li.textContent = `${String(i).padStart(3)} ${z} ${it.lower}→${it.upper} ${shortCount(it.count)} #${rank === null ? "?" : rank + 1}${conf}`;
     li.title = `interspace ${i}: ${it.lower} lower, ${it.upper} upper contours; ${it.count ?? "?"} candidates; chosen rank ${
-      rank === null ? "beyond the 50 best" : rank + 1}` + (it.close_call ? "; the best two costs are close" : "")
+      rank === null ? "beyond the 50 best" : rank + 1}` + (conf ? `; confidence of the automatic choice${
+      it.context_confidence !== null && it.context_confidence !== undefined ? " in the whole stack" : ""}${conf}` : "")
+      + (it.close_call ? "; the best two costs are close" : "")
       + (rank !== 0 && rank !== null ? "; not the top-ranked" : "");
     li.addEventListener("click", () => select(i));
     items.push(li);

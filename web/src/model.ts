@@ -21,6 +21,8 @@ export interface InterspaceData {
   best_costs: number[];
   close_call: boolean;
   confidence: number | null;
+  /** the calibrated confidence of the automatic (whole-stack) choice here, in context */
+  context_confidence?: number | null;
   ambiguous: boolean;
 }
 

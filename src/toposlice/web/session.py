@@ -26,9 +26,11 @@ __all__ = ["SelectorSession", "InterspaceSummary", "MESH_MAGIC", "MESH_HEADER", 
 #: (what ``toposlice reconstruct --topology`` writes), or the initial mesh (no smoothing).
 MESH_KINDS = ("smoothed", "initial")
 
-#: An interspace is ambiguous (highlighted for checking) when the calibrated confidence that
-#: its best candidate is right (``Ranking.confidence``) is below this, or when the choice is not
-#: the best; with another objective (no calibration), when its second-best candidate costs at
+#: An interspace is ambiguous (highlighted for checking) when its choice is the automatic
+#: whole-stack one and the calibrated confidence *in context* that it is right
+#: (``InContext.confidence``) is below this; otherwise when the calibrated confidence that its
+#: own best candidate is right (``Ranking.confidence``) is below this, or when the choice is not
+#: that best; with another objective (no calibration), when its second-best candidate costs at
 #: most :data:`AMBIGUITY_MARGIN` more than its best, relatively.
 CONFIDENCE_THRESHOLD = 0.9
 AMBIGUITY_MARGIN = 0.10
@@ -137,6 +139,12 @@ class InterspaceSummary:
         The costs of the best and the second-best candidate (one, or none, when there are fewer).
     confidence : float or None
         Calibrated probability that the best candidate is right (None without calibration).
+    context_best : tuple or None
+        The components of the whole-stack choice's candidate here (the first of the ranking in
+        context, :meth:`ContourStack.ranked_in_context`); None where that is not computed
+        (another objective, a stack with gaps).
+    context_confidence : float or None
+        Calibrated probability that ``context_best`` is right.
     """
 
     index: int
@@ -146,6 +154,8 @@ class InterspaceSummary:
     count: int
     best_costs: tuple
     confidence: float | None = None
+    context_best: tuple | None = None
+    context_confidence: float | None = None
 
     @property
     def close_call(self) -> bool:
@@ -231,16 +241,37 @@ class SelectorSession:
 
         its = self.stack.interspaces
         ranked = in_parallel([lambda i=i: self.ranking(i, 20) for i in range(len(its))])
+        contexts = self._contexts(ranked)
         out = []
-        for it, r in zip(its, ranked):
+        for it, r, ctx in zip(its, ranked, contexts):
             cs = tuple(float(c.cost) for c in r.candidates[:2])
             try:
                 total = sum(self._census(it.index).values())
             except Exception:  # beyond exact counting: the ranking's own total, if any
                 total = r.total if r.total is not None else -1
             out.append(InterspaceSummary(it.index, (float(it.lower.z), float(it.upper.z)), len(it.lower),
-                                         len(it.upper), int(total), cs, r.confidence))
+                                         len(it.upper), int(total), cs, r.confidence,
+                                         None if ctx is None else _key(ctx.best),
+                                         None if ctx is None else ctx.confidence))
         return out
+
+    def _contexts(self, ranked) -> list:
+        """The ranking in context of every interspace (on the rankings of 20 the list shows),
+        where it is calibrated: the default objective, no gap (which the automatic choice
+        splits)."""
+        from ..errors import ToposliceError
+        from ..mesh.reconstruct import WHOLE_STACK_LIMIT
+        from ..topology.stack_topology import best_priced
+
+        none = [None] * len(ranked)
+        if self.objective != "overlap" or self.stack.gaps() or any(not r.candidates for r in ranked):
+            return none
+        try:
+            res = best_priced(self.stack, objective=self.objective, rankings=ranked, limit=WHOLE_STACK_LIMIT,
+                              time_limit=self.options.get("search_time"), in_context=True)
+        except ToposliceError:
+            return none
+        return list(res.in_context)
 
     def _census(self, i: int) -> dict:
         """Interspace ``i``'s count per number of singular points (computed once)."""
@@ -383,11 +414,14 @@ class SelectorSession:
                 "vertices": int(len(r.vertices)),
                 "faces": int(len(r.faces)),
                 "warnings": list(r.warnings),
-                "ambiguous": [self._ambiguous(i, chosen[i]["rank"]) for i in range(len(chosen))],
+                "ambiguous": [self._ambiguous(i, chosen[i]["rank"], r.choices[i]) for i in range(len(chosen))],
             }
 
-    def _ambiguous(self, i: int, rank) -> bool:
-        return self._summaries[i].close_call or rank != 0
+    def _ambiguous(self, i: int, rank, choice) -> bool:
+        s = self._summaries[i]
+        if s.context_best is not None and _key(choice) == s.context_best:
+            return s.context_confidence < CONFIDENCE_THRESHOLD
+        return s.close_call or rank != 0
 
     def overview(self) -> dict:
         """The stack: slices (z, contours as point lists, contour trees) and interspaces."""
@@ -397,11 +431,11 @@ class SelectorSession:
                   for k, s in enumerate(st.slices)]
         state = self.state()
         its = []
-        for s, rank in zip(self._summaries, state["choices"]):
+        for s, rank, amb in zip(self._summaries, state["choices"], state["ambiguous"]):
             its.append({"index": s.index, "z": list(s.z), "lower": s.lower, "upper": s.upper,
                         "count": str(s.count) if s.count >= 0 else None, "chosen_rank": rank,
                         "best_costs": list(s.best_costs), "close_call": s.close_call, "confidence": s.confidence,
-                        "ambiguous": self._ambiguous(s.index, rank)})
+                        "context_confidence": s.context_confidence, "ambiguous": amb})
         return {"name": st.source.get("structure") or st.source.get("path") or "stack", "units": st.units,
                 "slices": slices, "interspaces": its, "options": {k: v for k, v in self.options.items()},
                 "save_path": None if self.save_path is None else str(self.save_path)}
