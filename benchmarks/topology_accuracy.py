@@ -16,6 +16,14 @@ the held-out mesh is scored, cut along x, y and z by 10, 12, 15, 20, 25 and 30 p
 and top-5 with the number of singular points chosen automatically (the exact ranking with the
 fitted weights), the whole-stack (components, genus) against the truth, and the confidence's
 reliability. Last, everything is fitted on all meshes: the values to ship.
+
+Each held-out interspace is also scored *in context*: its 20 best candidates ordered by the
+least priced whole-stack cost through them (the programme's max-marginals with the fold's
+prices), whose first is the automatic choice's candidate; that ranking's confidence has its own
+calibration (fitted on the training cuts' pools). ``--in-context`` then fits, fold by fold, the
+weights for that ranking on the training meshes' pools (``topology_cv.fit_in_context``; the
+join weight stays), under the prices fitted before it (fitting the prices again would take the
+price grid over every training cut once more, about 20 minutes a fold).
 """
 
 from __future__ import annotations
@@ -91,7 +99,7 @@ PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 
-def cross_validate(meshes, planes, log, fixed_weights=None):
+def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
     import topology_cv as cv
     from toposlice.topology.stack_topology import _priced_dp, end_regions, piece_levels, surface_summary
 
@@ -108,6 +116,8 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
         radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w),
                                                   tag=tuple(sorted(w.items())))
         prices = dict(prices, piece_radius=radius)
+        if in_context:  # then the weights for the ranking in context, under those prices
+            w = cv.fit_in_context(cuts, train_cuts_idx, w, prices, log=log)
         ranks, margins = [], []
         for x, lst in zip(items, cv.pool_rankings(items, w, k=2)):
             ranks.append(frozenset(lst[0][1]) == x.truth)
@@ -185,7 +195,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None):
                 stack_confident=s_confident,
                 shipped=dict(weights=w_all, prices=prices_all, calibration=beta_all.tolist(),
                              stack_calibration=beta_s_all.tolist()),
-                fixed_weights=fixed_weights is not None, seconds=time.perf_counter() - t0)
+                fixed_weights=fixed_weights is not None, in_context=in_context, seconds=time.perf_counter() - t0)
 
 
 def print_cv(out):
@@ -217,7 +227,7 @@ def print_cv(out):
           f"{100 * (cf['top1'] or 0):.2f}%")
     print(f"fitted on all meshes (to ship): {out['shipped']}")
     print(f"{out['seconds']:.0f} s; command: python benchmarks/topology_accuracy.py --cross-validate"
-          + (" --fixed-weights" if out.get("fixed_weights") else ""))
+          + (" --fixed-weights" if out.get("fixed_weights") else "") + (" --in-context" if out.get("in_context") else ""))
 
 
 def main():
@@ -228,6 +238,9 @@ def main():
     ap.add_argument("--fixed-weights", action="store_true",
                     help="with --cross-validate: keep the previous weights (fit only the continuation weight, the "
                          "prices and the calibration)")
+    ap.add_argument("--in-context", action="store_true", dest="in_context",
+                    help="with --cross-validate: then fit the weights for the ranking in context (the whole-stack "
+                         "choice), on the training meshes' pools")
     args = ap.parse_args()
     if args.cv:
         import sys
@@ -236,7 +249,7 @@ def main():
         import topology_cv as cv
 
         out = cross_validate(load_meshes(), cv.PLANES, log=(lambda m: None) if args.json else print,
-                             fixed_weights=PREVIOUS_WEIGHTS if args.fixed_weights else None)
+                             fixed_weights=PREVIOUS_WEIGHTS if args.fixed_weights else None, in_context=args.in_context)
         if args.json:
             print(json.dumps(out, default=str))
         else:

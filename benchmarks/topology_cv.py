@@ -219,6 +219,50 @@ def stack_scores(cut, lists, prices: dict) -> list:
     return rows
 
 
+#: The weights the fit for the ranking in context moves (the join weight stays: near 0 it
+#: leaves the exact search's bound almost nothing to prune with, see RESULTS.md).
+IN_CONTEXT_TERMS = ("cover", "singular_point", "distance", "vanish", "buried", "continuation")
+IN_CONTEXT_FACTORS = (0.5, 0.7, 0.85, 1.2, 1.4, 2.0)
+
+
+def in_context_hits(cuts, train, weights: dict, prices: dict) -> tuple[int, int]:
+    """Top-1 and top-5 hits of the ranking in context on the pools of the cuts ``train``
+    whose interspaces all have pools (the lists: each pool's 20 best under ``weights``)."""
+    h1 = h5 = 0
+    for ci in train:
+        if cuts[ci].truth_cg is None:
+            continue
+        for a, b, _ in stack_scores(cuts[ci], pool_rankings(cuts[ci].items, weights), prices):
+            h1 += a
+            h5 += b
+    return h1, h5
+
+
+def fit_in_context(cuts, train, start: dict, prices: dict, rounds: int = 2, log=None) -> dict:
+    """A coordinate search over :data:`IN_CONTEXT_TERMS` (each multiplied by the factors of
+    :data:`IN_CONTEXT_FACTORS`, at most :data:`MAX_WEIGHT`) for the most top-1 hits in context
+    on the training cuts (then top-5), with ``prices`` fixed."""
+    best = dict(start)
+    best_s = in_context_hits(cuts, train, best, prices)
+    for _ in range(rounds):
+        improved = False
+        for n in IN_CONTEXT_TERMS:
+            cur = best.get(n, 0.0)
+            for f in IN_CONTEXT_FACTORS:
+                val = round(cur * f, 4)
+                if val == cur or val > MAX_WEIGHT:
+                    continue
+                w = dict(best, **{n: val})
+                sc = in_context_hits(cuts, train, w, prices)
+                if sc > best_s:
+                    best, best_s, improved = w, sc, True
+        if log:
+            log(f"  in-context round: top-1 {best_s[0]}, top-5 {best_s[1]}")
+        if not improved:
+            break
+    return best
+
+
 def sigmoid(z):
     return 1.0 / (1.0 + np.exp(-z))
 
