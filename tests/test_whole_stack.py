@@ -108,6 +108,7 @@ def test_the_ranking_in_context_is_the_brute_force_best_through_each_candidate(s
         assert list(ctx.stack_costs) == sorted(ctx.stack_costs)
         assert ctx.stack_costs[0] == pytest.approx(best, abs=1e-9)
         assert through[(ctx.index, got.topology.choices[ctx.index].components)] == pytest.approx(best, abs=1e-9)
+        assert ctx.best.components == got.topology.choices[ctx.index].components
         if len(ctx.candidates) > 1:
             assert ctx.margin == pytest.approx(ctx.stack_costs[1] - ctx.stack_costs[0])
             assert 0.0 < ctx.confidence < 1.0
@@ -123,8 +124,7 @@ def test_the_ranking_in_context_starts_with_the_automatic_choice():
     assert [c.index for c in ctx] == list(range(len(stack.interspaces)))
     for c, pick in zip(ctx, auto.choices):
         assert c.stack_costs[0] == pytest.approx(optimum, abs=1e-9)
-        tied = [x.components for x, v in zip(c.candidates, c.stack_costs) if v <= c.stack_costs[0] + 1e-9]
-        assert pick.components in tied
+        assert c.best.components == pick.components  # (ties go to the whole-stack choice)
 
 
 def test_the_certificate_allows_for_the_first_piece_given_back():

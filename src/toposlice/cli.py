@@ -382,7 +382,7 @@ def _cmd_enumerate(args) -> int:
         res = best_priced(stack, objective=args.objective, time_limit=args.search_time,
                           rankings=[r for _, r, _, _ in out], limit=WHOLE_STACK_LIMIT, in_context=True)
         topo = res.topology
-        contexts = res.in_context
+        contexts = res.in_context or contexts
         summary = {"mode": "auto", "components": topo.components, "genus": topo.genus,
                    "short_handles": topo.short_handles, "cost": topo.cost, "exact": res.exact}
         for k, ((it, r, _, _), c) in enumerate(zip(out, topo.choices)):

@@ -549,7 +549,8 @@ class ContourStack:
         calibrated confidence (:class:`~toposlice.topology.stack_topology.InContext`, one per
         interspace). The first of each is the choice of ``reconstruct(topology="auto")``
         (:func:`~toposlice.topology.stack_topology.best_priced`); an interspace's own ranking
-        (:meth:`Interspace.ranked`) ignores its neighbours.
+        (:meth:`Interspace.ranked`) ignores its neighbours. None when the whole-stack programme's
+        backward pass would take more than ``stack_topology.GROW_SECONDS``.
 
         Examples
         --------

@@ -278,8 +278,8 @@ class InContext:
     index : int
         The interspace.
     candidates : tuple of Candidate
-        The listed candidates in that order (ties: the interspace's own order); each keeps its
-        own ``rank`` and ``cost``.
+        The listed candidates in that order (ties: the whole-stack choice's first, then the
+        interspace's own order); each keeps its own ``rank`` and ``cost``.
     stack_costs : tuple of float
         ``stack_costs[j]``: the least priced whole-stack cost of a topology over the ranked
         lists (each interspace's ``start`` best, longer where :func:`best_priced`'s proof grew
@@ -561,7 +561,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     in_context : bool, optional
         Also rank every interspace's listed candidates by the least priced whole-stack cost
         through them (:class:`InContext`, in ``ConstrainedChoice.in_context``): one backward
-        pass of the programme more.
+        pass of the programme more (None if that would take more than :data:`GROW_SECONDS`).
 
     Examples
     --------
@@ -663,7 +663,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
 
         # what the choice was made on (the lists may grow below; a programme past the time
         # leaves this choice standing)
-        made_on = (lists, allowed, list(ranked))
+        made_on = (lists, allowed, list(ranked), idx)
         need = [i for i in range(len(its)) if not complete[i] and bound(i) < cost - 1e-9]
         if not need:
             exact = all(r.exhaustive for r in ranked)
@@ -684,21 +684,24 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
             ks[i] = min(limit, ks[i] * 4, totals[i])
     ranked_in_context = None
     if in_context:
-        l_, a_, r_ = made_on
-        ranked_in_context = _in_context(sizes, l_, regions, levels, p, r_, a_)
+        try:
+            ranked_in_context = _in_context(sizes, regions, levels, p, *made_on)
+        except TooLargeError:  # (as long as a programme may take; None then)
+            ranked_in_context = None
     return ConstrainedChoice(topology=StackTopology.of(sizes, choice, regions), exact=exact,
                              candidates_considered=considered, in_context=ranked_in_context)
 
 
-def _in_context(sizes, lists, regions, levels, prices, ranked, allowed) -> tuple:
+def _in_context(sizes, regions, levels, prices, lists, allowed, ranked, path) -> tuple:
     """:class:`InContext` of every interspace: the programme's max-marginals over ``lists``
-    (``allowed[i][j]``: the candidate of ``ranked[i]`` behind ``lists[i][j]``)."""
+    (``allowed[i][j]``: the candidate of ``ranked[i]`` behind ``lists[i][j]``; ``path``: the
+    programme's choice, first among ties), within :data:`GROW_SECONDS`."""
     from .ranking import confidence_from_margin
 
-    mm = _Programme(sizes, lists, regions, levels).marginals(prices)
+    mm = _Programme(sizes, lists, regions, levels).marginals(prices, seconds=GROW_SECONDS)
     out = []
     for i, row in enumerate(mm):
-        order = sorted(range(len(row)), key=lambda j: (row[j], j))
+        order = sorted(range(len(row)), key=lambda j: (row[j], j != path[i], j))
         costs = tuple(float(row[j]) for j in order)
         margin = costs[1] - costs[0] if len(costs) > 1 else math.inf
         out.append(InContext(index=i, candidates=tuple(ranked[i].candidates[allowed[i][j]] for j in order),

@@ -271,7 +271,7 @@ class SelectorSession:
                               time_limit=self.options.get("search_time"), in_context=True)
         except ToposliceError:
             return none
-        return list(res.in_context)
+        return list(res.in_context) if res.in_context is not None else none
 
     def _census(self, i: int) -> dict:
         """Interspace ``i``'s count per number of singular points (computed once)."""
