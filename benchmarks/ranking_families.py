@@ -107,11 +107,11 @@ def layout(family: str, m: int, n: int, seed: int):
     return st.interspace(0)
 
 
-def timed(it, s, budget, repeat):
+def timed(it, s, budget, repeat, weights=None):
     best, exact = math.inf, True
     for _ in range(repeat):
         t0 = time.perf_counter()
-        r = it.ranked(20, singularities=s, time_limit=budget)
+        r = it.ranked(20, singularities=s, time_limit=budget, weights=weights)
         best = min(best, time.perf_counter() - t0)
         exact &= bool(r.exhaustive)
     return best, exact
@@ -122,6 +122,8 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--budget", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3, help="time each case this many times, keep the best")
+    ap.add_argument("--weights", type=json.loads, default=None,
+                    help="weights of the overlap objective as JSON (default: the shipped ones)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows = []
@@ -135,7 +137,7 @@ def main() -> int:
                 s_use = s
                 if family in ("nested", "holes"):  # nested trees: the minimum may exceed s
                     s_use = max(s, it.minimum_singularities())
-                dt, ex = timed(it, s_use, args.budget, args.repeat)
+                dt, ex = timed(it, s_use, args.budget, args.repeat, args.weights)
                 times.append(dt)
                 exact += ex
             rows.append(dict(family=family, case=f"{m}-{n} s={s}", n=len(times), exact=exact,
@@ -145,7 +147,7 @@ def main() -> int:
         its = sorted(st.interspaces, key=lambda it: -(len(it.lower) + len(it.upper)))[:args.seeds]
         times, exact = [], 0
         for it in its:
-            dt, ex = timed(it, None, args.budget, args.repeat)
+            dt, ex = timed(it, None, args.budget, args.repeat, args.weights)
             times.append(dt)
             exact += ex
         rows.append(dict(family="lung", case=f"Lt Lung's {len(its)} largest, s chosen", n=len(times), exact=exact,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numbers
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import _core
 from ..errors import InfeasibleSingularitiesError
@@ -97,6 +97,8 @@ class Candidate:
     singular_points: tuple[SingularPoint, ...]
     rank: int | None = None
     cost: float | None = None
+    # `components`, made once (the whole-stack programmes read it many times)
+    _components: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def singularities(self) -> int:
@@ -110,8 +112,12 @@ class Candidate:
         Matched block pairs in lower-block order, then each lower E0 contour alone, then each
         upper E0 contour alone.
         """
-        pairs = tuple((blk, self.upper_blocks[self.matching[b]]) for b, blk in enumerate(self.lower_blocks))
-        return pairs + tuple(((j,), ()) for j in self.lower_e0) + tuple(((), (j,)) for j in self.upper_e0)
+        made = self._components
+        if made is None:
+            pairs = tuple((blk, self.upper_blocks[self.matching[b]]) for b, blk in enumerate(self.lower_blocks))
+            made = pairs + tuple(((j,), ()) for j in self.lower_e0) + tuple(((), (j,)) for j in self.upper_e0)
+            object.__setattr__(self, "_components", made)
+        return made
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary of the candidate."""
