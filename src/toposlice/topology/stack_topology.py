@@ -260,7 +260,7 @@ class ConstrainedChoice:
 #: coefficients of :func:`toposlice.topology.ranking.confidence_from_margin` fitted on the
 #: margins in context of the cross-validation's meshes
 #: (``benchmarks/topology_accuracy.py --cross-validate --fixed-weights``, "in context").
-CALIBRATION_IN_CONTEXT = (0.12763686151365625, 2.1013174910515517, 0.11579045760618385)
+CALIBRATION_IN_CONTEXT = (0.17814542574936124, 2.4453782940511486, 0.09794961746125512)
 #: How many candidates of each interspace the ranking in context starts from (the lists the
 #: cross-validation calibrated its confidence on).
 IN_CONTEXT_LISTS = 20
