@@ -22,8 +22,9 @@ least priced whole-stack cost through them (the programme's max-marginals with t
 prices), whose first is the automatic choice's candidate; that ranking's confidence has its own
 calibration (fitted on the training cuts' pools). ``--in-context`` then fits, fold by fold, the
 weights for that ranking on the training meshes' pools (``topology_cv.fit_in_context``; the
-join weight stays), under the prices fitted before it (fitting the prices again would take the
-price grid over every training cut once more, about 20 minutes a fold).
+join weight stays), under the prices fitted before it, then the prices again for them by a
+coordinate search from those (``topology_cv.refit_prices``; the full grid again would take
+about 20 minutes a fold).
 """
 
 from __future__ import annotations
@@ -116,8 +117,10 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
         radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w),
                                                   tag=tuple(sorted(w.items())))
         prices = dict(prices, piece_radius=radius)
-        if in_context:  # then the weights for the ranking in context, under those prices
+        if in_context:  # then the weights for the ranking in context, under those prices, and the prices again
             w = cv.fit_in_context(cuts, train_cuts_idx, w, prices, log=log)
+            prices = cv.refit_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w), prices,
+                                     tag=tuple(sorted(w.items())))
         ranks, margins = [], []
         for x, lst in zip(items, cv.pool_rankings(items, w, k=2)):
             ranks.append(frozenset(lst[0][1]) == x.truth)

@@ -354,6 +354,47 @@ def fit_prices(cuts, train, lists_of, radius, tag):
     return price_grid()[k], int(total[k])
 
 
+def refit_prices(cuts, train, lists_of, start: dict, tag, rounds: int = 2) -> dict:
+    """A coordinate search over the prices from ``start`` (each over its grid, the piece
+    radius fixed) for the most true (components, genus) on ``train``: the prices again after
+    the weights moved (a fraction of :func:`fit_prices`' full grid)."""
+    from toposlice.topology.stack_topology import _Programme, end_regions, piece_levels, surface_summary
+
+    radius = start["piece_radius"]
+    progs = {}
+    for ci in train:
+        if cuts[ci].truth_cg is not None:
+            st = cuts[ci].stack
+            sizes = [len(s) for s in st.slices]
+            lists = lists_of(ci)
+            progs[ci] = (_Programme(sizes, lists, end_regions(st), piece_levels(st, radius)), sizes, lists)
+
+    def hits(p):
+        n = 0
+        for ci, (prog, sizes, lists) in progs.items():
+            _, path, _ = prog.run(p)
+            k, _, g = surface_summary(sizes, [lists[i][j][1] for i, j in enumerate(path)], end_regions(cuts[ci].stack))
+            n += (k, g) == cuts[ci].truth_cg
+        return n
+
+    grids = {"handle": HANDLE_GRID, "short_handle": PRICE_GRID, "component": PRICE_GRID, "speck": SPECK_GRID}
+    best = {k: start[k] for k in grids}
+    best_h = hits(best)
+    for _ in range(rounds):
+        improved = False
+        for name, grid in grids.items():
+            for v in grid:
+                if v == best[name]:
+                    continue
+                p = dict(best, **{name: v})
+                h = hits(p)
+                if h > best_h:
+                    best, best_h, improved = p, h, True
+        if not improved:
+            break
+    return dict(best, piece_radius=radius)
+
+
 #: The piece radii (fractions of the spacing, ``stack_topology.PIECE_MIN_RADIUS``) tried
 #: with the prices; ties go to the larger radius. Below the radius a piece pays the speck
 #: price. Smaller radii (0.0625, 0.03125, 0) were tried with the component price alone: on the
