@@ -139,26 +139,33 @@ def fit_weights(items, start: dict, *, rounds: int = 6, log=None) -> dict:
         r = pool_ranks(items, w)
         return (int(np.sum(r == 0)), int(np.sum(r < 5)))
 
+    def trials(n, cur):
+        if n == "cover_radius":
+            return [k for k in COVER_RADII if k != cur]
+        trial = sorted(({round(cur * f, 4) for f in (0.0, 0.25, 0.5, 0.7, 0.85, 1.2, 1.4, 2.0, 4.0)} | {0.1, 0.3, 1.0})
+                       - {cur})
+        return [t for t in trial if t <= MAX_WEIGHT]
+
+    return coordinate_search(start, list(TERMS) + ["cover_radius"], trials, score, rounds,
+                             (lambda s: log(f"  round: top-1 {s[0]}/{len(items)}, top-5 {s[1]}/{len(items)}")) if log else None)
+
+
+def coordinate_search(start: dict, names, trials, score, rounds: int, log=None) -> dict:
+    """From ``start``, for each name in turn, each value of ``trials(name, current)``; a move
+    is kept when ``score`` (a tuple, larger is better) improves; ``rounds`` passes at most,
+    stopping at a pass without a move."""
     best = dict(start)
     best_s = score(best)
-    names = [n for n in TERMS]
     for _ in range(rounds):
         improved = False
-        for n in names + ["cover_radius"]:
-            cur = best.get(n, 0.0 if n != "cover_radius" else 1.0)
-            if n == "cover_radius":
-                trial = [k for k in COVER_RADII if k != cur]
-            else:
-                trial = sorted(({round(cur * f, 4) for f in (0.0, 0.25, 0.5, 0.7, 0.85, 1.2, 1.4, 2.0, 4.0)}
-                                | {0.1, 0.3, 1.0}) - {cur})
-                trial = [t for t in trial if t <= MAX_WEIGHT]
-            for val in trial:
+        for n in names:
+            for val in trials(n, best.get(n, 1.0 if n == "cover_radius" else 0.0)):
                 w = dict(best, **{n: val})
                 s = score(w)
                 if s > best_s:
                     best, best_s, improved = w, s, True
         if log:
-            log(f"  round: top-1 {best_s[0]}/{len(items)}, top-5 {best_s[1]}/{len(items)}")
+            log(best_s)
         if not improved:
             break
     return best
@@ -242,25 +249,11 @@ def fit_in_context(cuts, train, start: dict, prices: dict, rounds: int = 2, log=
     """A coordinate search over :data:`IN_CONTEXT_TERMS` (each multiplied by the factors of
     :data:`IN_CONTEXT_FACTORS`, at most :data:`MAX_WEIGHT`) for the most top-1 hits in context
     on the training cuts (then top-5), with ``prices`` fixed."""
-    best = dict(start)
-    best_s = in_context_hits(cuts, train, best, prices)
-    for _ in range(rounds):
-        improved = False
-        for n in IN_CONTEXT_TERMS:
-            cur = best.get(n, 0.0)
-            for f in IN_CONTEXT_FACTORS:
-                val = round(cur * f, 4)
-                if val == cur or val > MAX_WEIGHT:
-                    continue
-                w = dict(best, **{n: val})
-                sc = in_context_hits(cuts, train, w, prices)
-                if sc > best_s:
-                    best, best_s, improved = w, sc, True
-        if log:
-            log(f"  in-context round: top-1 {best_s[0]}, top-5 {best_s[1]}")
-        if not improved:
-            break
-    return best
+    def trials(n, cur):
+        return [v for v in (round(cur * f, 4) for f in IN_CONTEXT_FACTORS) if v != cur and v <= MAX_WEIGHT]
+
+    return coordinate_search(start, IN_CONTEXT_TERMS, trials, lambda w: in_context_hits(cuts, train, w, prices), rounds,
+                             (lambda s: log(f"  in-context round: top-1 {s[0]}, top-5 {s[1]}")) if log else None)
 
 
 def sigmoid(z):

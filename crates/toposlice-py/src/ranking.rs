@@ -213,10 +213,7 @@ pub fn priced_programme(
     levels: Vec<Option<Vec<u8>>>,
     seconds: Option<f64>,
 ) -> PyResult<(f64, Vec<usize>, Vec<f64>)> {
-    let deadline = programme_deadline(seconds)?;
-    check_prices(handle, short_handle, component, speck)?;
-    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
-    let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
+    let (shape, prices, deadline) = programme_inputs(sizes, start, last_group, levels, [handle, short_handle, component, speck], seconds)?;
     let out = guarded(py, move || toposlice_core::priced::priced_programme_until(&shape, &lists, prices, deadline))?;
     Ok((out.cost, out.path, out.prefix))
 }
@@ -243,26 +240,27 @@ pub fn priced_marginals(
     levels: Vec<Option<Vec<u8>>>,
     seconds: Option<f64>,
 ) -> PyResult<Vec<Vec<f64>>> {
-    let deadline = programme_deadline(seconds)?;
-    check_prices(handle, short_handle, component, speck)?;
-    let shape = toposlice_core::priced::StackShape { sizes, start, last_group, levels };
-    let prices = toposlice_core::priced::Prices { handle, short_handle, component, speck };
+    let (shape, prices, deadline) = programme_inputs(sizes, start, last_group, levels, [handle, short_handle, component, speck], seconds)?;
     guarded(py, move || toposlice_core::priced::priced_marginals(&shape, &lists, prices, deadline))
 }
 
-fn programme_deadline(seconds: Option<f64>) -> PyResult<Option<std::time::Instant>> {
-    match seconds {
-        None => Ok(None),
-        Some(t) if t.is_finite() && t >= 0.0 => Ok(Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9)))),
-        Some(t) => Err(out_of_range(format!("seconds must be a finite number >= 0, got {t}"))),
-    }
-}
-
-fn check_prices(handle: f64, short_handle: f64, component: f64, speck: f64) -> PyResult<()> {
-    for (name, v) in [("handle", handle), ("short_handle", short_handle), ("component", component), ("speck", speck)] {
+/// The programmes' inputs, checked: the stack's shape, the prices (handle, short handle,
+/// component, speck; each finite and >= 0) and the deadline `seconds` from now.
+#[allow(clippy::type_complexity)]
+fn programme_inputs(sizes: Vec<usize>, start: Vec<usize>, last_group: Option<Vec<usize>>, levels: Vec<Option<Vec<u8>>>,
+                    prices: [f64; 4], seconds: Option<f64>)
+                    -> PyResult<(toposlice_core::priced::StackShape, toposlice_core::priced::Prices, Option<std::time::Instant>)> {
+    let deadline = match seconds {
+        None => None,
+        Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
+        Some(t) => return Err(out_of_range(format!("seconds must be a finite number >= 0, got {t}"))),
+    };
+    for (name, v) in ["handle", "short_handle", "component", "speck"].into_iter().zip(prices) {
         if !v.is_finite() || v < 0.0 {
             return Err(out_of_range(format!("price {name:?} must be a finite number >= 0, got {v}")));
         }
     }
-    Ok(())
+    let [handle, short_handle, component, speck] = prices;
+    Ok((toposlice_core::priced::StackShape { sizes, start, last_group, levels },
+        toposlice_core::priced::Prices { handle, short_handle, component, speck }, deadline))
 }
