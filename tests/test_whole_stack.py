@@ -326,10 +326,13 @@ def test_info_prints_the_confidence(capsys):
         stack.save(p)
         assert main(["info", p]) == 0
         out = capsys.readouterr().out
-        assert "Confidence" in out
+        assert "Confidence" in out and "In context" in out
         assert main(["info", p, "--json"]) == 0
         doc = json.loads(capsys.readouterr().out)
     assert all(0.0 < r["confidence"]["probability"] <= 1.0 for r in doc["interspaces"])
+    # the automatic choice's confidence in the whole stack, as ranked_in_context gives it
+    want = [c.confidence for c in stack.ranked_in_context()]
+    assert [r["in_context"]["probability"] for r in doc["interspaces"]] == pytest.approx(want)
 
 
 def test_reconstruct_cli_takes_local_and_auto(tmp_path, capsys):

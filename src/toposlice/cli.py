@@ -291,6 +291,9 @@ def _cmd_info(args) -> int:
             row["confidence"] = None
             row["error"] = str(e)
         rows.append(row)
+    for row, ctx in zip(rows, _info_in_context(stack, rows, args.search_time)):
+        row["in_context"] = None if ctx is None else {
+            "margin": None if ctx.margin == float("inf") else ctx.margin, "probability": ctx.confidence}
     depths = [s.max_depth for s in stack.slices]
     counts = [len(s) for s in stack.slices]
     if args.json:
@@ -317,8 +320,8 @@ def _cmd_info(args) -> int:
     else:
         print("  no slices")
         return 0
-    print(f"  {'Id':>4}  {'#Contours':>9}  {'#Singularities':>14}  {'#Candidates':>14}  {'Confidence':>10}   "
-          "(upper-lower, as the paper)")
+    print(f"  {'Id':>4}  {'#Contours':>9}  {'#Singularities':>14}  {'#Candidates':>14}  {'Confidence':>10}  "
+          f"{'In context':>10}   (upper-lower, as the paper)")
     huge = 0
     for r in rows:
         cnt = "too large" if r["count"] is None else _digits(r["count"])
@@ -327,15 +330,17 @@ def _cmd_info(args) -> int:
         sing = "-" if r["minimum_singularities"] is None else str(r["minimum_singularities"])
         p = (r.get("confidence") or {}).get("probability")
         conf = "-" if p is None else f"{p:.3f}"
+        q = (r.get("in_context") or {}).get("probability")
+        ctx = "-" if q is None else f"{q:.3f}"
         print(f"  {r['index']:>4}  {str(r['upper_contours']) + '-' + str(r['lower_contours']):>9}  {sing:>14}  {cnt:>14}"
-              f"  {conf:>10}" + ("  *" if big else ""))
+              f"  {conf:>10}  {ctx:>10}" + ("  *" if big else ""))
     if huge:
         print(f"  * {huge} interspace(s) with more than 10^{round(math.log10(LARGE_COUNT))} candidates: the exact "
               "ranking of one interspace stops after --search-time SECONDS (default "
               f"{SEARCH_TIME_LIMIT:g}) and then ranks clusters of nearby contours (not exact); --min-area AREA "
               "drops small islands")
-    print("  Confidence: the calibrated probability that the best-ranked candidate is the right one "
-          "(benchmarks/RESULTS.md)")
+    print("  Confidence: the calibrated probability that the best-ranked candidate is the right one; in context: "
+          "that the automatic (whole-stack) choice is (benchmarks/RESULTS.md)")
     if stack.describe_gaps():
         print(f"  {stack.describe_gaps()} (reconstruct --gaps split|bridge|error)")
     return 0
@@ -442,6 +447,23 @@ def _cmd_enumerate(args) -> int:
             print(f"  whole-stack choice: rank {pick[0] if pick[0] is not None else '>' + str(len(r) - 1)} "
                   f"cost {pick[1].cost:8.4f}  {comps}")
     return 0
+
+
+def _info_in_context(stack, rows, search_time) -> list:
+    """Each interspace's :class:`~toposlice.topology.stack_topology.InContext` for ``info``,
+    where every interspace was ranked quickly (the rows have a confidence) and the stack has no
+    gap; else None for each."""
+    from .topology.stack_topology import IN_CONTEXT_LISTS, best_priced
+
+    none = [None] * len(rows)
+    if not rows or stack.gaps() or any(r["confidence"] is None for r in rows):
+        return none
+    try:
+        rankings = [it.ranked(IN_CONTEXT_LISTS, time_limit=search_time) for it in stack.interspaces]
+        res = best_priced(stack, rankings=rankings, time_limit=search_time, limit=WHOLE_STACK_LIMIT, in_context=True)
+    except ToposliceError:
+        return none
+    return list(res.in_context) if res.in_context is not None else none
 
 
 def _enumerate_constrained(args, stack, chosen) -> int:
