@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from ..unionfind import UnionFind
 
-__all__ = ["CAPS", "PRICES", "PIECE_MIN_RADIUS", "CALIBRATION_IN_CONTEXT", "IN_CONTEXT_LISTS", "StackTopology", "InContext",
+__all__ = ["CAPS", "PRICES", "PIECE_MIN_RADIUS", "CALIBRATION_IN_CONTEXT", "IN_CONTEXT_LISTS", "StackTopology", "InContext", "in_context_or_none",
            "end_regions", "k_best_topologies", "surface_summary", "best_priced", "piece_counts", "piece_levels",
            "significant_contours", "significant_pieces"]
 
@@ -692,6 +692,22 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
                              candidates_considered=considered, in_context=ranked_in_context)
 
 
+def in_context_or_none(stack, rankings, *, time_limit: float | None = None, limit: int = 320) -> list:
+    """Every interspace's :class:`InContext` on ``rankings`` (one per interspace, the default
+    objective's), where it is calibrated and computable: no gap (which the automatic choice
+    splits), every ranking non-empty, the programme within its limits; else None for each."""
+    from ..errors import ToposliceError
+
+    none = [None] * len(rankings)
+    if not rankings or stack.gaps() or any(not r.candidates for r in rankings):
+        return none
+    try:
+        res = best_priced(stack, rankings=rankings, time_limit=time_limit, limit=limit, in_context=True)
+    except ToposliceError:
+        return none
+    return list(res.in_context) if res.in_context is not None else none
+
+
 def _in_context(sizes, regions, levels, prices, lists, allowed, ranked, path) -> tuple:
     """:class:`InContext` of every interspace: the programme's max-marginals over ``lists``
     (``allowed[i][j]``: the candidate of ``ranked[i]`` behind ``lists[i][j]``; ``path``: the
@@ -701,6 +717,10 @@ def _in_context(sizes, regions, levels, prices, lists, allowed, ranked, path) ->
     mm = _Programme(sizes, lists, regions, levels).marginals(prices, seconds=GROW_SECONDS)
     out = []
     for i, row in enumerate(mm):
+        # costs within rounding of the optimum are the optimum (two sums of the same terms in
+        # another order), so that ties go to the whole-stack choice
+        least = min(row)
+        row = [least if v <= least + 1e-9 else v for v in row]
         order = sorted(range(len(row)), key=lambda j: (row[j], j != path[i], j))
         costs = tuple(float(row[j]) for j in order)
         margin = costs[1] - costs[0] if len(costs) > 1 else math.inf
