@@ -271,8 +271,10 @@ def _cmd_info(args) -> int:
             return _listing(args, "structures", "--structure NAME", infos,
                             [("number", 6, "number"), ("slices", 6, "slices"), ("contours", 8, "contours"),
                              ("name", 0, "name")])
+    from .topology.stack_topology import IN_CONTEXT_LISTS, in_context_or_none
+
     stack = _load_input(args)
-    rows = []
+    rows, rankings = [], []
     for it in stack.interspaces:
         row = {"index": it.index, "lower_z": it.lower.z, "upper_z": it.upper.z,
                "lower_contours": len(it.lower), "upper_contours": len(it.upper)}
@@ -282,7 +284,9 @@ def _cmd_info(args) -> int:
             row["count"] = it.count(singularities=s)
             row["confidence"] = None
             if row["count"] <= LARGE_COUNT:  # beyond, the ranking is a search of seconds: info stays quick
-                r = it.ranked(2, time_limit=args.search_time)
+                # (the lists the ranking in context is calibrated on; the confidence reads the first two)
+                r = it.ranked(IN_CONTEXT_LISTS, time_limit=args.search_time)
+                rankings.append(r)
                 row["confidence"] = {"margin": None if r.margin in (None, float("inf")) else r.margin,
                                      "probability": r.confidence}
         except ToposliceError as e:
@@ -291,7 +295,10 @@ def _cmd_info(args) -> int:
             row["confidence"] = None
             row["error"] = str(e)
         rows.append(row)
-    for row, ctx in zip(rows, _info_in_context(stack, rows, args.search_time)):
+    # where every interspace was ranked
+    contexts = (in_context_or_none(stack, rankings, time_limit=args.search_time, limit=WHOLE_STACK_LIMIT)
+                if len(rankings) == len(rows) else [None] * len(rows))
+    for row, ctx in zip(rows, contexts):
         row["in_context"] = None if ctx is None else {
             "margin": None if ctx.margin == float("inf") else ctx.margin, "probability": ctx.confidence}
     depths = [s.max_depth for s in stack.slices]
@@ -447,23 +454,6 @@ def _cmd_enumerate(args) -> int:
             print(f"  whole-stack choice: rank {pick[0] if pick[0] is not None else '>' + str(len(r) - 1)} "
                   f"cost {pick[1].cost:8.4f}  {comps}")
     return 0
-
-
-def _info_in_context(stack, rows, search_time) -> list:
-    """Each interspace's :class:`~toposlice.topology.stack_topology.InContext` for ``info``,
-    where every interspace was ranked quickly (the rows have a confidence) and the stack has no
-    gap; else None for each."""
-    from .topology.stack_topology import IN_CONTEXT_LISTS, best_priced
-
-    none = [None] * len(rows)
-    if not rows or stack.gaps() or any(r["confidence"] is None for r in rows):
-        return none
-    try:
-        rankings = [it.ranked(IN_CONTEXT_LISTS, time_limit=search_time) for it in stack.interspaces]
-        res = best_priced(stack, rankings=rankings, time_limit=search_time, limit=WHOLE_STACK_LIMIT, in_context=True)
-    except ToposliceError:
-        return none
-    return list(res.in_context) if res.in_context is not None else none
 
 
 def _enumerate_constrained(args, stack, chosen) -> int:

@@ -257,21 +257,14 @@ class SelectorSession:
 
     def _contexts(self, ranked) -> list:
         """The ranking in context of every interspace (on the rankings of 20 the list shows),
-        where it is calibrated: the default objective, no gap (which the automatic choice
-        splits)."""
-        from ..errors import ToposliceError
+        where it is calibrated: the default objective, no gap."""
         from ..mesh.reconstruct import WHOLE_STACK_LIMIT
-        from ..topology.stack_topology import best_priced
+        from ..topology.stack_topology import in_context_or_none
 
-        none = [None] * len(ranked)
-        if self.objective != "overlap" or self.stack.gaps() or any(not r.candidates for r in ranked):
-            return none
-        try:
-            res = best_priced(self.stack, objective=self.objective, rankings=ranked, limit=WHOLE_STACK_LIMIT,
-                              time_limit=self.options.get("search_time"), in_context=True)
-        except ToposliceError:
-            return none
-        return list(res.in_context) if res.in_context is not None else none
+        if self.objective != "overlap":
+            return [None] * len(ranked)
+        return in_context_or_none(self.stack, ranked, time_limit=self.options.get("search_time"),
+                                  limit=WHOLE_STACK_LIMIT)
 
     def _census(self, i: int) -> dict:
         """Interspace ``i``'s count per number of singular points (computed once)."""
