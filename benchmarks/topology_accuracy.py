@@ -59,6 +59,8 @@ def load_meshes():
             a = np.transpose(sitk.GetArrayFromImage(img), (2, 1, 0)).astype(np.float64)
             v, f, _, _ = measure.marching_cubes(a, 0.0, spacing=img.GetSpacing())
             out[p.name] = (v + np.asarray(img.GetOrigin()), f[:, ::-1])
+    if not out:
+        raise SystemExit(f"no meshes in {MESHES} (the shared data must sit beside the repository, as ../shared)")
     return out
 
 
@@ -91,12 +93,12 @@ def evaluate(meshes, plane_counts):
 
 #: Where each fold's search starts: every weight 1 (nothing learnt from any mesh).
 START_WEIGHTS = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
-                 "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0}
+                 "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0, "drift": 1.0}
 #: The weights shipped before the cross-validation (session 2, tuned on 3holes, fertility and the
-#: aorta; no continuation term), scored beside the fitted ones for comparison. With
-#: ``--fixed-weights`` each fold keeps them and fits the continuation weight alone.
+#: aorta; no continuation or drift term), scored beside the fitted ones for comparison. With
+#: ``--fixed-weights`` each fold keeps them and fits the continuation and drift weights alone.
 PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried": 3.0, "join": 0.2, "vanish": 0.5,
-                    "distance": 0.5, "cover_radius": 1.0, "continuation": 0.0}
+                    "distance": 0.5, "cover_radius": 1.0, "continuation": 0.0, "drift": 0.0}
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 
@@ -177,7 +179,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
             f"(previous weights {100 * row['top1_default'] / max(row['n'], 1):.1f}%), top-5 {100 * row['top5'] / max(row['n'], 1):.1f}%, "
             f"in context top-1 {100 * row['stack_top1'] / max(row['n'], 1):.1f}% top-5 {100 * row['stack_top5'] / max(row['n'], 1):.1f}%, "
             f"whole stack {row['whole']}/{row['cuts']} (local {row['local']}/{row['cuts']}), "
-            f"continuation weight {w['continuation']}, prices {prices}, {time.perf_counter() - t1:.0f} s")
+            f"continuation weight {w['continuation']}, drift weight {w.get('drift')}, prices {prices}, {time.perf_counter() - t1:.0f} s")
     w_all, prices_all, beta_all, beta_s_all = fit(list(range(len(cuts))))
 
     def reliability(rows):
@@ -239,7 +241,7 @@ def main():
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--cross-validate", action="store_true", dest="cv")
     ap.add_argument("--fixed-weights", action="store_true",
-                    help="with --cross-validate: keep the previous weights (fit only the continuation weight, the "
+                    help="with --cross-validate: keep the previous weights (fit only the continuation and drift weights, the "
                          "prices and the calibration)")
     ap.add_argument("--in-context", action="store_true", dest="in_context",
                     help="with --cross-validate: then fit the weights for the ranking in context (the whole-stack "

@@ -4,6 +4,7 @@ import json
 import math
 import random
 
+import numpy as np
 import pytest
 
 from toposlice.cli import main
@@ -214,10 +215,54 @@ def test_top_k_is_exact_with_continuation_scores(seed):
     if sum(it.census().values()) > 100_000:
         pytest.skip("too many candidates to score them all")
     cont = ([rng.random() for _ in it.lower.contours], [rng.random() for _ in it.upper.contours])
-    exact = rank_interspace(it.lower, it.upper, k=10, continuation=cont)
-    brute = rank_interspace(it.lower, it.upper, k=10, continuation=cont, _brute=True)
-    assert [c.components for c in exact] == [c.components for c in brute]
-    assert all(math.isclose(a.cost, b.cost, abs_tol=1e-9) for a, b in zip(exact, brute))
+    m, n = len(it.lower.contours), len(it.upper.contours)
+    drift = (np.array([[rng.random() for _ in range(n)] for _ in range(m)]).reshape(m, n),
+             np.array([[rng.random() for _ in range(m)] for _ in range(n)]).reshape(n, m))
+    for d in (None, drift):
+        exact = rank_interspace(it.lower, it.upper, k=10, continuation=cont, drift=d)
+        brute = rank_interspace(it.lower, it.upper, k=10, continuation=cont, drift=d, _brute=True)
+        assert [c.components for c in exact] == [c.components for c in brute]
+        assert all(math.isclose(a.cost, b.cost, abs_tol=1e-9) for a, b in zip(exact, brute))
+
+
+def test_drift_scores_follow_each_contour_from_the_slice_beyond():
+    """A contour that goes straight on has no drift toward the contour it lands on and a
+    drift near 1 toward one far beside it; with no slice beyond, or toward a hole, none."""
+    sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+    st = ContourStack.from_slices([(0.0, [sq(0, 2)]), (1.0, [sq(0, 2)]), (2.0, [sq(0, 2), sq(20, 2)])])
+    lo, up = st.interspace(1).drift()
+    assert lo.shape == (1, 2) and up.shape == (2, 1)
+    assert lo[0, 0] == 0.0 and lo[0, 1] > 0.999
+    assert np.all(up == 0.0)  # nothing above the top slice
+    lo0, up0 = st.interspace(0).drift()
+    assert np.all(lo0 == 0.0)  # nothing below the bottom slice
+    assert up0[0, 0] == 0.0  # the square comes down straight from the slice above
+    assert st.interspace(1).drift() is st.interspace(1).drift()
+    assert not lo.flags.writeable
+
+
+def test_drifts_of_the_wrong_shape_are_refused():
+    it = _three_slices(1.5).interspace(1)
+    m, n = len(it.lower.contours), len(it.upper.contours)
+    with pytest.raises(OutOfRangeError, match="drift must be two arrays"):
+        rank_interspace(it.lower, it.upper, drift=(np.zeros((m, n)), np.zeros((m, n + 1))))
+    with pytest.raises(OutOfRangeError, match=r"\[0, 1\]"):
+        rank_interspace(it.lower, it.upper, drift=(np.full((m, n), 2.0), np.zeros((n, m))))
+
+
+def test_a_matched_part_pays_its_drift():
+    """The drift term: a candidate's cost grows by the weight times its members' least drifts."""
+    sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+    st = ContourStack.from_slices([(0.0, [sq(0, 2)]), (1.0, [sq(0, 2)]), (2.0, [sq(3, 2)])])
+    it = st.interspace(1)
+    d = float(it.drift()[0][0, 0])
+    assert 0.0 < d < 1.0  # heading straight up, the square above is beside it
+    c0 = it.ranked(1, weights={"drift": 0.0}, singularities=0).best.cost
+    c1 = it.ranked(1, weights={"drift": 2.0}, singularities=0).best.cost
+    assert math.isclose(c1 - c0, 2.0 * d, rel_tol=1e-9)
+    from toposlice.topology.ranking import TERMS, cost_terms
+    t = cost_terms(it, [it.ranked(1, singularities=0).best])
+    assert math.isclose(t[0][TERMS.index("drift")], d, rel_tol=1e-9)
 
 
 def test_a_stack_keeps_its_interspaces_until_its_slices_change():

@@ -174,13 +174,27 @@ class Interspace:
         (see :func:`toposlice.topology.ranking.continuation_scores`). The overlap objective
         charges a contour that vanishes in this interspace its score times the
         ``continuation`` weight. Computed once per interspace (the arrays are read-only)."""
+        return self._context()[0]
+
+    def drift(self) -> tuple[np.ndarray, np.ndarray]:
+        """How far from each contour of the other slice each contour would land, carried on as
+        it moves from the slice beyond: ``(lower (m, n) float64, upper (n, m) float64)``, each
+        in [0, 1] (see :func:`toposlice.topology.ranking.drift_scores`). The overlap objective
+        charges a matched part its members' least drifts toward the other block times the
+        ``drift`` weight. Computed once per interspace, with :meth:`continuation` (the arrays
+        are read-only)."""
+        return self._context()[1]
+
+    def _context(self) -> tuple:
+        """(:meth:`continuation`, :meth:`drift`), computed once, in one core call a slice."""
         cached = self.__dict__.get("_continuation")
         if cached is None:
-            from .topology.ranking import continuation_scores
+            from .topology.ranking import _continuation
 
-            cached = continuation_scores(self)
-            for a in cached:
+            c_lo, c_up, d_lo, d_up = _continuation(self)
+            for a in (c_lo, c_up, d_lo, d_up):
                 a.setflags(write=False)
+            cached = ((c_lo, c_up), (d_lo, d_up))
             object.__setattr__(self, "_continuation", cached)  # (a cache: the dataclass is frozen)
         return cached
 
@@ -199,7 +213,7 @@ class Interspace:
             See :mod:`toposlice.topology.ranking` for the formulas.
         weights : dict, optional
             Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``,
-            ``buried``, ``continuation``.
+            ``buried``, ``continuation``, ``drift``.
         time_limit : float, optional
             Seconds for the exact search (default
             :data:`toposlice.topology.ranking.SEARCH_TIME_LIMIT`); past it, many islands are
@@ -223,7 +237,8 @@ class Interspace:
 
         return rank_interspace(self.lower, self.upper, k=k, singularities=singularities,
                                objective=objective, weights=weights, time_limit=time_limit,
-                               continuation=self.continuation() if objective == "overlap" else None)
+                               continuation=self.continuation() if objective == "overlap" else None,
+                               drift=self.drift() if objective == "overlap" else None)
 
     def candidates(self, *, singularities: int | None = None):
         """Lazy iterator over the candidates (see :func:`toposlice.enumerate_candidates`)."""

@@ -58,17 +58,24 @@ pub struct Objective {
     /// other slice of the interspace (Overlap), times min(1, r / (κ h)) as the cover term (a
     /// speck small against the spacing may end within the interspace).
     pub w_cont: f64,
+    /// Weight of a matched contour's *drift* ([`Features::drift`]): how far from its partner
+    /// block the contour lands, carried on as it moves from the slice beyond (Overlap). A limb
+    /// that goes straight on is not matched with a branch beside it.
+    pub w_drift: f64,
 }
 
 /// The default weight of a vanishing contour's continuation (see [`Objective::w_cont`]), fitted
 /// by `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
 pub const CONTINUATION_WEIGHT: f64 = 1.5;
+/// The default weight of a matched contour's drift (see [`Objective::w_drift`]), fitted by
+/// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
+pub const DRIFT_WEIGHT: f64 = 0.5;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];
 /// The weights an objective takes by name ([`Objective::by_name`]).
-pub const WEIGHTS: [&str; 9] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance",
-                                "continuation"];
+pub const WEIGHTS: [&str; 10] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance",
+                                 "continuation", "drift"];
 
 fn quoted(names: &[&str]) -> String {
     names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")
@@ -98,6 +105,7 @@ impl Objective {
                 "cover_radius" => &mut o.cover_radius,
                 "buried" => &mut o.w_buried,
                 "continuation" => &mut o.w_cont,
+                "drift" => &mut o.w_drift,
                 other => return Err(CoreError::OutOfRange(format!("unknown weight {other:?}; allowed: {}", quoted(&WEIGHTS)))),
             };
             *slot = v;
@@ -106,13 +114,15 @@ impl Objective {
     }
 
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0, w_cont: 0.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0 }
     }
     pub fn overlap() -> Self {
         // session 2's weights (those the cross-validation fits make the exact search several
         // times slower: joins nearly free weaken its bound, see benchmarks/RESULTS.md), and the
-        // continuation's (issue 13 item 3), fitted with them fixed on every shared mesh
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0, w_cont: CONTINUATION_WEIGHT }
+        // continuation's and the drift's (issue 13 item 3), fitted with them fixed on every
+        // shared mesh
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0,
+                    w_cont: CONTINUATION_WEIGHT, w_drift: DRIFT_WEIGHT }
     }
 }
 
@@ -137,6 +147,12 @@ pub struct Features {
     /// interspace as it moves from the slice beyond, lands on a contour of the other side
     /// ([`continuation_scores`]); all 0 unless given ([`Features::with_continuation`]).
     pub continuation: [Vec<f64>; 2],
+    /// drift[0][i * n + j] in [0, 1]: how far from upper contour j's region lower contour i
+    /// lands, carried on across the interspace as it moves from the slice below
+    /// (1 − exp(−d / r), see [`continuation`]); drift[1][j * m + i] alike for upper contour j
+    /// toward lower contour i. 0 where the contour has no slice or contour beyond to move
+    /// from, or the two differ in depth parity; all 0 unless given ([`Features::with_drift`]).
+    pub drift: [Vec<f64>; 2],
 }
 
 impl Features {
@@ -184,6 +200,7 @@ impl Features {
             gap: [gaps(lower), gaps(upper)],
             cross,
             continuation: [vec![0.0; m], vec![0.0; n]],
+            drift: [vec![0.0; m * n], vec![0.0; n * m]],
         })
     }
 
@@ -198,6 +215,20 @@ impl Features {
             return Err(CoreError::OutOfRange(format!("continuation scores must lie in [0, 1], got {x}")));
         }
         self.continuation = [lower, upper];
+        Ok(self)
+    }
+
+    /// The same features with the contours' drifts (`lower`: m × n row-major, `upper`: n × m,
+    /// each in [0, 1]; see [`Features::drift`] and [`continuation`]).
+    pub fn with_drift(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Result<Self> {
+        if lower.len() != self.m * self.n || upper.len() != self.n * self.m {
+            return Err(CoreError::OutOfRange(format!(
+                "drifts: {} and {} given for {} x {} contours", lower.len(), upper.len(), self.m, self.n)));
+        }
+        if let Some(x) = lower.iter().chain(&upper).find(|x| !(**x >= 0.0 && **x <= 1.0)) {
+            return Err(CoreError::OutOfRange(format!("drifts must lie in [0, 1], got {x}")));
+        }
+        self.drift = [lower, upper];
         Ok(self)
     }
 
@@ -218,18 +249,42 @@ pub const LANDING_REACH: f64 = 20.0;
 
 /// The continuation score of each contour of `mid`, one slice of an interspace, toward
 /// `toward`, the interspace's other slice, given `beyond`, the slice on `mid`'s other side
-/// (the depths give each contour's parity: outer contours and holes are scored apart).
+/// (the depths give each contour's parity: outer contours and holes are scored apart); see
+/// [`continuation`], which also gives the drifts.
+pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Vec<Pt>], mid_depth: &[usize],
+                           toward: &[Vec<Pt>], toward_depth: &[usize]) -> Result<Vec<f64>> {
+    Ok(continuation(beyond, beyond_depth, mid, mid_depth, toward, toward_depth)?.scores)
+}
+
+/// What [`continuation`] gives for the contours of one slice of an interspace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Continuation {
+    /// One score per contour of `mid`, in [0, 1] ([`Features::continuation`]).
+    pub scores: Vec<f64>,
+    /// `mid.len() × toward.len()`, row-major, in [0, 1] ([`Features::drift`]).
+    pub drift: Vec<f64>,
+}
+
+/// How each contour of `mid`, one slice of an interspace, would go on into `toward`, the
+/// interspace's other slice, given `beyond`, the slice on `mid`'s other side (the depths give
+/// each contour's parity: outer contours and holes are scored apart).
 ///
 /// A contour x (equivalent radius r, area centroid c) is read as continuing from the contour y
 /// of `beyond` of its parity nearest to it (their regions overlap, the largest overlap first,
 /// or their boundaries are within `CONTINUES_WITHIN` r). Carried on at the same step, it would
-/// reach the point p = 2 c − c_y on the plane of `toward`; its score is exp(−d / r), d the
-/// distance from p to the nearest region of `toward` of its parity (0 inside one, and the
-/// score 0 beyond `LANDING_REACH` r). With no such y (the end of a stack, or a contour that
-/// starts here) the score is 0. A high score says that x goes on into `toward`: a surface that
-/// ends it in the interspace instead is less plausible.
-pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Vec<Pt>], mid_depth: &[usize],
-                           toward: &[Vec<Pt>], toward_depth: &[usize]) -> Result<Vec<f64>> {
+/// reach the point p = 2 c − c_y on the plane of `toward`. With d_j the distance from p to the
+/// region of contour j of `toward` of x's parity (0 inside it):
+/// - its *score* is exp(−d / r), d the least d_j (and 0 beyond `LANDING_REACH` r). A high score
+///   says that x goes on into `toward`: a surface that ends it in the interspace instead is less
+///   plausible;
+/// - its *drift* toward j is 1 − exp(−d_j / r): a surface that joins x with a block of `toward`
+///   far from where x was heading (a limb that ends matched with a branch beside it) is less
+///   plausible.
+///
+/// With no such y (the end of a stack, or a contour that starts here) the score and the drifts
+/// are 0: there is no motion to carry on.
+pub fn continuation(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Vec<Pt>], mid_depth: &[usize],
+                    toward: &[Vec<Pt>], toward_depth: &[usize]) -> Result<Continuation> {
     if beyond.len() != beyond_depth.len() || mid.len() != mid_depth.len() || toward.len() != toward_depth.len() {
         return Err(CoreError::OutOfRange("contours and depths differ in length".into()));
     }
@@ -238,11 +293,13 @@ pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Ve
     let tol = Tolerance::for_contours(&all);
     let boxes = |cs: &[Vec<Pt>]| cs.iter().map(|c| BBox::of(c)).collect::<Vec<_>>();
     let (bb, tb) = (boxes(beyond), boxes(toward));
-    let mut out = Vec::with_capacity(mid.len());
-    for (x, &dx) in mid.iter().zip(mid_depth) {
+    let nt = toward.len();
+    let mut scores = Vec::with_capacity(mid.len());
+    let mut drift = vec![0.0; mid.len() * nt];
+    for (ix, (x, &dx)) in mid.iter().zip(mid_depth).enumerate() {
         let r = (signed_area(x).abs() / std::f64::consts::PI).sqrt();
         if !(r > 0.0) {
-            out.push(0.0);
+            scores.push(0.0);
             continue;
         }
         let bx = BBox::of(x);
@@ -259,7 +316,7 @@ pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Ve
             }
         }
         let Some((_, _, k)) = from else {
-            out.push(0.0);
+            scores.push(0.0);
             continue;
         };
         let (c, cy) = (centroid(x), centroid(&beyond[k]));
@@ -268,18 +325,23 @@ pub fn continuation_scores(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Ve
         let reach = LANDING_REACH * r;
         let mut d = f64::INFINITY;
         for (j, z) in toward.iter().enumerate() {
-            if toward_depth[j] % 2 != dx % 2 || box_distance(&pb, &tb[j]) >= reach.min(d) {
+            if toward_depth[j] % 2 != dx % 2 {
                 continue;
             }
-            if locate(p, z, tol) != Location::Outside {
-                d = 0.0;
-                break;
-            }
-            d = d.min(nearest_on_polygon(&[p], z)[0].1);
+            // (beyond the reach the drift is 1 to within 2e-9)
+            let dj = if box_distance(&pb, &tb[j]) >= reach {
+                f64::INFINITY
+            } else if locate(p, z, tol) != Location::Outside {
+                0.0
+            } else {
+                nearest_on_polygon(&[p], z)[0].1
+            };
+            d = d.min(dj);
+            drift[ix * nt + j] = if dj < reach { 1.0 - (-dj / r).exp() } else { 1.0 };
         }
-        out.push(if d < reach { (-d / r).exp() } else { 0.0 });
+        scores.push(if d < reach { (-d / r).exp() } else { 0.0 });
     }
-    Ok(out)
+    Ok(Continuation { scores, drift })
 }
 
 /// Cost model: the objective evaluated on parts.
@@ -393,7 +455,8 @@ impl Model<'_> {
                         cover += self.cover_scale(1, j) * (1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
                     }
                 }
-                self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing
+                let drift = if self.obj.w_drift != 0.0 { self.obj.w_drift * self.drift(a, b) } else { 0.0 };
+                self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing + drift
             }
             ObjectiveKind::Paper => {
                 let cen = |side: usize, v: &[usize], s: &dyn Fn(usize) -> f64| -> Pt {
@@ -411,6 +474,29 @@ impl Model<'_> {
                 self.obj.w_dist * d + joins + sing
             }
         }
+    }
+
+    /// The drift of a matched part (lower block `a`, upper block `b`): Σ over its members of
+    /// the least drift ([`Features::drift`]) toward a member of the other block of its depth
+    /// parity (0 without one). Never negative, and not in the search's bound on the rest (which
+    /// stays admissible: a 1:1 pair's bound is its exact cost, a larger part's leaves it out).
+    pub fn drift(&self, a: &[usize], b: &[usize]) -> f64 {
+        let (m, n) = (self.f.m, self.f.n);
+        let (da, db) = (&self.f.depth[0], &self.f.depth[1]);
+        let mut out = 0.0;
+        for &i in a {
+            let least = b.iter().filter(|&&j| da[i] % 2 == db[j] % 2).map(|&j| self.f.drift[0][i * n + j]).fold(f64::INFINITY, f64::min);
+            if least.is_finite() {
+                out += least;
+            }
+        }
+        for &j in b {
+            let least = a.iter().filter(|&&i| da[i] % 2 == db[j] % 2).map(|&i| self.f.drift[1][j * m + i]).fold(f64::INFINITY, f64::min);
+            if least.is_finite() {
+                out += least;
+            }
+        }
+        out
     }
 
     /// Fraction of contour `x`'s interior that the other slice covers with the same kind of
@@ -498,7 +584,7 @@ pub fn canonical_cost(model: &Model, parts: &[(Vec<usize>, Vec<usize>)], e0: &[V
 
 /// The terms of the overlap objective that its weights multiply, in this order (the weight
 /// `cover_radius` is not a multiplier: it shapes the `cover` term).
-pub const TERMS: [&str; 8] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance", "continuation"];
+pub const TERMS: [&str; 9] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance", "continuation", "drift"];
 
 /// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius`: its
 /// cost under weights `w` is `Σ w[k] · terms[k]` (used to fit the weights).
@@ -506,7 +592,7 @@ pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usi
     let mut out = [0.0; TERMS.len()];
     for (k, name) in TERMS.iter().enumerate() {
         let mut obj = Objective { kind: ObjectiveKind::Overlap, w_sing: 0.0, w_overlap: 0.0, w_join: 0.0, w_vanish: 0.0,
-                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0, w_cont: 0.0 };
+                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0 };
         match *name {
             "singular_point" => obj.w_sing = 1.0,
             "overlap" => obj.w_overlap = 1.0,
@@ -515,7 +601,11 @@ pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usi
             "join" => obj.w_join = 1.0,
             "vanish" => obj.w_vanish = 1.0,
             "continuation" => obj.w_cont = 1.0,
-            _ => obj.w_dist = 1.0,
+            "drift" => obj.w_drift = 1.0,
+            name => {
+                debug_assert_eq!(name, "distance");
+                obj.w_dist = 1.0
+            }
         }
         out[k] = canonical_cost(&Model { f, obj }, parts, e0);
     }
@@ -2213,6 +2303,12 @@ mod tests {
             // continuation scores (the default objective charges them to vanishing contours)
             let (cl, cu) = ((0..lc.len()).map(|_| rng.next()).collect(), (0..uc.len()).map(|_| rng.next()).collect());
             f = f.with_continuation(cl, cu).unwrap();
+        }
+        if seed % 3 != 0 {
+            // drifts (the default objective charges them to matched parts), some exactly 0 or 1
+            let mut draw = |k: usize| (0..k).map(|_| { let x = rng.next(); if x < 0.2 { 0.0 } else if x > 0.9 { 1.0 } else { x } }).collect::<Vec<_>>();
+            let (dl, du) = (draw(lc.len() * uc.len()), draw(uc.len() * lc.len()));
+            f = f.with_drift(dl, du).unwrap();
         }
         let s = if s_fixed { Some(crate::count::min_singularities(&lt, &ut).unwrap()) } else { None };
         let total: u64 = match s {

@@ -80,7 +80,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ranking::rank, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::candidate_from_components, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::candidate_terms, m)?)?;
-    m.add_function(wrap_pyfunction!(ranking::continuation_scores, m)?)?;
+    m.add_function(wrap_pyfunction!(ranking::continuation, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::priced_programme, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::priced_marginals, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::tile, m)?)?;

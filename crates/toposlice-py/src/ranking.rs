@@ -18,9 +18,14 @@ fn ranked_to_raw(lt: &ContourTree, ut: &ContourTree, r: &ranking::Ranked) -> Res
     Ok((r.cost, r.singularities, lf, lp, uf, up, matching, pts))
 }
 
-fn with_continuation(f: ranking::Features, c: Option<(Vec<f64>, Vec<f64>)>) -> Result<ranking::Features, CoreError> {
-    match c {
-        Some((lower, upper)) => f.with_continuation(lower, upper),
+/// The features with the contours' continuation scores and drifts, where given.
+fn with_context(f: ranking::Features, c: Option<(Vec<f64>, Vec<f64>)>, d: Option<(Vec<f64>, Vec<f64>)>) -> Result<ranking::Features, CoreError> {
+    let f = match c {
+        Some((lower, upper)) => f.with_continuation(lower, upper)?,
+        None => f,
+    };
+    match d {
+        Some((lower, upper)) => f.with_drift(lower, upper),
         None => Ok(f),
     }
 }
@@ -33,14 +38,14 @@ fn contours(points: &numpy::PyReadonlyArray2<'_, f64>, offsets: &[usize]) -> PyR
 
 /// rank(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents,
 ///      spacing, objective, weights, k, singularities, node_limit, brute=False, time_limit=None,
-///      continuation=None) -> (list of raw ranked candidates, exhaustive, nodes)
+///      continuation=None, drift=None) -> (list of raw ranked candidates, exhaustive, nodes)
 ///
 /// The k best candidates of an interspace under an objective (exact unless `exhaustive` is
 /// False). Each item is (cost, singularities, lower_fate, lower_block_parents, upper_fate,
 /// upper_block_parents, matching, singular_points). `brute=True` scores every candidate
 /// instead (for tests).
 #[pyfunction]
-#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false, time_limit=None, continuation=None))]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, objective_name, weights, k, singularities=None, node_limit=200_000_000, brute=false, time_limit=None, continuation=None, drift=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn rank(
     py: Python<'_>,
@@ -59,6 +64,7 @@ pub fn rank(
     brute: bool,
     time_limit: Option<f64>,
     continuation: Option<(Vec<f64>, Vec<f64>)>,
+    drift: Option<(Vec<f64>, Vec<f64>)>,
 ) -> PyResult<(Vec<RawRanked>, bool, u64)> {
     let deadline = match time_limit {
         Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9))),
@@ -77,7 +83,7 @@ pub fn rank(
         if let Some(s) = s {
             toposlice_core::count::blocks_for(&lt, &ut, Some(s))?;
         }
-        let f = with_continuation(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation)?;
+        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation, drift)?;
         let (best, exhaustive, nodes) = if brute {
             let mut all = ranking::brute_force(&lt, &ut, &f, obj, s)?;
             all.truncate(k);
@@ -106,14 +112,14 @@ pub fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_
 }
 
 /// candidate_terms(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets,
-///                 upper_parents, spacing, cover_radius, candidates, continuation=None)
+///                 upper_parents, spacing, cover_radius, candidates, continuation=None, drift=None)
 ///                 -> list of tuples (one value per term)
 ///
 /// The overlap objective's terms (`toposlice_core::rank::TERMS`) of each candidate, given by
 /// its components (lower contours, upper contours); a candidate's cost under weights `w` is
 /// the dot product (for fitting the weights).
 #[pyfunction]
-#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, cover_radius, candidates, continuation=None))]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, cover_radius, candidates, continuation=None, drift=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn candidate_terms(
     py: Python<'_>,
@@ -127,6 +133,7 @@ pub fn candidate_terms(
     cover_radius: f64,
     candidates: Vec<Vec<(Vec<usize>, Vec<usize>)>>,
     continuation: Option<(Vec<f64>, Vec<f64>)>,
+    drift: Option<(Vec<f64>, Vec<f64>)>,
 ) -> PyResult<Vec<[f64; ranking::TERMS.len()]>> {
     if !(cover_radius.is_finite() && cover_radius >= 0.0) {
         return Err(out_of_range(format!("cover_radius must be a finite number >= 0, got {cover_radius}")));
@@ -135,7 +142,7 @@ pub fn candidate_terms(
     let uc = contours(&upper_points, &upper_offsets)?;
     guarded(py, move || {
         let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
-        let f = with_continuation(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation)?;
+        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation, drift)?;
         let mut out = Vec::with_capacity(candidates.len());
         for comps in &candidates {
             // validated as a candidate of these trees, then split into parts and vanishing contours
@@ -164,14 +171,16 @@ pub fn candidate_terms(
     })
 }
 
-/// continuation_scores(beyond_points, beyond_offsets, beyond_depths, points, offsets, depths,
-///                     toward_points, toward_offsets, toward_depths) -> list of float
+/// continuation(beyond_points, beyond_offsets, beyond_depths, points, offsets, depths,
+///              toward_points, toward_offsets, toward_depths) -> (scores, drift)
 ///
-/// The continuation score of each contour of a slice toward the other slice of an interspace,
-/// given the slice beyond it (`toposlice_core::rank::continuation_scores`).
+/// How each contour of a slice goes on toward the other slice of an interspace, given the
+/// slice beyond it (`toposlice_core::rank::continuation`): its continuation score (one per
+/// contour) and its drift toward each contour of the other slice (row-major, contours × the
+/// other slice's contours).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-pub fn continuation_scores(
+pub fn continuation(
     py: Python<'_>,
     beyond_points: numpy::PyReadonlyArray2<'_, f64>,
     beyond_offsets: Vec<usize>,
@@ -182,11 +191,14 @@ pub fn continuation_scores(
     toward_points: numpy::PyReadonlyArray2<'_, f64>,
     toward_offsets: Vec<usize>,
     toward_depths: Vec<usize>,
-) -> PyResult<Vec<f64>> {
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let b = contours(&beyond_points, &beyond_offsets)?;
     let x = contours(&points, &offsets)?;
     let t = contours(&toward_points, &toward_offsets)?;
-    guarded(py, move || ranking::continuation_scores(&b, &beyond_depths, &x, &depths, &t, &toward_depths))
+    guarded(py, move || {
+        let c = ranking::continuation(&b, &beyond_depths, &x, &depths, &t, &toward_depths)?;
+        Ok((c.scores, c.drift))
+    })
 }
 
 /// priced_programme(sizes, lists, handle, short_handle, component, speck, start, last_group,

@@ -24,10 +24,14 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     ``w_continuation f(x) continuation(x)`` where the interspace lies in a stack: how well ``x``,
     carried on as it moves from its slice's neighbour beyond the interspace, lands on the other
     slice's region (:func:`continuation_scores`): a limb that goes on is more likely joined
-    than ended.
+    than ended. Where the interspace lies in a stack a matched part also pays
+    ``w_drift Σ_x drift(x, B_x)``: for each member ``x``, carried on in the same way, how far
+    from the nearest member of the other block (of its depth parity) it lands
+    (:func:`drift_scores`, ``1 - exp(-d / r)``): a limb that ends is not matched with a branch
+    beside it.
     Default weights (session 2, tuned on the shared meshes): singular_point 0.6, cover 1,
-    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3; continuation
-    fitted with those fixed (issue 13, ``--cross-validate --fixed-weights``). The weights that the
+    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3; continuation and
+    drift fitted with those fixed (issue 13, ``--cross-validate --fixed-weights``). The weights that the
     leave-one-mesh-out protocol of ``benchmarks/topology_accuracy.py --cross-validate`` fits
     score better held out but make the exact search several times slower (``benchmarks/RESULTS.md``).
 
@@ -70,7 +74,7 @@ from ..geometry.predicates import _pack
 from .candidates import Candidate, _singularities, _wrap
 
 __all__ = ["OBJECTIVES", "WEIGHTS", "TERMS", "CALIBRATION", "Ranking", "rank_interspace", "inexact_note", "clusters",
-           "cost_terms", "confidence_from_margin", "continuation_scores"]
+           "cost_terms", "confidence_from_margin", "continuation_scores", "drift_scores"]
 
 #: The objectives by name (defined in the core's ``rank`` module: adding one there adds it here,
 #: to the API's checks and to the CLI's choices).
@@ -244,28 +248,67 @@ def continuation_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
     >>> float(lower[0]), float(upper[0])  # the square moves 2 a slice: it lands on the next
     (1.0, 0.0)
     """
+    lower, upper, _, _ = _continuation(interspace)
+    return lower, upper
+
+
+def drift_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
+    """How far from each contour of the interspace's other slice each contour would land,
+    carried on as it moves from the slice beyond: ``(lower (m, n) float64, upper (n, m)
+    float64)``, each in [0, 1] (m, n the lower and upper slices' contours).
+
+    Notes
+    -----
+    A contour x of equivalent radius r, carried on from the slice beyond as in
+    :func:`continuation_scores`, would reach the point p on the other plane; its drift toward
+    contour j of the other slice, of its depth parity, is ``1 - exp(-d / r)``, d the distance
+    from p to j's region (0 inside it). With nothing to carry on from (the ends of the stack, a
+    contour that starts here), or toward a contour of the other parity, a drift is 0. The
+    overlap objective charges a matched part, for each of its members, the least drift toward
+    a member of the other block of its parity, times the ``drift`` weight: a limb that ends is
+    not matched with a branch beside it.
+
+    Examples
+    --------
+    >>> from toposlice.stack import ContourStack
+    >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
+    >>> st = ContourStack.from_slices([(0.0, [sq(0, 2)]), (1.0, [sq(0, 2)]), (2.0, [sq(0, 2), sq(20, 2)])])
+    >>> lower, upper = drift_scores(st.interspace(1))
+    >>> lower.shape, float(lower[0, 0]), round(float(lower[0, 1]), 3)  # straight on: onto the first
+    ((1, 2), 0.0, 1.0)
+    """
+    _, _, lower, upper = _continuation(interspace)
+    return lower, upper
+
+
+def _continuation(interspace) -> tuple:
+    """(lower scores (m,), upper scores (n,), lower drifts (m, n), upper drifts (n, m)): one core
+    call per slice (see :func:`continuation_scores`, :func:`drift_scores`)."""
     out = []
     for sl, beyond, toward in ((interspace.lower, interspace.below, interspace.upper),
                                (interspace.upper, interspace.above, interspace.lower)):
-        if beyond is None or not len(sl.contours) or not len(beyond.contours) or not len(toward.contours):
-            out.append(np.zeros(len(sl.contours)))
+        m, n = len(sl.contours), len(toward.contours)
+        if beyond is None or not m or not len(beyond.contours) or not n:
+            out.append((np.zeros(m), np.zeros((m, n))))
             continue
         (bp, bo), (xp, xo), (tp, to) = _pack(beyond.contours), _pack(sl.contours), _pack(toward.contours)
-        out.append(np.asarray(_core.continuation_scores(bp, bo, list(beyond.depths()), xp, xo, list(sl.depths()),
-                                                        tp, to, list(toward.depths())), dtype=np.float64))
-    return out[0], out[1]
+        scores, drift = _core.continuation(bp, bo, list(beyond.depths()), xp, xo, list(sl.depths()),
+                                           tp, to, list(toward.depths()))
+        out.append((np.asarray(scores, dtype=np.float64), np.asarray(drift, dtype=np.float64).reshape(m, n)))
+    return out[0][0], out[1][0], out[0][1], out[1][1]
 
 
 def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = None,
                     objective: str = DEFAULT_OBJECTIVE, weights: dict | None = None,
                     node_limit: int = NODE_LIMIT, time_limit: float | None = None,
-                    fast_path: bool = True, continuation=None, _brute: bool = False) -> Ranking:
+                    fast_path: bool = True, continuation=None, drift=None, _brute: bool = False) -> Ranking:
     """Rank the candidates between two slices (see :meth:`toposlice.Interspace.ranked`).
 
     ``time_limit``: seconds for the exact search (default :data:`SEARCH_TIME_LIMIT`;
     ``math.inf`` for none); ``fast_path``: when it runs out, rank by clusters (module notes);
     ``continuation``: the contours' continuation scores (:func:`continuation_scores`), or
-    None for none (two slices without a stack around them).
+    None for none (two slices without a stack around them); ``drift``: their drifts
+    (:func:`drift_scores`), or None for none.
     """
     import dataclasses
 
@@ -274,6 +317,16 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
         if len(continuation) != 2 or continuation[0].shape != (len(lower.contours),) \
                 or continuation[1].shape != (len(upper.contours),):
             raise OutOfRangeError("continuation must be two arrays, one score per contour of each slice")
+    if drift is not None:
+        m, n = len(lower.contours), len(upper.contours)
+        drift = tuple(np.ascontiguousarray(d, dtype=np.float64) for d in drift)
+        if len(drift) != 2 or drift[0].shape != (m, n) or drift[1].shape != (n, m):
+            raise OutOfRangeError(f"drift must be two arrays of shapes ({m}, {n}) and ({n}, {m}), one value per "
+                                  "contour and contour of the other slice")
+    if continuation is not None or drift is not None:
+        # (carried on together: the clusters take their rows and columns)
+        continuation = (None, None) if continuation is None else continuation
+        continuation = continuation + ((None, None) if drift is None else drift)
     r = _rank_interspace(lower, upper, k=k, singularities=singularities, objective=objective, weights=weights,
                          node_limit=node_limit, time_limit=time_limit, fast_path=fast_path, _brute=_brute,
                          continuation=continuation)
@@ -336,7 +389,8 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
     >>> from toposlice.stack import ContourStack
     >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
     >>> it = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(1, 3)])]).interspace(0)
-    >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5, continuation=1)
+    >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5, continuation=1,
+    ...          drift=0.5)
     >>> best = it.ranked(1, weights=dict(w, cover_radius=1.0)).best
     >>> t = cost_terms(it, [best])
     >>> bool(np.isclose(t[0] @ [w[n] for n in TERMS], best.cost))
@@ -348,10 +402,10 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
         return np.zeros((0, len(TERMS)))
     lp, lo = _pack(lower.contours)
     up, uo = _pack(upper.contours)
-    cont = continuation_scores(interspace)
+    (c_lo, c_up), (d_lo, d_up) = interspace.continuation(), interspace.drift()
     raw = _core.candidate_terms(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                 float(upper.z - lower.z), float(cover_radius), comps,
-                                (cont[0].tolist(), cont[1].tolist()))
+                                (c_lo.tolist(), c_up.tolist()), (d_lo.ravel().tolist(), d_up.ravel().tolist()))
     return np.asarray(raw, dtype=np.float64).reshape(-1, len(TERMS))
 
 
@@ -378,10 +432,15 @@ def _weights(weights) -> list:
 def _rank_once(lower, upper, k, s, objective, w, node_limit, time_limit, brute=False, continuation=None) -> Ranking:
     lp, lo = _pack(lower.contours)
     up, uo = _pack(upper.contours)
-    cont = None if continuation is None else (continuation[0].tolist(), continuation[1].tolist())
+    # ``continuation``: (lower scores, upper scores, lower drifts, upper drifts), any None
+    cont = drift = None
+    if continuation is not None:
+        c_lo, c_up, d_lo, d_up = continuation
+        cont = None if c_lo is None else (c_lo.tolist(), c_up.tolist())
+        drift = None if d_lo is None else (d_lo.ravel().tolist(), d_up.ravel().tolist())
     raws, exhaustive, nodes = _core.rank(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                          float(upper.z - lower.z), objective, w, int(k), s, node_limit, brute,
-                                         None if time_limit == float("inf") else time_limit, cont)
+                                         None if time_limit == float("inf") else time_limit, cont, drift)
     cands = tuple(_wrap(None, raw[2:], rank=r, cost=raw[0]) for r, raw in enumerate(raws))
     return Ranking(candidates=cands, objective=objective, singularities=s, exhaustive=exhaustive, nodes=nodes,
                    trees=(tuple(lower.contour_tree()), tuple(upper.contour_tree())),
@@ -472,7 +531,11 @@ def _rank_by_clusters(lower, upper, k, objective, w, node_limit, time_limit, con
     per = []  # per cluster: list of (cost, components in global indices)
     each = max(0.05, time_limit / len(groups))
     for lo, up in groups:
-        sub = None if continuation is None else (continuation[0][lo], continuation[1][up])
+        sub = None
+        if continuation is not None:
+            c_lo, c_up, d_lo, d_up = continuation
+            sub = ((None, None) if c_lo is None else (c_lo[lo], c_up[up])) \
+                + ((None, None) if d_lo is None else (d_lo[np.ix_(lo, up)], d_up[np.ix_(up, lo)]))
         r = _rank_once(_subslice(lower, lo), _subslice(upper, up), k, None, objective, w, node_limit, each, False, sub)
         if not r.candidates:
             return None
