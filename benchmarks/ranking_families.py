@@ -14,6 +14,12 @@ Families (circles of 32 points, slices 5 apart unless said):
   family known;
 - ``lung``: the breast Lt Lung's interspaces with the most contours (its real geometry).
 
+With ``--context`` each synthetic interspace gets a slice beyond each of its slices: every
+circle moved by a random step (each coordinate up to its radius, circles that would overlap
+left out), below the lower slice and above the upper one, so that the continuation and drift
+terms, which read the slices beyond, are live (without it they are 0). The interspace itself
+is the same.
+
 For each case: the time of ``ranked(20, singularities=s)`` (s = 4 for 12-12, 3 for 7-6) with the
 default objective, best of ``--repeat`` runs, with a budget of ``--budget`` seconds (past it
 the result is not exact and the time is reported as "> budget").
@@ -52,7 +58,18 @@ def disjoint(rng, n, centre, radius):
     return out
 
 
-def layout(family: str, m: int, n: int, seed: int):
+def beyond(rng, circles):
+    """The circles, each moved by a random step up to its radius per coordinate (those that
+    would overlap an earlier one left out)."""
+    out = []
+    for (cx, cy), r in circles:
+        c = (cx + r * (2 * rng.random() - 1), cy + r * (2 * rng.random() - 1))
+        if all(math.dist(c, d) > r + q + 0.5 for d, q in out):
+            out.append((c, r))
+    return out
+
+
+def layout(family: str, m: int, n: int, seed: int, context: bool = False):
     rng = random.Random(seed)
     h = 5.0
     if family == "random":
@@ -103,8 +120,12 @@ def layout(family: str, m: int, n: int, seed: int):
         raise ValueError(family)
     if len(lo) < m or len(up) < n:
         return None
-    st = ContourStack.from_slices([(0.0, [circle(c, r) for c, r in lo]), (h, [circle(c, r) for c, r in up])])
-    return st.interspace(0)
+    slices = [(0.0, [circle(c, r) for c, r in lo]), (h, [circle(c, r) for c, r in up])]
+    if context:  # (its own random numbers: the interspace is the same as without)
+        g = random.Random(seed + 1)
+        slices = [(-h, [circle(c, r) for c, r in beyond(g, lo)])] + slices + [(2 * h, [circle(c, r) for c, r in beyond(g, up)])]
+        return ContourStack.from_slices(slices).interspace(1)
+    return ContourStack.from_slices(slices).interspace(0)
 
 
 def timed(it, s, budget, repeat, weights=None):
@@ -124,6 +145,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3, help="time each case this many times, keep the best")
     ap.add_argument("--weights", type=json.loads, default=None,
                     help="weights of the overlap objective as JSON (default: the shipped ones)")
+    ap.add_argument("--context", action="store_true",
+                    help="give each synthetic interspace a slice beyond each side (the continuation and drift terms live)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows = []
@@ -131,7 +154,7 @@ def main() -> int:
         for (m, n, s) in ((7, 6, 3), (12, 12, 4)):
             times, exact = [], 0
             for seed in range(args.seeds):
-                it = layout(family, m, n, 1000 * seed + 17)
+                it = layout(family, m, n, 1000 * seed + 17, args.context)
                 if it is None:
                     continue
                 s_use = s
@@ -155,7 +178,8 @@ def main() -> int:
     if args.json:
         print(json.dumps(rows))
         return 0
-    print(f"exact top-20, budget {args.budget:g} s ({args.seeds} seeds a family, best of {args.repeat})")
+    print(f"exact top-20, budget {args.budget:g} s ({args.seeds} seeds a family, best of {args.repeat}"
+          + (", slices beyond)" if args.context else ")"))
     print(f"{'family':10s} {'case':28s} {'exact':>7s} {'median':>10s} {'max':>10s}")
     for r in rows:
         over = r["exact"] < r["n"]

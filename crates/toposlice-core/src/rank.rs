@@ -153,6 +153,9 @@ pub struct Features {
     /// toward lower contour i. 0 where the contour has no slice or contour beyond to move
     /// from, or the two differ in depth parity; all 0 unless given ([`Features::with_drift`]).
     pub drift: [Vec<f64>; 2],
+    /// drift_least[s][x]: the least drift of contour x of side s toward a contour of the other
+    /// side of its depth parity (0 without one): what x pays in any part ([`Model::drift`]).
+    pub drift_least: [Vec<f64>; 2],
 }
 
 impl Features {
@@ -201,6 +204,7 @@ impl Features {
             cross,
             continuation: [vec![0.0; m], vec![0.0; n]],
             drift: [vec![0.0; m * n], vec![0.0; n * m]],
+            drift_least: [vec![0.0; m], vec![0.0; n]],
         })
     }
 
@@ -228,6 +232,14 @@ impl Features {
         if let Some(x) = lower.iter().chain(&upper).find(|x| !(**x >= 0.0 && **x <= 1.0)) {
             return Err(CoreError::OutOfRange(format!("drifts must lie in [0, 1], got {x}")));
         }
+        let (m, n) = (self.m, self.n);
+        let least = |rows: &[f64], own: &[usize], other: &[usize], k: usize| -> Vec<f64> {
+            (0..own.len()).map(|x| {
+                let v = (0..k).filter(|&j| own[x] % 2 == other[j] % 2).map(|j| rows[x * k + j]).fold(f64::INFINITY, f64::min);
+                if v.is_finite() { v } else { 0.0 }
+            }).collect()
+        };
+        self.drift_least = [least(&lower, &self.depth[0], &self.depth[1], n), least(&upper, &self.depth[1], &self.depth[0], m)];
         self.drift = [lower, upper];
         Ok(self)
     }
@@ -478,23 +490,21 @@ impl Model<'_> {
 
     /// The drift of a matched part (lower block `a`, upper block `b`): Σ over its members of
     /// the least drift ([`Features::drift`]) toward a member of the other block of its depth
-    /// parity (0 without one). Never negative, and not in the search's bound on the rest (which
-    /// stays admissible: a 1:1 pair's bound is its exact cost, a larger part's leaves it out).
+    /// parity; a member with none there (a hole in a part whose other block has none) pays its
+    /// least toward any contour of its parity on the other slice ([`Features::drift_least`]).
+    /// So every member of every part pays at least its `drift_least`, which the search's bound
+    /// counts with the member's own coverage share.
     pub fn drift(&self, a: &[usize], b: &[usize]) -> f64 {
         let (m, n) = (self.f.m, self.f.n);
         let (da, db) = (&self.f.depth[0], &self.f.depth[1]);
         let mut out = 0.0;
         for &i in a {
             let least = b.iter().filter(|&&j| da[i] % 2 == db[j] % 2).map(|&j| self.f.drift[0][i * n + j]).fold(f64::INFINITY, f64::min);
-            if least.is_finite() {
-                out += least;
-            }
+            out += if least.is_finite() { least } else { self.f.drift_least[0][i] };
         }
         for &j in b {
             let least = a.iter().filter(|&&i| da[i] % 2 == db[j] % 2).map(|&i| self.f.drift[1][j * m + i]).fold(f64::INFINITY, f64::min);
-            if least.is_finite() {
-                out += least;
-            }
+            out += if least.is_finite() { least } else { self.f.drift_least[1][j] };
         }
         out
     }
@@ -942,7 +952,7 @@ struct Search<'a> {
     /// costs of the bound without free rows (see `rest_bound_duals`)
     fat: Vec<f64>,
     unpaired: [Vec<f64>; 2],
-    /// lower bound of each contour's own coverage term in any part
+    /// lower bound of each contour's own coverage term and drift in any part
     own: [Vec<f64>; 2],
     /// lower bound of a contour's share as the spine of a part of three or more members (its
     /// own coverage term and half the part's distance term, see `top_k_fixed`)
@@ -2052,7 +2062,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     // overlap of two members counts with the sign (−1)^(depth_x + depth_y) (the part's top
     // members have one parity), so the other parity's overlaps only take coverage away.
     let same_parity = |i: usize, j: usize| f.depth[0][i] % 2 == f.depth[1][j] % 2;
-    let own: [Vec<f64>; 2] = if sobj.kind == ObjectiveKind::Overlap && sobj.w_cover > 0.0 {
+    let mut own: [Vec<f64>; 2] = if sobj.kind == ObjectiveKind::Overlap && sobj.w_cover > 0.0 {
         [
             (0..m).map(|i| {
                 let c: f64 = (0..n).filter(|&j| same_parity(i, j)).map(|j| f.overlap[i * n + j]).sum();
@@ -2066,6 +2076,14 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     } else {
         [vec![0.0; m], vec![0.0; n]]
     };
+    // and its drift: at least its least toward a contour of its parity ([`Model::drift`])
+    if sobj.kind == ObjectiveKind::Overlap && sobj.w_drift > 0.0 {
+        for (side, o) in own.iter_mut().enumerate() {
+            for (x, v) in o.iter_mut().enumerate() {
+                *v += sobj.w_drift * f.drift_least[side][x];
+            }
+        }
+    }
     // A part of three or more members pays its distance term w_dist · cross(i*, j*) / h at
     // the pair (i*, j*) of its members nearest each other across the interspace; with that pair
     // as the part's spine (the bound is free to choose the roles), each of the two pays half of

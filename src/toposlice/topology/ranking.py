@@ -265,8 +265,10 @@ def drift_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
     from p to j's region (0 inside it). With nothing to carry on from (the ends of the stack, a
     contour that starts here), or toward a contour of the other parity, a drift is 0. The
     overlap objective charges a matched part, for each of its members, the least drift toward
-    a member of the other block of its parity, times the ``drift`` weight: a limb that ends is
-    not matched with a branch beside it.
+    a member of the other block of its parity (a member with none there, a hole in a part
+    whose other block has none, its least toward any contour of its parity on the other
+    slice), times the ``drift`` weight: a limb that ends is not matched with a branch beside
+    it.
 
     Examples
     --------
