@@ -260,6 +260,11 @@ def test_a_matched_part_pays_its_drift():
     c0 = it.ranked(1, weights={"drift": 0.0}, singularities=0).best.cost
     c1 = it.ranked(1, weights={"drift": 2.0}, singularities=0).best.cost
     assert math.isclose(c1 - c0, 2.0 * d, rel_tol=1e-9)
+    # scaled as the cover term: min(1, r / (cover_radius h)), r the square's equivalent radius
+    f = min(1.0, math.sqrt(4.0 / math.pi) / 2.0)
+    c0 = it.ranked(1, weights={"drift": 0.0, "cover_radius": 2.0}, singularities=0).best.cost
+    c1 = it.ranked(1, weights={"drift": 2.0, "cover_radius": 2.0}, singularities=0).best.cost
+    assert math.isclose(c1 - c0, 2.0 * f * d, rel_tol=1e-9)
     from toposlice.topology.ranking import TERMS, cost_terms
     t = cost_terms(it, [it.ranked(1, singularities=0).best])
     assert math.isclose(t[0][TERMS.index("drift")], d, rel_tol=1e-9)

@@ -59,8 +59,9 @@ pub struct Objective {
     /// speck small against the spacing may end within the interspace).
     pub w_cont: f64,
     /// Weight of a matched contour's *drift* ([`Features::drift`]): how far from its partner
-    /// block the contour lands, carried on as it moves from the slice beyond (Overlap). A limb
-    /// that goes straight on is not matched with a branch beside it.
+    /// block the contour lands, carried on as it moves from the slice beyond (Overlap), times
+    /// min(1, r / (κ h)) as the cover term. A limb that goes straight on is not matched with a
+    /// branch beside it.
     pub w_drift: f64,
 }
 
@@ -492,19 +493,21 @@ impl Model<'_> {
     /// the least drift ([`Features::drift`]) toward a member of the other block of its depth
     /// parity; a member with none there (a hole in a part whose other block has none) pays its
     /// least toward any contour of its parity on the other slice ([`Features::drift_least`]).
-    /// So every member of every part pays at least its `drift_least`, which the search's bound
-    /// counts with the member's own coverage share.
+    /// Each times min(1, r / (κ h)) as the cover term ([`Self::cover_scale`]): a speck small
+    /// against the spacing may shift sideways within the interspace whatever its neighbours
+    /// did. So every member of every part pays at least its scaled `drift_least`, which the
+    /// search's bound counts with the member's own coverage share.
     pub fn drift(&self, a: &[usize], b: &[usize]) -> f64 {
         let (m, n) = (self.f.m, self.f.n);
         let (da, db) = (&self.f.depth[0], &self.f.depth[1]);
         let mut out = 0.0;
         for &i in a {
             let least = b.iter().filter(|&&j| da[i] % 2 == db[j] % 2).map(|&j| self.f.drift[0][i * n + j]).fold(f64::INFINITY, f64::min);
-            out += if least.is_finite() { least } else { self.f.drift_least[0][i] };
+            out += self.cover_scale(0, i) * if least.is_finite() { least } else { self.f.drift_least[0][i] };
         }
         for &j in b {
             let least = a.iter().filter(|&&i| da[i] % 2 == db[j] % 2).map(|&i| self.f.drift[1][j * m + i]).fold(f64::INFINITY, f64::min);
-            out += if least.is_finite() { least } else { self.f.drift_least[1][j] };
+            out += self.cover_scale(1, j) * if least.is_finite() { least } else { self.f.drift_least[1][j] };
         }
         out
     }
@@ -2080,7 +2083,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     if sobj.kind == ObjectiveKind::Overlap && sobj.w_drift > 0.0 {
         for (side, o) in own.iter_mut().enumerate() {
             for (x, v) in o.iter_mut().enumerate() {
-                *v += sobj.w_drift * f.drift_least[side][x];
+                *v += sobj.w_drift * model.cover_scale(side, x) * f.drift_least[side][x];
             }
         }
     }

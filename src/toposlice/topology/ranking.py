@@ -25,8 +25,8 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     carried on as it moves from its slice's neighbour beyond the interspace, lands on the other
     slice's region (:func:`continuation_scores`): a limb that goes on is more likely joined
     than ended. Where the interspace lies in a stack a matched part also pays
-    ``w_drift Σ_x drift(x, B_x)``: for each member ``x``, carried on in the same way, how far
-    from the nearest member of the other block (of its depth parity) it lands
+    ``w_drift Σ_x f(x) drift(x, B_x)``: for each member ``x``, carried on in the same way, how
+    far from the nearest member of the other block (of its depth parity) it lands
     (:func:`drift_scores`, ``1 - exp(-d / r)``): a limb that ends is not matched with a branch
     beside it.
     Default weights (session 2, tuned on the shared meshes): singular_point 0.6, cover 1,
@@ -267,8 +267,9 @@ def drift_scores(interspace) -> tuple[np.ndarray, np.ndarray]:
     overlap objective charges a matched part, for each of its members, the least drift toward
     a member of the other block of its parity (a member with none there, a hole in a part
     whose other block has none, its least toward any contour of its parity on the other
-    slice), times the ``drift`` weight: a limb that ends is not matched with a branch beside
-    it.
+    slice), times ``min(1, r / (cover_radius h))`` as the cover term (a speck small against the
+    spacing may shift sideways whatever its neighbours did) and the ``drift`` weight: a limb
+    that ends is not matched with a branch beside it.
 
     Examples
     --------
