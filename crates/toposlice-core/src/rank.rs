@@ -2410,6 +2410,40 @@ mod tests {
         assert!(base.with_continuation(vec![0.0, 1.5], vec![0.0]).is_err());
     }
 
+    #[test]
+    fn a_matched_part_pays_its_members_least_drifts() {
+        // lower: an outer circle (0) with a hole (1); upper: an outer circle (0) with a hole (1),
+        // and another outer circle (2) beside them
+        let lc = vec![circle(0.0, 0.0, 4.0), circle(0.0, 0.0, 2.0)];
+        let uc = vec![circle(0.0, 0.0, 4.0), circle(0.0, 0.0, 2.0), circle(20.0, 0.0, 4.0)];
+        let (lt, ut) = (ContourTree::from_parents(&[-1, 0]).unwrap(), ContourTree::from_parents(&[-1, 0, -1]).unwrap());
+        let base = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        // drift[0][i * 3 + j] (lower i toward upper j), drift[1][j * 2 + i]
+        let dl = vec![0.1, 0.0, 0.7, 0.0, 0.3, 0.0];
+        let du = vec![0.2, 0.0, 0.0, 0.4, 0.9, 0.0];
+        let f = base.clone().with_drift(dl, du).unwrap();
+        // least toward the other slice's contours of one's parity (0 without one)
+        assert_eq!(f.drift_least, [vec![0.1, 0.3], vec![0.2, 0.4, 0.9]]);
+        let obj = Objective { w_drift: 1.0, ..Objective::overlap() };
+        let (m0, m1) = (Model { f: &base, obj }, Model { f: &f, obj });
+        let s = |side: usize, x: usize| m0.cover_scale(side, x);
+        // both blocks whole: each member its least toward the other block's members of its parity
+        let d = m1.part_cost(&[0, 1], &[0, 1]) - m0.part_cost(&[0, 1], &[0, 1]);
+        assert!((d - (0.1 * s(0, 0) + 0.3 * s(0, 1) + 0.2 * s(1, 0) + 0.4 * s(1, 1))).abs() < 1e-12);
+        assert!((m1.drift(&[0, 1], &[0, 1]) - d).abs() < 1e-12);
+        // the hole matched into a part whose upper block has no hole pays its least (0.3)
+        let d = m1.drift(&[0, 1], &[2]);
+        assert!((d - (0.7 * s(0, 0) + 0.3 * s(0, 1) + 0.9 * s(1, 2))).abs() < 1e-12);
+        // the exact search agrees with brute force with the drift on
+        let brute = brute_force(&lt, &ut, &f, obj, None).unwrap();
+        let got = top_k(&lt, &ut, &f, obj, 10.min(brute.len()), None, u64::MAX);
+        for (a, b) in got.best.iter().zip(&brute) {
+            assert!((a.cost - b.cost).abs() < 1e-9);
+        }
+        assert!(base.clone().with_drift(vec![0.0; 5], vec![0.0; 6]).is_err());
+        assert!(base.with_drift(vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.5], vec![0.0; 6]).is_err());
+    }
+
     /// Brute-force optimum of a small assignment.
     fn assignment_by_permutations(n: usize, c: &[f64]) -> f64 {
         fn go(row: usize, n: usize, c: &[f64], used: &mut Vec<bool>) -> f64 {
