@@ -281,3 +281,19 @@ def test_a_stack_keeps_its_interspaces_until_its_slices_change():
     fresh = st.interspace(1)
     assert fresh is not it and fresh.upper.z == 5.0
     assert fresh.continuation()[0].shape == (2,)
+
+
+def test_an_exact_ranking_serves_every_shorter_one():
+    """An interspace keeps its exact rankings: ``ranked(k)`` after ``ranked(k')`` with k <= k'
+    is the first k of it (the same candidates a fresh search gives), for the same arguments only."""
+    st = _three_slices(1.5)
+    it = st.interspace(1)
+    long = it.ranked(6)
+    short = it.ranked(3)
+    assert short.exhaustive and short.candidates == long.candidates[:3]
+    fresh = ContourStack.from_slices([(s.z, list(s.contours)) for s in st.slices]).interspace(1).ranked(3)
+    assert [c.components for c in fresh] == [c.components for c in short]
+    assert [c.cost for c in fresh] == [c.cost for c in short]
+    other = it.ranked(3, weights={"drift": 0.0, "continuation": 0.0})
+    assert other.candidates is not short.candidates and other.custom_weights
+    assert it.ranked(8).candidates[:6] == long.candidates

@@ -233,12 +233,28 @@ class Interspace:
         >>> best.components, best.singularities
         ((((0,), (1,)), ((1,), (0,))), 0)
         """
+        import dataclasses
+
         from .topology.ranking import rank_interspace
 
-        return rank_interspace(self.lower, self.upper, k=k, singularities=singularities,
-                               objective=objective, weights=weights, time_limit=time_limit,
-                               continuation=self.continuation() if objective == "overlap" else None,
-                               drift=self.drift() if objective == "overlap" else None)
+        # an exact ranking of k' >= k best serves k (the k best are its first k: the order is
+        # total), so a whole-stack choice that grows its lists again reads them back
+        try:
+            key = (singularities, objective, None if weights is None else tuple(sorted(weights.items())))
+            hash(key)
+        except (TypeError, AttributeError):
+            key = None  # (what rank_interspace then refuses, with its message)
+        cache = self.__dict__.setdefault("_ranked", {})
+        hit = cache.get(key) if key is not None and isinstance(k, int) and not isinstance(k, bool) else None
+        if hit is not None and k <= hit[0]:
+            return dataclasses.replace(hit[1], candidates=hit[1].candidates[:k])
+        r = rank_interspace(self.lower, self.upper, k=k, singularities=singularities,
+                            objective=objective, weights=weights, time_limit=time_limit,
+                            continuation=self.continuation() if objective == "overlap" else None,
+                            drift=self.drift() if objective == "overlap" else None)
+        if key is not None and r.exhaustive and r.method == "exact" and (hit is None or k > hit[0]):
+            cache[key] = (k, r)
+        return r
 
     def candidates(self, *, singularities: int | None = None):
         """Lazy iterator over the candidates (see :func:`toposlice.enumerate_candidates`)."""
