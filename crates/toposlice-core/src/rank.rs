@@ -70,7 +70,7 @@ pub struct Objective {
 pub const CONTINUATION_WEIGHT: f64 = 1.5;
 /// The default weight of a matched contour's drift (see [`Objective::w_drift`]), fitted by
 /// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
-pub const DRIFT_WEIGHT: f64 = 0.5;
+pub const DRIFT_WEIGHT: f64 = 0.75;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];

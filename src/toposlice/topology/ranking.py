@@ -97,7 +97,7 @@ EXACT_CONTOURS = 48
 #: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
 #: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
 #: and weights with the number of singular points chosen by the objective.
-CALIBRATION = (0.08402795720456664, 2.32220608471126, 0.18885295941240476)
+CALIBRATION = (-0.7875783217995571, 3.102177586062101, -0.13227326260009914)
 MARGIN_CAP = 50.0
 
 

@@ -260,7 +260,7 @@ class ConstrainedChoice:
 #: coefficients of :func:`toposlice.topology.ranking.confidence_from_margin` fitted on the
 #: margins in context of the cross-validation's meshes
 #: (``benchmarks/topology_accuracy.py --cross-validate --fixed-weights``, "in context").
-CALIBRATION_IN_CONTEXT = (0.17814542574936124, 2.4453782940511486, 0.09794961746125512)
+CALIBRATION_IN_CONTEXT = (0.23340840801736737, 2.3719695360248196, 0.08652029530961071)
 #: How many candidates of each interspace the ranking in context starts from (the lists the
 #: cross-validation calibrated its confidence on).
 IN_CONTEXT_LISTS = 20
