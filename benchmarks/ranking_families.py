@@ -129,10 +129,15 @@ def layout(family: str, m: int, n: int, seed: int, context: bool = False):
 
 
 def timed(it, s, budget, repeat, weights=None):
+    """The best of ``repeat`` searches of what ``it.ranked(20, ...)`` runs (the ranking itself,
+    not the interspace's cache of it, which would serve the repeats)."""
+    from toposlice.topology.ranking import rank_interspace
+
     best, exact = math.inf, True
+    ctx = dict(continuation=it.continuation(), drift=it.drift())  # (computed once per interspace, as ranked does)
     for _ in range(repeat):
         t0 = time.perf_counter()
-        r = it.ranked(20, singularities=s, time_limit=budget, weights=weights)
+        r = rank_interspace(it.lower, it.upper, k=20, singularities=s, time_limit=budget, weights=weights, **ctx)
         best = min(best, time.perf_counter() - t0)
         exact &= bool(r.exhaustive)
     return best, exact
