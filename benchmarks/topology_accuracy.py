@@ -102,6 +102,34 @@ PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 
+def shipped_choice(cut, weights: dict, prices: dict) -> tuple:
+    """(top-1 hits, top-5 hits, (components, genus)) of a cut's interspaces in the model under
+    what ``reconstruct(topology="auto")`` and ``enumerate`` run: ``best_priced`` with these
+    weights and prices (its lists grown until its choice is proved), ranked in context over
+    those lists. Where the ranking in context is not made (past its time), the choice counts
+    for top-1 and top-5."""
+    import toposlice.topology.stack_topology as stt
+
+    saved = stt.PIECE_MIN_RADIUS
+    stt.PIECE_MIN_RADIUS = prices["piece_radius"]  # (read when best_priced prices the pieces)
+    try:
+        chosen = stt.best_priced(cut.stack, prices={k: prices[k] for k in stt.PRICES}, weights=weights,
+                                 in_context=True)
+    finally:
+        stt.PIECE_MIN_RADIUS = saved
+    h1 = h5 = 0
+    for x in cut.items:
+        if x is None:
+            continue
+        if chosen.in_context is not None:
+            top = [frozenset(c.components) for c in chosen.in_context[x.index].candidates[:5]]
+        else:
+            top = [frozenset(chosen.topology.choices[x.index].components)]
+        h1 += bool(top) and top[0] == x.truth
+        h5 += x.truth in top
+    return h1, h5, (chosen.topology.components, chosen.topology.genus)
+
+
 def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
     import topology_cv as cv
     from toposlice.topology.stack_topology import _priced_dp, end_regions, piece_levels, surface_summary
@@ -145,8 +173,8 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
         t1 = time.perf_counter()
         w, prices, beta, beta_s = fit(train)
         row = dict(n=0, top1=0, top5=0, cuts=0, whole=0, local=0, top1_default=0, top5_default=0,
-                   stack_top1=0, stack_top5=0, weights=w, prices=prices, calibration=beta.tolist(),
-                   stack_calibration=beta_s.tolist())
+                   stack_top1=0, stack_top5=0, shipped_top1=0, shipped_top5=0, shipped_whole=0, shipped_cuts=0,
+                   weights=w, prices=prices, calibration=beta.tolist(), stack_calibration=beta_s.tolist())
         for ci in test:
             cut = cuts[ci]
             items = [x for x in cut.items if x is not None]
@@ -166,6 +194,14 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
                 row["stack_top1"] += h1
                 row["stack_top5"] += h5
                 stack_calib.append((float(cv.probability([min(m, 50.0)], beta_s)[0]), h1, m))
+            # the product's own choice: best_priced with the fold's weights and prices, its lists
+            # grown until the choice is proved, ranked in context over them
+            h1, h5, cg = shipped_choice(cut, w, prices)
+            row["shipped_top1"] += h1
+            row["shipped_top5"] += h5
+            if cut.truth_cg is not None:
+                row["shipped_cuts"] += 1
+                row["shipped_whole"] += cg == cut.truth_cg
             if cut.truth_cg is not None:
                 sizes = [len(s) for s in st.slices]
                 _, idx, _ = _priced_dp(sizes, lists, prices, end_regions(st), piece_levels(st, prices["piece_radius"]))
@@ -179,6 +215,7 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
             f"(previous weights {100 * row['top1_default'] / max(row['n'], 1):.1f}%), top-5 {100 * row['top5'] / max(row['n'], 1):.1f}%, "
             f"in context top-1 {100 * row['stack_top1'] / max(row['n'], 1):.1f}% top-5 {100 * row['stack_top5'] / max(row['n'], 1):.1f}%, "
             f"whole stack {row['whole']}/{row['cuts']} (local {row['local']}/{row['cuts']}), "
+            f"as shipped: top-1 {row['shipped_top1']}, top-5 {row['shipped_top5']}, whole {row['shipped_whole']}/{row['shipped_cuts']}, "
             f"continuation weight {w['continuation']}, drift weight {w.get('drift')}, prices {prices}, {time.perf_counter() - t1:.0f} s")
     w_all, prices_all, beta_all, beta_s_all = fit(list(range(len(cuts))))
 
@@ -206,7 +243,8 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
 def print_cv(out):
     per = out["per_mesh"]
     tot = {k: sum(r[k] for r in per.values()) for k in ("n", "top1", "top5", "cuts", "whole", "local",
-                                                         "top1_default", "top5_default", "stack_top1", "stack_top5")}
+                                                         "top1_default", "top5_default", "stack_top1", "stack_top5",
+                                                         "shipped_top1", "shipped_top5", "shipped_whole", "shipped_cuts")}
     print("leave-one-mesh-out cross-validation (fitted on the other meshes, scored on the held-out one)")
     print(f"{'held out':10s} {'interspaces':>11s} {'top-1':>7s} {'top-5':>7s} {'top-1 prev':>10s} {'in context 1':>12s} {'5':>6s} "
           f"{'whole (C,G)':>12s} {'local (C,G)':>12s}  prices")
@@ -217,6 +255,11 @@ def print_cv(out):
         print(f"{g:10s} {r['n']:11d} {100 * r['top1'] / n:6.1f}% {100 * r['top5'] / n:6.1f}% {100 * r['top1_default'] / n:9.1f}% "
               f"{100 * r['stack_top1'] / n:11.1f}% {100 * r['stack_top5'] / n:5.1f}% "
               f"{100 * r['whole'] / c:5.1f}% ({r['whole']}/{r['cuts']}) {100 * r['local'] / c:5.1f}% ({r['local']}/{r['cuts']})  {pr}")
+    print("as shipped (best_priced, its lists grown until the choice is proved): held out, top-1 / top-5 in context, whole stack")
+    for g, r in list(per.items()) + [("overall", tot)]:
+        n = max(r["n"], 1)
+        print(f"{g:10s} {r['shipped_top1']:5d} ({100 * r['shipped_top1'] / n:.2f}%) {r['shipped_top5']:5d} "
+              f"({100 * r['shipped_top5'] / n:.2f}%)  {r['shipped_whole']}/{r['shipped_cuts']}")
     print("reliability of the confidence (held out): bin, interspaces, mean confidence, top-1 right")
     for b in out["reliability"]:
         if b["n"]:
