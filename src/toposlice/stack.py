@@ -225,6 +225,13 @@ class Interspace:
             ``candidates`` best first, each with ``rank``, ``cost`` and ``components``;
             ``exhaustive`` says whether the result is exact.
 
+        Notes
+        -----
+        The interspace keeps its longest exact ranking for each (``singularities``,
+        ``objective``, ``weights``): a later call for as many or fewer with the same arguments
+        returns its first ``k`` without searching again (the order is total, so they are the
+        exact ``k`` best). Rankings cut short by ``time_limit`` are not kept.
+
         Examples
         --------
         >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
