@@ -297,3 +297,11 @@ def test_an_exact_ranking_serves_every_shorter_one():
     other = it.ranked(3, weights={"drift": 0.0, "continuation": 0.0})
     assert other.candidates is not short.candidates and other.custom_weights
     assert it.ranked(8).candidates[:6] == long.candidates
+
+
+def test_the_kept_rankings_do_not_excuse_bad_arguments():
+    it = _three_slices(1.5).interspace(1)
+    it.ranked(6)
+    for kw in (dict(k=-1), dict(k=True), dict(k=2, time_limit=-1.0)):
+        with pytest.raises(OutOfRangeError):
+            it.ranked(**kw)

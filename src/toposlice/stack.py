@@ -242,17 +242,18 @@ class Interspace:
         """
         import dataclasses
 
-        from .topology.ranking import rank_interspace
+        from .topology.ranking import check_search, rank_interspace
 
         # an exact ranking of k' >= k best serves k (the k best are its first k: the order is
         # total), so a whole-stack choice that grows its lists again reads them back
+        check_search(k, time_limit)
         try:
             key = (singularities, objective, None if weights is None else tuple(sorted(weights.items())))
             hash(key)
         except (TypeError, AttributeError):
             key = None  # (what rank_interspace then refuses, with its message)
         cache = self.__dict__.setdefault("_ranked", {})
-        hit = cache.get(key) if key is not None and isinstance(k, int) and not isinstance(k, bool) else None
+        hit = cache.get(key) if key is not None else None
         if hit is not None and k <= hit[0]:
             return dataclasses.replace(hit[1], candidates=hit[1].candidates[:k])
         r = rank_interspace(self.lower, self.upper, k=k, singularities=singularities,

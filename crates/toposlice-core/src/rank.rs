@@ -498,18 +498,16 @@ impl Model<'_> {
     /// did. So every member of every part pays at least its scaled `drift_least`, which the
     /// search's bound counts with the member's own coverage share.
     pub fn drift(&self, a: &[usize], b: &[usize]) -> f64 {
-        let (m, n) = (self.f.m, self.f.n);
-        let (da, db) = (&self.f.depth[0], &self.f.depth[1]);
-        let mut out = 0.0;
-        for &i in a {
-            let least = b.iter().filter(|&&j| da[i] % 2 == db[j] % 2).map(|&j| self.f.drift[0][i * n + j]).fold(f64::INFINITY, f64::min);
-            out += self.cover_scale(0, i) * if least.is_finite() { least } else { self.f.drift_least[0][i] };
-        }
-        for &j in b {
-            let least = a.iter().filter(|&&i| da[i] % 2 == db[j] % 2).map(|&i| self.f.drift[1][j * m + i]).fold(f64::INFINITY, f64::min);
-            out += self.cover_scale(1, j) * if least.is_finite() { least } else { self.f.drift_least[1][j] };
-        }
-        out
+        // the members of `block` (side `s`) toward `other` (the other side, `len` contours)
+        let side = |s: usize, block: &[usize], other: &[usize], len: usize| -> f64 {
+            let (ds, dt) = (&self.f.depth[s], &self.f.depth[1 - s]);
+            block.iter().map(|&x| {
+                let least = other.iter().filter(|&&y| ds[x] % 2 == dt[y] % 2).map(|&y| self.f.drift[s][x * len + y])
+                    .fold(f64::INFINITY, f64::min);
+                self.cover_scale(s, x) * if least.is_finite() { least } else { self.f.drift_least[s][x] }
+            }).sum()
+        };
+        side(0, a, b, self.f.n) + side(1, b, a, self.f.m)
     }
 
     /// Fraction of contour `x`'s interior that the other slice covers with the same kind of

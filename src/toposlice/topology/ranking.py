@@ -326,19 +326,16 @@ def rank_interspace(lower, upper, *, k: int = 20, singularities: int | None = No
         if len(drift) != 2 or drift[0].shape != (m, n) or drift[1].shape != (n, m):
             raise OutOfRangeError(f"drift must be two arrays of shapes ({m}, {n}) and ({n}, {m}), one value per "
                                   "contour and contour of the other slice")
-    if continuation is not None or drift is not None:
-        # (carried on together: the clusters take their rows and columns)
-        continuation = (None, None) if continuation is None else continuation
-        continuation = continuation + ((None, None) if drift is None else drift)
+    context = _Context(continuation, drift) if continuation is not None or drift is not None else None
     r = _rank_interspace(lower, upper, k=k, singularities=singularities, objective=objective, weights=weights,
                          node_limit=node_limit, time_limit=time_limit, fast_path=fast_path, _brute=_brute,
-                         continuation=continuation)
+                         continuation=context)
     return dataclasses.replace(r, custom_weights=bool(weights)) if weights else r
 
 
-def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node_limit, time_limit, fast_path,
-                     _brute, continuation=None) -> Ranking:
-    check_objective(objective)
+def check_search(k, time_limit, node_limit: int = NODE_LIMIT) -> float:
+    """Checks a ranking's ``k``, ``time_limit`` and ``node_limit`` (typed errors), and returns
+    the time limit in seconds (:data:`SEARCH_TIME_LIMIT` for None)."""
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
         raise OutOfRangeError(f"k must be a non-negative integer, got {k!r}")
     if k > MAX_K:
@@ -348,9 +345,16 @@ def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node
     t = SEARCH_TIME_LIMIT if time_limit is None else time_limit
     if isinstance(t, bool) or not isinstance(t, (int, float, np.integer, np.floating)) or not (t >= 0):
         raise OutOfRangeError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
+    return float(t)
+
+
+def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node_limit, time_limit, fast_path,
+                     _brute, continuation=None) -> Ranking:
+    check_objective(objective)
+    t = check_search(k, time_limit, node_limit)
     s = _singularities(singularities)
     w = _weights(weights)
-    nodes, t = int(min(node_limit, 2**63 - 1)), float(t)
+    nodes = int(min(node_limit, 2**63 - 1))
     m, n = len(lower.contours), len(upper.contours)
     if m + n > EXACT_CONTOURS and s is None and fast_path and k > 0 and not _brute:
         # beyond exact search (each node's bound is an assignment of m x n): clusters only
@@ -432,15 +436,29 @@ def _weights(weights) -> list:
     return out
 
 
+@dataclass(frozen=True)
+class _Context:
+    """What an interspace's ranking reads from the slices beyond it: the continuation scores
+    ``(lower (m,), upper (n,))`` and the drifts ``(lower (m, n), upper (n, m))``, either None."""
+
+    scores: tuple | None
+    drift: tuple | None
+
+    def of(self, lo, up) -> "_Context":
+        """The context of a cluster: lower contours ``lo``, upper contours ``up``."""
+        return _Context(None if self.scores is None else (self.scores[0][lo], self.scores[1][up]),
+                        None if self.drift is None else (self.drift[0][np.ix_(lo, up)], self.drift[1][np.ix_(up, lo)]))
+
+    def lists(self) -> tuple:
+        """(scores, drifts flattened row-major), as the core takes them."""
+        return (None if self.scores is None else (self.scores[0].tolist(), self.scores[1].tolist()),
+                None if self.drift is None else (self.drift[0].ravel().tolist(), self.drift[1].ravel().tolist()))
+
+
 def _rank_once(lower, upper, k, s, objective, w, node_limit, time_limit, brute=False, continuation=None) -> Ranking:
     lp, lo = _pack(lower.contours)
     up, uo = _pack(upper.contours)
-    # ``continuation``: (lower scores, upper scores, lower drifts, upper drifts), any None
-    cont = drift = None
-    if continuation is not None:
-        c_lo, c_up, d_lo, d_up = continuation
-        cont = None if c_lo is None else (c_lo.tolist(), c_up.tolist())
-        drift = None if d_lo is None else (d_lo.ravel().tolist(), d_up.ravel().tolist())
+    cont, drift = (None, None) if continuation is None else continuation.lists()
     raws, exhaustive, nodes = _core.rank(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                          float(upper.z - lower.z), objective, w, int(k), s, node_limit, brute,
                                          None if time_limit == float("inf") else time_limit, cont, drift)
@@ -534,11 +552,7 @@ def _rank_by_clusters(lower, upper, k, objective, w, node_limit, time_limit, con
     per = []  # per cluster: list of (cost, components in global indices)
     each = max(0.05, time_limit / len(groups))
     for lo, up in groups:
-        sub = None
-        if continuation is not None:
-            c_lo, c_up, d_lo, d_up = continuation
-            sub = ((None, None) if c_lo is None else (c_lo[lo], c_up[up])) \
-                + ((None, None) if d_lo is None else (d_lo[np.ix_(lo, up)], d_up[np.ix_(up, lo)]))
+        sub = None if continuation is None else continuation.of(lo, up)
         r = _rank_once(_subslice(lower, lo), _subslice(upper, up), k, None, objective, w, node_limit, each, False, sub)
         if not r.candidates:
             return None
