@@ -32,11 +32,13 @@ COVER_RADII = (0.5, 1.0, 2.0)
 #: Weightings whose top 20 make up each pool: fixed here, never the shipped defaults (which
 #: are fitted on every mesh, the held-out one included).
 _ONES = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
-         "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0, "drift": 1.0}
+         "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0, "drift": 1.0, "area_change": 1.0}
 POOL_WEIGHTS = (
     _ONES,
     dict(_ONES, continuation=0.0, drift=0.0),
     dict(_ONES, drift=0.0),
+    dict(_ONES, area_change=0.0),
+    dict(_ONES, area_change=3.0),
     dict(_ONES, continuation=4.0, vanish=0.3),
     dict(_ONES, singular_point=0.3, buried=4.0),
     dict(_ONES, singular_point=2.0, cover=0.5),
@@ -172,23 +174,27 @@ def coordinate_search(start: dict, names, trials, score, rounds: int, log=None) 
     return best
 
 
-#: The continuation and drift weights a fold with the other weights fixed chooses from.
+#: The continuation, drift and area change weights a fold with the other weights fixed chooses
+#: from.
 CONTINUATION_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
 DRIFT_GRID = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
+AREA_GRID = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 
 
 def fit_continuation(items, fixed: dict) -> dict:
-    """``fixed`` with the continuation and drift weights (of :data:`CONTINUATION_GRID` and
-    :data:`DRIFT_GRID`, every pair) that rank the truth first most often on the training pools
-    (then within the top 5; ties to the smaller weights, continuation first)."""
+    """``fixed`` with the continuation, drift and area change weights (of
+    :data:`CONTINUATION_GRID`, :data:`DRIFT_GRID` and :data:`AREA_GRID`, every triple) that rank
+    the truth first most often on the training pools (then within the top 5; ties to the
+    smaller weights, continuation first, then the drift)."""
     best, best_s = None, None
     for c in CONTINUATION_GRID:
         for d in DRIFT_GRID:
-            w = dict(fixed, continuation=c, drift=d)
-            r = pool_ranks(items, w)
-            s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
-            if best_s is None or s > best_s:
-                best, best_s = w, s
+            for a in AREA_GRID:
+                w = dict(fixed, continuation=c, drift=d, area_change=a)
+                r = pool_ranks(items, w)
+                s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
+                if best_s is None or s > best_s:
+                    best, best_s = w, s
     return best
 
 
@@ -232,7 +238,7 @@ def stack_scores(cut, lists, prices: dict) -> list:
 
 #: The weights the fit for the ranking in context moves (the join weight stays: near 0 it
 #: leaves the exact search's bound almost nothing to prune with, see RESULTS.md).
-IN_CONTEXT_TERMS = ("cover", "singular_point", "distance", "vanish", "buried", "continuation", "drift")
+IN_CONTEXT_TERMS = ("cover", "singular_point", "distance", "vanish", "buried", "continuation", "drift", "area_change")
 IN_CONTEXT_FACTORS = (0.5, 0.7, 0.85, 1.2, 1.4, 2.0)
 
 

@@ -63,6 +63,11 @@ pub struct Objective {
     /// min(1, r / (κ h)) as the cover term. A limb that goes straight on is not matched with a
     /// branch beside it.
     pub w_drift: f64,
+    /// Weight of a matched part's *area change* ([`Model::area_change`]): |ln(A / B)| of its
+    /// blocks' areas, times min(1, r / (κ h)) with r the equivalent radius of the smaller block
+    /// (Overlap). A cross-section large against the spacing keeps its area from one slice to
+    /// the next, so the contours a part joins should add up to what they join.
+    pub w_area: f64,
 }
 
 /// The default weight of a vanishing contour's continuation (see [`Objective::w_cont`]), fitted
@@ -71,12 +76,15 @@ pub const CONTINUATION_WEIGHT: f64 = 1.5;
 /// The default weight of a matched contour's drift (see [`Objective::w_drift`]), fitted by
 /// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
 pub const DRIFT_WEIGHT: f64 = 0.75;
+/// The default weight of a matched part's area change (see [`Objective::w_area`]), fitted by
+/// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
+pub const AREA_CHANGE_WEIGHT: f64 = 0.75;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];
 /// The weights an objective takes by name ([`Objective::by_name`]).
-pub const WEIGHTS: [&str; 10] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance",
-                                 "continuation", "drift"];
+pub const WEIGHTS: [&str; 11] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance",
+                                 "continuation", "drift", "area_change"];
 
 fn quoted(names: &[&str]) -> String {
     names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")
@@ -107,6 +115,7 @@ impl Objective {
                 "buried" => &mut o.w_buried,
                 "continuation" => &mut o.w_cont,
                 "drift" => &mut o.w_drift,
+                "area_change" => &mut o.w_area,
                 other => return Err(CoreError::OutOfRange(format!("unknown weight {other:?}; allowed: {}", quoted(&WEIGHTS)))),
             };
             *slot = v;
@@ -115,15 +124,15 @@ impl Objective {
     }
 
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0, w_area: 0.0 }
     }
     pub fn overlap() -> Self {
         // session 2's weights (those the cross-validation fits make the exact search several
         // times slower: joins nearly free weaken its bound, see benchmarks/RESULTS.md), and the
-        // continuation's and the drift's (issue 13 item 3), fitted with them fixed on every
-        // shared mesh
+        // continuation's, the drift's and the area change's (issue 13 item 3), fitted with them
+        // fixed on every shared mesh
         Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0,
-                    w_cont: CONTINUATION_WEIGHT, w_drift: DRIFT_WEIGHT }
+                    w_cont: CONTINUATION_WEIGHT, w_drift: DRIFT_WEIGHT, w_area: AREA_CHANGE_WEIGHT }
     }
 }
 
@@ -469,7 +478,8 @@ impl Model<'_> {
                     }
                 }
                 let drift = if self.obj.w_drift != 0.0 { self.obj.w_drift * self.drift(a, b) } else { 0.0 };
-                self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing + drift
+                let area = if self.obj.w_area != 0.0 { self.obj.w_area * self.area_change(area_a, area_b) } else { 0.0 };
+                self.obj.w_overlap * (1.0 - iou) + self.obj.w_cover * cover + self.obj.w_dist * gap / self.f.h + joins + sing + drift + area
             }
             ObjectiveKind::Paper => {
                 let cen = |side: usize, v: &[usize], s: &dyn Fn(usize) -> f64| -> Pt {
@@ -508,6 +518,24 @@ impl Model<'_> {
             }).sum()
         };
         side(0, a, b, self.f.n) + side(1, b, a, self.f.m)
+    }
+
+    /// The area change of a matched part whose blocks have areas `a` and `b` (each block's
+    /// members' areas, signed by depth parity as the overlap's): |ln(a / b)| times
+    /// min(1, r / (κ h)), r = √(min(a, b) / π), the cover term's scale of the smaller block. A
+    /// cross-section large against the spacing keeps its area from slice to slice: the lower
+    /// contours a part joins should add up to the upper ones. A small one may grow or shrink
+    /// fast (a limb's tip, a branch that starts), and its ratio counts less. Never negative, 0
+    /// where a block has no area (the scale's limit); so the search's bound, which counts no
+    /// share of it, stays admissible.
+    pub fn area_change(&self, a: f64, b: f64) -> f64 {
+        let small = a.min(b);
+        if !(small > 0.0) {
+            return 0.0;
+        }
+        let r = (small / std::f64::consts::PI).sqrt();
+        let scale = if self.obj.cover_radius <= 0.0 { 1.0 } else { (r / (self.obj.cover_radius * self.f.h)).min(1.0) };
+        scale * (a / b).ln().abs()
     }
 
     /// Fraction of contour `x`'s interior that the other slice covers with the same kind of
@@ -595,7 +623,8 @@ pub fn canonical_cost(model: &Model, parts: &[(Vec<usize>, Vec<usize>)], e0: &[V
 
 /// The terms of the overlap objective that its weights multiply, in this order (the weight
 /// `cover_radius` is not a multiplier: it shapes the `cover` term).
-pub const TERMS: [&str; 9] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance", "continuation", "drift"];
+pub const TERMS: [&str; 10] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance", "continuation", "drift",
+                               "area_change"];
 
 /// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius`: its
 /// cost under weights `w` is `Σ w[k] · terms[k]` (used to fit the weights).
@@ -603,7 +632,7 @@ pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usi
     let mut out = [0.0; TERMS.len()];
     for (k, name) in TERMS.iter().enumerate() {
         let mut obj = Objective { kind: ObjectiveKind::Overlap, w_sing: 0.0, w_overlap: 0.0, w_join: 0.0, w_vanish: 0.0,
-                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0 };
+                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0, w_area: 0.0 };
         match *name {
             "singular_point" => obj.w_sing = 1.0,
             "overlap" => obj.w_overlap = 1.0,
@@ -613,6 +642,7 @@ pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usi
             "vanish" => obj.w_vanish = 1.0,
             "continuation" => obj.w_cont = 1.0,
             "drift" => obj.w_drift = 1.0,
+            "area_change" => obj.w_area = 1.0,
             name => {
                 debug_assert_eq!(name, "distance");
                 obj.w_dist = 1.0
@@ -949,9 +979,13 @@ struct Search<'a> {
     cost: f64,
     s_used: usize,
     pair: Vec<f64>,
-    /// min(pair, the least a part of three or more members with this spine pays): the spine
-    /// costs of the bound without free rows (see `rest_bound_duals`)
+    /// the least a part of three or more members with this spine pays (see `top_k_fixed`)
+    fat3: Vec<f64>,
+    /// min(pair, fat3 + lam): the spine costs of the bound without free rows (see
+    /// `rest_bound_duals`)
     fat: Vec<f64>,
+    /// the Lagrange multiplier of that bound (see `choose_lambda`)
+    lam: f64,
     unpaired: [Vec<f64>; 2],
     /// lower bound of each contour's own coverage term and drift in any part
     own: [Vec<f64>; 2],
@@ -1102,6 +1136,47 @@ impl<'a> Search<'a> {
         da % 2 == db % 2
     }
 
+    /// The Lagrange multiplier of the bound without free rows (`rest_bound_duals`): of
+    /// [`LAMBDAS`], the one whose bound at the root is the largest (0 where it is no better);
+    /// every node then uses it, which keeps its matrix what a child's resumed solution expects.
+    fn choose_lambda(&mut self) {
+        let (m, n) = (self.model.f.m, self.model.f.n);
+        let s = self.s;
+        if s > m + n || (m + n - s) % 2 != 0 || s < m.abs_diff(n) {
+            return;
+        }
+        let c = (m + n - s) / 2;
+        let fr = s.min(c);
+        if fr == 0 {
+            return;
+        }
+        let (xl, xu) = (m - c, n - c);
+        let (lo, up): (Vec<usize>, Vec<usize>) = ((0..m).collect(), (0..n).collect());
+        let (mut mat, mut hung) = (Vec::new(), Hungarian::default());
+        let mut fat = self.fat.clone();
+        let mut best = (0.0, f64::NEG_INFINITY);
+        for lam in std::iter::once(0.0).chain(LAMBDAS) {
+            for (k, v) in fat.iter_mut().enumerate() {
+                *v = self.pair[k].min(self.fat3[k] + lam);
+            }
+            self.rest_matrix(&mut mat, &lo, &up, 0, xl, xu, &fat);
+            let a = hung.solve(m + xu, &mat);
+            if !(a < BIG) {
+                return;
+            }
+            let h = a - lam * fr as f64;
+            #[cfg(test)]
+            ROOT_BOUNDS.with(|r| r.borrow_mut().push((lam, h)));
+            if h > best.1 + 1e-12 {
+                best = (lam, h);
+            }
+        }
+        self.lam = best.0;
+        for (k, v) in self.fat.iter_mut().enumerate() {
+            *v = self.pair[k].min(self.fat3[k] + self.lam);
+        }
+    }
+
     /// The bound on the rest, as a min-cost assignment: the `c_rem` matched parts still to come
     /// each have a "spine" pair (one lower and one upper member), at most `s_rem` of them free
     /// (parts of three or more, whose cost is not bounded by the pair's), and exactly
@@ -1182,15 +1257,22 @@ impl<'a> Search<'a> {
         if fr == 0 || !(h <= slack) {
             return (h, node);
         }
-        // The same bound without free rows, every spine paying at least `fat` (its own
-        // coverage terms and its distance term: the least a part of three or more members with
-        // that spine pays, see `top_k_fixed`); the larger of the two bounds is kept, with its
-        // duals.
+        // The same bound without free rows, every spine paying its pair's cost as a part of its
+        // own, or at least `fat3` (its own coverage terms, its distance term and half a join:
+        // the least a part of three or more members with that spine pays, see `top_k_fixed`)
+        // plus `lam`, the Lagrange multiplier of "at most `fr` parts of three or more": each of
+        // those takes a singular point of the `s_rem` left. Any assignment of a completion
+        // then costs at most its cost + lam · (its parts of three or more), at most
+        // + lam · fr, so the assignment's optimum less lam · fr is a lower bound, for any
+        // lam ≥ 0 (`choose_lambda`). The larger of the two bounds is kept, with its duals
+        // (dropping rows and columns of an assignment whose bound is less lam · fr keeps a lower
+        // bound: a smaller problem has no more parts of three or more).
         let n2 = p + xu;
         self.rest_matrix(mat, lo, up, 0, xl, xu, &self.fat);
         let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
-        let h2 = if resumed { hung.resume(n2, mat) } else { hung.solve(n2, mat) };
-        own[1].save(hung, lo, up, 0, xl, xu, h2 < BIG);
+        let a2 = if resumed { hung.resume(n2, mat) } else { hung.solve(n2, mat) };
+        own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG);
+        let h2 = a2 - self.lam * fr as f64;
         if h2 > h {
             let (u2, v2) = (&hung.u, &hung.v);
             for (a, &i) in lo.iter().enumerate() {
@@ -2033,6 +2115,16 @@ fn topped_up(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
     out
 }
 
+#[cfg(test)]
+thread_local! {
+    /// (multiplier, bound) of every root bound `choose_lambda` computes (for the tests)
+    static ROOT_BOUNDS: std::cell::RefCell<Vec<(f64, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The Lagrange multipliers the search tries at its root for the bound without free rows
+/// (`Search::choose_lambda`), in the objective's units (a singular point costs 0.6 by default).
+const LAMBDAS: [f64; 9] = [0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0];
+
 /// Nodes the search of a nested interspace may take before its candidates are listed instead
 /// (see `top_k_fixed`).
 pub const SEARCH_FIRST_NODES: u64 = 2_000;
@@ -2105,17 +2197,23 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     };
     // a part of three or more members with spine (i, j), the pair of its outermost members
     // nearest each other across the interspace (of one depth parity, see `spine`), pays at least
-    // own(i) + own(j) + w_dist · cross(i, j) / h
-    let mut fat = pair.clone();
+    // own(i) + own(j) + w_dist · cross(i, j) / h, and half a join: it has another member on one
+    // side, where the minimum spanning tree of the block weighs at least half the sum of its
+    // members' nearest-neighbour gaps (each member has a tree edge no shorter than its own;
+    // each edge is counted at most twice), the spine's among them (its other members' halves
+    // are what an extra pays, `unpaired`)
+    let mut fat3 = pair.clone();
     if sobj.kind == ObjectiveKind::Overlap {
         for i in 0..m {
             for j in 0..n {
                 if same_parity(i, j) {
-                    fat[i * n + j] = fat[i * n + j].min(own[0][i] + own[1][j] + sobj.w_dist * f.cross[i * n + j] / f.h);
+                    fat3[i * n + j] = own[0][i] + own[1][j] + sobj.w_dist * f.cross[i * n + j] / f.h
+                        + 0.5 * sobj.w_join * nn[0][i].min(nn[1][j]);
                 }
             }
         }
     }
+    let fat: Vec<f64> = pair.iter().zip(&fat3).map(|(p, q)| p.min(*q)).collect();
     let unpaired = [
         (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i] + own[0][i])).collect(),
         (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j] + own[1][j])).collect(),
@@ -2159,7 +2257,9 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         cost: 0.0,
         s_used: 0,
         pair,
+        fat3,
         fat,
+        lam: 0.0,
         unpaired,
         own,
         spine,
@@ -2187,6 +2287,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         part_memo: (m <= 64 && n <= 64).then(Default::default),
     };
     if k > 0 {
+        search.choose_lambda();
         search.dfs(0);
     }
     RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves, listed: false }
@@ -2312,10 +2413,44 @@ mod tests {
         (cs, parents)
     }
 
+    /// As [`slice`], with radii from 0.5 to 4.5 (mostly small) and larger offsets: areas that
+    /// differ, pairs that do not overlap (the pair costs dear, parts of three or more cheap).
+    fn slice_mixed(rng: &mut Rng, cells: usize) -> (Vec<Vec<Pt>>, Vec<i64>) {
+        let mut cs = Vec::new();
+        let mut parents = Vec::new();
+        for c in 0..cells {
+            if rng.next() < 0.2 {
+                continue;
+            }
+            let r = 0.5 + 4.0 * rng.next().powi(2);
+            let room = 2.0 * (5.0 - r - 0.25);
+            let (cx, cy) = ((c % 3) as f64 * 10.0 + room * (rng.next() - 0.5), (c / 3) as f64 * 10.0 + room * (rng.next() - 0.5));
+            cs.push(circle(cx, cy, r));
+            parents.push(-1);
+            if rng.next() < 0.15 {
+                cs.push(circle(cx, cy, r * 0.5));
+                parents.push(cs.len() as i64 - 2);
+            }
+        }
+        (cs, parents)
+    }
+
     fn check(seed: u64, cells: usize, obj: Objective, s_fixed: bool) {
+        check_at(seed, cells, obj, s_fixed.then_some(0));
+    }
+
+    /// [`check`] at `s_more` singular points above the minimum (None: every feasible number);
+    /// false where the case was left out (no candidate at that number, or too many to list).
+    fn check_at(seed: u64, cells: usize, obj: Objective, s_more: Option<usize>) -> bool {
+        check_on(seed, cells, obj, s_more, false)
+    }
+
+    /// [`check_at`] on [`slice_mixed`]'s slices where `mixed`.
+    fn check_on(seed: u64, cells: usize, obj: Objective, s_more: Option<usize>, mixed: bool) -> bool {
         let mut rng = Rng(seed | 1);
-        let (lc, lp) = slice(&mut rng, cells, 2.0);
-        let (uc, up) = slice(&mut rng, cells, 2.0);
+        let mut draw = |rng: &mut Rng| if mixed { slice_mixed(rng, cells) } else { slice(rng, cells, 2.0) };
+        let (lc, lp) = draw(&mut rng);
+        let (uc, up) = draw(&mut rng);
         let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
         let mut f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
         if seed % 2 == 1 {
@@ -2329,13 +2464,19 @@ mod tests {
             let (dl, du) = (draw(lc.len() * uc.len()), draw(uc.len() * lc.len()));
             f = f.with_drift(dl, du).unwrap();
         }
-        let s = if s_fixed { Some(crate::count::min_singularities(&lt, &ut).unwrap()) } else { None };
+        let s = s_more.map(|d| crate::count::min_singularities(&lt, &ut).unwrap() + d);
+        if s.is_some_and(|s| s > lc.len() + uc.len()) {
+            return false;
+        }
         let total: u64 = match s {
-            Some(s) => crate::count::count(&lt, &ut, Some(s)).unwrap().try_into().unwrap(),
+            Some(s) => match crate::count::count(&lt, &ut, Some(s)) {
+                Ok(c) => c.try_into().unwrap_or(u64::MAX),
+                Err(_) => return false, // (no candidate at s)
+            },
             None => crate::count::census(&lt, &ut).unwrap().values().map(|v| u64::try_from(v.clone()).unwrap()).sum(),
         };
-        if total > 300_000 {
-            return;
+        if total > 300_000 || total == 0 {
+            return false;
         }
         let brute = brute_force(&lt, &ut, &f, obj, s).unwrap();
         let k = 10.min(brute.len());
@@ -2356,6 +2497,7 @@ mod tests {
             assert_eq!(a.parts, b.parts, "seed {seed} (cost {})", a.cost);
             assert_eq!(a.e0, b.e0, "seed {seed}");
         }
+        true
     }
 
     #[test]
@@ -2406,6 +2548,38 @@ mod tests {
         assert!((m1.e0_cost(0, 1) - m0.e0_cost(0, 1) - 0.75 * scale).abs() < 1e-12);
         assert!(base.clone().with_continuation(vec![0.0], vec![0.0]).is_err());
         assert!(base.with_continuation(vec![0.0, 1.5], vec![0.0]).is_err());
+    }
+
+    #[test]
+    fn a_matched_part_pays_its_area_change() {
+        // lower: two circles of radius 3 side by side; upper: one circle of radius 3√2 over
+        // them (the two areas' sum) and one of radius 1 far off
+        let r2 = 3.0 * std::f64::consts::SQRT_2;
+        let lc = vec![circle(-4.0, 0.0, 3.0), circle(4.0, 0.0, 3.0)];
+        let uc = vec![circle(0.0, 0.0, r2), circle(40.0, 0.0, 1.0)];
+        let (lt, ut) = (ContourTree::from_parents(&[-1, -1]).unwrap(), ContourTree::from_parents(&[-1, -1]).unwrap());
+        let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        let on = Objective { w_area: 1.0, ..Objective::overlap() };
+        let (m0, m1) = (Model { f: &f, obj: Objective { w_area: 0.0, ..on } }, Model { f: &f, obj: on });
+        let d = |a: &[usize], b: &[usize]| m1.part_cost(a, b) - m0.part_cost(a, b);
+        // the merge keeps the area (the polygons' areas, within their discretisation)
+        assert!(d(&[0, 1], &[0]).abs() < 1e-2);
+        // one circle alone under the large one: |ln(a / b)| = ln 2, at full scale (radius 3 > h)
+        assert!((d(&[0], &[0]) - (f.area[1][0] / f.area[0][0]).ln()).abs() < 1e-12);
+        assert!((d(&[0], &[0]) - std::f64::consts::LN_2).abs() < 1e-2);
+        // the small circle (radius 1 against the spacing 2): its ratio counts half
+        let want = 0.5 * (f.area[0][0] / f.area[1][1]).ln();
+        assert!((d(&[0], &[1]) - want).abs() < 1e-2 * want);
+        // never negative, 0 where a block has no area
+        assert_eq!(m1.area_change(0.0, 3.0), 0.0);
+        assert!(m1.area_change(5.0, 3.0) > 0.0 && (m1.area_change(5.0, 3.0) - m1.area_change(3.0, 5.0)).abs() < 1e-15);
+        // the exact search agrees with brute force with the term on
+        let brute = brute_force(&lt, &ut, &f, on, None).unwrap();
+        let got = top_k(&lt, &ut, &f, on, brute.len(), None, u64::MAX);
+        assert_eq!(got.best.len(), brute.len());
+        for (a, b) in got.best.iter().zip(&brute) {
+            assert!((a.cost - b.cost).abs() < 1e-9);
+        }
     }
 
     #[test]
@@ -2517,6 +2691,52 @@ mod tests {
         for seed in 1..10u64 {
             check(seed * 104729, 6, Objective::overlap(), true);
         }
+    }
+
+    #[test]
+    fn top_k_equals_brute_force_with_parts_of_three_or_more() {
+        // above the least number of singular points the bound without free rows counts parts of
+        // three or more (its Lagrange multiplier, `choose_lambda`); a heavy area change makes
+        // the pairs dear and such parts the best
+        let heavy = Objective { w_area: 3.0, ..Objective::overlap() };
+        let mut ran = 0;
+        // every root bound of every multiplier is at most the best candidate's cost (without
+        // the singular points' constant cost, as the search counts it), and some multipliers
+        // other than 0 do raise it
+        let mut raised = 0;
+        for seed in 1..40u64 {
+            let mut rng = Rng(seed * 977 | 1);
+            let (lc, lp) = slice_mixed(&mut rng, 6);
+            let (uc, up) = slice_mixed(&mut rng, 6);
+            let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+            let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+            let s = crate::count::min_singularities(&lt, &ut).unwrap() + 2;
+            if !matches!(crate::count::count(&lt, &ut, Some(s)), Ok(c) if c > 0u32.into() && c < 300_000u32.into()) {
+                continue;
+            }
+            for obj in [Objective::overlap(), heavy] {
+                ROOT_BOUNDS.with(|r| r.borrow_mut().clear());
+                let got = top_k(&lt, &ut, &f, obj, 1, Some(s), u64::MAX);
+                let best = brute_force(&lt, &ut, &f, obj, Some(s)).unwrap()[0].cost - obj.w_sing * s as f64;
+                assert!((got.best[0].cost - obj.w_sing * s as f64 - best).abs() < 1e-9);
+                let bounds = ROOT_BOUNDS.with(|r| r.borrow().clone());
+                for &(lam, h) in &bounds {
+                    assert!(h <= best + 1e-9, "seed {seed}: the root bound at multiplier {lam} is {h}, above the best {best}");
+                }
+                let at0 = bounds.iter().find(|b| b.0 == 0.0).map_or(f64::INFINITY, |b| b.1);
+                raised += bounds.iter().any(|b| b.1 > at0 + 1e-6) as usize;
+            }
+        }
+        assert!(raised >= 5, "a multiplier raised the root bound in only {raised} cases");
+        for seed in 1..30u64 {
+            for obj in [Objective::overlap(), heavy] {
+                for more in [1, 2, 3] {
+                    ran += check_at(seed * 6151, 4, obj, Some(more)) as usize;
+                    ran += check_on(seed * 7253, 5, obj, Some(more), true) as usize;
+                }
+            }
+        }
+        assert!(ran >= 100, "only {ran} cases had candidates to compare");
     }
 
     #[test]

@@ -28,10 +28,16 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     ``w_drift Σ_x f(x) drift(x, B_x)``: for each member ``x``, carried on in the same way, how
     far from the nearest member of the other block (of its depth parity) it lands
     (:func:`drift_scores`, ``1 - exp(-d / r)``): a limb that ends is not matched with a branch
-    beside it.
+    beside it. And every matched part pays its area change, ``w_area_change g |ln(a(A) / a(B))|``
+    with ``a`` a block's area (its outer contours minus its holes) and ``g = min(1, r /
+    (cover_radius h))``, ``r`` the equivalent radius of the smaller block: a cross-section large
+    against the spacing keeps its area from slice to slice, so the contours a part joins add up
+    to what they join (a limb's tip or a branch that starts, small against the spacing, may
+    grow or shrink fast).
     Default weights (session 2, tuned on the shared meshes): singular_point 0.6, cover 1,
-    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3; continuation and
-    drift fitted with those fixed (issue 13, ``--cross-validate --fixed-weights``). The weights that the
+    cover_radius 1, overlap 0, distance 0.5, join 0.2, vanish 0.5, buried 3; continuation,
+    drift and area_change fitted with those fixed (issue 13, ``--cross-validate
+    --fixed-weights``). The weights that the
     leave-one-mesh-out protocol of ``benchmarks/topology_accuracy.py --cross-validate`` fits
     score better held out but make the exact search several times slower (``benchmarks/RESULTS.md``).
 
@@ -397,7 +403,7 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
     >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
     >>> it = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(1, 3)])]).interspace(0)
     >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5, continuation=1,
-    ...          drift=0.5)
+    ...          drift=0.5, area_change=0.75)
     >>> best = it.ranked(1, weights=dict(w, cover_radius=1.0)).best
     >>> t = cost_terms(it, [best])
     >>> bool(np.isclose(t[0] @ [w[n] for n in TERMS], best.cost))
