@@ -979,13 +979,13 @@ struct Search<'a> {
     cost: f64,
     s_used: usize,
     pair: Vec<f64>,
-    /// the least a part of three or more members with this spine pays (see `top_k_fixed`)
+    /// the least a part of three or more members with this spine pays (see `top_k_fixed`); the
+    /// bound without free rows charges a spine min(pair, fat3 + λ) (see `rest_bound_duals`)
     fat3: Vec<f64>,
-    /// min(pair, fat3 + lam): the spine costs of the bound without free rows (see
-    /// `rest_bound_duals`)
-    fat: Vec<f64>,
-    /// the Lagrange multiplier of that bound (see `choose_lambda`)
+    /// the Lagrange multiplier λ of that bound at the root (see `choose_lambda`)
     lam: f64,
+    /// the multiplier of each level's nodes (set by their parent's bound)
+    lams: std::cell::RefCell<Vec<f64>>,
     unpaired: [Vec<f64>; 2],
     /// lower bound of each contour's own coverage term and drift in any part
     own: [Vec<f64>; 2],
@@ -1073,6 +1073,8 @@ struct Scratch {
     up: Vec<usize>,
     /// [`Warm::restrict_into`]'s buffer
     map: Vec<usize>,
+    /// the spine costs of the node's bound without free rows (`rest_bound_duals`)
+    fat: Vec<f64>,
 }
 
 const E0: usize = usize::MAX;
@@ -1136,9 +1138,11 @@ impl<'a> Search<'a> {
         da % 2 == db % 2
     }
 
-    /// The Lagrange multiplier of the bound without free rows (`rest_bound_duals`): of
-    /// [`LAMBDAS`], the one whose bound at the root is the largest (0 where it is no better);
-    /// every node then uses it, which keeps its matrix what a child's resumed solution expects.
+    /// The Lagrange multiplier of the bound without free rows (`rest_bound_duals`) at the root:
+    /// of 0 and [`LAMBDAS`], the one whose bound there is the largest. Below the root each node
+    /// takes its parent's, moved up where the parent's bound used more parts of three or more
+    /// than there may be and down where it used fewer (every multiplier ≥ 0 gives a lower
+    /// bound; a child's resumed solution adapts to its matrix, see [`Hungarian::resume`]).
     fn choose_lambda(&mut self) {
         let (m, n) = (self.model.f.m, self.model.f.n);
         let s = self.s;
@@ -1153,7 +1157,7 @@ impl<'a> Search<'a> {
         let (xl, xu) = (m - c, n - c);
         let (lo, up): (Vec<usize>, Vec<usize>) = ((0..m).collect(), (0..n).collect());
         let (mut mat, mut hung) = (Vec::new(), Hungarian::default());
-        let mut fat = self.fat.clone();
+        let mut fat = self.pair.clone();
         let mut best = (0.0, f64::NEG_INFINITY);
         for lam in std::iter::once(0.0).chain(LAMBDAS) {
             for (k, v) in fat.iter_mut().enumerate() {
@@ -1172,9 +1176,6 @@ impl<'a> Search<'a> {
             }
         }
         self.lam = best.0;
-        for (k, v) in self.fat.iter_mut().enumerate() {
-            *v = self.pair[k].min(self.fat3[k] + self.lam);
-        }
     }
 
     /// The bound on the rest, as a min-cost assignment: the `c_rem` matched parts still to come
@@ -1198,7 +1199,7 @@ impl<'a> Search<'a> {
             x.clear();
         }
         let mut guard = self.scratch.borrow_mut();
-        let Scratch { hung, mat, lo, up, map } = &mut *guard;
+        let Scratch { hung, mat, lo, up, map, fat } = &mut *guard;
         lo.clear();
         lo.extend((0..fm).filter(|&i| self.state[0][i].is_none()));
         up.clear();
@@ -1268,11 +1269,31 @@ impl<'a> Search<'a> {
         // (dropping rows and columns of an assignment whose bound is less lam · fr keeps a lower
         // bound: a smaller problem has no more parts of three or more).
         let n2 = p + xu;
-        self.rest_matrix(mat, lo, up, 0, xl, xu, &self.fat);
+        let mut lams = self.lams.borrow_mut();
+        if lams.len() <= level + 1 {
+            lams.resize(level + 2, self.lam);
+        }
+        let lam = lams[level];
+        fat.resize(fm * fnn, BIG);
+        for &i in lo.iter() {
+            for &j in up.iter() {
+                fat[i * fnn + j] = self.pair[i * fnn + j].min(self.fat3[i * fnn + j] + lam);
+            }
+        }
+        self.rest_matrix(mat, lo, up, 0, xl, xu, fat);
         let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
         let a2 = if resumed { hung.resume(n2, mat) } else { hung.solve(n2, mat) };
         own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG);
-        let h2 = a2 - self.lam * fr as f64;
+        let h2 = a2 - lam * fr as f64;
+        if a2 < BIG {
+            // the children's multiplier: up where this bound used more parts of three or more
+            // than there may be, down where fewer
+            let used = (1..=q).filter(|&col| {
+                let r = hung.p[col] - 1;
+                r < p && self.pair[lo[r] * fnn + up[col - 1]] > fat[lo[r] * fnn + up[col - 1]]
+            }).count();
+            lams[level + 1] = if used > fr { lam * 1.5 + 0.05 } else if used < fr { lam / 1.5 } else { lam };
+        }
         if h2 > h {
             let (u2, v2) = (&hung.u, &hung.v);
             for (a, &i) in lo.iter().enumerate() {
@@ -2213,7 +2234,6 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
             }
         }
     }
-    let fat: Vec<f64> = pair.iter().zip(&fat3).map(|(p, q)| p.min(*q)).collect();
     let unpaired = [
         (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i] + own[0][i])).collect(),
         (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j] + own[1][j])).collect(),
@@ -2258,8 +2278,8 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         s_used: 0,
         pair,
         fat3,
-        fat,
         lam: 0.0,
+        lams: Default::default(),
         unpaired,
         own,
         spine,
