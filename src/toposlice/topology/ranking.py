@@ -103,7 +103,7 @@ EXACT_CONTOURS = 48
 #: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
 #: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
 #: and weights with the number of singular points chosen by the objective.
-CALIBRATION = (-0.7875783217995571, 3.102177586062101, -0.13227326260009914)
+CALIBRATION = (-0.5256747860322818, 3.1215050630899284, -0.0005678310049357905)
 MARGIN_CAP = 50.0
 
 

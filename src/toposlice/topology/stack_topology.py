@@ -260,7 +260,7 @@ class ConstrainedChoice:
 #: coefficients of :func:`toposlice.topology.ranking.confidence_from_margin` fitted on the
 #: margins in context of the cross-validation's meshes
 #: (``benchmarks/topology_accuracy.py --cross-validate --fixed-weights``, "in context").
-CALIBRATION_IN_CONTEXT = (0.23340840801736737, 2.3719695360248196, 0.08652029530961071)
+CALIBRATION_IN_CONTEXT = (0.288925687130359, 2.6654502857088236, 0.07559509882564666)
 #: How many candidates of each interspace the ranking in context starts from (the lists the
 #: cross-validation calibrated its confidence on).
 IN_CONTEXT_LISTS = 20
@@ -444,7 +444,7 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 #:   holes only) costs nothing.
 #:
 #: Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0, "speck": 1.0}
+PRICES = {"handle": 0.0, "short_handle": 2.0, "component": 2.0, "speck": 1.0}
 
 
 def _check_prices(prices) -> dict:
