@@ -988,6 +988,13 @@ struct Search<'a> {
     lam: f64,
     /// the multiplier of each level's nodes (set by their parent's bound)
     lams: std::cell::RefCell<Vec<f64>>,
+    /// the multiplier μ of "no more parts of three or more than extras that join a part" in
+    /// the same bound at each level (0 at the root; see `rest_bound_duals`)
+    mus: std::cell::RefCell<Vec<f64>>,
+    /// what an extra contour pays as it vanishes (`e0c`) or joins a part (`joinc`, half its
+    /// nearest join and its own share); `unpaired` is the least of the two
+    e0c: [Vec<f64>; 2],
+    joinc: [Vec<f64>; 2],
     unpaired: [Vec<f64>; 2],
     /// lower bound of each contour's own coverage term and drift in any part
     own: [Vec<f64>; 2],
@@ -1077,6 +1084,8 @@ struct Scratch {
     map: Vec<usize>,
     /// the spine costs of the node's bound without free rows (`rest_bound_duals`)
     fat: Vec<f64>,
+    /// the extras' costs of that bound
+    unp: [Vec<f64>; 2],
 }
 
 const E0: usize = usize::MAX;
@@ -1165,7 +1174,7 @@ impl<'a> Search<'a> {
             for (k, v) in fat.iter_mut().enumerate() {
                 *v = self.pair[k].min(self.fat3[k] + lam);
             }
-            self.rest_matrix(&mut mat, &lo, &up, 0, xl, xu, &fat);
+            self.rest_matrix(&mut mat, &lo, &up, 0, xl, xu, &fat, &self.unpaired);
             let a = hung.solve(m + xu, &mat);
             if !(a < BIG) {
                 return;
@@ -1201,7 +1210,7 @@ impl<'a> Search<'a> {
             x.clear();
         }
         let mut guard = self.scratch.borrow_mut();
-        let Scratch { hung, mat, lo, up, map, fat } = &mut *guard;
+        let Scratch { hung, mat, lo, up, map, fat, unp } = &mut *guard;
         lo.clear();
         lo.extend((0..fm).filter(|&i| self.state[0][i].is_none()));
         up.clear();
@@ -1219,7 +1228,7 @@ impl<'a> Search<'a> {
         node.s_rem = s_rem;
         let n = p + fr + xu;
         debug_assert_eq!(n, q + fr + xl);
-        self.rest_matrix(mat, lo, up, fr, xl, xu, &self.pair);
+        self.rest_matrix(mat, lo, up, fr, xl, xu, &self.pair, &self.unpaired);
         // (resumed from the parent node's solution where there is one: the child's problem is
         // the parent's without the rows and columns of what was placed)
         let level = self.level;
@@ -1263,26 +1272,47 @@ impl<'a> Search<'a> {
         // The same bound without free rows, every spine paying its pair's cost as a part of its
         // own, or at least `fat3` (its own coverage terms, its distance term and half a join:
         // the least a part of three or more members with that spine pays, see `top_k_fixed`)
-        // plus `lam`, the Lagrange multiplier of "at most `fr` parts of three or more": each of
-        // those takes a singular point of the `s_rem` left. Any assignment of a completion
-        // then costs at most its cost + lam · (its parts of three or more), at most
-        // + lam · fr, so the assignment's optimum less lam · fr is a lower bound, for any
-        // lam ≥ 0 (`choose_lambda`). The larger of the two bounds is kept, with its duals
-        // (dropping rows and columns of an assignment whose bound is less lam · fr keeps a lower
-        // bound: a smaller problem has no more parts of three or more).
+        // plus two Lagrange multipliers, each for a count that a completion cannot exceed:
+        // - `lam`, of "at most `fr` parts of three or more" (each takes a singular point of the
+        //   `s_rem` left);
+        // - `mu`, of "no more parts of three or more than extras that join a part" (each has a
+        //   member beside its spine pair): an extra pays the least of vanishing (`e0c`) and
+        //   joining (`joinc`) less `mu`.
+        // A completion's assignment then costs at most its cost + lam · (its parts of three or
+        // more) + mu · (those parts − its joining extras) ≤ its cost + lam · fr, so the
+        // assignment's optimum less lam · fr is a lower bound, for any lam, mu ≥ 0 (`lam` from
+        // `choose_lambda` at the root, `mu` 0 there; each node's children move both toward
+        // what its solution used). The larger of the two bounds is kept, with its duals
+        // (dropping rows and columns keeps a lower bound: a smaller problem has no more parts
+        // of three or more, and the same inequalities).
         let n2 = p + xu;
         let mut lams = self.lams.borrow_mut();
         if lams.len() <= level + 1 {
             lams.resize(level + 2, self.lam);
         }
         let lam = lams[level];
+        #[cfg(test)]
+        let lam = FORCE_MULTIPLIERS.with(|f| f.get()).map_or(lam, |(l, _)| l);
+        let mut mus = self.mus.borrow_mut();
+        if mus.len() <= level + 1 {
+            mus.resize(level + 2, 0.0);
+        }
+        let mu = mus[level];
+        #[cfg(test)]
+        let mu = FORCE_MULTIPLIERS.with(|f| f.get()).map_or(mu, |(_, m)| m);
         fat.resize(fm * fnn, BIG);
         for &i in lo.iter() {
             for &j in up.iter() {
-                fat[i * fnn + j] = self.pair[i * fnn + j].min(self.fat3[i * fnn + j] + lam);
+                fat[i * fnn + j] = self.pair[i * fnn + j].min(self.fat3[i * fnn + j] + lam + mu);
             }
         }
-        self.rest_matrix(mat, lo, up, 0, xl, xu, fat);
+        for (sd, len) in [(0, fm), (1, fnn)] {
+            unp[sd].resize(len, 0.0);
+            for x in 0..len {
+                unp[sd][x] = self.e0c[sd][x].min(self.joinc[sd][x] - mu);
+            }
+        }
+        self.rest_matrix(mat, lo, up, 0, xl, xu, fat, unp);
         let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
         let a2 = if resumed { hung.resume(n2, mat) } else { hung.solve(n2, mat) };
         own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG);
@@ -1294,7 +1324,21 @@ impl<'a> Search<'a> {
                 let r = hung.p[col] - 1;
                 r < p && self.pair[lo[r] * fnn + up[col - 1]] > fat[lo[r] * fnn + up[col - 1]]
             }).count();
+            // the extras that join a part: lower ones in the extra columns, upper ones in the
+            // extra rows
+            let joins = (1..=n2).filter(|&col| {
+                let r = hung.p[col] - 1;
+                if r < p && col > q {
+                    self.joinc[0][lo[r]] - mu < self.e0c[0][lo[r]]
+                } else if r >= p && col <= q {
+                    self.joinc[1][up[col - 1]] - mu < self.e0c[1][up[col - 1]]
+                } else {
+                    false
+                }
+            }).count();
             lams[level + 1] = if used > fr { lam * 1.5 + 0.05 } else if used < fr { lam / 1.5 } else { lam };
+            // (`used > joins`: the solution broke the inequality `mu` prices)
+            mus[level + 1] = if used > joins { mu * 1.5 + 0.05 } else if used < joins { mu / 1.5 } else { mu };
         }
         if h2 > h {
             let (u2, v2) = (&hung.u, &hung.v);
@@ -1389,7 +1433,8 @@ impl<'a> Search<'a> {
     /// `xl` lower-extra columns. A lower and an upper contour pay `spine_pair` as a part's spine,
     /// a contour with a free row or column its `spine` share, an extra its `unpaired` cost.
     #[allow(clippy::too_many_arguments)]
-    fn rest_matrix(&self, c: &mut Vec<f64>, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64]) {
+    fn rest_matrix(&self, c: &mut Vec<f64>, lo: &[usize], up: &[usize], fr: usize, xl: usize, xu: usize, spine_pair: &[f64],
+                   unpaired: &[Vec<f64>; 2]) {
         let (p, q, fnn) = (lo.len(), up.len(), self.model.f.n);
         let n = p + fr + xu;
         c.clear();
@@ -1403,7 +1448,7 @@ impl<'a> Search<'a> {
                 c[r + q + k] = self.spine[0][i];
             }
             for k in 0..xl {
-                c[r + q + fr + k] = self.unpaired[0][i];
+                c[r + q + fr + k] = unpaired[0][i];
             }
         }
         for k in 0..fr {
@@ -1416,7 +1461,7 @@ impl<'a> Search<'a> {
         for k in 0..xu {
             let r = (p + fr + k) * n;
             for (b, &j) in up.iter().enumerate() {
-                c[r + b] = self.unpaired[1][j];
+                c[r + b] = unpaired[1][j];
             }
         }
     }
@@ -2142,6 +2187,8 @@ fn topped_up(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
 thread_local! {
     /// (multiplier, bound) of every root bound `choose_lambda` computes (for the tests)
     static ROOT_BOUNDS: std::cell::RefCell<Vec<(f64, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// (lam, mu) every node's bound without free rows uses, where set (for the tests)
+    static FORCE_MULTIPLIERS: std::cell::Cell<Option<(f64, f64)>> = const { std::cell::Cell::new(None) };
 }
 
 /// The Lagrange multipliers the search tries at its root for the bound without free rows
@@ -2236,10 +2283,10 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
             }
         }
     }
-    let unpaired = [
-        (0..m).map(|i| model.e0_cost(0, i).min(0.5 * sobj.w_join * nn[0][i] + own[0][i])).collect(),
-        (0..n).map(|j| model.e0_cost(1, j).min(0.5 * sobj.w_join * nn[1][j] + own[1][j])).collect(),
-    ];
+    let e0c: [Vec<f64>; 2] = [(0..m).map(|i| model.e0_cost(0, i)).collect(), (0..n).map(|j| model.e0_cost(1, j)).collect()];
+    let joinc: [Vec<f64>; 2] = [(0..m).map(|i| 0.5 * sobj.w_join * nn[0][i] + own[0][i]).collect(),
+                                (0..n).map(|j| 0.5 * sobj.w_join * nn[1][j] + own[1][j]).collect()];
+    let unpaired: [Vec<f64>; 2] = [0, 1].map(|sd| e0c[sd].iter().zip(&joinc[sd]).map(|(a, b)| a.min(*b)).collect());
     let descendants = [lower, upper].map(|t| {
         (0..t.len()).map(|j| {
             let mut out = Vec::new();
@@ -2282,6 +2329,9 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         fat3,
         lam: 0.0,
         lams: Default::default(),
+        mus: Default::default(),
+        e0c,
+        joinc,
         unpaired,
         own,
         spine,
@@ -2750,6 +2800,16 @@ mod tests {
             }
         }
         assert!(raised >= 5, "a multiplier raised the root bound in only {raised} cases");
+        // any multipliers ≥ 0 at every node keep the search exact
+        for (lam, mu) in [(0.0, 1.0), (2.0, 0.5), (0.5, 3.0)] {
+            FORCE_MULTIPLIERS.with(|f| f.set(Some((lam, mu))));
+            for seed in 1..12u64 {
+                for more in [1, 2] {
+                    ran += check_on(seed * 7253, 5, heavy, Some(more), true) as usize;
+                }
+            }
+            FORCE_MULTIPLIERS.with(|f| f.set(None));
+        }
         for seed in 1..30u64 {
             for obj in [Objective::overlap(), heavy] {
                 for more in [1, 2, 3] {
