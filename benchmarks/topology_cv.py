@@ -178,10 +178,7 @@ def coordinate_search(start: dict, names, trials, score, rounds: int, log=None) 
 #: from.
 CONTINUATION_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
 DRIFT_GRID = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
-#: (Capped at 0.5: with 0.75, which every fold but one chose from a grid up to 2, the exact
-#: top-20 of 12 mixed circles against 12 took up to 655 ms against its 300 ms target, see
-#: RESULTS.md; at 0.5, 265 ms.)
-AREA_GRID = (0.0, 0.25, 0.5)
+AREA_GRID = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 
 
 def fit_continuation(items, fixed: dict) -> dict:
@@ -353,18 +350,12 @@ def cut_hits(cuts, ci, lists, radius, tag) -> np.ndarray:
 
 def fit_prices(cuts, train, lists_of, radius, tag):
     """The grid point with the most true (components, genus) on ``train``: ``(prices, hits)``.
-    Ties go to the largest short-handle price, then to the point listed first (the smaller
-    prices): a handle seen on one slice only is the mark of a wrong join (see
-    ``stack_topology.PRICES``), so of prices that do equally well on the meshes the one that
-    asks such a handle for the most evidence is kept. (Ties to the smaller prices alone gave
-    short_handle 2.0 where 2.0 and 3.0 tie on every mesh, and a short handle in the breast
-    Lt Lung.)"""
+    Ties go to the point listed first (the smaller prices). (Ties to the largest short-handle
+    price instead were run once, see RESULTS.md: held out, worse on every figure.)"""
     total = sum(cut_hits(cuts, ci, lists_of(ci), radius, tag).astype(int)
                 for ci in train if cuts[ci].truth_cg is not None)
-    grid = price_grid()
-    best = int(np.max(total))
-    k = max((k for k in range(len(grid)) if total[k] == best), key=lambda k: (grid[k]["short_handle"], -k))
-    return grid[k], int(total[k])
+    k = int(np.argmax(total))
+    return price_grid()[k], int(total[k])
 
 
 def refit_prices(cuts, train, lists_of, start: dict, tag, rounds: int = 2) -> dict:

@@ -77,10 +77,10 @@ pub const CONTINUATION_WEIGHT: f64 = 1.5;
 /// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
 pub const DRIFT_WEIGHT: f64 = 0.75;
 /// The default weight of a matched part's area change (see [`Objective::w_area`]), fitted by
-/// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh, at
-/// most 0.5 (heavier, the exact search is several times slower on contours of mixed sizes:
-/// pairs cost more, and its bound charges parts of three or more no area change).
-pub const AREA_CHANGE_WEIGHT: f64 = 0.5;
+/// `benchmarks/topology_accuracy.py --cross-validate --fixed-weights` on every shared mesh.
+/// (It slows the exact search on contours of mixed sizes: pairs cost more, and its bound
+/// charges parts of three or more no area change; see benchmarks/RESULTS.md.)
+pub const AREA_CHANGE_WEIGHT: f64 = 0.75;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];

@@ -403,7 +403,7 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
     >>> sq = lambda x, s: [[x, 0], [x + s, 0], [x + s, s], [x, s]]
     >>> it = ContourStack.from_slices([(0.0, [sq(0, 4)]), (2.0, [sq(1, 3)])]).interspace(0)
     >>> w = dict(singular_point=0.6, overlap=0, cover=1, buried=3, join=0.2, vanish=0.5, distance=0.5, continuation=1,
-    ...          drift=0.5, area_change=0.5)
+    ...          drift=0.5, area_change=0.75)
     >>> best = it.ranked(1, weights=dict(w, cover_radius=1.0)).best
     >>> t = cost_terms(it, [best])
     >>> bool(np.isclose(t[0] @ [w[n] for n in TERMS], best.cost))
