@@ -12,6 +12,7 @@ the fitted weights, never from a pool.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 
@@ -187,14 +188,12 @@ def fit_continuation(items, fixed: dict) -> dict:
     the truth first most often on the training pools (then within the top 5; ties to the
     smaller weights, continuation first, then the drift)."""
     best, best_s = None, None
-    for c in CONTINUATION_GRID:
-        for d in DRIFT_GRID:
-            for a in AREA_GRID:
-                w = dict(fixed, continuation=c, drift=d, area_change=a)
-                r = pool_ranks(items, w)
-                s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
-                if best_s is None or s > best_s:
-                    best, best_s = w, s
+    for c, d, a in itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID):
+        w = dict(fixed, continuation=c, drift=d, area_change=a)
+        r = pool_ranks(items, w)
+        s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
+        if best_s is None or s > best_s:
+            best, best_s = w, s
     return best
 
 

@@ -421,11 +421,16 @@ impl Model<'_> {
 
     /// Factor of a contour's uncovered fraction (see [`Objective::cover_radius`]).
     pub fn cover_scale(&self, side: usize, x: usize) -> f64 {
+        self.scale_of_area(self.f.area[side][x])
+    }
+
+    /// min(1, r / (κ h)) of a region of area `a`, r = √(a / π) its equivalent radius (1 where
+    /// κ = `cover_radius` ≤ 0): how much a region's cover and area change count.
+    fn scale_of_area(&self, a: f64) -> f64 {
         if self.obj.cover_radius <= 0.0 {
             return 1.0;
         }
-        let r = (self.f.area[side][x] / std::f64::consts::PI).sqrt();
-        (r / (self.obj.cover_radius * self.f.h)).min(1.0)
+        ((a / std::f64::consts::PI).sqrt() / (self.obj.cover_radius * self.f.h)).min(1.0)
     }
 
     /// Nearest-neighbour join weight of a contour on its side (a lower bound of its MST edge).
@@ -535,9 +540,7 @@ impl Model<'_> {
         if !(small > 0.0) {
             return 0.0;
         }
-        let r = (small / std::f64::consts::PI).sqrt();
-        let scale = if self.obj.cover_radius <= 0.0 { 1.0 } else { (r / (self.obj.cover_radius * self.f.h)).min(1.0) };
-        scale * (a / b).ln().abs()
+        self.scale_of_area(small) * (a / b).ln().abs()
     }
 
     /// Fraction of contour `x`'s interior that the other slice covers with the same kind of
@@ -986,11 +989,10 @@ struct Search<'a> {
     fat3: Vec<f64>,
     /// the Lagrange multiplier λ of that bound at the root (see `choose_lambda`)
     lam: f64,
-    /// the multiplier of each level's nodes (set by their parent's bound)
-    lams: std::cell::RefCell<Vec<f64>>,
-    /// the multiplier μ of "no more parts of three or more than extras that join a part" in
-    /// the same bound at each level (0 at the root; see `rest_bound_duals`)
-    mus: std::cell::RefCell<Vec<f64>>,
+    /// the multipliers (λ, μ) of each level's nodes, set by their parent's bound; μ is that of
+    /// "no more parts of three or more than extras that join a part", 0 at the root (see
+    /// `rest_bound_duals`)
+    multipliers: std::cell::RefCell<Vec<(f64, f64)>>,
     /// what an extra contour pays as it vanishes (`e0c`) or joins a part (`joinc`, half its
     /// nearest join and its own share); `unpaired` is the least of the two
     e0c: [Vec<f64>; 2],
@@ -1168,12 +1170,10 @@ impl<'a> Search<'a> {
         let (xl, xu) = (m - c, n - c);
         let (lo, up): (Vec<usize>, Vec<usize>) = ((0..m).collect(), (0..n).collect());
         let (mut mat, mut hung) = (Vec::new(), Hungarian::default());
-        let mut fat = self.pair.clone();
+        let mut fat = Vec::new();
         let mut best = (0.0, f64::NEG_INFINITY);
         for lam in std::iter::once(0.0).chain(LAMBDAS) {
-            for (k, v) in fat.iter_mut().enumerate() {
-                *v = self.pair[k].min(self.fat3[k] + lam);
-            }
+            self.spine_costs(&mut fat, &lo, &up, lam, 0.0);
             self.rest_matrix(&mut mat, &lo, &up, 0, xl, xu, &fat, &self.unpaired);
             let a = hung.solve(m + xu, &mat);
             if !(a < BIG) {
@@ -1187,6 +1187,19 @@ impl<'a> Search<'a> {
             }
         }
         self.lam = best.0;
+    }
+
+    /// The spine costs of the bound without free rows (see `rest_bound_duals`) of the pairs of
+    /// `lo` × `up`: min(pair, fat3 + λ + μ), what the multipliers charge a part of three or
+    /// more.
+    fn spine_costs(&self, out: &mut Vec<f64>, lo: &[usize], up: &[usize], lam: f64, mu: f64) {
+        let fnn = self.model.f.n;
+        out.resize(self.model.f.m * fnn, BIG);
+        for &i in lo {
+            for &j in up {
+                out[i * fnn + j] = self.pair[i * fnn + j].min(self.fat3[i * fnn + j] + lam + mu);
+            }
+        }
     }
 
     /// The bound on the rest, as a min-cost assignment: the `c_rem` matched parts still to come
@@ -1286,29 +1299,17 @@ impl<'a> Search<'a> {
         // (dropping rows and columns keeps a lower bound: a smaller problem has no more parts
         // of three or more, and the same inequalities).
         let n2 = p + xu;
-        let mut lams = self.lams.borrow_mut();
-        if lams.len() <= level + 1 {
-            lams.resize(level + 2, self.lam);
+        let mut multipliers = self.multipliers.borrow_mut();
+        if multipliers.len() <= level + 1 {
+            multipliers.resize(level + 2, (self.lam, 0.0));
         }
-        let lam = lams[level];
+        let (lam, mu) = multipliers[level];
         #[cfg(test)]
-        let lam = FORCE_MULTIPLIERS.with(|f| f.get()).map_or(lam, |(l, _)| l);
-        let mut mus = self.mus.borrow_mut();
-        if mus.len() <= level + 1 {
-            mus.resize(level + 2, 0.0);
-        }
-        let mu = mus[level];
-        #[cfg(test)]
-        let mu = FORCE_MULTIPLIERS.with(|f| f.get()).map_or(mu, |(_, m)| m);
-        fat.resize(fm * fnn, BIG);
-        for &i in lo.iter() {
-            for &j in up.iter() {
-                fat[i * fnn + j] = self.pair[i * fnn + j].min(self.fat3[i * fnn + j] + lam + mu);
-            }
-        }
-        for (sd, len) in [(0, fm), (1, fnn)] {
-            unp[sd].resize(len, 0.0);
-            for x in 0..len {
+        let (lam, mu) = FORCE_MULTIPLIERS.with(|f| f.get()).unwrap_or((lam, mu));
+        self.spine_costs(fat, lo, up, lam, mu);
+        for (sd, members) in [(0, &*lo), (1, &*up)] {
+            unp[sd].resize(if sd == 0 { fm } else { fnn }, 0.0);
+            for &x in members {
                 unp[sd][x] = self.e0c[sd][x].min(self.joinc[sd][x] - mu);
             }
         }
@@ -1326,19 +1327,15 @@ impl<'a> Search<'a> {
             }).count();
             // the extras that join a part: lower ones in the extra columns, upper ones in the
             // extra rows
+            let joining = |sd: usize, x: usize| unp[sd][x] < self.e0c[sd][x];
             let joins = (1..=n2).filter(|&col| {
                 let r = hung.p[col] - 1;
-                if r < p && col > q {
-                    self.joinc[0][lo[r]] - mu < self.e0c[0][lo[r]]
-                } else if r >= p && col <= q {
-                    self.joinc[1][up[col - 1]] - mu < self.e0c[1][up[col - 1]]
-                } else {
-                    false
-                }
+                (r < p && col > q && joining(0, lo[r])) || (r >= p && col <= q && joining(1, up[col - 1]))
             }).count();
-            lams[level + 1] = if used > fr { lam * 1.5 + 0.05 } else if used < fr { lam / 1.5 } else { lam };
-            // (`used > joins`: the solution broke the inequality `mu` prices)
-            mus[level + 1] = if used > joins { mu * 1.5 + 0.05 } else if used < joins { mu / 1.5 } else { mu };
+            // toward the count each prices: `fr` for λ, the joining extras for μ (`used >
+            // joins`: the solution broke the inequality μ prices)
+            let toward = |x: f64, have: usize, may: usize| if have > may { x * 1.5 + 0.05 } else if have < may { x / 1.5 } else { x };
+            multipliers[level + 1] = (toward(lam, used, fr), toward(mu, used, joins));
         }
         if h2 > h {
             let (u2, v2) = (&hung.u, &hung.v);
@@ -2328,8 +2325,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         pair,
         fat3,
         lam: 0.0,
-        lams: Default::default(),
-        mus: Default::default(),
+        multipliers: Default::default(),
         e0c,
         joinc,
         unpaired,
