@@ -369,6 +369,7 @@ pub fn continuation(beyond: &[Vec<Pt>], beyond_depth: &[usize], mid: &[Vec<Pt>],
 }
 
 /// Cost model: the objective evaluated on parts.
+#[derive(Clone, Copy)]
 pub struct Model<'a> {
     pub f: &'a Features,
     pub obj: Objective,
@@ -1042,7 +1043,151 @@ struct Search<'a> {
     warm: std::cell::RefCell<Vec<[Warm; 2]>>,
     /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
     part_memo: Option<std::collections::HashMap<(u64, u64), f64, std::hash::BuildHasherDefault<MaskHasher>>>,
+    /// the best list, the k-th cost and the root's next option, shared by the workers of a
+    /// search on several threads (see [`Shared`]); None: the search's own `best`
+    shared: Option<std::sync::Arc<Shared>>,
+    /// the nodes this worker has added to `Shared::nodes`
+    nodes_told: u64,
+    /// the nodes a worker takes before it may publish a node ([`PARALLEL_AFTER_NODES`]; fewer
+    /// in tests)
+    parallel_after: u64,
 }
+
+/// What the workers of one search on several threads share (`search_fixed`).
+///
+/// The search starts on one thread; the other workers wait. Once a worker has taken
+/// [`PARALLEL_AFTER_NODES`] nodes, a node of the first [`PUBLISH_LEVELS`] levels whose options
+/// it goes through while another worker waits is published (`open`): its options not yet
+/// taken, and what is placed above it. From then on every worker that works at that node
+/// takes its options one at a time (`OpenNode::next`), each option once. A worker with
+/// nothing to do takes an option of the shallowest open node left. Every worker prunes by the
+/// k-th best any of them has found (`kth`, the bits of the f64 that [`Search::kth`] returns,
+/// which only falls). A subtree is cut only where none of its candidates can enter the k best
+/// of what has been found, and every option of a node is taken by one worker, so the top k of
+/// all the workers' leaves are the top k of the search on one thread.
+struct Shared {
+    best: std::sync::Mutex<Vec<Ranked>>,
+    kth: std::sync::atomic::AtomicU64,
+    /// set by a worker that stopped (node limit or deadline): the others stop too
+    stop: std::sync::atomic::AtomicBool,
+    /// the nodes of every worker, as each has reported them (every 256 ticks), against the
+    /// search's node limit
+    nodes: std::sync::atomic::AtomicU64,
+    work: std::sync::Mutex<Work>,
+    wake: std::sync::Condvar,
+    /// workers waiting for an open node (read without the lock, to decide to publish one)
+    idle: std::sync::atomic::AtomicUsize,
+}
+
+/// The open nodes of a search on several threads, and who is busy (see [`Shared`]).
+#[derive(Default)]
+struct Work {
+    open: Vec<std::sync::Arc<OpenNode>>,
+    /// workers not waiting
+    busy: usize,
+    /// every worker has left, or one stopped
+    finished: bool,
+}
+
+/// A node whose options any worker may take (see [`Shared`]): its options (as
+/// [`Search::dfs`] lists them), the next one to take, and the search's state at the node.
+struct OpenNode {
+    options: Options,
+    next: std::sync::atomic::AtomicUsize,
+    pos: usize,
+    level: usize,
+    state: [Vec<Option<usize>>; 2],
+    parts: Vec<(Vec<usize>, Vec<usize>)>,
+    cost: f64,
+    s_used: usize,
+    /// the multipliers of the levels down to the node's children
+    multipliers: Vec<(f64, f64)>,
+}
+
+impl OpenNode {
+    fn left(&self) -> bool {
+        self.next.load(std::sync::atomic::Ordering::Relaxed) < self.options.list.len()
+    }
+}
+
+/// The first levels of the search tree (the root is 0) whose nodes may be published to the
+/// other workers of a search on several threads (see [`Shared`]): deeper ones have too little
+/// below them.
+const PUBLISH_LEVELS: usize = 3;
+
+
+/// Ends a search on several threads for every worker if the worker that holds it unwinds (a
+/// bug): the others would wait for it for ever.
+struct Ending<'s>(&'s Shared);
+
+impl Drop for Ending<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.finish();
+        }
+    }
+}
+
+impl Shared {
+    fn new(best: Vec<Ranked>, kth: f64, workers: usize) -> Self {
+        Shared {
+            kth: std::sync::atomic::AtomicU64::new(kth.to_bits()),
+            best: std::sync::Mutex::new(best),
+            stop: std::sync::atomic::AtomicBool::new(false),
+            nodes: std::sync::atomic::AtomicU64::new(0),
+            work: std::sync::Mutex::new(Work { busy: workers, ..Default::default() }),
+            wake: std::sync::Condvar::new(),
+            idle: std::sync::atomic::AtomicUsize::new(0),
+        }
+    }
+
+    fn work(&self) -> std::sync::MutexGuard<'_, Work> {
+        self.work.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Opens a node to the other workers.
+    fn publish(&self, node: std::sync::Arc<OpenNode>) {
+        let mut w = self.work();
+        w.open.retain(|o| o.left());
+        w.open.push(node);
+        self.wake.notify_all();
+    }
+
+    /// The shallowest open node with options left, once there is one; None once the search
+    /// has ended (no worker busy and no option left, or a worker stopped).
+    fn wait_for_work(&self) -> Option<std::sync::Arc<OpenNode>> {
+        let mut w = self.work();
+        w.busy -= 1;
+        loop {
+            w.open.retain(|o| o.left());
+            if w.finished {
+                return None;
+            }
+            if let Some(o) = w.open.iter().min_by_key(|o| o.level) {
+                let o = o.clone();
+                w.busy += 1;
+                return Some(o);
+            }
+            if w.busy == 0 {
+                w.finished = true;
+                self.wake.notify_all();
+                return None;
+            }
+            self.idle.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            w = self.wake.wait(w).unwrap_or_else(|e| e.into_inner());
+            self.idle.fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+
+    /// Ends the search for every worker (one stopped).
+    fn finish(&self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        let mut w = self.work();
+        w.finished = true;
+        self.wake.notify_all();
+    }
+}
+
 
 /// The most part costs a search remembers (about 40 bytes each).
 const PART_MEMO_ENTRIES: usize = 1 << 20;
@@ -1141,8 +1286,84 @@ struct Node {
 
 
 impl<'a> Search<'a> {
+    /// A worker of a search on several threads: this search's data, empty buffers, the
+    /// search's part costs so far, the root's multiplier, and the shared best.
+    fn worker(&self, node_limit: u64, shared: std::sync::Arc<Shared>) -> Search<'a> {
+        let (m, n) = (self.model.f.m, self.model.f.n);
+        Search {
+            model: self.model,
+            truth: self.truth,
+            offset: self.offset,
+            trees: self.trees,
+            k: self.k,
+            s: self.s,
+            node_limit,
+            deadline: self.deadline,
+            ticks: 0,
+            nodes: 0,
+            leaves: 0,
+            stopped: false,
+            order: self.order.clone(),
+            state: [vec![None; m], vec![None; n]],
+            parts: Vec::new(),
+            cost: 0.0,
+            s_used: 0,
+            pair: self.pair.clone(),
+            fat3: self.fat3.clone(),
+            lam: self.lam,
+            multipliers: Default::default(),
+            e0c: self.e0c.clone(),
+            joinc: self.joinc.clone(),
+            unpaired: self.unpaired.clone(),
+            own: self.own.clone(),
+            spine: self.spine.clone(),
+            nn: self.nn.clone(),
+            best: Vec::new(),
+            descendants: self.descendants.clone(),
+            rank_pos: self.rank_pos.clone(),
+            block_ctx: None,
+            rmap: Default::default(),
+            qpar: Default::default(),
+            parent_part: Default::default(),
+            below_parts: Default::default(),
+            pools: Default::default(),
+            spare_members: Vec::new(),
+            allow: Default::default(),
+            critical: Default::default(),
+            allow_ready: false,
+            pair_ok: vec![true; m * n],
+            scratch: Default::default(),
+            spare: Default::default(),
+            reach_buf: Default::default(),
+            spare_options: Default::default(),
+            level: 0,
+            warm: Default::default(),
+            part_memo: self.part_memo.clone(),
+            shared: Some(shared),
+            nodes_told: 0,
+            parallel_after: self.parallel_after,
+        }
+    }
+
     fn kth(&self) -> f64 {
-        if self.best.len() < self.k { f64::INFINITY } else { self.best[self.k - 1].cost - self.offset + 1e-9 }
+        if let Some(sh) = &self.shared {
+            return f64::from_bits(sh.kth.load(std::sync::atomic::Ordering::Relaxed));
+        }
+        Self::kth_of(&self.best, self.k, self.offset)
+    }
+
+    fn kth_of(best: &[Ranked], k: usize, offset: f64) -> f64 {
+        if best.len() < k { f64::INFINITY } else { best[k - 1].cost - offset + 1e-9 }
+    }
+
+    /// Enters a complete candidate into the k best (once: a worker may find what the search
+    /// before it had found).
+    fn enter(best: &mut Vec<Ranked>, k: usize, r: Ranked) {
+        let pos = best.partition_point(|x| x.cmp_rank(&r) == Ordering::Less);
+        if pos < k && best.get(pos).is_none_or(|x| x.cmp_rank(&r) != Ordering::Equal) {
+            best.insert(pos, r);
+            best.truncate(k);
+        }
     }
 
     fn parity_ok(&self, a: &[usize], b: &[usize]) -> bool {
@@ -1531,10 +1752,13 @@ impl<'a> Search<'a> {
         ];
         let cost = canonical_cost(&self.truth, &parts, &e0);
         let r = Ranked { cost, singularities: s, parts, e0 };
-        let pos = self.best.partition_point(|x| x.cmp_rank(&r) == Ordering::Less);
-        if pos < self.k {
-            self.best.insert(pos, r);
-            self.best.truncate(self.k);
+        match &self.shared {
+            None => Self::enter(&mut self.best, self.k, r),
+            Some(sh) => {
+                let mut best = sh.best.lock().unwrap_or_else(|e| e.into_inner());
+                Self::enter(&mut best, self.k, r);
+                sh.kth.store(Self::kth_of(&best, self.k, self.offset).to_bits(), std::sync::atomic::Ordering::Relaxed);
+            }
         }
     }
 
@@ -1663,7 +1887,7 @@ impl<'a> Search<'a> {
         }
         self.nodes += 1;
         if self.nodes > self.node_limit || self.out_of_time() {
-            self.stopped = true;
+            self.stop();
             return;
         }
         let (side, e) = self.order[pos];
@@ -1756,65 +1980,154 @@ impl<'a> Search<'a> {
         self.spare.borrow_mut().push(node);
         options.list.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
 
-        for k in 0..options.list.len() {
-            let (bound, part, c, ds) = options.list[k];
+        // (a search on several threads: once another worker waits, the options not taken yet
+        // are published, and this worker takes them one at a time as the others do)
+        let publish = self.shared.is_some() && self.level <= PUBLISH_LEVELS;
+        let mut open: Option<std::sync::Arc<OpenNode>> = None;
+        let mut k = 0;
+        loop {
+            let opts = open.as_ref().map_or(&options, |o| &o.options);
+            let at = match &open {
+                None => {
+                    k += 1;
+                    k - 1
+                }
+                Some(o) => o.next.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            };
+            if at >= opts.list.len() {
+                break;
+            }
+            let (bound, part, c, ds) = opts.list[at];
             if self.stopped || bound > self.kth() {
                 break;
             }
-            match part {
-                None => {
-                    self.state[side][e] = Some(E0);
-                    for &d in &self.descendants[side][e] {
-                        self.state[side][d] = Some(E0);
-                    }
-                    self.cost += c;
-                    self.s_used += ds;
-                    self.level += 1;
-                    self.dfs(pos + 1);
-                    self.level -= 1;
-                    self.s_used -= ds;
-                    self.cost -= c;
-                    for &d in &self.descendants[side][e] {
-                        self.state[side][d] = None;
-                    }
-                    self.state[side][e] = None;
-                }
-                Some((start, na, nb)) => {
-                    let mut a = self.spare_members.pop().unwrap_or_default();
-                    let mut b = self.spare_members.pop().unwrap_or_default();
-                    a.clear();
-                    a.extend_from_slice(&options.arena[start..start + na]);
-                    b.clear();
-                    b.extend_from_slice(&options.arena[start + na..start + na + nb]);
-                    let pid = self.parts.len();
-                    let (lo, up) = if side == 0 { (a, b) } else { (b, a) };
-                    for &x in &lo {
-                        self.state[0][x] = Some(pid);
-                    }
-                    for &x in &up {
-                        self.state[1][x] = Some(pid);
-                    }
-                    self.cost += c;
-                    self.s_used += ds;
-                    self.parts.push((lo, up));
-                    self.level += 1;
-                    self.dfs(pos + 1);
-                    self.level -= 1;
-                    let (lo, up) = self.parts.pop().unwrap();
-                    self.s_used -= ds;
-                    self.cost -= c;
-                    for &x in &lo {
-                        self.state[0][x] = None;
-                    }
-                    for &x in &up {
-                        self.state[1][x] = None;
-                    }
-                    self.spare_members.push(lo);
-                    self.spare_members.push(up);
-                }
+            let members = part.map(|(start, na, nb)| (&opts.arena[start..start + na], &opts.arena[start + na..start + na + nb]));
+            let opened = if publish && open.is_none() && at + 1 < opts.list.len() { self.open_node(pos, &options, at + 1) } else { None };
+            self.branch(pos, side, e, members, c, ds);
+            if opened.is_some() {
+                open = opened;
             }
         }
         self.spare_options.borrow_mut().push(options);
+    }
+
+    /// Places the node's contour `e` (of `side`, at `pos` in the order) as one of its options:
+    /// vanishing (`members` None: with its unplaced descendants) or in a part with `members`
+    /// (its side's, the other side's); `c` its cost and `ds` its singular points. Then the
+    /// search below, and the placement undone.
+    fn branch(&mut self, pos: usize, side: usize, e: usize, members: Option<(&[usize], &[usize])>, c: f64, ds: usize) {
+        match members {
+            None => {
+                self.state[side][e] = Some(E0);
+                for &d in &self.descendants[side][e] {
+                    self.state[side][d] = Some(E0);
+                }
+                self.cost += c;
+                self.s_used += ds;
+                self.level += 1;
+                self.dfs(pos + 1);
+                self.level -= 1;
+                self.s_used -= ds;
+                self.cost -= c;
+                for &d in &self.descendants[side][e] {
+                    self.state[side][d] = None;
+                }
+                self.state[side][e] = None;
+            }
+            Some((same, other)) => {
+                let mut a = self.spare_members.pop().unwrap_or_default();
+                let mut b = self.spare_members.pop().unwrap_or_default();
+                a.clear();
+                a.extend_from_slice(same);
+                b.clear();
+                b.extend_from_slice(other);
+                let pid = self.parts.len();
+                let (lo, up) = if side == 0 { (a, b) } else { (b, a) };
+                for &x in &lo {
+                    self.state[0][x] = Some(pid);
+                }
+                for &x in &up {
+                    self.state[1][x] = Some(pid);
+                }
+                self.cost += c;
+                self.s_used += ds;
+                self.parts.push((lo, up));
+                self.level += 1;
+                self.dfs(pos + 1);
+                self.level -= 1;
+                let (lo, up) = self.parts.pop().unwrap();
+                self.s_used -= ds;
+                self.cost -= c;
+                for &x in &lo {
+                    self.state[0][x] = None;
+                }
+                for &x in &up {
+                    self.state[1][x] = None;
+                }
+                self.spare_members.push(lo);
+                self.spare_members.push(up);
+            }
+        }
+    }
+
+    /// Publishes the current node (at `pos`, its options `options` from `from` on) to the
+    /// other workers of a search on several threads, where one waits and this worker has taken
+    /// [`PARALLEL_AFTER_NODES`] nodes (see [`Shared`]); returns the open node.
+    fn open_node(&self, pos: usize, options: &Options, from: usize) -> Option<std::sync::Arc<OpenNode>> {
+        let sh = self.shared.as_ref()?;
+        if self.nodes < self.parallel_after || sh.idle.load(std::sync::atomic::Ordering::Relaxed) == 0 {
+            return None;
+        }
+        let multipliers = self.multipliers.borrow();
+        let node = std::sync::Arc::new(OpenNode {
+            options: Options { list: options.list.clone(), arena: options.arena.clone() },
+            next: std::sync::atomic::AtomicUsize::new(from),
+            pos,
+            level: self.level,
+            state: self.state.clone(),
+            parts: self.parts.clone(),
+            cost: self.cost,
+            s_used: self.s_used,
+            multipliers: multipliers[..multipliers.len().min(self.level + 2)].to_vec(),
+        });
+        sh.publish(node.clone());
+        Some(node)
+    }
+
+    /// A worker of a search on several threads: takes the options of the open nodes (see
+    /// [`Shared`]) till the search ends.
+    fn help(&mut self) {
+        let Some(sh) = self.shared.clone() else { return };
+        let _ending = Ending(&sh);
+        while let Some(o) = sh.wait_for_work() {
+            #[cfg(test)]
+            OPEN_TASKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            // the node's state (a fresh start below it: no assignment to resume)
+            self.state.clone_from(&o.state);
+            self.parts.clone_from(&o.parts);
+            self.cost = o.cost;
+            self.s_used = o.s_used;
+            self.level = o.level;
+            self.multipliers.borrow_mut().clone_from(&o.multipliers);
+            self.warm.borrow_mut().truncate(o.level);
+            let (side, e) = self.order[o.pos];
+            loop {
+                let at = o.next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if at >= o.options.list.len() {
+                    break;
+                }
+                let (bound, part, c, ds) = o.options.list[at];
+                if self.stopped || bound > self.kth() {
+                    break;
+                }
+                let opts = &o.options;
+                let members = part.map(|(start, na, nb)| (&opts.arena[start..start + na], &opts.arena[start + na..start + na + nb]));
+                self.branch(o.pos, side, e, members, c, ds);
+            }
+            if self.stopped {
+                sh.finish();
+            }
+        }
     }
 
     /// [`Model::part_cost`] of the search's model, remembered by member sets: the search meets
@@ -1841,10 +2154,29 @@ impl<'a> Search<'a> {
             return true;
         }
         self.ticks = self.ticks.wrapping_add(1);
-        if self.ticks & 255 == 0 && self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
-            self.stopped = true;
+        if self.ticks & 255 == 0 {
+            if self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                self.stop();
+            } else if let Some(sh) = &self.shared {
+                use std::sync::atomic::Ordering::Relaxed;
+                let total = sh.nodes.fetch_add(self.nodes - self.nodes_told, Relaxed) + (self.nodes - self.nodes_told);
+                self.nodes_told = self.nodes;
+                if sh.stop.load(Relaxed) {
+                    self.stopped = true;
+                } else if total > self.node_limit {
+                    self.stop();
+                }
+            }
         }
         self.stopped
+    }
+
+    /// Stops the search (and the other workers of a search on several threads).
+    fn stop(&mut self) {
+        self.stopped = true;
+        if let Some(sh) = &self.shared {
+            sh.finish();
+        }
     }
 
     /// Whether a part with members `same` (e's side) and `other`, plus up to `room` more
@@ -2144,8 +2476,10 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         }
         match stream_top_k(lower, upper, f, obj, k, s, deadline, best) {
             Ok(out) => return out,
-            Err(best) => {
-                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
+            Err(_) => {
+                // (from what the first search found: its candidates are valid, and its k-th
+                // best prunes from the start)
+                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, first.best);
                 out.listed = false;
                 out.nodes += first.nodes;
                 return topped_up(lower, upper, f, obj, k, s, out);
@@ -2180,12 +2514,19 @@ fn topped_up(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
     out
 }
 
+/// Open nodes the workers of searches on several threads have taken (for the tests).
+#[cfg(test)]
+static OPEN_TASKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 #[cfg(test)]
 thread_local! {
     /// (multiplier, bound) of every root bound `choose_lambda` computes (for the tests)
     static ROOT_BOUNDS: std::cell::RefCell<Vec<(f64, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
     /// (lam, mu) every node's bound without free rows uses, where set (for the tests)
     static FORCE_MULTIPLIERS: std::cell::Cell<Option<(f64, f64)>> = const { std::cell::Cell::new(None) };
+    /// (threads, nodes before a node is published) of the searches on several threads, for
+    /// any number of contours, where set (for the tests)
+    static PARALLEL_TEST: std::cell::Cell<Option<(usize, u64)>> = const { std::cell::Cell::new(None) };
 }
 
 /// The Lagrange multipliers the search tries at its root for the bound without free rows
@@ -2353,13 +2694,90 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         level: 0,
         warm: Default::default(),
         part_memo: (m <= 64 && n <= 64).then(Default::default),
+        shared: None,
+        nodes_told: 0,
+        parallel_after: parallel_after_nodes(),
     };
-    if k > 0 {
-        search.choose_lambda();
-        search.dfs(0);
+    if k == 0 {
+        return RankOutcome { best: search.best, exhaustive: true, nodes: 0, leaves: 0, listed: false };
     }
-    RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves, listed: false }
+    search.choose_lambda();
+    let workers = search_threads();
+    if workers < 2 || m + n < parallel_contours() || node_limit <= search.parallel_after {
+        search.dfs(0);
+        return RankOutcome { best: search.best, exhaustive: !search.stopped, nodes: search.nodes, leaves: search.leaves, listed: false };
+    }
+    let best = std::mem::take(&mut search.best);
+    let kth = Search::kth_of(&best, search.k, search.offset);
+    let shared = std::sync::Arc::new(Shared::new(best, kth, workers));
+    let helpers: Vec<Search> = (1..workers).map(|_| search.worker(node_limit, shared.clone())).collect();
+    search.shared = Some(shared.clone());
+    let outs: Vec<(u64, u64, bool)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = helpers.into_iter().map(|mut w| {
+            scope.spawn(move || {
+                w.help();
+                (w.nodes, w.leaves, w.stopped)
+            })
+        }).collect();
+        let ending = Ending(&shared);
+        search.dfs(0);
+        drop(ending);
+        search.help(); // (then the options the others opened; the search ends when no worker is busy)
+        // (a worker that panicked is a bug; its panic goes on to the caller, as on one thread)
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+    });
+    let best = std::mem::take(&mut *shared.best.lock().unwrap_or_else(|e| e.into_inner()));
+    RankOutcome {
+        best,
+        exhaustive: !search.stopped && outs.iter().all(|o| !o.2),
+        nodes: search.nodes + outs.iter().map(|o| o.0).sum::<u64>(),
+        leaves: search.leaves + outs.iter().map(|o| o.1).sum::<u64>(),
+        listed: false,
+    }
 }
+
+/// The fewest contours (both slices) of a search that may run on several threads.
+pub const PARALLEL_CONTOURS: usize = 10;
+
+/// Nodes a search takes on one thread before the other workers join it (see [`Shared`]):
+/// most searches end well within it, where threads would cost more than they save.
+pub const PARALLEL_AFTER_NODES: u64 = 3_000;
+
+/// The threads a long search runs on: rayon's (`RAYON_NUM_THREADS`, else the machine's
+/// cores), at most [`MAX_SEARCH_THREADS`].
+fn search_threads() -> usize {
+    #[cfg(test)]
+    {
+        if FORCE_MULTIPLIERS.with(|f| f.get()).is_some() {
+            return 1; // (the multipliers forced are the calling thread's)
+        }
+        if let Some((t, _)) = PARALLEL_TEST.with(|c| c.get()) {
+            return t;
+        }
+    }
+    rayon::current_num_threads().clamp(1, MAX_SEARCH_THREADS)
+}
+
+/// [`PARALLEL_AFTER_NODES`] (fewer in tests).
+fn parallel_after_nodes() -> u64 {
+    #[cfg(test)]
+    if let Some((_, a)) = PARALLEL_TEST.with(|c| c.get()) {
+        return a;
+    }
+    PARALLEL_AFTER_NODES
+}
+
+/// [`PARALLEL_CONTOURS`] (none in tests).
+fn parallel_contours() -> usize {
+    #[cfg(test)]
+    if PARALLEL_TEST.with(|c| c.get()).is_some() {
+        return 0;
+    }
+    PARALLEL_CONTOURS
+}
+
+/// The most threads one search runs on.
+pub const MAX_SEARCH_THREADS: usize = 8;
 
 /// The enumeration's current candidate (at `s` singular points), scored.
 fn listed(model: &Model, st: &crate::enumerate::CandidateStream, s: usize) -> Ranked {
@@ -2516,7 +2934,7 @@ mod tests {
     /// [`check_at`] on [`slice_mixed`]'s slices where `mixed`.
     fn check_on(seed: u64, cells: usize, obj: Objective, s_more: Option<usize>, mixed: bool) -> bool {
         let mut rng = Rng(seed | 1);
-        let mut draw = |rng: &mut Rng| if mixed { slice_mixed(rng, cells) } else { slice(rng, cells, 2.0) };
+        let draw = |rng: &mut Rng| if mixed { slice_mixed(rng, cells) } else { slice(rng, cells, 2.0) };
         let (lc, lp) = draw(&mut rng);
         let (uc, up) = draw(&mut rng);
         let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
@@ -2819,9 +3237,16 @@ mod tests {
 
     #[test]
     fn top_k_equals_brute_force_on_nested_slices() {
+        let checked = check_nested(1..150);
+        assert!(checked >= 60, "only {checked} interspaces checked");
+    }
+
+    /// Compares the search with brute force on nested slices of `seeds` of at most 12 contours
+    /// in all; returns how many were compared.
+    fn check_nested(seeds: std::ops::Range<u64>) -> usize {
         // more holes and islands than `slice` makes: most cuts of the search are its fold checks
         let mut checked = 0;
-        for seed in 1..150u64 {
+        for seed in seeds {
             let mut rng = Rng(seed * 6151 | 1);
             let tree = |rng: &mut Rng| {
                 let mut cs = Vec::new();
@@ -2869,7 +3294,61 @@ mod tests {
                 }
             }
         }
-        assert!(checked >= 60, "only {checked} interspaces checked");
+        checked
+    }
+
+    #[test]
+    fn a_search_on_several_threads_equals_brute_force() {
+        // every node published as soon as a worker waits (after 1 or 5 nodes), on 2 to 4 threads:
+        // the workers' top k is exactly the brute force's
+        let heavy = Objective { w_area: 3.0, ..Objective::overlap() };
+        let mut ran = 0;
+        let tasks = OPEN_TASKS.load(std::sync::atomic::Ordering::Relaxed);
+        for (threads, after) in [(2, 1), (3, 5), (4, 1)] {
+            PARALLEL_TEST.with(|c| c.set(Some((threads, after))));
+            for seed in 1..12u64 {
+                for obj in [Objective::overlap(), heavy] {
+                    for more in [1, 2] {
+                        ran += check_on(seed * 7253, 5, obj, Some(more), true) as usize;
+                        ran += check_on(seed * 6151, 5, obj, Some(more), false) as usize;
+                    }
+                }
+                ran += check_at(seed * 104729, 6, Objective::overlap(), None) as usize;
+            }
+            ran += check_nested(1..40);
+            PARALLEL_TEST.with(|c| c.set(None));
+        }
+        assert!(ran >= 150, "only {ran} cases compared");
+        let tasks = OPEN_TASKS.load(std::sync::atomic::Ordering::Relaxed) - tasks;
+        assert!(tasks >= 1000, "the workers took only {tasks} open nodes");
+    }
+
+    #[test]
+    fn a_search_on_several_threads_stops_at_its_node_limit() {
+        let mut rng = Rng(4242);
+        let (lc, lp) = slice_mixed(&mut rng, 8);
+        let (uc, up) = slice_mixed(&mut rng, 8);
+        let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+        let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+        let s = crate::count::min_singularities(&lt, &ut).unwrap() + 4;
+        PARALLEL_TEST.with(|c| c.set(Some((3, 1))));
+        let full = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), u64::MAX);
+        let cut = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), 40);
+        PARALLEL_TEST.with(|c| c.set(None));
+        let alone = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), u64::MAX);
+        assert!(full.exhaustive && alone.exhaustive);
+        assert_eq!(full.best, alone.best);
+        assert!(full.nodes > 200, "too small a search to cut: {} nodes", full.nodes);
+        // the workers stop (all of them: the call returns) soon after the limit, with valid
+        // candidates
+        assert!(!cut.exhaustive);
+        assert!(cut.nodes < 40 + 3 * 300, "{} nodes", cut.nodes);
+        assert_eq!(cut.best.len(), 10);
+        let model = Model { f: &f, obj: Objective::overlap() };
+        for r in &cut.best {
+            assert_eq!(r.singularities, s);
+            assert!((r.cost - canonical_cost(&model, &r.parts, &r.e0)).abs() < 1e-12);
+        }
     }
 
     #[test]
