@@ -2470,7 +2470,7 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     // search has the first try (a slice with holes alone is searched quickly, and has many
     // candidates), then the listing, then the search without that limit
     if stream && k > 0 && (!lower.is_flat() || !upper.is_flat()) {
-        let first = search_fixed(lower, upper, f, obj, k, s, node_limit.min(SEARCH_FIRST_NODES), deadline, best.clone());
+        let first = search_fixed(lower, upper, f, obj, k, s, node_limit.min(SEARCH_FIRST_NODES), deadline, best.clone(), false);
         if first.exhaustive {
             return first;
         }
@@ -2479,14 +2479,14 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
             Err(_) => {
                 // (from what the first search found: its candidates are valid, and its k-th
                 // best prunes from the start)
-                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, first.best);
+                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, first.best, true);
                 out.listed = false;
                 out.nodes += first.nodes;
                 return topped_up(lower, upper, f, obj, k, s, out);
             }
         }
     }
-    let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
+    let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best, false);
     topped_up(lower, upper, f, obj, k, s, out)
 }
 
@@ -2540,7 +2540,7 @@ pub const SEARCH_FIRST_NODES: u64 = 2_000;
 /// The exact search (branch and bound) at `s` singular points.
 #[allow(clippy::too_many_arguments)]
 fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64,
-                deadline: Option<std::time::Instant>, best: Vec<Ranked>) -> RankOutcome {
+                deadline: Option<std::time::Instant>, best: Vec<Ranked>, long: bool) -> RankOutcome {
     let truth = Model { f, obj };
     // every candidate at s pays w_sing * s: search without it
     let sobj = Objective { w_sing: 0.0, ..obj };
@@ -2696,7 +2696,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         part_memo: (m <= 64 && n <= 64).then(Default::default),
         shared: None,
         nodes_told: 0,
-        parallel_after: parallel_after_nodes(),
+        parallel_after: if long { 0 } else { parallel_after_nodes() },
     };
     if k == 0 {
         return RankOutcome { best: search.best, exhaustive: true, nodes: 0, leaves: 0, listed: false };
