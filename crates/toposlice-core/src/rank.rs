@@ -1051,6 +1051,8 @@ struct Search<'a> {
     /// the nodes a worker takes before it may publish a node ([`PARALLEL_AFTER_NODES`]; fewer
     /// in tests)
     parallel_after: u64,
+    /// the shared k-th best as this worker read it last (see `see_kth`)
+    kth_seen: std::cell::Cell<f64>,
 }
 
 /// What the workers of one search on several threads share (`search_fixed`).
@@ -1067,7 +1069,8 @@ struct Search<'a> {
 /// all the workers' leaves are the top k of the search on one thread.
 struct Shared {
     best: std::sync::Mutex<Vec<Ranked>>,
-    kth: std::sync::atomic::AtomicU64,
+    /// (on a cache line of its own: every worker reads it, and only a new leaf writes it)
+    kth: Padded<std::sync::atomic::AtomicU64>,
     /// set by a worker that stopped (node limit or deadline): the others stop too
     stop: std::sync::atomic::AtomicBool,
     /// the nodes of every worker, as each has reported them (every 256 ticks), against the
@@ -1078,6 +1081,10 @@ struct Shared {
     /// workers waiting for an open node (read without the lock, to decide to publish one)
     idle: std::sync::atomic::AtomicUsize,
 }
+
+/// A value on a cache line of its own (no false sharing with the values beside it).
+#[repr(align(128))]
+struct Padded<T>(T);
 
 /// The open nodes of a search on several threads, and who is busy (see [`Shared`]).
 #[derive(Default)]
@@ -1108,6 +1115,11 @@ impl OpenNode {
     fn left(&self) -> bool {
         self.next.load(std::sync::atomic::Ordering::Relaxed) < self.options.list.len()
     }
+
+    /// No option is left to take (the next ones cannot fit).
+    fn close(&self) {
+        self.next.fetch_max(self.options.list.len(), std::sync::atomic::Ordering::Relaxed);
+    }
 }
 
 /// The first levels of the search tree (the root is 0) whose nodes may be published to the
@@ -1131,7 +1143,7 @@ impl Drop for Ending<'_> {
 impl Shared {
     fn new(best: Vec<Ranked>, kth: f64, workers: usize) -> Self {
         Shared {
-            kth: std::sync::atomic::AtomicU64::new(kth.to_bits()),
+            kth: Padded(std::sync::atomic::AtomicU64::new(kth.to_bits())),
             best: std::sync::Mutex::new(best),
             stop: std::sync::atomic::AtomicBool::new(false),
             nodes: std::sync::atomic::AtomicU64::new(0),
@@ -1290,7 +1302,7 @@ impl<'a> Search<'a> {
     /// search's part costs so far, the root's multiplier, and the shared best.
     fn worker(&self, node_limit: u64, shared: std::sync::Arc<Shared>) -> Search<'a> {
         let (m, n) = (self.model.f.m, self.model.f.n);
-        Search {
+        let w = Search {
             model: self.model,
             truth: self.truth,
             offset: self.offset,
@@ -1342,14 +1354,26 @@ impl<'a> Search<'a> {
             shared: Some(shared),
             nodes_told: 0,
             parallel_after: self.parallel_after,
-        }
+            kth_seen: std::cell::Cell::new(f64::INFINITY),
+        };
+        w.see_kth();
+        w
     }
 
     fn kth(&self) -> f64 {
-        if let Some(sh) = &self.shared {
-            return f64::from_bits(sh.kth.load(std::sync::atomic::Ordering::Relaxed));
+        if self.shared.is_some() {
+            return self.kth_seen.get();
         }
         Self::kth_of(&self.best, self.k, self.offset)
+    }
+
+    /// Reads the shared k-th best again (a search on several threads): a worker prunes by the
+    /// value it read last (every 256 ticks and at its own leaves), which is never below the
+    /// true one.
+    fn see_kth(&self) {
+        if let Some(sh) = &self.shared {
+            self.kth_seen.set(f64::from_bits(sh.kth.0.load(std::sync::atomic::Ordering::Relaxed)));
+        }
     }
 
     fn kth_of(best: &[Ranked], k: usize, offset: f64) -> f64 {
@@ -1757,7 +1781,9 @@ impl<'a> Search<'a> {
             Some(sh) => {
                 let mut best = sh.best.lock().unwrap_or_else(|e| e.into_inner());
                 Self::enter(&mut best, self.k, r);
-                sh.kth.store(Self::kth_of(&best, self.k, self.offset).to_bits(), std::sync::atomic::Ordering::Relaxed);
+                let kth = Self::kth_of(&best, self.k, self.offset);
+                sh.kth.0.store(kth.to_bits(), std::sync::atomic::Ordering::Relaxed);
+                self.kth_seen.set(kth);
             }
         }
     }
@@ -1999,6 +2025,9 @@ impl<'a> Search<'a> {
             }
             let (bound, part, c, ds) = opts.list[at];
             if self.stopped || bound > self.kth() {
+                if let Some(o) = &open {
+                    o.close(); // (the options are in order of their bounds: none left can fit)
+                }
                 break;
             }
             let members = part.map(|(start, na, nb)| (&opts.arena[start..start + na], &opts.arena[start + na..start + na + nb]));
@@ -2100,8 +2129,6 @@ impl<'a> Search<'a> {
         let Some(sh) = self.shared.clone() else { return };
         let _ending = Ending(&sh);
         while let Some(o) = sh.wait_for_work() {
-            #[cfg(test)]
-            OPEN_TASKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             // the node's state (a fresh start below it: no assignment to resume)
             self.state.clone_from(&o.state);
             self.parts.clone_from(&o.parts);
@@ -2118,10 +2145,13 @@ impl<'a> Search<'a> {
                 }
                 let (bound, part, c, ds) = o.options.list[at];
                 if self.stopped || bound > self.kth() {
+                    o.close();
                     break;
                 }
                 let opts = &o.options;
                 let members = part.map(|(start, na, nb)| (&opts.arena[start..start + na], &opts.arena[start + na..start + na + nb]));
+                #[cfg(test)]
+                OPEN_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 self.branch(o.pos, side, e, members, c, ds);
             }
             if self.stopped {
@@ -2159,6 +2189,7 @@ impl<'a> Search<'a> {
                 self.stop();
             } else if let Some(sh) = &self.shared {
                 use std::sync::atomic::Ordering::Relaxed;
+                self.see_kth();
                 let total = sh.nodes.fetch_add(self.nodes - self.nodes_told, Relaxed) + (self.nodes - self.nodes_told);
                 self.nodes_told = self.nodes;
                 if sh.stop.load(Relaxed) {
@@ -2514,9 +2545,9 @@ fn topped_up(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
     out
 }
 
-/// Open nodes the workers of searches on several threads have taken (for the tests).
+/// Options of open nodes that workers with nothing else to do have taken (for the tests).
 #[cfg(test)]
-static OPEN_TASKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+static OPEN_TAKEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 #[cfg(test)]
 thread_local! {
@@ -2697,6 +2728,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         shared: None,
         nodes_told: 0,
         parallel_after: if long { 0 } else { parallel_after_nodes() },
+        kth_seen: std::cell::Cell::new(f64::INFINITY),
     };
     if k == 0 {
         return RankOutcome { best: search.best, exhaustive: true, nodes: 0, leaves: 0, listed: false };
@@ -2712,6 +2744,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     let shared = std::sync::Arc::new(Shared::new(best, kth, workers));
     let helpers: Vec<Search> = (1..workers).map(|_| search.worker(node_limit, shared.clone())).collect();
     search.shared = Some(shared.clone());
+    search.see_kth();
     let outs: Vec<(u64, u64, bool)> = std::thread::scope(|scope| {
         let handles: Vec<_> = helpers.into_iter().map(|mut w| {
             scope.spawn(move || {
@@ -3303,7 +3336,7 @@ mod tests {
         // the workers' top k is exactly the brute force's
         let heavy = Objective { w_area: 3.0, ..Objective::overlap() };
         let mut ran = 0;
-        let tasks = OPEN_TASKS.load(std::sync::atomic::Ordering::Relaxed);
+        let taken = OPEN_TAKEN.load(std::sync::atomic::Ordering::Relaxed);
         for (threads, after) in [(2, 1), (3, 5), (4, 1)] {
             PARALLEL_TEST.with(|c| c.set(Some((threads, after))));
             for seed in 1..12u64 {
@@ -3319,8 +3352,8 @@ mod tests {
             PARALLEL_TEST.with(|c| c.set(None));
         }
         assert!(ran >= 150, "only {ran} cases compared");
-        let tasks = OPEN_TASKS.load(std::sync::atomic::Ordering::Relaxed) - tasks;
-        assert!(tasks >= 1000, "the workers took only {tasks} open nodes");
+        let taken = OPEN_TAKEN.load(std::sync::atomic::Ordering::Relaxed) - taken;
+        assert!(taken >= 1000, "the waiting workers took only {taken} options of open nodes");
     }
 
     #[test]
