@@ -349,12 +349,31 @@ def cut_hits(cuts, ci, lists, radius, tag) -> np.ndarray:
 
 def fit_prices(cuts, train, lists_of, radius, tag):
     """The grid point with the most true (components, genus) on ``train``: ``(prices, hits)``.
-    Ties go to the point listed first (the smaller prices). (Ties to the largest short-handle
-    price instead were run once, see RESULTS.md: held out, worse on every figure.)"""
+    Ties go to the point listed first (the smaller prices), but for the short-handle price:
+    of the tied points with the first one's other prices, the middle short-handle price (the
+    upper middle of an even run), away from both edges of the plateau. (A handle whose hole
+    shows on one slice only has the least evidence; the edge of the plateau is the price at
+    which the training meshes just keep every such true handle. Ties to the largest
+    short-handle price were run once, see RESULTS.md: held out, worse on every figure.)"""
     total = sum(cut_hits(cuts, ci, lists_of(ci), radius, tag).astype(int)
                 for ci in train if cuts[ci].truth_cg is not None)
+    grid = price_grid()
     k = int(np.argmax(total))
-    return price_grid()[k], int(total[k])
+    return middle_short_handle(grid, total, k), int(total[k])
+
+
+def middle_short_handle(grid, total, k) -> dict:
+    """Of the grid points that score ``total[k]`` and share point ``k``'s prices but the
+    short-handle one, the one whose short-handle price is the (upper) middle of theirs.
+
+    >>> g = [{"handle": 0, "short_handle": s, "component": 1, "speck": 0} for s in (1, 2, 3, 5)]
+    >>> middle_short_handle(g, [4, 5, 5, 4], 1)["short_handle"]
+    3
+    """
+    others = {n: v for n, v in grid[k].items() if n != "short_handle"}
+    tied = sorted(p["short_handle"] for p, t in zip(grid, total)
+                  if t == total[k] and all(p[n] == v for n, v in others.items()))
+    return dict(grid[k], short_handle=tied[len(tied) // 2])
 
 
 def refit_prices(cuts, train, lists_of, start: dict, tag, rounds: int = 2) -> dict:

@@ -4,7 +4,8 @@ choice and the priced whole-stack choice make of each structure, and the surface
 
 For each structure: components, significant pieces (``stack_topology.significant_pieces``),
 genus and short handles (``StackTopology.short_handles``) of the local choice (every price 0)
-and of the whole-stack choice (the shipped ``PRICES``); then the built surface's components,
+and of the whole-stack choice (the shipped ``PRICES``); then the built surface's components
+(how many are solid pieces and how many the walls of cavities, ``MeshReport.cavities``),
 genus, crossing pairs and seconds, and whether it was chosen again (a warning that the cheapest
 choice's surface crossed itself).
 
@@ -50,7 +51,8 @@ def main() -> int:
         dt = time.perf_counter() - t0
         again = any("crossed itself" in w for w in r.warnings)
         print(f"{structure:11s} {describe(stack, local):>38s} {describe(stack, auto):>20s}   "
-              f"{r.report.components} / {r.report.genus}, {r.report.self_intersections} crossing pairs, {dt:.2f} s"
+              f"{r.report.components} ({r.report.pieces} solid, {r.report.cavities} cavities) / {r.report.genus}, "
+              f"{r.report.self_intersections} crossing pairs, {dt:.2f} s"
               + (", chosen again" if again else ""))
     print("command: .venv/bin/python benchmarks/whole_stack_real.py")
     return 0

@@ -167,3 +167,42 @@ def test_boundary_loops_and_euler_equal_the_numpy_references():
             continue
         assert boundary_loops(f) == _boundary_loops_reference(f)
         assert tuple(euler_characteristic(f)) == tuple(int(x) for x in _euler_reference(f))
+
+
+def test_cavities_are_the_components_that_face_inward():
+    v, f = implicit_mesh(spheres)
+    assert check_mesh(v, f).cavities == 0
+    # a ball with a hollow inside: the inner sphere's faces turned inward
+    inner = 0.5 * v + 0.05
+    vv = np.vstack([3 * v, inner])
+    ff = np.vstack([f, f[:, ::-1] + len(v)])
+    r = check_mesh(vv, ff)
+    assert r.ok and (r.components, r.cavities, r.pieces) == (4, 2, 2)
+    assert check_mesh(v, f[:, ::-1]).cavities == 2  # inside out
+    assert check_mesh(v, f[:-1]).cavities == 0  # open: not counted
+
+
+def test_a_hollow_ball_from_slices_has_one_cavity():
+    import toposlice
+    from toposlice.stack import ContourStack
+
+    def circle(r, n=48):
+        t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        return np.c_[r * np.cos(t), r * np.sin(t)]
+
+    zs = np.arange(-9.0, 10.0, 1.5)
+    slices = []
+    for z in zs:
+        r = np.sqrt(max(100 - z * z, 0.0))
+        if r < 1:
+            continue
+        cs = [circle(r)]
+        ri = np.sqrt(max(25 - z * z, 0.0))
+        if ri > 1.5:
+            cs.append(circle(ri))
+        slices.append((float(z), cs))
+    r = toposlice.reconstruct(ContourStack.from_slices(slices))
+    rep = r.report
+    assert rep.ok and rep.genus == 0
+    assert (rep.components, rep.cavities, rep.pieces) == (2, 1, 1), rep
+    assert r.volume == pytest.approx(4 / 3 * np.pi * (1000 - 125), rel=0.05)

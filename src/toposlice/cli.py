@@ -83,6 +83,12 @@ def _float_in(lo: float, hi: float, what: str, *, open_low: bool = False):
     return conv
 
 
+def _cavities(rep) -> str:
+    """The words after a mesh's component count that say how many of them are cavities
+    (none where there are none)."""
+    return f" ({rep.pieces} solid piece(s) and {rep.cavities} cavities)" if rep.cavities else ""
+
+
 def _json_int(v: int) -> int | str:
     """Counts above 2**53 are written as decimal strings (exact in every JSON reader)."""
     return v if abs(v) < 2**53 else _digits(v)
@@ -564,7 +570,7 @@ def _cmd_reconstruct(args) -> int:
              else ", no self-intersection")) if rep.ok else (
         f"NOT a closed manifold (closed={rep.closed}, oriented={rep.oriented}, vertex-manifold={rep.vertex_manifold})")
     print(f"wrote {args.output}: {len(r.vertices)} vertices, {len(r.faces)} faces; {state}; "
-          f"{rep.components} component(s), genus {rep.genus}; volume {r.volume:.6g} {stack.units}^3"
+          f"{rep.components} component(s){_cavities(rep)}, genus {rep.genus}; volume {r.volume:.6g} {stack.units}^3"
           + (f" ({r.volume / 1000:.2f} cc)" if stack.units == "mm" else ""))
     return 0
 
@@ -713,7 +719,7 @@ def _cmd_demo(args) -> int:
         rep = r.report
         bad += not rep.ok
         print(f"{name:7s} {len(st)} slices -> {out}: {len(r.faces)} faces, "
-              f"{'closed manifold' if rep.ok else 'NOT closed/manifold'}, {rep.components} component(s), "
+              f"{'closed manifold' if rep.ok else 'NOT closed/manifold'}, {rep.components} component(s){_cavities(rep)}, "
               f"genus {rep.genus}, volume {r.volume:.1f} mm^3")
     return 1 if bad else 0
 

@@ -21,6 +21,9 @@ pub struct MeshTopology {
     pub vertex_manifold: bool,
     /// Components connected through shared edges.
     pub components: usize,
+    /// Components of a closed, oriented mesh whose signed volume is negative: shells that face
+    /// inward, the walls of cavities in a mesh whose outer surfaces face outward (0 otherwise).
+    pub cavities: usize,
     /// V − E + F over the used vertices and the faces that are not collapsed.
     pub euler: i64,
     /// Genus, for a closed, oriented, vertex-manifold mesh.
@@ -209,19 +212,34 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     }
     let used = used.iter().filter(|&&u| u).count();
     let euler = used as i64 - edges as i64 + nf as i64;
-    let count = |n: usize, a: &[usize], b: &[usize]| -> usize {
+    let count = |n: usize, a: &[usize], b: &[usize]| -> (usize, Vec<usize>) {
         let lab = graph_components(n, a, b);
-        (0..n).filter(|&x| lab[x] == x).count()
+        ((0..n).filter(|&x| lab[x] == x).count(), lab)
     };
-    let (components, fans) = rayon::join(|| count(nf, &fa, &fb), || count(3 * nf, &ca, &cb));
+    let ((components, face_label), (fans, _)) = rayon::join(|| count(nf, &fa, &fb), || count(3 * nf, &ca, &cb));
     let vertex_manifold = fans == used;
     let genus = if closed && oriented && vertex_manifold && (2 * components as i64 - euler) % 2 == 0 {
         Some(components as i64 - euler / 2)
     } else {
         None
     };
+    let cavities = if closed && oriented { inward_components(&wv, &f, &face_label) } else { 0 };
     let crossings = crossing_limit.map(|limit| if nf == 0 { 0 } else { self_intersections_among(&wv, &f, None, limit).len() });
-    MeshTopology { closed, oriented, vertex_manifold, components, euler, genus, boundary_edges, crossings, merged_vertices, degenerate_faces }
+    MeshTopology { closed, oriented, vertex_manifold, components, cavities, euler, genus, boundary_edges, crossings, merged_vertices,
+                   degenerate_faces }
+}
+
+/// The components (faces labelled by `label`, each component by one of its faces) whose signed
+/// volume (the divergence theorem over their faces, about the mesh's first vertex) is
+/// negative.
+fn inward_components(v: &[V3], f: &[[usize; 3]], label: &[usize]) -> usize {
+    let Some(o) = v.first().copied() else { return 0 };
+    let mut vol = vec![0.0f64; f.len()];
+    for (g, &l) in f.iter().zip(label) {
+        let [a, b, c] = g.map(|x| [v[x][0] - o[0], v[x][1] - o[1], v[x][2] - o[2]]);
+        vol[l] += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+    }
+    (0..f.len()).filter(|&x| label[x] == x && vol[x] < 0.0).count()
 }
 
 #[cfg(test)]
@@ -239,6 +257,25 @@ mod tests {
         let t = mesh_topology(&v, &f, Some(10));
         assert!(t.closed && t.oriented && t.vertex_manifold);
         assert_eq!((t.components, t.euler, t.genus, t.crossings), (1, 2, Some(0), Some(0)));
+        assert_eq!(t.cavities, 0);
+    }
+
+    #[test]
+    fn an_inward_shell_inside_another_is_a_cavity() {
+        // a tetrahedron with a smaller one inside it, facing inward (a hollow solid); and the
+        // outer one alone turned inside out
+        let (v, f) = tetra();
+        let mut w = v.clone();
+        w.extend(v.iter().map(|p| [0.1 + 0.2 * p[0], 0.1 + 0.2 * p[1], 0.1 + 0.2 * p[2]]));
+        let mut g = f.clone();
+        g.extend(f.iter().map(|t| [t[0] + 4, t[2] + 4, t[1] + 4]));
+        let t = mesh_topology(&w, &g, None);
+        assert!(t.closed && t.oriented && t.vertex_manifold);
+        assert_eq!((t.components, t.cavities, t.genus), (2, 1, Some(0)));
+        let inside_out: Vec<[usize; 3]> = f.iter().map(|t| [t[0], t[2], t[1]]).collect();
+        assert_eq!(mesh_topology(&v, &inside_out, None).cavities, 1);
+        // not closed: no cavity counted
+        assert_eq!(mesh_topology(&v, &f[..3], None).cavities, 0);
     }
 
     #[test]

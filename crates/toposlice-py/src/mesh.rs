@@ -87,6 +87,7 @@ pub fn mesh_topology<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_,
     d.set_item("oriented", t.oriented)?;
     d.set_item("vertex_manifold", t.vertex_manifold)?;
     d.set_item("components", t.components)?;
+    d.set_item("cavities", t.cavities)?;
     d.set_item("euler", t.euler)?;
     d.set_item("genus", t.genus)?;
     d.set_item("boundary_edges", t.boundary_edges)?;

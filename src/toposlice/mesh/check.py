@@ -47,6 +47,11 @@ class MeshReport:
         STL stores them). Every other figure is computed on the merged mesh.
     degenerate_faces : int
         Faces of zero area once merged (two corners at one position, or three in a line).
+    cavities : int
+        Components of a closed oriented mesh that face inward (negative signed volume): the
+        walls of cavities, such as the vessels a lung's contours leave out as holes. The
+        solid pieces are ``components - cavities`` (:attr:`pieces`). 0 for an open or
+        unoriented mesh.
 
     Notes
     -----
@@ -65,6 +70,13 @@ class MeshReport:
     self_intersections: int = 0
     merged_vertices: int = 0
     degenerate_faces: int = 0
+    cavities: int = 0
+
+    @property
+    def pieces(self) -> int:
+        """The components that face outward: the solid pieces (:attr:`components` less
+        :attr:`cavities`)."""
+        return self.components - self.cavities
 
     @property
     def ok(self) -> bool:
@@ -87,8 +99,8 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     >>> v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     >>> f = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
     >>> r = check_mesh(v, f)
-    >>> r.ok, r.components, r.genus
-    (True, 1, 0)
+    >>> r.ok, r.components, r.genus, r.cavities
+    (True, 1, 0, 0)
     """
     f = np.ascontiguousarray(faces, dtype=np.int64)
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
@@ -105,7 +117,7 @@ def check_mesh(vertices, faces, *, crossings: int | None = None) -> MeshReport:
     if crossings is None:
         crossings = t["crossings"]
     return MeshReport(t["closed"], t["oriented"], t["vertex_manifold"], t["components"], t["euler"], t["genus"],
-                      t["boundary_edges"], crossings, t["merged_vertices"], t["degenerate_faces"])
+                      t["boundary_edges"], crossings, t["merged_vertices"], t["degenerate_faces"], t["cavities"])
 
 
 def _float32_groups(vertices):
