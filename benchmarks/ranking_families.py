@@ -22,7 +22,9 @@ is the same.
 
 For each case: the time of ``ranked(20, singularities=s)`` (s = 4 for 12-12, 3 for 7-6) with the
 default objective, best of ``--repeat`` runs, with a budget of ``--budget`` seconds (past it
-the result is not exact and the time is reported as "> budget").
+the result is not exact and the time is reported as "> budget"). A search that runs long goes
+on several threads (``RAYON_NUM_THREADS``, else the machine's cores; ``RAYON_NUM_THREADS=1``
+for one).
 
     .venv/bin/python benchmarks/ranking_families.py [--seeds 5] [--repeat 3] [--budget 10] [--json]
 """
@@ -32,6 +34,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import pathlib
 import random
 import statistics
@@ -183,8 +186,10 @@ def main() -> int:
     if args.json:
         print(json.dumps(rows))
         return 0
+    # (the search's threads: rayon's, RAYON_NUM_THREADS or the machine's cores, at most 8)
+    threads = min(int(os.environ.get("RAYON_NUM_THREADS") or os.cpu_count() or 1), 8)
     print(f"exact top-20, budget {args.budget:g} s ({args.seeds} seeds a family, best of {args.repeat}"
-          + (", slices beyond)" if args.context else ")"))
+          + (", slices beyond" if args.context else "") + f"; search on up to {threads} thread(s))")
     print(f"{'family':10s} {'case':28s} {'exact':>7s} {'median':>10s} {'max':>10s}")
     for r in rows:
         over = r["exact"] < r["n"]
