@@ -743,11 +743,14 @@ impl Hungarian {
     /// columns: each row's potential is first lowered as far as its reduced costs need (a
     /// matrix entry may have grown), a matched pair no longer tight is unmatched, and only the
     /// unmatched rows are augmented. Returns the sum of the potentials (the optimum: they are
-    /// feasible, and tight on the perfect matching found).
-    fn resume(&mut self, n: usize, c: &[f64]) -> f64 {
+    /// feasible, and tight on the perfect matching found), and whether the matching is
+    /// complete: the potentials stay feasible for every row from the first step on, and their
+    /// sum only grows as rows are augmented, so once it is above `stop_above` it is returned
+    /// at once (a lower bound of the optimum above it; the matching left partial).
+    fn resume(&mut self, n: usize, c: &[f64], stop_above: f64) -> (f64, bool) {
         debug_assert!(self.u.len() == n + 1 && self.v.len() == n + 1 && self.p.len() == n + 1);
         if n == 0 {
-            return 0.0;
+            return (0.0, true);
         }
         self.buffers(n);
         let Hungarian { u, v, p, used, free, .. } = self;
@@ -757,7 +760,7 @@ impl Hungarian {
             if least < 0.0 {
                 u[i] += least;
             } else if least == f64::INFINITY {
-                return self.infeasible(); // a row with no pairing allowed
+                return (self.infeasible(), true); // a row with no pairing allowed
             }
         }
         // (`used` marks the matched rows)
@@ -774,12 +777,19 @@ impl Hungarian {
         }
         free.clear();
         free.extend((1..=n).filter(|&i| !used[i]));
+        let dual = |h: &Hungarian| h.u[1..].iter().sum::<f64>() + h.v[1..].iter().sum::<f64>();
         for k in 0..self.free.len() {
+            if stop_above < f64::INFINITY {
+                let d = dual(self);
+                if d > stop_above {
+                    return (d, false);
+                }
+            }
             if !self.augment(n, c, self.free[k]) {
-                return self.infeasible();
+                return (self.infeasible(), true);
             }
         }
-        self.u[1..].iter().sum::<f64>() + self.v[1..].iter().sum::<f64>()
+        (dual(self), true)
     }
 
     fn buffers(&mut self, n: usize) {
@@ -1497,11 +1507,15 @@ impl<'a> Search<'a> {
         let (before, after) = warm.split_at_mut(level);
         let (parent, own) = (before.last(), &mut after[0]);
         let resumed = parent.is_some_and(|w| w[0].restrict_into(hung, lo, up, fr, xl, xu, map));
-        let h = if resumed { hung.resume(n, mat) } else { hung.solve(n, mat) };
-        own[0].save(hung, lo, up, fr, xl, xu, h < BIG);
+        // (a resumed assignment stops once its bound is above `slack`: the node is cut)
+        let (h, whole) = if resumed { hung.resume(n, mat, slack) } else { (hung.solve(n, mat), true) };
+        own[0].save(hung, lo, up, fr, xl, xu, h < BIG && whole);
         own[1].valid = false;
         if h >= BIG {
             return (f64::INFINITY, node);
+        }
+        if !whole {
+            return (h, node);
         }
         // (the potentials of the rows and columns, 1-based)
         let (u, v) = (&hung.u, &hung.v);
@@ -1560,9 +1574,12 @@ impl<'a> Search<'a> {
         }
         self.rest_matrix(mat, lo, up, 0, xl, xu, fat, unp);
         let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
-        let a2 = if resumed { hung.resume(n2, mat) } else { hung.solve(n2, mat) };
-        own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG);
+        let (a2, whole) = if resumed { hung.resume(n2, mat, slack + lam * fr as f64) } else { (hung.solve(n2, mat), true) };
+        own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG && whole);
         let h2 = a2 - lam * fr as f64;
+        if !whole {
+            return (h2, node); // (above `slack`: the node is cut)
+        }
         if a2 < BIG {
             // the children's multiplier: up where this bound used more parts of three or more
             // than there may be, down where fewer
@@ -3160,6 +3177,7 @@ mod tests {
         // (a pair no longer allowed); resumed from the parent's solution, it must find the
         // optimum, with potentials feasible and summing to it
         let mut rng = Rng(0x5eed_1234_9876_abcd);
+        let mut stopped = 0;
         for case in 0..300 {
             let n = 2 + case % 6;
             let c: Vec<f64> = (0..n * n).map(|_| (10.0 * rng.next()).floor() + if rng.next() < 0.1 { BIG } else { 0.0 }).collect();
@@ -3182,11 +3200,23 @@ mod tests {
             child.u.extend(rows.iter().map(|&i| parent.u[1 + i]));
             child.v.extend(cols.iter().map(|&j| parent.v[1 + j]));
             child.p.extend(cols.iter().map(|&j| rows.iter().position(|&i| i + 1 == parent.p[1 + j]).map_or(0, |a| a + 1)));
-            let got = child.resume(k, &sub);
+            // (stopped above a threshold: a lower bound of the optimum above the threshold, or
+            // the optimum)
+            let mut early = Hungarian { u: child.u.clone(), v: child.v.clone(), p: child.p.clone(), ..Default::default() };
+            let (got, whole) = child.resume(k, &sub, f64::INFINITY);
+            assert!(whole);
             let want = assignment_by_permutations(k, &sub);
+            let stop = want - 1.0 - 3.0 * rng.next();
+            let (part, done) = early.resume(k, &sub, stop);
             if want >= BIG {
                 assert!(got >= BIG, "case {case}: {got} for an infeasible child");
                 continue;
+            }
+            assert!(part <= want + 1e-9 && (done || part > stop), "case {case}: stopped at {part}, optimum {want}, stop {stop}");
+            if done {
+                assert!((part - want).abs() < 1e-9);
+            } else {
+                stopped += 1;
             }
             assert!((got - want).abs() < 1e-9, "case {case}: resumed {got}, optimum {want}");
             for a in 0..k {
@@ -3197,6 +3227,7 @@ mod tests {
             let mut cold = Hungarian::default();
             assert!((cold.solve(k, &sub) - want).abs() < 1e-9);
         }
+        assert!(stopped >= 20, "only {stopped} resumed assignments stopped early");
     }
 
     #[test]
