@@ -144,6 +144,7 @@ def test_outputs_reports_and_resume_serial(tmp_path):
     a = json.loads((out / "a.report.json").read_text())
     r = toposlice.reconstruct(toposlice.load(tmp_path / "a.json"))
     assert a["status"] == "ok" and a["volume"] == pytest.approx(r.volume) and a["components"] == 1 and a["genus"] == 0
+    assert a["cavities"] == 0 and summary(out)["a"]["cavities"] == "0"
     assert a["checks"]["ok"] and a["checks"]["self_intersections"] == 0 and a["faces"] == len(r.faces)
     assert set(a["timings"]) == {"load", "reconstruct", "write", "total"}
     assert a["threads"] == {k: os.environ.get(k) for k in THREAD_VARIABLES}

@@ -9,8 +9,8 @@ manifest's folder.
 
 For each job, the output folder gets ``NAME.stl`` (or ``.obj``, ``.ply``, ``.vtp``: option
 ``mesh``), ``NAME.topology.json`` (the choices, to replay or edit in the selector),
-``NAME.report.json`` (volume, components, genus, the checks, timings, warnings; or the
-error) and, with ``mask``, ``NAME.mask.nii.gz``; each is written atomically (a temporary
+``NAME.report.json`` (volume, components and how many of them are cavities, genus, the checks,
+timings, warnings; or the error) and, with ``mask``, ``NAME.mask.nii.gz``; each is written atomically (a temporary
 file, then renamed). At the end, ``summary.csv`` has one row per job.
 
 A job whose report holds the same *key* (a SHA-256 of the input files' bytes, the job's
@@ -548,7 +548,8 @@ def run_job(spec: dict, out_dir: str, key: str, attempt: int = 1) -> dict:
     doc = {**base, "status": "ok", "units": stack.units, "slices": len(stack.slices),
            "contours": int(sum(len(s) for s in stack.slices)), "volume": float(r.volume),
            "volume_cc": float(r.volume / 1000) if stack.units == "mm" else None,
-           "components": rep.components, "genus": rep.genus, "vertices": int(len(r.vertices)), "faces": int(len(r.faces)),
+           "components": rep.components, "cavities": rep.cavities, "genus": rep.genus, "vertices": int(len(r.vertices)),
+           "faces": int(len(r.faces)),
            "checks": {"ok": rep.ok, "closed": rep.closed, "oriented": rep.oriented, "vertex_manifold": rep.vertex_manifold,
                       "self_intersections": rep.self_intersections, "degenerate_faces": rep.degenerate_faces,
                       "boundary_edges": rep.boundary_edges, "merged_vertices": rep.merged_vertices},
@@ -786,7 +787,7 @@ def _on_dask(client, todo, out, retries, give_up, done) -> None:
 
 
 SUMMARY_COLUMNS = ("job", "status", "attempts", "input", "structure", "label", "volume", "volume_cc", "components",
-                   "genus", "closed_manifold", "self_intersections", "faces", "seconds", "mesh", "message")
+                   "cavities", "genus", "closed_manifold", "self_intersections", "faces", "seconds", "mesh", "message")
 
 
 def write_summary(out_dir: str, results) -> str:
@@ -804,7 +805,7 @@ def write_summary(out_dir: str, results) -> str:
             w.writerow([r.job.name, r.status, r.attempts, r.job.input, r.job.structure or "",
                         "" if r.job.label is None else r.job.label,
                         _num(rep.get("volume")), _num(rep.get("volume_cc")), rep.get("components", ""),
-                        "" if rep.get("genus") is None else rep.get("genus"),
+                        rep.get("cavities", ""), "" if rep.get("genus") is None else rep.get("genus"),
                         checks.get("ok", ""), checks.get("self_intersections", ""), rep.get("faces", ""),
                         _num((rep.get("timings") or {}).get("total")), files.get("mesh", ""),
                         (r.message or "").replace("\n", " ")])
