@@ -260,7 +260,7 @@ class ConstrainedChoice:
 #: coefficients of :func:`toposlice.topology.ranking.confidence_from_margin` fitted on the
 #: margins in context of the cross-validation's meshes
 #: (``benchmarks/topology_accuracy.py --cross-validate --fixed-weights``, "in context").
-CALIBRATION_IN_CONTEXT = (0.288925687130359, 2.6654502857088236, 0.07559509882564666)
+CALIBRATION_IN_CONTEXT = (0.25521305965176383, 2.7078684270621523, 0.0698321883064265)
 #: How many candidates of each interspace the ranking in context starts from (the lists the
 #: cross-validation calibrated its confidence on).
 IN_CONTEXT_LISTS = 20
@@ -443,8 +443,10 @@ def best_constrained(stack, *, components: int | None = None, genus: int | None 
 #:   stray contour): weaker evidence than a piece of the object. A cavity (a piece bounded by
 #:   holes only) costs nothing.
 #:
-#: Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate``.
-PRICES = {"handle": 0.0, "short_handle": 2.0, "component": 2.0, "speck": 1.0}
+#: Fitted by the cross-validation of ``benchmarks/topology_accuracy.py --cross-validate`` (on
+#: the shared meshes, 2.0 to 3.0 for a short handle score alike; the fit takes the middle of
+#: such a run of prices, ``topology_cv.fit_prices``).
+PRICES = {"handle": 0.0, "short_handle": 3.0, "component": 2.0, "speck": 1.0}
 
 
 def _check_prices(prices) -> dict:
