@@ -702,7 +702,7 @@ pub fn fold_check(tree: &ContourTree, block_of: &[Option<usize>], nblocks: usize
 /// bound of the smaller problem. Its buffers are kept between calls (the search solves one
 /// assignment per node); after [`Hungarian::solve`], `u[1..=n]` and `v[1..=n]` hold the
 /// potentials.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Hungarian {
     u: Vec<f64>,
     v: Vec<f64>,
@@ -872,7 +872,7 @@ const TIGHT: f64 = 1e-9;
 /// ([`Hungarian::resume`]): the layout of its rows (the unplaced lower contours `lo`, `fr` free
 /// rows, `xu` upper-extra rows) and columns (`up`, `fr` free columns, `xl` lower-extra
 /// columns), its potentials and its matching, 1-based.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Warm {
     valid: bool,
     lo: Vec<usize>,
@@ -970,6 +970,7 @@ impl Warm {
 /// it has carried huge potentials through.
 const BIG: f64 = f64::INFINITY;
 
+#[derive(Clone)]
 struct Search<'a> {
     /// the objective the search minimises (without the constant singular-point costs when s is fixed)
     model: Model<'a>,
@@ -1236,14 +1237,14 @@ impl std::hash::Hasher for MaskHasher {
 /// The ways to place a node's contour (`Search::dfs`): (bound, the part's members as
 /// (start, members of the contour's side, of the other side) in `arena`, or None for the
 /// contour vanishing, cost, singular points).
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Options {
     list: Vec<(f64, Option<(usize, usize, usize)>, f64, usize)>,
     arena: Vec<usize>,
 }
 
 /// Buffers of [`Search::rest_bound_duals`].
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Scratch {
     hung: Hungarian,
     mat: Vec<f64>,
@@ -1284,7 +1285,7 @@ struct Sums {
 /// sorted negative gains (see `supersets_may_fit`) of each suffix of the other side's pool
 /// (`other_cum`) and of each suffix of e's side's pool with all of the other's (`same_cum`),
 /// flattened (`*_at[k]`: where suffix k starts, and its length).
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Reach {
     other_cum: Vec<f64>,
     other_at: Vec<(usize, usize)>,
@@ -1297,6 +1298,7 @@ struct Reach {
 
 /// Dual information of a node's rest bound (prefix sums of the smallest potentials of the
 /// interchangeable rows and columns, so that dropping d of them costs `prefix[d]`).
+#[derive(Clone)]
 struct Node {
     duals: [Vec<f64>; 2],
     free: Vec<f64>,
@@ -1308,64 +1310,11 @@ struct Node {
 
 
 impl<'a> Search<'a> {
-    /// A worker of a search on several threads: this search's data, empty buffers, the
-    /// search's part costs so far, the root's multiplier, and the shared best.
+    /// A worker of a search on several threads: a copy of this search before it runs (its data,
+    /// the root's multiplier), with the shared best.
     fn worker(&self, node_limit: u64, shared: std::sync::Arc<Shared>) -> Search<'a> {
-        let (m, n) = (self.model.f.m, self.model.f.n);
-        let w = Search {
-            model: self.model,
-            truth: self.truth,
-            offset: self.offset,
-            trees: self.trees,
-            k: self.k,
-            s: self.s,
-            node_limit,
-            deadline: self.deadline,
-            ticks: 0,
-            nodes: 0,
-            leaves: 0,
-            stopped: false,
-            order: self.order.clone(),
-            state: [vec![None; m], vec![None; n]],
-            parts: Vec::new(),
-            cost: 0.0,
-            s_used: 0,
-            pair: self.pair.clone(),
-            fat3: self.fat3.clone(),
-            lam: self.lam,
-            multipliers: Default::default(),
-            e0c: self.e0c.clone(),
-            joinc: self.joinc.clone(),
-            unpaired: self.unpaired.clone(),
-            own: self.own.clone(),
-            spine: self.spine.clone(),
-            nn: self.nn.clone(),
-            best: Vec::new(),
-            descendants: self.descendants.clone(),
-            rank_pos: self.rank_pos.clone(),
-            block_ctx: None,
-            rmap: Default::default(),
-            qpar: Default::default(),
-            parent_part: Default::default(),
-            below_parts: Default::default(),
-            pools: Default::default(),
-            spare_members: Vec::new(),
-            allow: Default::default(),
-            critical: Default::default(),
-            allow_ready: false,
-            pair_ok: vec![true; m * n],
-            scratch: Default::default(),
-            spare: Default::default(),
-            reach_buf: Default::default(),
-            spare_options: Default::default(),
-            level: 0,
-            warm: Default::default(),
-            part_memo: self.part_memo.clone(),
-            shared: Some(shared),
-            nodes_told: 0,
-            parallel_after: self.parallel_after,
-            kth_seen: std::cell::Cell::new(f64::INFINITY),
-        };
+        // (made before the search runs: its state and buffers are still the initial ones)
+        let w = Search { node_limit, best: Vec::new(), shared: Some(shared), ..self.clone() };
         w.see_kth();
         w
     }
