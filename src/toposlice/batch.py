@@ -10,8 +10,8 @@ manifest's folder.
 For each job, the output folder gets ``NAME.stl`` (or ``.obj``, ``.ply``, ``.vtp``: option
 ``mesh``), ``NAME.topology.json`` (the choices, to replay or edit in the selector),
 ``NAME.report.json`` (volume, components and how many of them are cavities, genus, the checks,
-timings, warnings; or the error) and, with ``mask``, ``NAME.mask.nii.gz``; each is written atomically (a temporary
-file, then renamed). At the end, ``summary.csv`` has one row per job.
+timings, warnings; or the error) and, with ``mask``, ``NAME.mask.nii.gz``; each is written
+atomically (a temporary file, then renamed). At the end, ``summary.csv`` has one row per job.
 
 A job whose report holds the same *key* (a SHA-256 of the input files' bytes, the job's
 options and the toposlice version) and whose outputs exist is skipped, so a batch that was

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use crate::meshcheck::{graph_components, self_intersections_among};
+use crate::meshcheck::{cross, dot, graph_components, self_intersections_among, sub};
 
 type V3 = [f64; 3];
 
@@ -236,8 +236,8 @@ fn inward_components(v: &[V3], f: &[[usize; 3]], label: &[usize]) -> usize {
     let Some(o) = v.first().copied() else { return 0 };
     let mut vol = vec![0.0f64; f.len()];
     for (g, &l) in f.iter().zip(label) {
-        let [a, b, c] = g.map(|x| [v[x][0] - o[0], v[x][1] - o[1], v[x][2] - o[2]]);
-        vol[l] += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        let [a, b, c] = g.map(|x| sub(v[x], o));
+        vol[l] += dot(a, cross(b, c));
     }
     (0..f.len()).filter(|&x| label[x] == x && vol[x] < 0.0).count()
 }

@@ -1054,8 +1054,8 @@ struct Search<'a> {
     warm: std::cell::RefCell<Vec<[Warm; 2]>>,
     /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
     part_memo: Option<std::collections::HashMap<(u64, u64), f64, std::hash::BuildHasherDefault<MaskHasher>>>,
-    /// the best list, the k-th cost and the root's next option, shared by the workers of a
-    /// search on several threads (see [`Shared`]); None: the search's own `best`
+    /// the best list and the open nodes, shared by the workers of a search on several threads
+    /// (see [`Shared`]); None: the search's own `best`
     shared: Option<std::sync::Arc<Shared>>,
     /// the nodes this worker has added to `Shared::nodes`
     nodes_told: u64,
@@ -1138,7 +1138,6 @@ impl OpenNode {
 /// below them.
 const PUBLISH_LEVELS: usize = 3;
 
-
 /// Ends a search on several threads for every worker if the worker that holds it unwinds (a
 /// bug): the others would wait for it for ever.
 struct Ending<'s>(&'s Shared);
@@ -1210,7 +1209,6 @@ impl Shared {
         self.wake.notify_all();
     }
 }
-
 
 /// The most part costs a search remembers (about 40 bytes each).
 const PART_MEMO_ENTRIES: usize = 1 << 20;
@@ -1975,35 +1973,47 @@ impl<'a> Search<'a> {
         // (a search on several threads: once another worker waits, the options not taken yet
         // are published, and this worker takes them one at a time as the others do)
         let publish = self.shared.is_some() && self.level <= PUBLISH_LEVELS;
-        let mut open: Option<std::sync::Arc<OpenNode>> = None;
-        let mut k = 0;
-        loop {
-            let opts = open.as_ref().map_or(&options, |o| &o.options);
-            let at = match &open {
-                None => {
-                    k += 1;
-                    k - 1
-                }
-                Some(o) => o.next.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
-            };
-            if at >= opts.list.len() {
-                break;
-            }
-            let (bound, part, c, ds) = opts.list[at];
+        for at in 0..options.list.len() {
+            let (bound, part, c, ds) = options.list[at];
             if self.stopped || bound > self.kth() {
-                if let Some(o) = &open {
-                    o.close(); // (the options are in order of their bounds: none left can fit)
-                }
                 break;
             }
-            let members = part.map(|(start, na, nb)| (&opts.arena[start..start + na], &opts.arena[start + na..start + na + nb]));
-            let opened = if publish && open.is_none() && at + 1 < opts.list.len() { self.open_node(pos, &options, at + 1) } else { None };
-            self.branch(pos, side, e, members, c, ds);
-            if opened.is_some() {
-                open = opened;
+            let opened = if publish && at + 1 < options.list.len() { self.open_node(pos, &options, at + 1) } else { None };
+            self.branch(pos, side, e, Self::members(&options, part), c, ds);
+            if let Some(o) = opened {
+                self.take_open(&o);
+                break;
             }
         }
         self.spare_options.borrow_mut().push(options);
+    }
+
+    /// An option's part members in `options`' arena (its side's, the other side's), or None
+    /// for the contour vanishing.
+    fn members(options: &Options, part: Option<(usize, usize, usize)>) -> Option<(&[usize], &[usize])> {
+        part.map(|(start, na, nb)| (&options.arena[start..start + na], &options.arena[start + na..start + na + nb]))
+    }
+
+    /// Takes the options of open node `o` one at a time, as every worker at it does, till none
+    /// is left or the next cannot fit (then none after it can: they are in order of their
+    /// bounds). The search's state is the node's. Returns how many it took.
+    fn take_open(&mut self, o: &OpenNode) -> usize {
+        let (side, e) = self.order[o.pos];
+        let mut taken = 0;
+        loop {
+            let at = o.next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if at >= o.options.list.len() {
+                break;
+            }
+            let (bound, part, c, ds) = o.options.list[at];
+            if self.stopped || bound > self.kth() {
+                o.close();
+                break;
+            }
+            self.branch(o.pos, side, e, Self::members(&o.options, part), c, ds);
+            taken += 1;
+        }
+        taken
     }
 
     /// Places the node's contour `e` (of `side`, at `pos` in the order) as one of its options:
@@ -2103,26 +2113,9 @@ impl<'a> Search<'a> {
             self.level = o.level;
             self.multipliers.borrow_mut().clone_from(&o.multipliers);
             self.warm.borrow_mut().truncate(o.level);
-            let (side, e) = self.order[o.pos];
-            loop {
-                let at = o.next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                if at >= o.options.list.len() {
-                    break;
-                }
-                let (bound, part, c, ds) = o.options.list[at];
-                if self.stopped || bound > self.kth() {
-                    o.close();
-                    break;
-                }
-                let opts = &o.options;
-                let members = part.map(|(start, na, nb)| (&opts.arena[start..start + na], &opts.arena[start + na..start + na + nb]));
-                #[cfg(test)]
-                OPEN_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                self.branch(o.pos, side, e, members, c, ds);
-            }
-            if self.stopped {
-                sh.finish();
-            }
+            let _taken = self.take_open(&o);
+            #[cfg(test)]
+            OPEN_TAKEN.fetch_add(_taken as u64, std::sync::atomic::Ordering::Relaxed);
         }
     }
 
