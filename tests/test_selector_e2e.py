@@ -117,7 +117,7 @@ def test_choose_another_candidate_save_and_replay(page, lung, tmp_path):
     r = subprocess.run([sys.executable, "-m", "toposlice", "reconstruct", str(path), "--structure", "Lt Lung",
                         "--topology", str(saved), "-o", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    m = re.search(r"(\d+) vertices, (\d+) faces.*?(\d+) component\(s\), genus (\d+); volume ([0-9.e+]+)", r.stdout)
+    m = re.search(r"(\d+) vertices, (\d+) faces.*?(\d+) component\(s\)[^;]*?, genus (\d+); volume ([0-9.e+]+)", r.stdout)
     assert m, r.stdout
     mine = session.reconstruction
     assert (int(m[1]), int(m[2])) == (len(mine.vertices), len(mine.faces))
