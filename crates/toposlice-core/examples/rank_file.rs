@@ -1,6 +1,6 @@
 //! Times the exact top-20 on interspaces read from a file (`cargo run --release --example
 //! rank_file -- FILE`): per case a line `h s m n`, then m lower and n upper contours, one a line
-//! (`parent x y x y ...`, parent -1 for none). Prints each case's best time of 3, its nodes and
+//! (`parent x y x y ...`, parent -1 for none). Prints each case's best time of 3 (`REPEAT` to change), its nodes and
 //! a checksum of the 20 costs (to compare two builds).
 use std::time::Instant;
 use toposlice_core::geometry::Pt;
@@ -27,10 +27,16 @@ fn main() {
         let (lc, lp) = read(m);
         let (uc, up) = read(n);
         let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+        let tb = Instant::now();
+        let _ = toposlice_core::count::blocks_for(&lt, &ut, Some(s));
+        let blocks_ms = tb.elapsed().as_secs_f64() * 1e3;
+        let t0 = Instant::now();
         let f = Features::new(&lc, &lt, &uc, &ut, h).unwrap();
+        let feat_ms = t0.elapsed().as_secs_f64() * 1e3;
         let mut best = f64::INFINITY;
         let (mut nodes, mut sum) = (0, 0.0);
-        for _ in 0..3 {
+        let repeat: usize = std::env::var("REPEAT").ok().and_then(|r| r.parse().ok()).unwrap_or(3);
+        for _ in 0..repeat {
             let t = Instant::now();
             let r = top_k(&lt, &ut, &f, Objective::overlap(), 20, Some(s), u64::MAX);
             best = best.min(t.elapsed().as_secs_f64());
@@ -38,7 +44,7 @@ fn main() {
             sum = r.best.iter().map(|b| b.cost).sum::<f64>();
         }
         total += best;
-        println!("{m}-{n} s={s}: {:.1} ms, {nodes} nodes, cost sum {sum:.12}", best * 1e3);
+        println!("{m}-{n} s={s}: {:.1} ms, {nodes} nodes, cost sum {sum:.12} (features {feat_ms:.1} ms, the check of s {blocks_ms:.1} ms, once)", best * 1e3);
     }
     println!("total {:.1} ms", total * 1e3);
 }

@@ -365,24 +365,31 @@ fn too_large(m: usize, n: usize) -> CoreError {
 /// Number of candidates whose reduced trees have exactly `c` blocks
 /// (that is, `m + n - 2c` singular points).
 pub fn count_with_blocks(lower: &ContourTree, upper: &ContourTree, c: usize) -> Result<BigUint> {
+    count_within(lower, upper, c, SHAPE_BUDGET)?.ok_or_else(|| too_large(lower.len(), upper.len()))
+}
+
+/// [`count_with_blocks`] where it needs at most `shapes` reduced-tree shapes (a count of
+/// nested slices costs about one surjection count per shape); `None` beyond. Two slices one of
+/// which is flat (stars only) are always counted.
+pub fn count_within(lower: &ContourTree, upper: &ContourTree, c: usize, shapes: usize) -> Result<Option<BigUint>> {
     if c > lower.len() || c > upper.len() {
-        return Ok(BigUint::zero());
+        return Ok(Some(BigUint::zero()));
     }
     let height = lower.max_depth().min(upper.max_depth());
     if height <= 1 {
         // only stars (or the empty tree) can be common to both sides
         if c > 0 && height == 0 {
-            return Ok(BigUint::zero());
+            return Ok(Some(BigUint::zero()));
         }
         check_star(c)?;
         let l = Classes::new(lower).star_surjections(c);
         if l.is_zero() {
-            return Ok(l);
+            return Ok(Some(l));
         }
         let u = Classes::new(upper).star_surjections(c);
-        return Ok(l * u / factorial(c));
+        return Ok(Some(l * u / factorial(c)));
     }
-    let shapes = all_shapes(c + 1, height, SHAPE_BUDGET).ok_or_else(|| too_large(lower.len(), upper.len()))?;
+    let Some(shapes) = all_shapes(c + 1, height, shapes) else { return Ok(None) };
     let mut total = BigUint::zero();
     for seq in shapes {
         let g = ShapeGraph::from_level_seq(&seq);
@@ -399,7 +406,7 @@ pub fn count_with_blocks(lower: &ContourTree, upper: &ContourTree, c: usize) -> 
         debug_assert!(r.is_zero());
         total += q.to_biguint().unwrap_or_default();
     }
-    Ok(total)
+    Ok(Some(total))
 }
 
 /// Every feasible number of singular points with its number of candidates (nonzero only).
@@ -458,12 +465,21 @@ pub fn max_blocks(lower: &ContourTree, upper: &ContourTree) -> Result<usize> {
 /// with `c` blocks may take before [`has_candidate`] counts them instead.
 const EXISTENCE_STEPS: u64 = 20_000;
 
-/// Whether some candidate has exactly `c` blocks: the enumeration's first candidate (or its
-/// end), which is quick where a count over every reduced-tree shape is not (nested slices);
-/// the count where the enumeration takes longer.
+/// The most reduced-tree shapes of a quick count ([`count_within`]): slices with holes, whose
+/// trees are shallow, need a few dozen (and a count takes about a millisecond), where
+/// deeply nested ones need thousands (and tens of milliseconds).
+pub const QUICK_COUNT_SHAPES: usize = 200;
+
+/// Whether some candidate has exactly `c` blocks: a quick count where the trees are shallow
+/// ([`QUICK_COUNT_SHAPES`]), else the enumeration's first candidate (or its end), which is
+/// quick where a count over every reduced-tree shape is not (deeply nested slices), else the
+/// count where the enumeration takes longer.
 fn has_candidate(lower: &ContourTree, upper: &ContourTree, c: usize) -> Result<bool> {
     use crate::enumerate::CandidateStream;
     use std::sync::Arc;
+    if let Some(k) = count_within(lower, upper, c, QUICK_COUNT_SHAPES)? {
+        return Ok(!k.is_zero());
+    }
     let mut st = CandidateStream::with_blocks(Arc::new(lower.clone()), Arc::new(upper.clone()), c);
     match st.advance_within(EXISTENCE_STEPS) {
         Some(found) => Ok(found),
@@ -478,27 +494,33 @@ pub fn min_singularities(lower: &ContourTree, upper: &ContourTree) -> Result<usi
 
 /// Checks a requested number of singular points and returns the number of blocks it means.
 /// `None` is the minimum. Wrong parity or a value outside `[minimum, m + n]` is an error.
+///
+/// Every number of blocks from 0 up to the most has a candidate (tested below), so a given
+/// `s` of the right parity within `m + n` is feasible exactly when its own number of blocks
+/// has one: that one existence check, quick where the enumeration finds a candidate at once,
+/// replaces the search for the most blocks, which tries every larger number first (40 ms
+/// for 12 against 12 contours with holes), and the minimum is found only for an error.
 pub fn blocks_for(lower: &ContourTree, upper: &ContourTree, s: Option<usize>) -> Result<usize> {
     let (m, n) = (lower.len(), upper.len());
-    let cmax = max_blocks(lower, upper)?;
-    let smin = m + n - 2 * cmax;
-    let Some(s) = s else { return Ok(cmax) };
+    let Some(s) = s else { return max_blocks(lower, upper) };
+    let feasible = || -> Result<String> { Ok(feasible_list(m + n - 2 * max_blocks(lower, upper)?, m + n)) };
     let parity = if (m + n) % 2 == 0 { "even" } else { "odd" };
     if s % 2 != (m + n) % 2 {
         return Err(CoreError::InfeasibleSingularities(format!(
             "{s} singular points is impossible between {m} and {n} contours: the number of singular \
              points has the parity of {m} + {n} = {} ({parity}); feasible values are {}",
             m + n,
-            feasible_list(smin, m + n)
+            feasible()?
         )));
     }
-    if s < smin || s > m + n {
+    let c = (m + n).saturating_sub(s) / 2;
+    if s > m + n || c > m.min(n) || !has_candidate(lower, upper, c)? {
         return Err(CoreError::InfeasibleSingularities(format!(
             "{s} singular points is out of range between {m} and {n} contours: feasible values are {}",
-            feasible_list(smin, m + n)
+            feasible()?
         )));
     }
-    Ok((m + n - s) / 2)
+    Ok(c)
 }
 
 fn feasible_list(smin: usize, smax: usize) -> String {
@@ -593,6 +615,90 @@ mod tests {
                                "{f:?} vs {o:?}, c = {c}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn every_number_of_blocks_up_to_the_most_has_a_candidate() {
+        // (what `blocks_for` relies on: a requested s at or above the minimum is feasible
+        // exactly when its own number of blocks has a candidate)
+        let forests = forests_up_to(6);
+        for (x, f) in forests.iter().enumerate().step_by(5) {
+            for g in forests.iter().skip(x % 7).step_by(13) {
+                let (a, b) = (ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(g).unwrap());
+                let most = max_blocks(&a, &b).unwrap();
+                for c in 0..=most {
+                    assert!(!count_with_blocks(&a, &b, c).unwrap().is_zero(), "{f:?} vs {g:?}: c = {c} of at most {most}");
+                }
+            }
+        }
+    }
+
+    /// Every forest of up to `k` contours, each as parents (a parent before its children).
+    fn forests_up_to(k: usize) -> Vec<Vec<i64>> {
+        let mut out: Vec<Vec<i64>> = vec![vec![]];
+        let mut level = vec![vec![]];
+        for _ in 0..k {
+            let mut next = Vec::new();
+            for p in &level {
+                for parent in -1..p.len() as i64 {
+                    let mut q: Vec<i64> = p.clone();
+                    q.push(parent);
+                    next.push(q);
+                }
+            }
+            out.extend(next.iter().cloned());
+            level = next;
+        }
+        out
+    }
+
+    #[test]
+    fn a_count_within_a_shape_budget_is_the_count_or_none() {
+        let forests = forests_up_to(6);
+        for (x, f) in forests.iter().enumerate().step_by(17) {
+            for g in forests.iter().skip(x % 5).step_by(29) {
+                let (a, b) = (ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(g).unwrap());
+                for c in 0..=a.len().min(b.len()) {
+                    let full = count_with_blocks(&a, &b, c).unwrap();
+                    for budget in [1, 3, QUICK_COUNT_SHAPES] {
+                        if let Some(k) = count_within(&a, &b, c, budget).unwrap() {
+                            assert_eq!(k, full, "{f:?} vs {g:?}, c = {c}, budget {budget}");
+                        }
+                    }
+                    assert_eq!(count_within(&a, &b, c, SHAPE_BUDGET).unwrap(), Some(full));
+                }
+            }
+        }
+        // a chain of 12 nested contours needs more shapes than a quick count may take, while
+        // 12 contours with holes (depth 2) need few
+        let chain: Vec<i64> = (-1..11).collect();
+        let chain = ContourTree::from_parents(&chain).unwrap();
+        assert_eq!(count_within(&chain, &chain, 9, QUICK_COUNT_SHAPES).unwrap(), None);
+        let holes = ContourTree::from_parents(&[-1, 0, -1, 2, -1, 4, -1, -1, 7, -1, -1, 10]).unwrap();
+        assert!(count_within(&holes, &holes, 9, QUICK_COUNT_SHAPES).unwrap().is_some_and(|k| !k.is_zero()));
+    }
+
+    #[test]
+    fn a_given_number_of_singular_points_between_nested_slices() {
+        // a contour with a hole against two separate contours: the most blocks is 1, so s = 2
+        // and 4 are feasible; s = 0 is out of range, and odd values have the wrong parity
+        let (a, b) = (ContourTree::from_parents(&[-1, 0]).unwrap(), ContourTree::flat(2));
+        assert_eq!(blocks_for(&a, &b, Some(2)).unwrap(), 1);
+        assert_eq!(blocks_for(&a, &b, Some(4)).unwrap(), 0);
+        assert_eq!(blocks_for(&a, &b, None).unwrap(), 1);
+        for s in [0, 1, 3, 6] {
+            let e = blocks_for(&a, &b, Some(s)).unwrap_err().to_string();
+            assert!(e.contains("feasible values are 2 and 4"), "s = {s}: {e}");
+        }
+        // two rings against a chain of three: the most blocks is 2, so s = 1 is out of range
+        let rings = ContourTree::from_parents(&[-1, 0, -1, 2]).unwrap();
+        let chain = ContourTree::from_parents(&[-1, 0, 1]).unwrap();
+        let most = max_blocks(&rings, &chain).unwrap();
+        let smin = 7 - 2 * most;
+        assert!(blocks_for(&rings, &chain, Some(smin)).is_ok());
+        if smin >= 2 {
+            assert!(matches!(blocks_for(&rings, &chain, Some(smin - 2)), Err(CoreError::InfeasibleSingularities(_))));
         }
     }
 

@@ -755,8 +755,8 @@ impl Hungarian {
         self.buffers(n);
         let Hungarian { u, v, p, used, free, .. } = self;
         for i in 1..=n {
-            let row = &c[(i - 1) * n..i * n];
-            let least = (1..=n).map(|j| row[j - 1] - u[i] - v[j]).fold(f64::INFINITY, f64::min);
+            let (row, ui) = (&c[(i - 1) * n..i * n], u[i]);
+            let least = row.iter().zip(&v[1..n + 1]).map(|(&cij, &vj)| cij - ui - vj).fold(f64::INFINITY, f64::min);
             if least < 0.0 {
                 u[i] += least;
             } else if least == f64::INFINITY {
@@ -816,22 +816,26 @@ impl Hungarian {
         let mut j0 = 0;
         minv.fill(inf);
         used.fill(false);
+        let (v, way) = (&mut v[..n + 1], &mut way[..n + 1]);
         loop {
             used[j0] = true;
             let i0 = p[j0];
             let mut delta = inf;
             let mut j1 = 0;
             let row = &c[(i0 - 1) * n..i0 * n];
-            for j in 1..=n {
-                if !used[j] {
-                    let cur = row[j - 1] - u[i0] - v[j];
-                    if cur < minv[j] {
-                        minv[j] = cur;
-                        way[j] = j0;
+            let ui = u[i0];
+            // (columns 1..=n, zipped: no bounds checks in the hot loop)
+            let cols = row.iter().zip(&v[1..]).zip(minv[1..].iter_mut()).zip(way[1..].iter_mut()).zip(&used[1..]);
+            for (j, ((((&cij, &vj), mv), w), &done)) in cols.enumerate() {
+                if !done {
+                    let cur = cij - ui - vj;
+                    if cur < *mv {
+                        *mv = cur;
+                        *w = j0;
                     }
-                    if minv[j] < delta {
-                        delta = minv[j];
-                        j1 = j;
+                    if *mv < delta {
+                        delta = *mv;
+                        j1 = j + 1;
                     }
                 }
             }
@@ -2464,7 +2468,9 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
         if first.exhaustive {
             return first;
         }
-        match stream_top_k(lower, upper, f, obj, k, s, deadline, best) {
+        // (a listing sure to run past its steps is not tried: the same outcome, sooner)
+        let listing = if listing_too_long(lower, upper, s) { Err(best) } else { stream_top_k(lower, upper, f, obj, k, s, deadline, best) };
+        match listing {
             Ok(out) => return out,
             Err(_) => {
                 // (from what the first search found: its candidates are valid, and its k-th
@@ -2478,6 +2484,18 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     }
     let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best, false);
     topped_up(lower, upper, f, obj, k, s, out)
+}
+
+/// Whether listing the candidates at `s` ([`stream_top_k`]) is sure to run past
+/// [`STREAM_STEPS`]: a quick count ([`crate::count::QUICK_COUNT_SHAPES`], where the trees are
+/// shallow) finds more candidates than that (the listing takes a step at least for each).
+fn listing_too_long(lower: &ContourTree, upper: &ContourTree, s: usize) -> bool {
+    let (m, n) = (lower.len(), upper.len());
+    if s > m + n || (m + n - s) % 2 != 0 {
+        return false;
+    }
+    matches!(crate::count::count_within(lower, upper, (m + n - s) / 2, crate::count::QUICK_COUNT_SHAPES),
+             Ok(Some(k)) if k > num_bigint::BigUint::from(STREAM_STEPS))
 }
 
 /// A search stopped before it found `k` candidates gets the first ones the enumeration lists
@@ -2911,6 +2929,28 @@ mod tests {
             }
         }
         (cs, parents)
+    }
+
+    #[test]
+    fn a_listing_is_skipped_only_where_it_would_run_past_its_steps() {
+        // 12 contours with holes a side: 186,278,400 candidates at s = 6, counted quickly (the
+        // listing would stop at its steps); one or two contours with a hole: few candidates
+        let holes = ContourTree::from_parents(&[-1, 0, -1, 2, -1, 4, -1, -1, 7, -1, -1, 10]).unwrap();
+        let cs: Vec<Vec<Pt>> = (0..12).map(|k| circle(10.0 * (k / 2) as f64, 0.0, if k % 2 == 0 { 4.0 } else { 2.0 })).collect();
+        let parents: Vec<i64> = (0..12).map(|k| holes.parent(k).map_or(-1, |p| p as i64)).collect();
+        assert_eq!(parents, [-1, 0, -1, 2, -1, 4, -1, -1, 7, -1, -1, 10]);
+        let f = Features::new(&cs, &holes, &cs, &holes, 2.0).unwrap();
+        assert!(listing_too_long(&holes, &holes, 6));
+        assert!(stream_top_k(&holes, &holes, &f, Objective::overlap(), 20, 6, None, Vec::new()).is_err());
+        let small = ContourTree::from_parents(&[-1, 0, -1]).unwrap();
+        let sc = vec![circle(0.0, 0.0, 4.0), circle(0.0, 0.0, 2.0), circle(10.0, 0.0, 3.0)];
+        let fs = Features::new(&sc, &small, &sc, &small, 2.0).unwrap();
+        for s in [0, 2, 4, 6] {
+            assert!(!listing_too_long(&small, &small, s));
+            assert!(stream_top_k(&small, &small, &fs, Objective::overlap(), 20, s, None, Vec::new()).is_ok());
+        }
+        // (infeasible numbers: never skipped)
+        assert!(!listing_too_long(&small, &small, 1) && !listing_too_long(&small, &small, 7));
     }
 
     fn check(seed: u64, cells: usize, obj: Objective, s_fixed: bool) {
