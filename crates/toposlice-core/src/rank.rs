@@ -2464,13 +2464,18 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     // search has the first try (a slice with holes alone is searched quickly, and has many
     // candidates), then the listing, then the search without that limit
     if stream && k > 0 && (!lower.is_flat() || !upper.is_flat()) {
+        if listing_too_long(lower, upper, s) {
+            // (a listing sure to run past its steps is not tried, nor the first search that
+            // would come before it: the search, on every worker from its first node, as the
+            // search after a listing that ran past its steps)
+            let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best, true);
+            return topped_up(lower, upper, f, obj, k, s, RankOutcome { listed: false, ..out });
+        }
         let first = search_fixed(lower, upper, f, obj, k, s, node_limit.min(SEARCH_FIRST_NODES), deadline, best.clone(), false);
         if first.exhaustive {
             return first;
         }
-        // (a listing sure to run past its steps is not tried: the same outcome, sooner)
-        let listing = if listing_too_long(lower, upper, s) { Err(best) } else { stream_top_k(lower, upper, f, obj, k, s, deadline, best) };
-        match listing {
+        match stream_top_k(lower, upper, f, obj, k, s, deadline, best) {
             Ok(out) => return out,
             Err(_) => {
                 // (from what the first search found: its candidates are valid, and its k-th
