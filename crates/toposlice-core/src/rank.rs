@@ -1073,8 +1073,9 @@ struct Search<'a> {
 /// What the workers of one search on several threads share (`search_fixed`).
 ///
 /// The search starts on one thread; the other workers wait. Once a worker has taken
-/// [`PARALLEL_AFTER_NODES`] nodes, a node of the first [`PUBLISH_LEVELS`] levels whose options
-/// it goes through while another worker waits is published (`open`): its options not yet
+/// [`PARALLEL_AFTER_NODES`] nodes (none, but for tests), a node of the first [`PUBLISH_LEVELS`]
+/// levels whose options it goes through while another worker waits is published (`open`),
+/// the root first: its options not yet
 /// taken, and what is placed above it. From then on every worker that works at that node
 /// takes its options one at a time (`OpenNode::next`), each option once. A worker with
 /// nothing to do takes an option of the shallowest open node left. Every worker prunes by the
@@ -2466,12 +2467,11 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
     if stream && k > 0 && (!lower.is_flat() || !upper.is_flat()) {
         if listing_too_long(lower, upper, s) {
             // (a listing sure to run past its steps is not tried, nor the first search that
-            // would come before it: the search, on every worker from its first node, as the
-            // search after a listing that ran past its steps)
-            let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best, true);
+            // would come before it)
+            let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
             return topped_up(lower, upper, f, obj, k, s, RankOutcome { listed: false, ..out });
         }
-        let first = search_fixed(lower, upper, f, obj, k, s, node_limit.min(SEARCH_FIRST_NODES), deadline, best.clone(), false);
+        let first = search_fixed(lower, upper, f, obj, k, s, node_limit.min(SEARCH_FIRST_NODES), deadline, best.clone());
         if first.exhaustive {
             return first;
         }
@@ -2480,14 +2480,14 @@ fn top_k_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obje
             Err(_) => {
                 // (from what the first search found: its candidates are valid, and its k-th
                 // best prunes from the start)
-                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, first.best, true);
+                let mut out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, first.best);
                 out.listed = false;
                 out.nodes += first.nodes;
                 return topped_up(lower, upper, f, obj, k, s, out);
             }
         }
     }
-    let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best, false);
+    let out = search_fixed(lower, upper, f, obj, k, s, node_limit, deadline, best);
     topped_up(lower, upper, f, obj, k, s, out)
 }
 
@@ -2553,7 +2553,7 @@ pub const SEARCH_FIRST_NODES: u64 = 2_000;
 /// The exact search (branch and bound) at `s` singular points.
 #[allow(clippy::too_many_arguments)]
 fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Objective, k: usize, s: usize, node_limit: u64,
-                deadline: Option<std::time::Instant>, best: Vec<Ranked>, long: bool) -> RankOutcome {
+                deadline: Option<std::time::Instant>, best: Vec<Ranked>) -> RankOutcome {
     let truth = Model { f, obj };
     // every candidate at s pays w_sing * s: search without it
     let sobj = Objective { w_sing: 0.0, ..obj };
@@ -2709,7 +2709,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         part_memo: (m <= 64 && n <= 64).then(Default::default),
         shared: None,
         nodes_told: 0,
-        parallel_after: if long { 0 } else { parallel_after_nodes() },
+        parallel_after: parallel_after_nodes(),
         kth_seen: std::cell::Cell::new(f64::INFINITY),
     };
     if k == 0 {
@@ -2754,9 +2754,13 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
 /// The fewest contours (both slices) of a search that may run on several threads.
 pub const PARALLEL_CONTOURS: usize = 10;
 
-/// Nodes a search takes on one thread before the other workers join it (see [`Shared`]):
-/// most searches end well within it, where threads would cost more than they save.
-pub const PARALLEL_AFTER_NODES: u64 = 3_000;
+/// Nodes a search takes on one thread before the other workers join it (see [`Shared`]): none.
+/// Workers that join at once take the root's other options while the first one dives, and
+/// the candidates they find there tighten the k-th best that all prune by: on the benchmark's
+/// families (`ranking_families`, 12 against 12) the searches take more nodes in all than
+/// where the others joined after 3,000 nodes (a worker then deep in the root's first option),
+/// and less time (mixed: a 20% shorter total, the longest 180 against 200 ms).
+pub const PARALLEL_AFTER_NODES: u64 = 0;
 
 /// The threads a long search runs on: rayon's (`RAYON_NUM_THREADS`, else the machine's
 /// cores), at most [`MAX_SEARCH_THREADS`].
