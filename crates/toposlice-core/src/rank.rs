@@ -1448,9 +1448,9 @@ impl<'a> Search<'a> {
         node.s_rem = s_rem;
         let n = p + fr + xu;
         debug_assert_eq!(n, q + fr + xl);
-        self.rest_matrix(mat, lo, up, fr, xl, xu, &self.pair, &self.unpaired);
-        // (resumed from the parent node's solution where there is one: the child's problem is
-        // the parent's without the rows and columns of what was placed)
+        // (each assignment resumed from the parent node's solution where there is one: the
+        // child's problem is the parent's without the rows and columns of what was placed; a
+        // resumed assignment stops once its bound is above `slack`: the node is cut)
         let level = self.level;
         let mut warm = self.warm.borrow_mut();
         if warm.len() <= level {
@@ -1458,25 +1458,15 @@ impl<'a> Search<'a> {
         }
         let (before, after) = warm.split_at_mut(level);
         let (parent, own) = (before.last(), &mut after[0]);
-        let resumed = parent.is_some_and(|w| w[0].restrict_into(hung, lo, up, fr, xl, xu, map));
-        // (a resumed assignment stops once its bound is above `slack`: the node is cut)
-        let (h, whole) = if resumed { hung.resume(n, mat, slack) } else { (hung.solve(n, mat), true) };
-        own[0].save(hung, lo, up, fr, xl, xu, h < BIG && whole);
-        own[1].valid = false;
-        if h >= BIG {
-            return (f64::INFINITY, node);
-        }
-        if !whole {
-            return (h, node);
-        }
-        // (the potentials of the rows and columns, 1-based)
-        let (u, v) = (&hung.u, &hung.v);
-        for (a, &i) in lo.iter().enumerate() {
-            node.duals[0][i] = u[1 + a];
-        }
-        for (b, &j) in up.iter().enumerate() {
-            node.duals[1][j] = v[1 + b];
-        }
+        // (the potentials of the rows and columns, 1-based, into the node's duals)
+        let duals_of = |node: &mut Node, hung: &Hungarian| {
+            for (a, &i) in lo.iter().enumerate() {
+                node.duals[0][i] = hung.u[1 + a];
+            }
+            for (b, &j) in up.iter().enumerate() {
+                node.duals[1][j] = hung.v[1 + b];
+            }
+        };
         // prefix sums of the values in ascending order, from 0
         let sorted = |out: &mut Vec<f64>, vals: &mut dyn Iterator<Item = f64>| {
             out.clear();
@@ -1487,16 +1477,17 @@ impl<'a> Search<'a> {
                 out[k] += out[k - 1];
             }
         };
-        sorted(&mut node.free, &mut (0..fr).map(|k| u[1 + p + k] + v[1 + q + k]));
-        sorted(&mut node.xl, &mut (0..xl).map(|k| v[1 + q + fr + k]));
-        sorted(&mut node.xu, &mut (0..xu).map(|k| u[1 + p + fr + k]));
-        if fr == 0 || !(h <= slack) {
-            return (h, node);
-        }
-        // The same bound without free rows, every spine paying its pair's cost as a part of its
-        // own, or at least `fat3` (its own coverage terms, its distance term and half a join:
-        // the least a part of three or more members with that spine pays, see `top_k_fixed`)
-        // plus two Lagrange multipliers, each for a count that a completion cannot exceed:
+        // With free rows (parts of three or more may come), two bounds; the larger is kept. The
+        // one without free rows (below) comes first: it is the larger at almost every node (at
+        // 108,757 of 109,687 of the holes seed 29's, 151,012 of 151,674 of the mixed family's)
+        // and cuts most of them (67,284 and 83,620) alone, and where it cuts the other is not
+        // needed (nor kept for children: a node cut has none).
+        //
+        // It is the same bound without free rows, every spine paying its pair's cost as a part
+        // of its own, or at least `fat3` (its own coverage terms, its distance term and half a
+        // join: the least a part of three or more members with that spine pays, see
+        // `top_k_fixed`) plus two Lagrange multipliers, each for a count that a completion
+        // cannot exceed:
         // - `lam`, of "at most `fr` parts of three or more" (each takes a singular point of the
         //   `s_rem` left);
         // - `mu`, of "no more parts of three or more than extras that join a part" (each has a
@@ -1506,65 +1497,83 @@ impl<'a> Search<'a> {
         // more) + mu · (those parts − its joining extras) ≤ its cost + lam · fr, so the
         // assignment's optimum less lam · fr is a lower bound, for any lam, mu ≥ 0 (`lam` from
         // `choose_lambda` at the root, `mu` 0 there; each node's children move both toward
-        // what its solution used). The larger of the two bounds is kept, with its duals
-        // (dropping rows and columns keeps a lower bound: a smaller problem has no more parts
-        // of three or more, and the same inequalities).
-        let n2 = p + xu;
-        let mut multipliers = self.multipliers.borrow_mut();
-        if multipliers.len() <= level + 1 {
-            multipliers.resize(level + 2, (self.lam, 0.0));
-        }
-        let (lam, mu) = multipliers[level];
-        #[cfg(test)]
-        let (lam, mu) = FORCE_MULTIPLIERS.with(|f| f.get()).unwrap_or((lam, mu));
-        self.spine_costs(fat, lo, up, lam, mu);
-        for (sd, members) in [(0, &*lo), (1, &*up)] {
-            unp[sd].resize(if sd == 0 { fm } else { fnn }, 0.0);
-            for &x in members {
-                unp[sd][x] = self.e0c[sd][x].min(self.joinc[sd][x] - mu);
+        // what its solution used). Either bound's duals are kept with it (dropping rows and
+        // columns keeps a lower bound: a smaller problem has no more parts of three or more,
+        // and the same inequalities).
+        let mut without_free = f64::NEG_INFINITY;
+        if fr > 0 {
+            let n2 = p + xu;
+            let mut multipliers = self.multipliers.borrow_mut();
+            if multipliers.len() <= level + 1 {
+                multipliers.resize(level + 2, (self.lam, 0.0));
             }
+            let (lam, mu) = multipliers[level];
+            #[cfg(test)]
+            let (lam, mu) = FORCE_MULTIPLIERS.with(|f| f.get()).unwrap_or((lam, mu));
+            self.spine_costs(fat, lo, up, lam, mu);
+            for (sd, members) in [(0, &*lo), (1, &*up)] {
+                unp[sd].resize(if sd == 0 { fm } else { fnn }, 0.0);
+                for &x in members {
+                    unp[sd][x] = self.e0c[sd][x].min(self.joinc[sd][x] - mu);
+                }
+            }
+            self.rest_matrix(mat, lo, up, 0, xl, xu, fat, unp);
+            let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
+            let (a2, whole) = if resumed { hung.resume(n2, mat, slack + lam * fr as f64) } else { (hung.solve(n2, mat), true) };
+            own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG && whole);
+            let h2 = a2 - lam * fr as f64;
+            if a2 < BIG && whole {
+                // the children's multiplier: up where this bound used more parts of three or more
+                // than there may be, down where fewer
+                let used = (1..=q).filter(|&col| {
+                    let r = hung.p[col] - 1;
+                    r < p && self.pair[lo[r] * fnn + up[col - 1]] > fat[lo[r] * fnn + up[col - 1]]
+                }).count();
+                // the extras that join a part: lower ones in the extra columns, upper ones in the
+                // extra rows
+                let joining = |sd: usize, x: usize| unp[sd][x] < self.e0c[sd][x];
+                let joins = (1..=n2).filter(|&col| {
+                    let r = hung.p[col] - 1;
+                    (r < p && col > q && joining(0, lo[r])) || (r >= p && col <= q && joining(1, up[col - 1]))
+                }).count();
+                // toward the count each prices: `fr` for λ, the joining extras for μ (`used >
+                // joins`: the solution broke the inequality μ prices)
+                let toward = |x: f64, have: usize, may: usize| if have > may { x * 1.5 + 0.05 } else if have < may { x / 1.5 } else { x };
+                multipliers[level + 1] = (toward(lam, used, fr), toward(mu, used, joins));
+            }
+            if a2 < BIG {
+                duals_of(&mut node, hung);
+                node.free.push(0.0);
+                sorted(&mut node.xl, &mut (0..xl).map(|k| hung.v[1 + q + k]));
+                sorted(&mut node.xu, &mut (0..xu).map(|k| hung.u[1 + p + k]));
+            }
+            if !whole || !(h2 <= slack) {
+                own[0].valid = false;
+                return (h2, node); // (above `slack`, or infinite: the node is cut)
+            }
+            without_free = h2;
+        } else {
+            own[1].valid = false;
         }
-        self.rest_matrix(mat, lo, up, 0, xl, xu, fat, unp);
-        let resumed = parent.is_some_and(|w| w[1].restrict_into(hung, lo, up, 0, xl, xu, map));
-        let (a2, whole) = if resumed { hung.resume(n2, mat, slack + lam * fr as f64) } else { (hung.solve(n2, mat), true) };
-        own[1].save(hung, lo, up, 0, xl, xu, a2 < BIG && whole);
-        let h2 = a2 - lam * fr as f64;
+        // the bound with `fr` free rows
+        self.rest_matrix(mat, lo, up, fr, xl, xu, &self.pair, &self.unpaired);
+        let resumed = parent.is_some_and(|w| w[0].restrict_into(hung, lo, up, fr, xl, xu, map));
+        let (h, whole) = if resumed { hung.resume(n, mat, slack) } else { (hung.solve(n, mat), true) };
+        own[0].save(hung, lo, up, fr, xl, xu, h < BIG && whole);
+        if h >= BIG {
+            return (f64::INFINITY, node);
+        }
         if !whole {
-            return (h2, node); // (above `slack`: the node is cut)
+            return (h, node); // (above `slack`: the node is cut)
         }
-        if a2 < BIG {
-            // the children's multiplier: up where this bound used more parts of three or more
-            // than there may be, down where fewer
-            let used = (1..=q).filter(|&col| {
-                let r = hung.p[col] - 1;
-                r < p && self.pair[lo[r] * fnn + up[col - 1]] > fat[lo[r] * fnn + up[col - 1]]
-            }).count();
-            // the extras that join a part: lower ones in the extra columns, upper ones in the
-            // extra rows
-            let joining = |sd: usize, x: usize| unp[sd][x] < self.e0c[sd][x];
-            let joins = (1..=n2).filter(|&col| {
-                let r = hung.p[col] - 1;
-                (r < p && col > q && joining(0, lo[r])) || (r >= p && col <= q && joining(1, up[col - 1]))
-            }).count();
-            // toward the count each prices: `fr` for λ, the joining extras for μ (`used >
-            // joins`: the solution broke the inequality μ prices)
-            let toward = |x: f64, have: usize, may: usize| if have > may { x * 1.5 + 0.05 } else if have < may { x / 1.5 } else { x };
-            multipliers[level + 1] = (toward(lam, used, fr), toward(mu, used, joins));
+        if without_free > h {
+            return (without_free, node); // (with its duals, in the node)
         }
-        if h2 > h {
-            let (u2, v2) = (&hung.u, &hung.v);
-            for (a, &i) in lo.iter().enumerate() {
-                node.duals[0][i] = u2[1 + a];
-            }
-            for (b, &j) in up.iter().enumerate() {
-                node.duals[1][j] = v2[1 + b];
-            }
-            node.free.clear();
-            node.free.push(0.0);
-            sorted(&mut node.xl, &mut (0..xl).map(|k| v2[1 + q + k]));
-            sorted(&mut node.xu, &mut (0..xu).map(|k| u2[1 + p + k]));
-            return (h2, node);
-        }
+        duals_of(&mut node, hung);
+        let (u, v) = (&hung.u, &hung.v);
+        sorted(&mut node.free, &mut (0..fr).map(|k| u[1 + p + k] + v[1 + q + k]));
+        sorted(&mut node.xl, &mut (0..xl).map(|k| v[1 + q + fr + k]));
+        sorted(&mut node.xu, &mut (0..xu).map(|k| u[1 + p + fr + k]));
         (h, node)
     }
 
