@@ -1068,6 +1068,27 @@ struct Search<'a> {
     parallel_after: u64,
     /// the shared k-th best as this worker read it last (see `see_kth`)
     kth_seen: std::cell::Cell<f64>,
+    /// (of the nodes since the last decision that computed both bounds of
+    /// `rest_bound_duals`: how many, those where the one with free rows was the larger; the
+    /// nodes left that leave it out)
+    free_rows_bound: std::cell::Cell<(u32, u32, u32)>,
+}
+
+/// Nodes that compute both of `rest_bound_duals`' bounds between two decisions to leave out
+/// the one with free rows (see there).
+const FREE_ROWS_TRIES: u32 = 256;
+/// The one with free rows is left out where it was the larger at fewer than one in this many.
+const FREE_ROWS_WINS: u32 = 32;
+/// The nodes that then leave it out, before both are computed again.
+const FREE_ROWS_SKIP: u32 = 2048;
+
+/// ([`FREE_ROWS_TRIES`], [`FREE_ROWS_WINS`], [`FREE_ROWS_SKIP`]; others in tests)
+fn free_rows_rule() -> (u32, u32, u32) {
+    #[cfg(test)]
+    if let Some(r) = FREE_ROWS_TEST.with(|c| c.get()) {
+        return r;
+    }
+    (FREE_ROWS_TRIES, FREE_ROWS_WINS, FREE_ROWS_SKIP)
 }
 
 /// What the workers of one search on several threads share (`search_fixed`).
@@ -1481,7 +1502,10 @@ impl<'a> Search<'a> {
         // one without free rows (below) comes first: it is the larger at almost every node (at
         // 108,757 of 109,687 of the holes seed 29's, 151,012 of 151,674 of the mixed family's)
         // and cuts most of them (67,284 and 83,620) alone, and where it cuts the other is not
-        // needed (nor kept for children: a node cut has none).
+        // needed (nor kept for children: a node cut has none). Where the other was the larger
+        // at fewer than one in `FREE_ROWS_WINS` of the last `FREE_ROWS_TRIES` nodes that
+        // computed both, it is left out at the next `FREE_ROWS_SKIP` nodes that would
+        // (`free_rows_bound`).
         //
         // It is the same bound without free rows, every spine paying its pair's cost as a part
         // of its own, or at least `fat3` (its own coverage terms, its distance term and half a
@@ -1552,6 +1576,14 @@ impl<'a> Search<'a> {
                 return (h2, node); // (above `slack`, or infinite: the node is cut)
             }
             without_free = h2;
+            let (tries, wins, skip) = self.free_rows_bound.get();
+            if skip > 0 {
+                self.free_rows_bound.set((tries, wins, skip - 1));
+                #[cfg(test)]
+                FREE_ROWS_LEFT_OUT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                own[0].valid = false;
+                return (h2, node); // (the other bound was seldom the larger of late)
+            }
         } else {
             own[1].valid = false;
         }
@@ -1565,6 +1597,11 @@ impl<'a> Search<'a> {
         }
         if !whole {
             return (h, node); // (above `slack`: the node is cut)
+        }
+        if fr > 0 {
+            let (tries, wins) = (self.free_rows_bound.get().0 + 1, self.free_rows_bound.get().1 + (h > without_free) as u32);
+            let (most, share, skip) = free_rows_rule();
+            self.free_rows_bound.set(if tries < most { (tries, wins, 0) } else { (0, 0, if wins * share < tries { skip } else { 0 }) });
         }
         if without_free > h {
             return (without_free, node); // (with its duals, in the node)
@@ -2540,6 +2577,10 @@ fn topped_up(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Object
 #[cfg(test)]
 static OPEN_TAKEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
+/// Nodes that left out the rest bound with free rows (for the tests).
+#[cfg(test)]
+static FREE_ROWS_LEFT_OUT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 #[cfg(test)]
 thread_local! {
     /// (multiplier, bound) of every root bound `choose_lambda` computes (for the tests)
@@ -2549,6 +2590,8 @@ thread_local! {
     /// (threads, nodes before a node is published) of the searches on several threads, for
     /// any number of contours, where set (for the tests)
     static PARALLEL_TEST: std::cell::Cell<Option<(usize, u64)>> = const { std::cell::Cell::new(None) };
+    /// the rule that leaves out the rest bound with free rows (`free_rows_rule`), where set
+    static FREE_ROWS_TEST: std::cell::Cell<Option<(u32, u32, u32)>> = const { std::cell::Cell::new(None) };
 }
 
 /// The Lagrange multipliers the search tries at its root for the bound without free rows
@@ -2720,6 +2763,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         nodes_told: 0,
         parallel_after: parallel_after_nodes(),
         kth_seen: std::cell::Cell::new(f64::INFINITY),
+        free_rows_bound: Default::default(),
     };
     if k == 0 {
         return RankOutcome { best: search.best, exhaustive: true, nodes: 0, leaves: 0, listed: false };
@@ -3385,6 +3429,32 @@ mod tests {
         assert!(ran >= 150, "only {ran} cases compared");
         let taken = OPEN_TAKEN.load(std::sync::atomic::Ordering::Relaxed) - taken;
         assert!(taken >= 1000, "the waiting workers took only {taken} options of open nodes");
+    }
+
+    #[test]
+    fn a_search_that_leaves_out_the_bound_with_free_rows_equals_brute_force() {
+        // decided after every 2 nodes that compute both bounds, and left out at the next 8
+        // nodes wherever it was not the larger at both (on one thread: the rule is the
+        // calling thread's)
+        let before = FREE_ROWS_LEFT_OUT.load(std::sync::atomic::Ordering::Relaxed);
+        PARALLEL_TEST.with(|c| c.set(Some((1, 0))));
+        FREE_ROWS_TEST.with(|c| c.set(Some((2, 1, 8))));
+        let heavy = Objective { w_area: 3.0, ..Objective::overlap() };
+        let mut ran = 0;
+        for seed in 1..16u64 {
+            for obj in [Objective::overlap(), heavy, Objective::paper()] {
+                for more in [1, 2, 3] {
+                    ran += check_on(seed * 7253, 5, obj, Some(more), true) as usize;
+                    ran += check_on(seed * 6151, 5, obj, Some(more), false) as usize;
+                }
+            }
+        }
+        ran += check_nested(1..40);
+        FREE_ROWS_TEST.with(|c| c.set(None));
+        PARALLEL_TEST.with(|c| c.set(None));
+        let left_out = FREE_ROWS_LEFT_OUT.load(std::sync::atomic::Ordering::Relaxed) - before;
+        assert!(ran >= 100, "only {ran} cases compared");
+        assert!(left_out >= 1000, "only {left_out} nodes left the bound out");
     }
 
     #[test]
