@@ -22,9 +22,9 @@ is the same.
 
 For each case: the time of ``ranked(20, singularities=s)`` (s = 4 for 12-12, 3 for 7-6) with the
 default objective, best of ``--repeat`` runs, with a budget of ``--budget`` seconds (past it
-the result is not exact and the time is reported as "> budget"). A search that runs long goes
-on several threads (``RAYON_NUM_THREADS``, else the machine's cores; ``RAYON_NUM_THREADS=1``
-for one).
+the result is not exact and the time is reported as "> budget"). A search of 10 contours or
+more runs on several threads from its first node (``RAYON_NUM_THREADS``, else the machine's
+cores, at most 8; ``RAYON_NUM_THREADS=1`` for one).
 
     .venv/bin/python benchmarks/ranking_families.py [--seeds 5] [--repeat 3] [--budget 10] [--json]
 """

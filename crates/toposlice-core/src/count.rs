@@ -587,32 +587,20 @@ mod tests {
 
     #[test]
     fn existence_agrees_with_the_count() {
-        // every forest of up to 6 contours (parents before children) against a few others:
+        // every forest of up to 5 contours (parents before children) against a few others:
         // the enumeration's first candidate exists exactly when the count is not zero
-        let forests: Vec<Vec<i64>> = {
-            let mut out: Vec<Vec<i64>> = vec![vec![]];
-            let mut level = vec![vec![]];
-            for _ in 0..5 {
-                let mut next = Vec::new();
-                for p in &level {
-                    for parent in -1..p.len() as i64 {
-                        let mut q: Vec<i64> = p.clone();
-                        q.push(parent);
-                        next.push(q);
-                    }
-                }
-                out.extend(next.iter().cloned());
-                level = next;
-            }
-            out
-        };
+        let forests = forests_up_to(5);
         let others = [vec![-1], vec![-1, 0], vec![-1, 0, 1], vec![-1, -1, 1], vec![-1, 0, 0, 2]];
         for f in forests.iter().step_by(7) {
             for o in &others {
                 let (a, b) = (ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(o).unwrap());
                 for c in 0..=a.len().min(b.len()) {
-                    assert_eq!(has_candidate(&a, &b, c).unwrap(), !count_with_blocks(&a, &b, c).unwrap().is_zero(),
-                               "{f:?} vs {o:?}, c = {c}");
+                    let some = !count_with_blocks(&a, &b, c).unwrap().is_zero();
+                    assert_eq!(has_candidate(&a, &b, c).unwrap(), some, "{f:?} vs {o:?}, c = {c}");
+                    // (the enumeration's answer, which `has_candidate` takes past a quick count)
+                    let mut st = crate::enumerate::CandidateStream::with_blocks(std::sync::Arc::new(a.clone()),
+                                                                             std::sync::Arc::new(b.clone()), c);
+                    assert_eq!(st.advance_within(EXISTENCE_STEPS).unwrap_or(some), some, "{f:?} vs {o:?}, c = {c}");
                 }
             }
         }

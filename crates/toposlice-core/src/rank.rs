@@ -1057,7 +1057,7 @@ struct Search<'a> {
     /// without: see `rest_bound_duals`), for the children to resume
     warm: std::cell::RefCell<Vec<[Warm; 2]>>,
     /// part costs met so far, by (lower, upper) member bit sets (None past 64 contours a side)
-    part_memo: Option<std::collections::HashMap<(u64, u64), f64, std::hash::BuildHasherDefault<MaskHasher>>>,
+    part_memo: Option<PartMemo>,
     /// the best list and the open nodes, shared by the workers of a search on several threads
     /// (see [`Shared`]); None: the search's own `best`
     shared: Option<std::sync::Arc<Shared>>,
@@ -1236,25 +1236,91 @@ impl Shared {
     }
 }
 
-/// The most part costs a search remembers (about 40 bytes each).
+/// The most part costs a search remembers (16 or 32 bytes each, in a table at most half full).
 const PART_MEMO_ENTRIES: usize = 1 << 20;
 
-/// A hasher for pairs of bit sets (multiply and rotate; the keys are not chosen by an adversary
-/// who could exploit collisions: they are parts of the interspace being searched).
-#[derive(Default)]
-struct MaskHasher(u64);
+/// The search's part costs by member sets (`Search::memo_part_cost`), the key the two sets'
+/// bits (`u64` each, up to 64 contours a side): an open-addressing table of (key, cost) slots,
+/// linear probing, at most half full. With up to 32 contours a side the key is one word and a
+/// slot 16 bytes, so that a lookup mostly reads one cache line; its probes were about a
+/// quarter of the time of the mixed family's longest searches (millions of lookups in tables
+/// of tens of thousands of parts, beyond the core's own cache).
+#[derive(Clone)]
+enum PartMemo {
+    Narrow(Slots<u64>),
+    Wide(Slots<u128>),
+}
 
-impl std::hash::Hasher for MaskHasher {
-    fn finish(&self) -> u64 {
-        self.0
+#[derive(Clone, Default)]
+struct Slots<K> {
+    /// (key, cost); the key 0 marks an empty slot (a part has a member on each side)
+    slots: Vec<(K, f64)>,
+    len: usize,
+}
+
+impl<K: Copy + Eq + Default + Into<u128>> Slots<K> {
+    fn at(&self, key: K) -> usize {
+        let k: u128 = key.into();
+        let h = ((k as u64) ^ ((k >> 64) as u64).rotate_left(29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        (h >> (64 - self.slots.len().trailing_zeros())) as usize
     }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(b as u64);
+
+    fn get(&self, key: K) -> Option<f64> {
+        if self.slots.is_empty() {
+            return None;
+        }
+        let mask = self.slots.len() - 1;
+        let mut i = self.at(key);
+        loop {
+            let (k, c) = self.slots[i];
+            if k == key {
+                return Some(c);
+            }
+            if k == K::default() {
+                return None;
+            }
+            i = (i + 1) & mask;
         }
     }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+
+    /// Enters a key not in the table (up to [`PART_MEMO_ENTRIES`] keys).
+    fn insert(&mut self, key: K, c: f64) {
+        if self.len >= PART_MEMO_ENTRIES {
+            return;
+        }
+        if 2 * (self.len + 1) > self.slots.len() {
+            let size = (2 * self.slots.len()).max(1 << 10);
+            let old = std::mem::replace(&mut self.slots, vec![(K::default(), 0.0); size]);
+            self.len = 0;
+            for (k, v) in old {
+                if k != K::default() {
+                    self.put(k, v);
+                }
+            }
+        }
+        self.put(key, c);
+    }
+
+    fn put(&mut self, key: K, c: f64) {
+        let mask = self.slots.len() - 1;
+        let mut i = self.at(key);
+        while self.slots[i].0 != K::default() {
+            i = (i + 1) & mask;
+        }
+        self.slots[i] = (key, c);
+        self.len += 1;
+    }
+}
+
+impl PartMemo {
+    fn new(m: usize, n: usize) -> Option<Self> {
+        if m <= 32 && n <= 32 {
+            Some(PartMemo::Narrow(Slots::default()))
+        } else if m <= 64 && n <= 64 {
+            Some(PartMemo::Wide(Slots::default()))
+        } else {
+            None
+        }
     }
 }
 
@@ -2174,17 +2240,27 @@ impl<'a> Search<'a> {
     /// the same part at many nodes. (A part's cost does not depend on the node; the first
     /// evaluation's value is kept, whatever order its members come in.)
     fn memo_part_cost(&mut self, a: &[usize], b: &[usize]) -> f64 {
-        let Some(memo) = self.part_memo.as_mut() else { return self.model.part_cost(a, b) };
         let mask = |v: &[usize]| v.iter().fold(0u64, |m, &x| m | (1u64 << x));
-        let key = (mask(a), mask(b));
-        if let Some(&c) = memo.get(&key) {
-            return c;
+        let (ka, kb) = (mask(a), mask(b));
+        match self.part_memo.as_mut() {
+            Some(PartMemo::Narrow(memo)) if ka != 0 => {
+                let key = ka | kb << 32;
+                memo.get(key).unwrap_or_else(|| {
+                    let c = self.model.part_cost(a, b);
+                    memo.insert(key, c);
+                    c
+                })
+            }
+            Some(PartMemo::Wide(memo)) if ka != 0 => {
+                let key = ka as u128 | (kb as u128) << 64;
+                memo.get(key).unwrap_or_else(|| {
+                    let c = self.model.part_cost(a, b);
+                    memo.insert(key, c);
+                    c
+                })
+            }
+            _ => self.model.part_cost(a, b),
         }
-        let c = self.model.part_cost(a, b);
-        if memo.len() < PART_MEMO_ENTRIES {
-            memo.insert(key, c);
-        }
-        c
     }
 
     /// True (and the search stopped) once the deadline has passed; the clock is read every
@@ -2758,7 +2834,7 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
         spare_options: Default::default(),
         level: 0,
         warm: Default::default(),
-        part_memo: (m <= 64 && n <= 64).then(Default::default),
+        part_memo: PartMemo::new(m, n),
         shared: None,
         nodes_told: 0,
         parallel_after: parallel_after_nodes(),
@@ -2991,6 +3067,30 @@ mod tests {
             }
         }
         (cs, parents)
+    }
+
+    #[test]
+    fn the_part_memo_gives_back_what_it_was_given() {
+        let mut rng = Rng(99);
+        let keys: Vec<u64> = (0..5000).map(|_| 1 + (rng.next() * 1e15) as u64).collect();
+        let (mut narrow, mut wide) = (Slots::<u64>::default(), Slots::<u128>::default());
+        for (k, &key) in keys.iter().enumerate() {
+            if narrow.get(key).is_none() {
+                narrow.insert(key, k as f64);
+                wide.insert(key as u128 | (key as u128) << 64, k as f64);
+            }
+        }
+        assert!(narrow.slots.len() >= 2 * narrow.len && narrow.len >= 4990);
+        for (k, &key) in keys.iter().enumerate() {
+            let first = keys.iter().position(|&x| x == key).unwrap() as f64;
+            assert_eq!(narrow.get(key), Some(first), "key {k}");
+            assert_eq!(wide.get(key as u128 | (key as u128) << 64), Some(first), "key {k}");
+        }
+        assert_eq!(narrow.get(3), None);
+        assert_eq!(wide.get(3), None);
+        assert!(matches!(PartMemo::new(32, 32), Some(PartMemo::Narrow(_))));
+        assert!(matches!(PartMemo::new(33, 2), Some(PartMemo::Wide(_))));
+        assert!(PartMemo::new(65, 2).is_none());
     }
 
     #[test]
