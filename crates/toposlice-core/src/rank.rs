@@ -1289,7 +1289,7 @@ impl<K: Copy + Eq + Default + Into<u128>> Slots<K> {
             return;
         }
         if 2 * (self.len + 1) > self.slots.len() {
-            let size = (2 * self.slots.len()).max(1 << 10);
+            let size = (2 * self.slots.len()).max(1 << 12);
             let old = std::mem::replace(&mut self.slots, vec![(K::default(), 0.0); size]);
             self.len = 0;
             for (k, v) in old {
