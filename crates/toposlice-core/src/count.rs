@@ -610,16 +610,25 @@ mod tests {
     fn every_number_of_blocks_up_to_the_most_has_a_candidate() {
         // (what `blocks_for` relies on: a requested s at or above the minimum is feasible
         // exactly when its own number of blocks has a candidate)
-        let forests = forests_up_to(6);
-        for (x, f) in forests.iter().enumerate().step_by(5) {
-            for g in forests.iter().skip(x % 7).step_by(13) {
-                let (a, b) = (ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(g).unwrap());
-                let most = max_blocks(&a, &b).unwrap();
-                for c in 0..=most {
-                    assert!(!count_with_blocks(&a, &b, c).unwrap().is_zero(), "{f:?} vs {g:?}: c = {c} of at most {most}");
-                }
+        for (f, g, a, b) in forest_pairs(5, 7, 13) {
+            let most = max_blocks(&a, &b).unwrap();
+            for c in 0..=most {
+                assert!(!count_with_blocks(&a, &b, c).unwrap().is_zero(), "{f:?} vs {g:?}: c = {c} of at most {most}");
             }
         }
+    }
+
+    /// Pairs of forests of up to 6 contours (as parents, and as trees): every `every`-th
+    /// forest against every `step`-th from the `x % shift`-th (`x` the first one's index).
+    fn forest_pairs(every: usize, shift: usize, step: usize) -> Vec<(Vec<i64>, Vec<i64>, ContourTree, ContourTree)> {
+        let forests = forests_up_to(6);
+        let mut out = Vec::new();
+        for (x, f) in forests.iter().enumerate().step_by(every) {
+            for g in forests.iter().skip(x % shift).step_by(step) {
+                out.push((f.clone(), g.clone(), ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(g).unwrap()));
+            }
+        }
+        out
     }
 
     /// Every forest of up to `k` contours, each as parents (a parent before its children).
@@ -643,19 +652,15 @@ mod tests {
 
     #[test]
     fn a_count_within_a_shape_budget_is_the_count_or_none() {
-        let forests = forests_up_to(6);
-        for (x, f) in forests.iter().enumerate().step_by(17) {
-            for g in forests.iter().skip(x % 5).step_by(29) {
-                let (a, b) = (ContourTree::from_parents(f).unwrap(), ContourTree::from_parents(g).unwrap());
-                for c in 0..=a.len().min(b.len()) {
-                    let full = count_with_blocks(&a, &b, c).unwrap();
-                    for budget in [1, 3, QUICK_COUNT_SHAPES] {
-                        if let Some(k) = count_within(&a, &b, c, budget).unwrap() {
-                            assert_eq!(k, full, "{f:?} vs {g:?}, c = {c}, budget {budget}");
-                        }
+        for (f, g, a, b) in forest_pairs(17, 5, 29) {
+            for c in 0..=a.len().min(b.len()) {
+                let full = count_with_blocks(&a, &b, c).unwrap();
+                for budget in [1, 3, QUICK_COUNT_SHAPES] {
+                    if let Some(k) = count_within(&a, &b, c, budget).unwrap() {
+                        assert_eq!(k, full, "{f:?} vs {g:?}, c = {c}, budget {budget}");
                     }
-                    assert_eq!(count_within(&a, &b, c, SHAPE_BUDGET).unwrap(), Some(full));
                 }
+                assert_eq!(count_within(&a, &b, c, SHAPE_BUDGET).unwrap(), Some(full));
             }
         }
         // a chain of 12 nested contours needs more shapes than a quick count may take, while
