@@ -166,6 +166,31 @@ def test_the_worst_known_layout_is_flagged_when_the_budget_runs_out():
     assert [c.cost for c in fixed.candidates] == sorted(c.cost for c in fixed.candidates)
 
 
+def test_the_stated_worst_case_is_ranked_exactly():
+    """The worst layout known, stated in benchmarks/RESULTS.md (``holes`` seed 29: 12 against 12
+    contours with holes, s = 6, 186,278,400 candidates): with no time limit the search ends
+    exhaustive, with 20 valid candidates at s = 6 in cost order; the check of s and the skipped
+    listing (a quick count) take their short paths."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from ranking_families import layout
+    finally:
+        sys.path.pop(0)
+    it = layout("holes", 12, 12, 29017)
+    assert it.minimum_singularities() == 6
+    assert it.count(singularities=6) == 186_278_400
+    r = it.ranked(20, singularities=6, time_limit=float("inf"))
+    assert r.exhaustive and len(r.candidates) == 20
+    assert all(c.singularities == 6 for c in r.candidates)
+    assert [c.cost for c in r.candidates] == sorted(c.cost for c in r.candidates)
+    for c in r.candidates:
+        assert sorted(j for a, _ in c.components for j in a) == list(range(len(it.lower)))
+        assert sorted(j for _, b in c.components for j in b) == list(range(len(it.upper)))
+
+
 def _three_slices(shift):
     """A thin limb that moves ``shift`` a slice beside a body that stays put, on three slices."""
     body = circle(0, 0, 6)
