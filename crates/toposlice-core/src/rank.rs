@@ -1283,6 +1283,15 @@ impl<K: Copy + Eq + Default + Into<u128>> Slots<K> {
         }
     }
 
+    /// The cost of `key`, from the table or else from `cost` (and then entered).
+    fn get_or_insert_with(&mut self, key: K, cost: impl FnOnce() -> f64) -> f64 {
+        self.get(key).unwrap_or_else(|| {
+            let c = cost();
+            self.insert(key, c);
+            c
+        })
+    }
+
     /// Enters a key not in the table (up to [`PART_MEMO_ENTRIES`] keys).
     fn insert(&mut self, key: K, c: f64) {
         if self.len >= PART_MEMO_ENTRIES {
@@ -1665,7 +1674,8 @@ impl<'a> Search<'a> {
             return (h, node); // (above `slack`: the node is cut)
         }
         if fr > 0 {
-            let (tries, wins) = (self.free_rows_bound.get().0 + 1, self.free_rows_bound.get().1 + (h > without_free) as u32);
+            let (tries, wins, _) = self.free_rows_bound.get();
+            let (tries, wins) = (tries + 1, wins + (h > without_free) as u32);
             let (most, share, skip) = free_rows_rule();
             self.free_rows_bound.set(if tries < most { (tries, wins, 0) } else { (0, 0, if wins * share < tries { skip } else { 0 }) });
         }
@@ -2242,24 +2252,11 @@ impl<'a> Search<'a> {
     fn memo_part_cost(&mut self, a: &[usize], b: &[usize]) -> f64 {
         let mask = |v: &[usize]| v.iter().fold(0u64, |m, &x| m | (1u64 << x));
         let (ka, kb) = (mask(a), mask(b));
+        let cost = || self.model.part_cost(a, b);
         match self.part_memo.as_mut() {
-            Some(PartMemo::Narrow(memo)) if ka != 0 => {
-                let key = ka | kb << 32;
-                memo.get(key).unwrap_or_else(|| {
-                    let c = self.model.part_cost(a, b);
-                    memo.insert(key, c);
-                    c
-                })
-            }
-            Some(PartMemo::Wide(memo)) if ka != 0 => {
-                let key = ka as u128 | (kb as u128) << 64;
-                memo.get(key).unwrap_or_else(|| {
-                    let c = self.model.part_cost(a, b);
-                    memo.insert(key, c);
-                    c
-                })
-            }
-            _ => self.model.part_cost(a, b),
+            Some(PartMemo::Narrow(memo)) if ka != 0 => memo.get_or_insert_with(ka | kb << 32, cost),
+            Some(PartMemo::Wide(memo)) if ka != 0 => memo.get_or_insert_with(ka as u128 | (kb as u128) << 64, cost),
+            _ => cost(),
         }
     }
 
