@@ -93,13 +93,15 @@ def evaluate(meshes, plane_counts):
 
 #: Where each fold's search starts: every weight 1 (nothing learnt from any mesh).
 START_WEIGHTS = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
-                 "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0, "drift": 1.0, "area_change": 1.0}
+                 "distance": 1.0, "cover_radius": 1.0, "cover_reach": 0.0, "continuation": 1.0, "drift": 1.0,
+                 "area_change": 1.0}
 #: The weights shipped before the cross-validation (session 2, tuned on 3holes, fertility and the
 #: aorta; no continuation, drift or area change term), scored beside the fitted ones for
 #: comparison. With ``--fixed-weights`` each fold keeps them and fits the continuation, drift and
 #: area change weights alone.
 PREVIOUS_WEIGHTS = {"singular_point": 0.6, "overlap": 0.0, "cover": 1.0, "buried": 3.0, "join": 0.2, "vanish": 0.5,
-                    "distance": 0.5, "cover_radius": 1.0, "continuation": 0.0, "drift": 0.0, "area_change": 0.0}
+                    "distance": 0.5, "cover_radius": 1.0, "cover_reach": 0.0, "continuation": 0.0, "drift": 0.0,
+                    "area_change": 0.0}
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0000001)
 
 

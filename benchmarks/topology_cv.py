@@ -30,10 +30,13 @@ GROUPS = {"3holes.off": "3holes", "fertility.off": "fertility", "libigl-arm.obj"
           "vmtk-aorta-surface.stl": "aorta"}
 #: cover_radius values the search tries (the cover term depends on it non-linearly).
 COVER_RADII = (0.5, 1.0, 2.0)
+#: cover_reach values (in slice spacings) the fits try: each pool's terms are kept for every
+#: (cover_radius, cover_reach) pair.
+COVER_REACHES = (0.0, 1.0, 1.5, 2.0)
 #: Weightings whose top 20 make up each pool: fixed here, never the shipped defaults (which
 #: are fitted on every mesh, the held-out one included).
 _ONES = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,
-         "distance": 1.0, "cover_radius": 1.0, "continuation": 1.0, "drift": 1.0, "area_change": 1.0}
+         "distance": 1.0, "cover_radius": 1.0, "cover_reach": 0.0, "continuation": 1.0, "drift": 1.0, "area_change": 1.0}
 POOL_WEIGHTS = (
     _ONES,
     dict(_ONES, continuation=0.0, drift=0.0),
@@ -45,6 +48,8 @@ POOL_WEIGHTS = (
     dict(_ONES, singular_point=2.0, cover=0.5),
     dict(_ONES, overlap=2.0, cover=0.3, distance=3.0),
     dict(_ONES, vanish=3.0, join=0.2, buried=10.0),
+    dict(_ONES, cover_reach=1.0, cover=2.0),
+    dict(_ONES, cover_reach=1.5, cover=2.0, join=0.2),
 )
 POOL_K = 20
 
@@ -59,7 +64,7 @@ class Item:
     interspace: object
     truth: frozenset
     keys: list          # components of each pool candidate (frozensets)
-    terms: dict         # cover_radius -> (P, 7) array
+    terms: dict         # (cover_radius, cover_reach) -> (P, len(TERMS)) array
     truth_at: int       # index of the truth in the pool
 
 
@@ -113,7 +118,8 @@ def _item(group, cut, it, truth) -> Item:
     if truth.components not in seen:
         keys.append(truth.components)
     comps = [sorted(k) for k in keys]
-    terms = {kappa: cost_terms(it, comps, cover_radius=kappa) for kappa in COVER_RADII}
+    terms = {(kappa, rho): cost_terms(it, comps, cover_radius=kappa, cover_reach=rho)
+             for kappa in COVER_RADII for rho in COVER_REACHES}
     return Item(group, cut, it.index, it, truth.components, keys, terms, keys.index(truth.components))
 
 
@@ -121,13 +127,18 @@ def weight_vector(w: dict) -> np.ndarray:
     return np.array([float(w.get(n, 0.0)) for n in TERMS])
 
 
+def terms_key(w: dict) -> tuple:
+    """Which of a pool's term tables a weighting reads: its (cover_radius, cover_reach)."""
+    return (w.get("cover_radius", 1.0), w.get("cover_reach", 0.0))
+
+
 def pool_ranks(items, weights: dict) -> np.ndarray:
     """The truth's rank (0-based) in each item's pool under ``weights`` (ties count against it)."""
     wv = weight_vector(weights)
-    kappa = weights.get("cover_radius", 1.0)
+    key = terms_key(weights)
     out = np.empty(len(items), dtype=np.int64)
     for k, x in enumerate(items):
-        c = x.terms[kappa] @ wv
+        c = x.terms[key] @ wv
         ct = c[x.truth_at]
         out[k] = int(np.sum(c < ct - 1e-9)) + int(np.sum(np.abs(c - ct) <= 1e-9)) - 1
     return out
@@ -146,11 +157,13 @@ def fit_weights(items, start: dict, *, rounds: int = 6, log=None) -> dict:
     def trials(n, cur):
         if n == "cover_radius":
             return [k for k in COVER_RADII if k != cur]
+        if n == "cover_reach":
+            return [k for k in COVER_REACHES if k != cur]
         trial = sorted(({round(cur * f, 4) for f in (0.0, 0.25, 0.5, 0.7, 0.85, 1.2, 1.4, 2.0, 4.0)} | {0.1, 0.3, 1.0})
                        - {cur})
         return [t for t in trial if t <= MAX_WEIGHT]
 
-    return coordinate_search(start, list(TERMS) + ["cover_radius"], trials, score, rounds,
+    return coordinate_search(start, list(TERMS) + ["cover_radius", "cover_reach"], trials, score, rounds,
                              (lambda s: log(f"  round: top-1 {s[0]}/{len(items)}, top-5 {s[1]}/{len(items)}")) if log else None)
 
 
@@ -163,7 +176,7 @@ def coordinate_search(start: dict, names, trials, score, rounds: int, log=None) 
     for _ in range(rounds):
         improved = False
         for n in names:
-            for val in trials(n, best.get(n, 1.0 if n == "cover_radius" else 0.0)):
+            for val in trials(n, best.get(n, 1.0 if n == "cover_radius" else 0.0)):  # (cover_reach: 0)
                 w = dict(best, **{n: val})
                 s = score(w)
                 if s > best_s:
@@ -176,24 +189,50 @@ def coordinate_search(start: dict, names, trials, score, rounds: int, log=None) 
 
 
 #: The continuation, drift and area change weights a fold with the other weights fixed chooses
-#: from.
+#: from, and the cover term's reach and weight.
 CONTINUATION_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
 DRIFT_GRID = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
 AREA_GRID = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
+REACH_GRID = COVER_REACHES
+COVER_GRID = (1.0, 1.5, 2.0, 2.5, 3.0)
+
+
+class _Stacked:
+    """Every pool of ``items`` in one table (for scoring many weightings at once)."""
+
+    def __init__(self, items, key):
+        self.terms = np.concatenate([x.terms[key] for x in items])
+        sizes = np.array([len(x.terms[key]) for x in items])
+        self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self.truth = self.starts + np.array([x.truth_at for x in items])
+        self.item = np.repeat(np.arange(len(items)), sizes)
+
+    def ranks(self, wv) -> np.ndarray:
+        """As :func:`pool_ranks`, for the weight vector ``wv``."""
+        c = self.terms @ wv
+        ct = c[self.truth][self.item]
+        less = np.add.reduceat((c < ct - 1e-9).astype(np.int64), self.starts)
+        tied = np.add.reduceat((np.abs(c - ct) <= 1e-9).astype(np.int64), self.starts)
+        return less + tied - 1
 
 
 def fit_continuation(items, fixed: dict) -> dict:
-    """``fixed`` with the continuation, drift and area change weights (of
-    :data:`CONTINUATION_GRID`, :data:`DRIFT_GRID` and :data:`AREA_GRID`, every triple) that rank
-    the truth first most often on the training pools (then within the top 5; ties to the
-    smaller weights, continuation first, then the drift)."""
+    """``fixed`` with the cover reach and cover weight (of :data:`REACH_GRID` and
+    :data:`COVER_GRID`) and the continuation, drift and area change weights (of
+    :data:`CONTINUATION_GRID`, :data:`DRIFT_GRID` and :data:`AREA_GRID`), every combination,
+    that rank the truth first most often on the training pools (then within the top 5; ties to
+    the smaller reach, then the smaller cover weight, then the smaller continuation, drift and
+    area change weights, in that order)."""
     best, best_s = None, None
-    for c, d, a in itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID):
-        w = dict(fixed, continuation=c, drift=d, area_change=a)
-        r = pool_ranks(items, w)
-        s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
-        if best_s is None or s > best_s:
-            best, best_s = w, s
+    for rho in REACH_GRID:
+        table = _Stacked(items, terms_key(dict(fixed, cover_reach=rho)))
+        for cov in COVER_GRID:
+            for c, d, a in itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID):
+                w = dict(fixed, cover_reach=rho, cover=cov, continuation=c, drift=d, area_change=a)
+                r = table.ranks(weight_vector(w))
+                s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
+                if best_s is None or s > best_s:
+                    best, best_s = w, s
     return best
 
 
@@ -296,10 +335,10 @@ def fit_logistic(X: np.ndarray, y: np.ndarray, ridge: float = 1e-3, iters: int =
 def pool_rankings(items, weights: dict, k: int = POOL_K):
     """Per item, its pool's candidates in order of cost under ``weights``: [(cost, components)]."""
     wv = weight_vector(weights)
-    kappa = weights.get("cover_radius", 1.0)
+    key = terms_key(weights)
     out = []
     for x in items:
-        c = x.terms[kappa] @ wv
+        c = x.terms[key] @ wv
         order = np.lexsort((np.arange(len(c)), c))[:k]
         out.append([(float(c[j]), tuple(sorted(x.keys[j]))) for j in order])
     return out

@@ -330,3 +330,28 @@ def test_the_kept_rankings_do_not_excuse_bad_arguments():
     for kw in (dict(k=-1), dict(k=True), dict(k=2, time_limit=-1.0)):
         with pytest.raises(OutOfRangeError):
             it.ranked(**kw)
+
+
+def test_the_cover_within_a_reach_counts_a_contour_beside_its_partner():
+    # a limb cut at a coarse spacing: its two contours do not overlap (1 apart), but each lies
+    # within 1.5 spacings (6) of the other
+    from toposlice.topology.ranking import TERMS, cost_terms
+
+    def circle(cx, r, n=48):
+        t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        return np.c_[cx + r * np.cos(t), r * np.sin(t)]
+
+    it = ContourStack.from_slices([(0.0, [circle(0.0, 2.0)]), (4.0, [circle(5.0, 2.0)])]).interspace(0)
+    cover = TERMS.index("cover")
+    matched = [[((0,), (0,))]]
+    by_area = cost_terms(it, matched, cover_reach=0.0)[0, cover]
+    near = cost_terms(it, matched, cover_reach=0.25)[0, cover]
+    within = cost_terms(it, matched, cover_reach=1.5)[0, cover]
+    # by area: each contour wholly uncovered, times min(1, r / h) = 0.5
+    assert by_area == pytest.approx(1.0, rel=1e-2)
+    # a reach of 1 (a quarter spacing) covers the strip of each within 1 of the other: a little
+    assert 0.6 < near < 1.0
+    assert within == 0.0
+    # and the ranking with the reach matches them rather than closing both
+    best = it.ranked(1, weights={"cover_reach": 1.5, "cover": 2.0}).best
+    assert sorted(best.components) == [((0,), (0,))]

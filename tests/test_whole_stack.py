@@ -273,10 +273,10 @@ def test_a_whole_stack_choice_that_cannot_be_built_cleanly_is_chosen_again(monke
 @given(small_stacks())
 def test_cost_terms_reproduce_the_costs(stack):
     w = dict(zip(TERMS, np.random.default_rng(0).uniform(0.1, 3.0, len(TERMS))))
-    for kappa in (0.5, 2.0):
+    for kappa, rho in ((0.5, 0.0), (2.0, 0.0), (1.0, 1.5)):
         for it in stack.interspaces:
-            r = it.ranked(8, weights=dict(w, cover_radius=kappa))
-            t = cost_terms(it, r.candidates, cover_radius=kappa)
+            r = it.ranked(8, weights=dict(w, cover_radius=kappa, cover_reach=rho))
+            t = cost_terms(it, r.candidates, cover_radius=kappa, cover_reach=rho)
             assert t.shape == (len(r.candidates), len(TERMS))
             assert np.allclose(t @ [w[n] for n in TERMS], [c.cost for c in r.candidates], rtol=1e-9, atol=1e-9)
 
@@ -288,6 +288,10 @@ def test_cost_terms_refuse_what_is_not_a_candidate():
         cost_terms(it, [[((0,), (7,))]])
     with pytest.raises(toposlice.OutOfRangeError):
         cost_terms(it, [it.ranked(1).best], cover_radius=-1)
+    with pytest.raises(toposlice.OutOfRangeError, match="cover_reach"):
+        cost_terms(it, [it.ranked(1).best], cover_reach=float("nan"))
+    with pytest.raises(toposlice.OutOfRangeError, match="cover_reach"):
+        it.ranked(1, weights={"cover_reach": -1.0})
     assert cost_terms(it, []).shape == (0, len(TERMS))
 
 

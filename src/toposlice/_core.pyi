@@ -8,6 +8,7 @@ __version__: str
 OBJECTIVES: list[str]
 WEIGHTS: list[str]
 TERMS: list[str]
+COVER_REACH: float
 TOLERANCES: dict[str, float]
 
 RawPoint = tuple[str, str, list[int], list[int]]
@@ -37,7 +38,8 @@ def candidate_terms(lower_points: np.ndarray, lower_offsets: list[int], lower_tr
                     upper_points: np.ndarray, upper_offsets: list[int], upper_tree: list[int], spacing: float,
                     cover_radius: float, candidates: list[list[tuple[list[int], list[int]]]],
                     continuation: tuple[list[float], list[float]] | None = None,
-                    drift: tuple[list[float], list[float]] | None = None) -> list[tuple[float, ...]]: ...
+                    drift: tuple[list[float], list[float]] | None = None,
+                    cover_reach: float = 0.0) -> list[tuple[float, ...]]: ...
 def continuation(beyond_points: np.ndarray, beyond_offsets: list[int], beyond_depths: list[int],
                  points: np.ndarray, offsets: list[int], depths: list[int], toward_points: np.ndarray,
                  toward_offsets: list[int], toward_depths: list[int]) -> tuple[list[float], list[float]]: ...

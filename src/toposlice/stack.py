@@ -212,8 +212,9 @@ class Interspace:
         objective : {"overlap", "paper"}, optional
             See :mod:`toposlice.topology.ranking` for the formulas.
         weights : dict, optional
-            Override weights: ``singular_point``, ``cover``, ``cover_radius``, ``overlap``, ``distance``, ``join``, ``vanish``,
-            ``buried``, ``continuation``, ``drift``.
+            Override weights (:data:`toposlice.topology.ranking.WEIGHTS`): ``singular_point``,
+            ``cover``, ``cover_radius``, ``cover_reach``, ``overlap``, ``distance``, ``join``,
+            ``vanish``, ``buried``, ``continuation``, ``drift``, ``area_change``.
         time_limit : float, optional
             Seconds for the exact search (default
             :data:`toposlice.topology.ranking.SEARCH_TIME_LIMIT`); past it, many islands are

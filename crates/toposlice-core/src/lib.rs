@@ -24,6 +24,7 @@ pub mod marching;
 pub mod meshtopo;
 pub mod priced;
 pub mod rank;
+pub mod reach;
 pub mod shape;
 pub mod tiling;
 pub mod transform;

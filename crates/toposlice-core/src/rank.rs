@@ -49,6 +49,12 @@ pub struct Objective {
     /// With κ > 0, a contour's uncovered fraction counts times min(1, r / (κ h)), r its
     /// equivalent radius: a contour small against the spacing may shift sideways (Overlap).
     pub cover_radius: f64,
+    /// With ρ > 0, a point of a contour counts as covered by the other side's block when it lies
+    /// within ρ h of the block's region, not only inside it: a surface between two slices may
+    /// lean, and a thin limb cut at a coarse spacing moves sideways by more than its width
+    /// (Overlap; the features must then be made with the same ρ, [`Features::with_cover_reach`];
+    /// the fraction is measured on samples, see [`crate::reach`]).
+    pub cover_reach: f64,
     /// Weight of a vanishing contour's *buried* fraction: how much of its interior the other
     /// slice covers with the same kind of region (material over a vanishing outer contour,
     /// void over a vanishing hole), so that its cap would run into the other slice's region.
@@ -81,11 +87,13 @@ pub const DRIFT_WEIGHT: f64 = 0.75;
 /// (It slows the exact search on contours of mixed sizes: pairs cost more, and its bound
 /// charges parts of three or more no area change; see benchmarks/RESULTS.md.)
 pub const AREA_CHANGE_WEIGHT: f64 = 0.75;
+/// The default reach of the cover term, in slice spacings (see [`Objective::cover_reach`]).
+pub const COVER_REACH: f64 = 0.0;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];
 /// The weights an objective takes by name ([`Objective::by_name`]).
-pub const WEIGHTS: [&str; 11] = ["singular_point", "overlap", "cover", "cover_radius", "buried", "join", "vanish", "distance",
+pub const WEIGHTS: [&str; 12] = ["singular_point", "overlap", "cover", "cover_radius", "cover_reach", "buried", "join", "vanish", "distance",
                                  "continuation", "drift", "area_change"];
 
 fn quoted(names: &[&str]) -> String {
@@ -114,6 +122,7 @@ impl Objective {
                 "distance" => &mut o.w_dist,
                 "cover" => &mut o.w_cover,
                 "cover_radius" => &mut o.cover_radius,
+                "cover_reach" => &mut o.cover_reach,
                 "buried" => &mut o.w_buried,
                 "continuation" => &mut o.w_cont,
                 "drift" => &mut o.w_drift,
@@ -126,14 +135,14 @@ impl Objective {
     }
 
     pub fn paper() -> Self {
-        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0, w_area: 0.0 }
+        Objective { kind: ObjectiveKind::Paper, w_sing: 1000.0, w_overlap: 0.0, w_join: 1.0, w_vanish: 0.0, w_dist: 1.0, w_cover: 0.0, cover_radius: 0.0, cover_reach: 0.0, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0, w_area: 0.0 }
     }
     pub fn overlap() -> Self {
         // session 2's weights (those the cross-validation fits make the exact search several
         // times slower: joins nearly free weaken its bound, see benchmarks/RESULTS.md), and the
         // continuation's, the drift's and the area change's (issue 13 item 3), fitted with them
         // fixed on every shared mesh
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, w_buried: 3.0,
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, cover_reach: COVER_REACH, w_buried: 3.0,
                     w_cont: CONTINUATION_WEIGHT, w_drift: DRIFT_WEIGHT, w_area: AREA_CHANGE_WEIGHT }
     }
 }
@@ -168,6 +177,9 @@ pub struct Features {
     /// drift_least[s][x]: the least drift of contour x of side s toward a contour of the other
     /// side of its depth parity (0 without one): what x pays in any part ([`Model::drift`]).
     pub drift_least: [Vec<f64>; 2],
+    /// The coverage within a reach ([`Objective::cover_reach`]), where made
+    /// ([`Features::with_cover_reach`]).
+    pub reach: Option<crate::reach::ReachCover>,
 }
 
 impl Features {
@@ -217,7 +229,24 @@ impl Features {
             continuation: [vec![0.0; m], vec![0.0; n]],
             drift: [vec![0.0; m * n], vec![0.0; n * m]],
             drift_least: [vec![0.0; m], vec![0.0; n]],
+            reach: None,
         })
+    }
+
+    /// The same features with the coverage of every contour within `reach` slice spacings of
+    /// the contours of the other side (`lower` and `upper` the contours these features were
+    /// made from; `reach` finite and >= 0, none kept at 0), for an objective of that
+    /// [`Objective::cover_reach`].
+    pub fn with_cover_reach(mut self, lower: &[Vec<Pt>], upper: &[Vec<Pt>], reach: f64) -> Result<Self> {
+        if !(reach.is_finite() && reach >= 0.0) {
+            return Err(CoreError::OutOfRange(format!("cover_reach must be a finite number >= 0, got {reach}")));
+        }
+        if lower.len() != self.m || upper.len() != self.n {
+            return Err(CoreError::OutOfRange(format!(
+                "cover reach: {} and {} contours given for features of {} and {}", lower.len(), upper.len(), self.m, self.n)));
+        }
+        self.reach = (reach > 0.0).then(|| crate::reach::ReachCover::new([lower, upper], [&self.depth[0], &self.depth[1]], self.h, reach));
+        Ok(self)
     }
 
     /// The same features with the contours' continuation scores (one per contour of each side,
@@ -420,6 +449,18 @@ impl Model<'_> {
         total
     }
 
+    /// The coverage within the objective's reach, where it has one (the features are made
+    /// with that reach: [`Features::with_cover_reach`]); else the cover term is by area.
+    fn reach(&self) -> Option<&crate::reach::ReachCover> {
+        if self.obj.cover_reach > 0.0 {
+            let r = self.f.reach.as_ref();
+            debug_assert!(r.is_some_and(|r| r.reach == self.obj.cover_reach), "features made without the objective's cover_reach");
+            r.filter(|r| r.reach == self.obj.cover_reach)
+        } else {
+            None
+        }
+    }
+
     /// Factor of a contour's uncovered fraction (see [`Objective::cover_radius`]).
     pub fn cover_scale(&self, side: usize, x: usize) -> f64 {
         self.scale_of_area(self.f.area[side][x])
@@ -474,15 +515,26 @@ impl Model<'_> {
                 }
                 let mut cover = 0.0;
                 if self.obj.w_cover > 0.0 {
-                    for &i in a {
-                        let si = sa(i);
-                        let c: f64 = b.iter().map(|&j| si * sb(j) * self.f.overlap[i * n + j]).sum();
-                        cover += self.cover_scale(0, i) * (1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
-                    }
-                    for &j in b {
-                        let sj = sb(j);
-                        let c: f64 = a.iter().map(|&i| sa(i) * sj * self.f.overlap[i * n + j]).sum();
-                        cover += self.cover_scale(1, j) * (1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
+                    if let Some(r) = self.reach() {
+                        for &i in a {
+                            let si = sa(i);
+                            cover += self.cover_scale(0, i) * (1.0 - r.covered(0, i, b, |j| si * sb(j)));
+                        }
+                        for &j in b {
+                            let sj = sb(j);
+                            cover += self.cover_scale(1, j) * (1.0 - r.covered(1, j, a, |i| sj * sa(i)));
+                        }
+                    } else {
+                        for &i in a {
+                            let si = sa(i);
+                            let c: f64 = b.iter().map(|&j| si * sb(j) * self.f.overlap[i * n + j]).sum();
+                            cover += self.cover_scale(0, i) * (1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
+                        }
+                        for &j in b {
+                            let sj = sb(j);
+                            let c: f64 = a.iter().map(|&i| sa(i) * sj * self.f.overlap[i * n + j]).sum();
+                            cover += self.cover_scale(1, j) * (1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
+                        }
                     }
                 }
                 let drift = if self.obj.w_drift != 0.0 { self.obj.w_drift * self.drift(a, b) } else { 0.0 };
@@ -632,13 +684,14 @@ pub fn canonical_cost(model: &Model, parts: &[(Vec<usize>, Vec<usize>)], e0: &[V
 pub const TERMS: [&str; 10] = ["singular_point", "overlap", "cover", "buried", "join", "vanish", "distance", "continuation", "drift",
                                "area_change"];
 
-/// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius`: its
+/// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius` and
+/// `cover_reach` (the features made with that reach, [`Features::with_cover_reach`]): its
 /// cost under weights `w` is `Σ w[k] · terms[k]` (used to fit the weights).
-pub fn cost_terms(f: &Features, cover_radius: f64, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> [f64; TERMS.len()] {
+pub fn cost_terms(f: &Features, cover_radius: f64, cover_reach: f64, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> [f64; TERMS.len()] {
     let mut out = [0.0; TERMS.len()];
     for (k, name) in TERMS.iter().enumerate() {
         let mut obj = Objective { kind: ObjectiveKind::Overlap, w_sing: 0.0, w_overlap: 0.0, w_join: 0.0, w_vanish: 0.0,
-                                  w_dist: 0.0, w_cover: 0.0, cover_radius, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0, w_area: 0.0 };
+                                  w_dist: 0.0, w_cover: 0.0, cover_radius, cover_reach, w_buried: 0.0, w_cont: 0.0, w_drift: 0.0, w_area: 0.0 };
         match *name {
             "singular_point" => obj.w_sing = 1.0,
             "overlap" => obj.w_overlap = 1.0,
@@ -2702,16 +2755,22 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     // members have one parity), so the other parity's overlaps only take coverage away.
     let same_parity = |i: usize, j: usize| f.depth[0][i] % 2 == f.depth[1][j] % 2;
     let mut own: [Vec<f64>; 2] = if sobj.kind == ObjectiveKind::Overlap && sobj.w_cover > 0.0 {
-        [
-            (0..m).map(|i| {
-                let c: f64 = (0..n).filter(|&j| same_parity(i, j)).map(|j| f.overlap[i * n + j]).sum();
-                sobj.w_cover * model.cover_scale(0, i) * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
-            }).collect(),
-            (0..n).map(|j| {
-                let c: f64 = (0..m).filter(|&i| same_parity(i, j)).map(|i| f.overlap[i * n + j]).sum();
-                sobj.w_cover * model.cover_scale(1, j) * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
-            }).collect(),
-        ]
+        if let Some(r) = model.reach() {
+            // within a reach: 1 − the most any block could cover ([`crate::reach::ReachCover::possible`])
+            [(0..m).map(|i| sobj.w_cover * model.cover_scale(0, i) * (1.0 - r.possible(0, i)).max(0.0)).collect(),
+             (0..n).map(|j| sobj.w_cover * model.cover_scale(1, j) * (1.0 - r.possible(1, j)).max(0.0)).collect()]
+        } else {
+            [
+                (0..m).map(|i| {
+                    let c: f64 = (0..n).filter(|&j| same_parity(i, j)).map(|j| f.overlap[i * n + j]).sum();
+                    sobj.w_cover * model.cover_scale(0, i) * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
+                }).collect(),
+                (0..n).map(|j| {
+                    let c: f64 = (0..m).filter(|&i| same_parity(i, j)).map(|i| f.overlap[i * n + j]).sum();
+                    sobj.w_cover * model.cover_scale(1, j) * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
+                }).collect(),
+            ]
+        }
     } else {
         [vec![0.0; m], vec![0.0; n]]
     };
@@ -3141,6 +3200,9 @@ mod tests {
             let (dl, du) = (draw(lc.len() * uc.len()), draw(uc.len() * lc.len()));
             f = f.with_drift(dl, du).unwrap();
         }
+        if obj.cover_reach > 0.0 {
+            f = f.with_cover_reach(&lc, &uc, obj.cover_reach).unwrap();
+        }
         let s = s_more.map(|d| crate::count::min_singularities(&lt, &ut).unwrap() + d);
         if s.is_some_and(|s| s > lc.len() + uc.len()) {
             return false;
@@ -3442,13 +3504,13 @@ mod tests {
 
     #[test]
     fn top_k_equals_brute_force_on_nested_slices() {
-        let checked = check_nested(1..150);
+        let checked = check_nested(1..150, Objective::overlap());
         assert!(checked >= 60, "only {checked} interspaces checked");
     }
 
     /// Compares the search with brute force on nested slices of `seeds` of at most 12 contours
     /// in all; returns how many were compared.
-    fn check_nested(seeds: std::ops::Range<u64>) -> usize {
+    fn check_nested(seeds: std::ops::Range<u64>, obj: Objective) -> usize {
         // more holes and islands than `slice` makes: most cuts of the search are its fold checks
         let mut checked = 0;
         for seed in seeds {
@@ -3480,16 +3542,16 @@ mod tests {
             }
             checked += 1;
             let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
-            let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap();
+            let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap().with_cover_reach(&lc, &uc, obj.cover_reach).unwrap();
             let smin = crate::count::min_singularities(&lt, &ut).unwrap();
             for s in [smin, smin + 2, smin + 4] {
                 if s > lc.len() + uc.len() {
                     continue;
                 }
-                let brute = brute_force(&lt, &ut, &f, Objective::overlap(), Some(s)).unwrap();
+                let brute = brute_force(&lt, &ut, &f, obj, Some(s)).unwrap();
                 let k = 20.min(brute.len());
                 for stream in [false, true] {
-                    let got = top_k_with(&lt, &ut, &f, Objective::overlap(), k, Some(s), u64::MAX, None, stream);
+                    let got = top_k_with(&lt, &ut, &f, obj, k, Some(s), u64::MAX, None, stream);
                     assert!(got.exhaustive);
                     assert_eq!(got.best.len(), k, "seed {seed} s {s} stream {stream}");
                     for (a, b) in got.best.iter().zip(&brute) {
@@ -3520,7 +3582,7 @@ mod tests {
                 }
                 ran += check_at(seed * 104729, 6, Objective::overlap(), None) as usize;
             }
-            ran += check_nested(1..40);
+            ran += check_nested(1..40, Objective::overlap());
             PARALLEL_TEST.with(|c| c.set(None));
         }
         assert!(ran >= 150, "only {ran} cases compared");
@@ -3546,12 +3608,90 @@ mod tests {
                 }
             }
         }
-        ran += check_nested(1..40);
+        ran += check_nested(1..40, Objective::overlap());
         FREE_ROWS_TEST.with(|c| c.set(None));
         PARALLEL_TEST.with(|c| c.set(None));
         let left_out = FREE_ROWS_LEFT_OUT.load(std::sync::atomic::Ordering::Relaxed) - before;
         assert!(ran >= 100, "only {ran} cases compared");
         assert!(left_out >= 1000, "only {left_out} nodes left the bound out");
+    }
+
+    #[test]
+    fn a_search_with_a_cover_reach_equals_brute_force() {
+        // the cover within a reach (its bound: the most any block could cover), on one thread
+        // and on several, flat, mixed and nested slices
+        let mut ran = 0;
+        for reach in [0.5, 1.5, 4.0] {
+            let obj = Objective { cover_reach: reach, w_cover: 2.0, ..Objective::overlap() };
+            for threads in [None, Some((3, 1))] {
+                PARALLEL_TEST.with(|c| c.set(threads));
+                for seed in 1..10u64 {
+                    for more in [0, 1, 2] {
+                        ran += check_on(seed * 7253, 5, obj, Some(more), true) as usize;
+                        ran += check_on(seed * 6151, 5, obj, Some(more), false) as usize;
+                    }
+                    ran += check_on(seed * 104729, 5, obj, None, true) as usize;
+                }
+                ran += check_nested(1..30, obj);
+                PARALLEL_TEST.with(|c| c.set(None));
+            }
+        }
+        assert!(ran >= 150, "only {ran} cases compared");
+    }
+
+    #[test]
+    fn the_cover_within_a_reach_is_the_cover_by_area_at_a_small_reach_and_grows_with_it() {
+        // a small reach: the sampled fraction is the area's to within the samples' resolution;
+        // a larger one covers at least as much, and a reach past every gap covers everything
+        let mut rng = Rng(991);
+        for _ in 0..20 {
+            let (lc, lp) = slice(&mut rng, 5, 2.0);
+            let (uc, up) = slice(&mut rng, 5, 2.0);
+            let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
+            let base = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
+            let by_area = Model { f: &base, obj: Objective::overlap() };
+            let mut last: Option<Vec<f64>> = None;
+            for reach in [1e-9, 0.5, 2.0, 1e3] {
+                let f = base.clone().with_cover_reach(&lc, &uc, reach).unwrap();
+                let m = Model { f: &f, obj: Objective { cover_reach: reach, ..Objective::overlap() } };
+                let costs: Vec<f64> = (0..lc.len()).flat_map(|i| (0..uc.len()).map(move |j| (i, j)))
+                    .map(|(i, j)| m.part_cost(&[i], &[j])).collect();
+                if reach < 1e-6 {
+                    let exact: Vec<f64> = (0..lc.len()).flat_map(|i| (0..uc.len()).map(move |j| (i, j)))
+                        .map(|(i, j)| by_area.part_cost(&[i], &[j])).collect();
+                    for (a, b) in costs.iter().zip(&exact) {
+                        assert!((a - b).abs() < 0.35, "{a} vs {b}");
+                    }
+                }
+                if let Some(prev) = &last {
+                    for (a, b) in costs.iter().zip(prev) {
+                        assert!(*a <= b + 1e-12, "a larger reach costs more: {a} > {b}");
+                    }
+                }
+                last = Some(costs);
+            }
+            // past every gap: no part pays for cover (its members all within the reach)
+            let f = base.clone().with_cover_reach(&lc, &uc, 1e3).unwrap();
+            let r = f.reach.as_ref().unwrap();
+            for i in 0..lc.len() {
+                assert_eq!(r.possible(0, i), 1.0);
+            }
+        }
+    }
+
+    #[test]
+    fn a_cover_reach_must_be_a_finite_number_of_spacings() {
+        let c = vec![circle(0.0, 0.0, 3.0)];
+        let t = ContourTree::from_parents(&[-1]).unwrap();
+        let f = Features::new(&c, &t, &c, &t, 2.0).unwrap();
+        for bad in [f64::NAN, -1.0, f64::INFINITY] {
+            let e = f.clone().with_cover_reach(&c, &c, bad).unwrap_err().to_string();
+            assert!(e.contains("cover_reach"), "{e}");
+        }
+        assert!(f.clone().with_cover_reach(&c, &[], 1.0).is_err());
+        assert!(f.clone().with_cover_reach(&c, &c, 0.0).unwrap().reach.is_none());
+        assert!(Objective::by_name("overlap", &[("cover_reach".into(), -0.5)]).is_err());
+        assert_eq!(Objective::by_name("overlap", &[("cover_reach".into(), 1.5)]).unwrap().cover_reach, 1.5);
     }
 
     #[test]

@@ -57,6 +57,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBJECTIVES", toposlice_core::rank::OBJECTIVES.to_vec())?;
     m.add("WEIGHTS", toposlice_core::rank::WEIGHTS.to_vec())?;
     m.add("TERMS", toposlice_core::rank::TERMS.to_vec())?;
+    m.add("COVER_REACH", toposlice_core::rank::COVER_REACH)?;
     // the core's tolerances, mirrored by toposlice.geometry.predicates.TOLERANCES (a test checks)
     let tol = pyo3::types::PyDict::new(m.py());
     tol.set_item("rel", toposlice_core::geometry::REL_TOL)?;

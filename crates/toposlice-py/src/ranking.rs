@@ -83,7 +83,8 @@ pub fn rank(
         if let Some(s) = s {
             toposlice_core::count::blocks_for(&lt, &ut, Some(s))?;
         }
-        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation, drift)?;
+        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?.with_cover_reach(&lc, &uc, obj.cover_reach)?,
+                             continuation, drift)?;
         let (best, exhaustive, nodes) = if brute {
             let mut all = ranking::brute_force(&lt, &ut, &f, obj, s)?;
             all.truncate(k);
@@ -112,14 +113,15 @@ pub fn candidate_from_components(py: Python<'_>, lower_parents: Vec<i64>, upper_
 }
 
 /// candidate_terms(lower_points, lower_offsets, lower_parents, upper_points, upper_offsets,
-///                 upper_parents, spacing, cover_radius, candidates, continuation=None, drift=None)
-///                 -> list of tuples (one value per term)
+///                 upper_parents, spacing, cover_radius, candidates, continuation=None, drift=None,
+///                 cover_reach=0.0) -> list of tuples (one value per term)
 ///
 /// The overlap objective's terms (`toposlice_core::rank::TERMS`) of each candidate, given by
-/// its components (lower contours, upper contours); a candidate's cost under weights `w` is
-/// the dot product (for fitting the weights).
+/// its components (lower contours, upper contours), with `cover_radius` and `cover_reach`
+/// shaping the cover term; a candidate's cost under weights `w` is the dot product (for
+/// fitting the weights).
 #[pyfunction]
-#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, cover_radius, candidates, continuation=None, drift=None))]
+#[pyo3(signature = (lower_points, lower_offsets, lower_parents, upper_points, upper_offsets, upper_parents, spacing, cover_radius, candidates, continuation=None, drift=None, cover_reach=0.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn candidate_terms(
     py: Python<'_>,
@@ -134,6 +136,7 @@ pub fn candidate_terms(
     candidates: Vec<Vec<(Vec<usize>, Vec<usize>)>>,
     continuation: Option<(Vec<f64>, Vec<f64>)>,
     drift: Option<(Vec<f64>, Vec<f64>)>,
+    cover_reach: f64,
 ) -> PyResult<Vec<[f64; ranking::TERMS.len()]>> {
     if !(cover_radius.is_finite() && cover_radius >= 0.0) {
         return Err(out_of_range(format!("cover_radius must be a finite number >= 0, got {cover_radius}")));
@@ -142,7 +145,8 @@ pub fn candidate_terms(
     let uc = contours(&upper_points, &upper_offsets)?;
     guarded(py, move || {
         let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
-        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?, continuation, drift)?;
+        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?.with_cover_reach(&lc, &uc, cover_reach)?,
+                             continuation, drift)?;
         let mut out = Vec::with_capacity(candidates.len());
         for comps in &candidates {
             // validated as a candidate of these trees, then split into parts and vanishing contours
@@ -165,7 +169,7 @@ pub fn candidate_terms(
             parts.sort();
             e0[0].sort_unstable();
             e0[1].sort_unstable();
-            out.push(ranking::cost_terms(&f, cover_radius, &parts, &e0));
+            out.push(ranking::cost_terms(&f, cover_radius, cover_reach, &parts, &e0));
         }
         Ok(out)
     })

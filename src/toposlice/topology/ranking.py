@@ -90,6 +90,8 @@ WEIGHTS = tuple(_core.WEIGHTS)
 #: The overlap objective's terms, in the order of :func:`cost_terms` (each multiplied by the
 #: weight of the same name).
 TERMS = tuple(_core.TERMS)
+#: The overlap objective's default ``cover_reach`` (in slice spacings).
+DEFAULT_COVER_REACH = float(_core.COVER_REACH)
 DEFAULT_OBJECTIVE = "overlap"
 NODE_LIMIT = 200_000_000
 #: seconds the exact search of one interspace may take before the cluster fast path
@@ -386,10 +388,11 @@ def _rank_interspace(lower, upper, *, k, singularities, objective, weights, node
 
 
 
-def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarray:
+def cost_terms(interspace, candidates, *, cover_radius: float = 1.0, cover_reach: float | None = None) -> np.ndarray:
     """The overlap objective's terms of each candidate: ``(n, len(TERMS)) float64`` in :data:`TERMS`
     order, so that a candidate's cost under weights ``w`` is ``terms @ [w[t] for t in TERMS]``
-    (``cover_radius`` shapes the ``cover`` term and is not a multiplier).
+    (``cover_radius`` and ``cover_reach``, the default objective's where None, shape the
+    ``cover`` term and are not multipliers).
 
     Parameters
     ----------
@@ -418,7 +421,8 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0) -> np.ndarr
     (c_lo, c_up), (d_lo, d_up) = interspace.continuation(), interspace.drift()
     raw = _core.candidate_terms(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                 float(upper.z - lower.z), float(cover_radius), comps,
-                                (c_lo.tolist(), c_up.tolist()), (d_lo.ravel().tolist(), d_up.ravel().tolist()))
+                                (c_lo.tolist(), c_up.tolist()), (d_lo.ravel().tolist(), d_up.ravel().tolist()),
+                                float(DEFAULT_COVER_REACH if cover_reach is None else cover_reach))
     return np.asarray(raw, dtype=np.float64).reshape(-1, len(TERMS))
 
 
