@@ -31,7 +31,7 @@ fn main() {
         let _ = toposlice_core::count::blocks_for(&lt, &ut, Some(s));
         let blocks_ms = tb.elapsed().as_secs_f64() * 1e3;
         let t0 = Instant::now();
-        let f = Features::new(&lc, &lt, &uc, &ut, h).unwrap().with_cover_reach(&lc, &uc, Objective::overlap().cover_reach).unwrap();
+        let f = Features::new(&lc, &lt, &uc, &ut, h).unwrap().with_cover_reach(Objective::overlap().cover_reach).unwrap();
         let feat_ms = t0.elapsed().as_secs_f64() * 1e3;
         let mut best = f64::INFINITY;
         let (mut nodes, mut sum) = (0, 0.0);

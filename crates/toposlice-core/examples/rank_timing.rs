@@ -48,7 +48,7 @@ fn run(name: &str, m: usize, n: usize, s: usize, seed: u64) {
     let uc: Vec<Vec<Pt>> = up.iter().map(|&(c, r)| circle(c, r)).collect();
     let (lt, ut) = (ContourTree::flat(m), ContourTree::flat(n));
     let t = Instant::now();
-    let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap().with_cover_reach(&lc, &uc, Objective::overlap().cover_reach).unwrap();
+    let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap().with_cover_reach(Objective::overlap().cover_reach).unwrap();
     let tf = t.elapsed();
     for obj in [Objective::overlap(), Objective::paper()] {
         // (the paper objective has no cover term: the reach is not read)

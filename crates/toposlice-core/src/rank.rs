@@ -52,8 +52,8 @@ pub struct Objective {
     /// With ρ > 0, a point of a contour counts as covered by the other side's block when it lies
     /// within ρ h of the block's region, not only inside it: a surface between two slices may
     /// lean, and a thin limb cut at a coarse spacing moves sideways by more than its width
-    /// (Overlap; the features must then be made with the same ρ, [`Features::with_cover_reach`];
-    /// the fraction is measured on samples, see [`crate::reach`]).
+    /// (Overlap; the fraction is measured on samples, see [`crate::reach`], made for the first
+    /// reach the features are used with, [`Features::reach_cover`]).
     pub cover_reach: f64,
     /// Weight of a vanishing contour's *buried* fraction: how much of its interior the other
     /// slice covers with the same kind of region (material over a vanishing outer contour,
@@ -177,9 +177,11 @@ pub struct Features {
     /// drift_least[s][x]: the least drift of contour x of side s toward a contour of the other
     /// side of its depth parity (0 without one): what x pays in any part ([`Model::drift`]).
     pub drift_least: [Vec<f64>; 2],
-    /// The coverage within a reach ([`Objective::cover_reach`]), where made
-    /// ([`Features::with_cover_reach`]).
-    pub reach: Option<crate::reach::ReachCover>,
+    /// The contours of the two sides (for the coverage within a reach, made when first asked
+    /// for: [`Features::reach_cover`]).
+    contours: std::sync::Arc<[Vec<Vec<Pt>>; 2]>,
+    /// The coverage within a reach ([`Objective::cover_reach`]), once made.
+    reach: std::sync::OnceLock<crate::reach::ReachCover>,
 }
 
 impl Features {
@@ -229,24 +231,31 @@ impl Features {
             continuation: [vec![0.0; m], vec![0.0; n]],
             drift: [vec![0.0; m * n], vec![0.0; n * m]],
             drift_least: [vec![0.0; m], vec![0.0; n]],
-            reach: None,
+            contours: std::sync::Arc::new([lower.to_vec(), upper.to_vec()]),
+            reach: std::sync::OnceLock::new(),
         })
     }
 
     /// The same features with the coverage of every contour within `reach` slice spacings of
-    /// the contours of the other side (`lower` and `upper` the contours these features were
-    /// made from; `reach` finite and >= 0, none kept at 0), for an objective of that
-    /// [`Objective::cover_reach`].
-    pub fn with_cover_reach(mut self, lower: &[Vec<Pt>], upper: &[Vec<Pt>], reach: f64) -> Result<Self> {
+    /// the other side's contours made now (`reach` finite and >= 0; nothing is made at 0), for
+    /// an objective of that [`Objective::cover_reach`]; without it, the first part costed
+    /// makes it ([`Features::reach_cover`]).
+    pub fn with_cover_reach(self, reach: f64) -> Result<Self> {
         if !(reach.is_finite() && reach >= 0.0) {
             return Err(CoreError::OutOfRange(format!("cover_reach must be a finite number >= 0, got {reach}")));
         }
-        if lower.len() != self.m || upper.len() != self.n {
-            return Err(CoreError::OutOfRange(format!(
-                "cover reach: {} and {} contours given for features of {} and {}", lower.len(), upper.len(), self.m, self.n)));
+        if reach > 0.0 {
+            self.reach_cover(reach);
         }
-        self.reach = (reach > 0.0).then(|| crate::reach::ReachCover::new([lower, upper], [&self.depth[0], &self.depth[1]], self.h, reach));
         Ok(self)
+    }
+
+    /// The coverage within `reach` (> 0) slice spacings, made at the first call; a later call
+    /// with another reach gets the first one's (see [`Model`]'s use of it).
+    pub fn reach_cover(&self, reach: f64) -> &crate::reach::ReachCover {
+        self.reach.get_or_init(|| {
+            crate::reach::ReachCover::new([&self.contours[0], &self.contours[1]], [&self.depth[0], &self.depth[1]], self.h, reach)
+        })
     }
 
     /// The same features with the contours' continuation scores (one per contour of each side,
@@ -449,13 +458,14 @@ impl Model<'_> {
         total
     }
 
-    /// The coverage within the objective's reach, where it has one (the features are made
-    /// with that reach: [`Features::with_cover_reach`]); else the cover term is by area.
+    /// The coverage within the objective's reach, where it has one; else the cover term is by
+    /// area. (One set of features serves one reach: features whose coverage was made for
+    /// another reach are a caller's error, and cost the cover by area.)
     fn reach(&self) -> Option<&crate::reach::ReachCover> {
         if self.obj.cover_reach > 0.0 {
-            let r = self.f.reach.as_ref();
-            debug_assert!(r.is_some_and(|r| r.reach == self.obj.cover_reach), "features made without the objective's cover_reach");
-            r.filter(|r| r.reach == self.obj.cover_reach)
+            let r = self.f.reach_cover(self.obj.cover_reach);
+            debug_assert!(r.reach == self.obj.cover_reach, "features made for cover_reach {}, used with {}", r.reach, self.obj.cover_reach);
+            (r.reach == self.obj.cover_reach).then_some(r)
         } else {
             None
         }
@@ -685,7 +695,7 @@ pub const TERMS: [&str; 10] = ["singular_point", "overlap", "cover", "buried", "
                                "area_change"];
 
 /// The terms ([`TERMS`]) of a candidate under the overlap objective with `cover_radius` and
-/// `cover_reach` (the features made with that reach, [`Features::with_cover_reach`]): its
+/// `cover_reach` (features not used with another reach, [`Features::reach_cover`]): its
 /// cost under weights `w` is `Σ w[k] · terms[k]` (used to fit the weights).
 pub fn cost_terms(f: &Features, cover_radius: f64, cover_reach: f64, parts: &[(Vec<usize>, Vec<usize>)], e0: &[Vec<usize>; 2]) -> [f64; TERMS.len()] {
     let mut out = [0.0; TERMS.len()];
@@ -3200,9 +3210,6 @@ mod tests {
             let (dl, du) = (draw(lc.len() * uc.len()), draw(uc.len() * lc.len()));
             f = f.with_drift(dl, du).unwrap();
         }
-        if obj.cover_reach > 0.0 {
-            f = f.with_cover_reach(&lc, &uc, obj.cover_reach).unwrap();
-        }
         let s = s_more.map(|d| crate::count::min_singularities(&lt, &ut).unwrap() + d);
         if s.is_some_and(|s| s > lc.len() + uc.len()) {
             return false;
@@ -3542,7 +3549,7 @@ mod tests {
             }
             checked += 1;
             let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
-            let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap().with_cover_reach(&lc, &uc, obj.cover_reach).unwrap();
+            let f = Features::new(&lc, &lt, &uc, &ut, 3.0).unwrap();
             let smin = crate::count::min_singularities(&lt, &ut).unwrap();
             for s in [smin, smin + 2, smin + 4] {
                 if s > lc.len() + uc.len() {
@@ -3649,10 +3656,10 @@ mod tests {
             let (uc, up) = slice(&mut rng, 5, 2.0);
             let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
             let base = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
-            let by_area = Model { f: &base, obj: Objective::overlap() };
+            let by_area = Model { f: &base, obj: Objective { cover_reach: 0.0, ..Objective::overlap() } };
             let mut last: Option<Vec<f64>> = None;
             for reach in [1e-9, 0.5, 2.0, 1e3] {
-                let f = base.clone().with_cover_reach(&lc, &uc, reach).unwrap();
+                let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap().with_cover_reach(reach).unwrap();
                 let m = Model { f: &f, obj: Objective { cover_reach: reach, ..Objective::overlap() } };
                 let costs: Vec<f64> = (0..lc.len()).flat_map(|i| (0..uc.len()).map(move |j| (i, j)))
                     .map(|(i, j)| m.part_cost(&[i], &[j])).collect();
@@ -3671,8 +3678,8 @@ mod tests {
                 last = Some(costs);
             }
             // past every gap: no part pays for cover (its members all within the reach)
-            let f = base.clone().with_cover_reach(&lc, &uc, 1e3).unwrap();
-            let r = f.reach.as_ref().unwrap();
+            let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap().with_cover_reach(1e3).unwrap();
+            let r = f.reach_cover(1e3);
             for i in 0..lc.len() {
                 assert_eq!(r.possible(0, i), 1.0);
             }
@@ -3685,11 +3692,11 @@ mod tests {
         let t = ContourTree::from_parents(&[-1]).unwrap();
         let f = Features::new(&c, &t, &c, &t, 2.0).unwrap();
         for bad in [f64::NAN, -1.0, f64::INFINITY] {
-            let e = f.clone().with_cover_reach(&c, &c, bad).unwrap_err().to_string();
+            let e = f.clone().with_cover_reach(bad).unwrap_err().to_string();
             assert!(e.contains("cover_reach"), "{e}");
         }
-        assert!(f.clone().with_cover_reach(&c, &[], 1.0).is_err());
-        assert!(f.clone().with_cover_reach(&c, &c, 0.0).unwrap().reach.is_none());
+        assert!(f.clone().with_cover_reach(0.0).unwrap().reach.get().is_none());
+        assert_eq!(f.with_cover_reach(2.0).unwrap().reach.get().unwrap().reach, 2.0);
         assert!(Objective::by_name("overlap", &[("cover_reach".into(), -0.5)]).is_err());
         assert_eq!(Objective::by_name("overlap", &[("cover_reach".into(), 1.5)]).unwrap().cover_reach, 1.5);
     }

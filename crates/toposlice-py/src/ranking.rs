@@ -83,7 +83,7 @@ pub fn rank(
         if let Some(s) = s {
             toposlice_core::count::blocks_for(&lt, &ut, Some(s))?;
         }
-        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?.with_cover_reach(&lc, &uc, obj.cover_reach)?,
+        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?.with_cover_reach(obj.cover_reach)?,
                              continuation, drift)?;
         let (best, exhaustive, nodes) = if brute {
             let mut all = ranking::brute_force(&lt, &ut, &f, obj, s)?;
@@ -145,7 +145,7 @@ pub fn candidate_terms(
     let uc = contours(&upper_points, &upper_offsets)?;
     guarded(py, move || {
         let (lt, ut) = (tree(&lower_parents, Some(Side::Lower))?, tree(&upper_parents, Some(Side::Upper))?);
-        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?.with_cover_reach(&lc, &uc, cover_reach)?,
+        let f = with_context(ranking::Features::new(&lc, &lt, &uc, &ut, spacing)?.with_cover_reach(cover_reach)?,
                              continuation, drift)?;
         let mut out = Vec::with_capacity(candidates.len());
         for comps in &candidates {
