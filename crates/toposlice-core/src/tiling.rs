@@ -15,6 +15,40 @@
 
 use crate::geometry::Pt;
 
+use std::cell::RefCell;
+
+thread_local! {
+    /// Buffers of earlier tilings on this thread, reused: a band of two contours of a few
+    /// hundred points each needs a few megabytes, and fresh pages cost a fault each.
+    static SPARE_F64: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
+    static SPARE_BOOL: RefCell<Vec<Vec<bool>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// How many buffers of each kind a thread keeps.
+const SPARE_BUFFERS: usize = 4;
+
+fn take<T: Copy>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, len: usize, fill: T) -> Vec<T> {
+    match spare.with(|s| s.borrow_mut().pop()) {
+        Some(mut v) => {
+            v.clear();
+            v.resize(len, fill);
+            v
+        }
+        None => vec![fill; len],
+    }
+}
+
+fn give<T>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, v: Vec<T>) {
+    if v.capacity() > 0 {
+        spare.with(|s| {
+            let mut s = s.borrow_mut();
+            if s.len() < SPARE_BUFFERS {
+                s.push(v);
+            }
+        });
+    }
+}
+
 fn tri_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
@@ -40,8 +74,8 @@ impl<'a> Grid<'a> {
         let stride = 2 * n + 1;
         let mut g = Grid { p, q, cost_p: Vec::new(), cost_q: Vec::new(), stride };
         if m * n <= 4_000_000 {
-            let mut cp = vec![0.0; (m + 1) * stride];
-            let mut cq = vec![0.0; (m + 1) * stride];
+            let mut cp = take(&SPARE_F64, (m + 1) * stride, 0.0);
+            let mut cq = take(&SPARE_F64, (m + 1) * stride, 0.0);
             for i in 0..m {
                 let row = i * stride;
                 for t in 0..n {
@@ -108,8 +142,8 @@ impl<'a> Grid<'a> {
         for i in 0..=m {
             off.push(off[i] + (hi[i] + 1).saturating_sub(lo[i]));
         }
-        let mut dist = vec![inf; off[m + 1]];
-        let mut from_p = vec![false; off[m + 1]];
+        let mut dist = take(&SPARE_F64, off[m + 1], inf);
+        let mut from_p = take(&SPARE_BOOL, off[m + 1], false);
         dist[j - lo[0]] = 0.0;
         for i in 0..=m {
             let (a, b) = (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n));
@@ -144,9 +178,12 @@ impl<'a> Grid<'a> {
         }
         let end = j + n;
         if end < lo[m] || end > hi[m] || !dist[off[m] + end - lo[m]].is_finite() {
+            give(&SPARE_F64, dist);
+            give(&SPARE_BOOL, from_p);
             return (inf, Vec::new(), Vec::new());
         }
         let cost = dist[off[m] + end - lo[m]];
+        give(&SPARE_F64, dist);
         // trace back
         let mut rows = vec![(usize::MAX, 0usize); m + 1];
         let mut moves = Vec::with_capacity(m + n);
@@ -167,7 +204,15 @@ impl<'a> Grid<'a> {
             }
         }
         moves.reverse();
+        give(&SPARE_BOOL, from_p);
         (cost, rows, moves)
+    }
+}
+
+impl Drop for Grid<'_> {
+    fn drop(&mut self) {
+        give(&SPARE_F64, std::mem::take(&mut self.cost_p));
+        give(&SPARE_F64, std::mem::take(&mut self.cost_q));
     }
 }
 
