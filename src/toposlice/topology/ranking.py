@@ -9,7 +9,10 @@ slice spacing, distances are in the stack's units, every term is dimensionless:
     + w_distance gap(A, B) / h + w_join MST / h + w_singular_point (|A| + |B| - 2)``, where
     ``cover(x)`` is the fraction of contour ``x``'s region that the other side's block covers
     once both are projected on one plane (summed over every contour of the part, so that a
-    small contour counts as much as a large one) and ``f(x) = min(1, r_x / (cover_radius h))``
+    small contour counts as much as a large one) — with ``cover_reach`` ρ > 0, the fraction
+    within ρ h of the block's region (a surface between two slices may lean: a thin limb cut
+    at a coarse spacing moves sideways by more than its width), measured on up to 128 sample
+    points of ``x`` — and ``f(x) = min(1, r_x / (cover_radius h))``
     lets a contour small against the spacing shift sideways within the interspace, IoU the overlap of the two blocks' regions (a
     block's region is its outer contours minus its holes), ``gap`` the distance between those
     regions (0 when they overlap), and MST the weight of the minimum spanning tree of the
