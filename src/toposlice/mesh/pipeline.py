@@ -125,6 +125,17 @@ class Block:
         return self._fixed
 
 
+def used_ids(faces: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The vertex ids ``faces`` use, ascending (``np.unique(faces)``), and the faces renumbered
+    to index them (``np.searchsorted(ids, faces)``); ``size`` is more than every id. A mask and
+    a lookup, not a sort: a block uses a few thousand of the stack's points."""
+    mask = np.zeros(size, dtype=bool)
+    mask[faces.ravel()] = True
+    ids = np.flatnonzero(mask)
+    lut = np.cumsum(mask) - 1
+    return ids, lut[faces]
+
+
 def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 100000) -> list:
     """Crossing face pairs of ``f`` (see :func:`toposlice.mesh.check.self_intersections`),
     with only the vertices the faces use handed to the core (a block uses few of the stack's
@@ -134,8 +145,8 @@ def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 1000
     if len(f) == 0:
         return []
     if len(v) > 4 * len(f):
-        used, inv = np.unique(f, return_inverse=True)
-        v, f = v[used], inv.reshape(f.shape)
+        used, f = used_ids(f, len(v))
+        v = v[used]
     return [(int(a), int(c)) for a, c in written_crossings(v, f, limit=limit, active=active)]
 
 
@@ -145,9 +156,9 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
 
     v, f = b.verts.view().copy(), b.faces.view().copy()
     if len(f):  # built vertices a file reader would merge move apart first, so the repair sees that
-        ids = np.unique(f)
+        ids, fc = used_ids(f, len(v))
         n_fixed = int(np.searchsorted(ids, lay.n))
-        v[ids] = _apart(v[ids], np.searchsorted(ids, f), n_fixed)
+        v[ids] = _apart(v[ids], fc, n_fixed)
     pairs = local_crossings(v, f)
     # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
     pairs += [(int(x), int(x)) for x in written_degenerate(v, f)]
@@ -318,12 +329,15 @@ def compact(lay: Layout, blk: Block):
     input points, and the faces in the compact numbering."""
     if blk._compact is not None and blk._compact[0] is lay:  # (the tangents and the smoothing both ask)
         return blk._compact[1]
-    ids = np.unique(blk.faces) if len(blk.faces) else np.zeros(0, np.int64)
+    if len(blk.faces):
+        ids, f = used_ids(blk.faces, lay.n + len(blk.verts))
+    else:
+        ids, f = np.zeros(0, np.int64), np.zeros((0, 3), np.int64)
     n_fixed = int(np.searchsorted(ids, lay.n))
     v = np.empty((len(ids), 3))
     v[:n_fixed] = lay.points[ids[:n_fixed]]
     v[n_fixed:] = blk.verts[ids[n_fixed:] - lay.n]
-    out = (ids, n_fixed, v, np.searchsorted(ids, blk.faces))
+    out = (ids, n_fixed, v, f)
     blk._compact = (lay, out)
     return out
 
