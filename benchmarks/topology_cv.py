@@ -217,23 +217,28 @@ class _Stacked:
 
 
 def fit_continuation(items, fixed: dict) -> dict:
-    """``fixed`` with the cover reach and cover weight (of :data:`REACH_GRID` and
-    :data:`COVER_GRID`) and the continuation, drift and area change weights (of
-    :data:`CONTINUATION_GRID`, :data:`DRIFT_GRID` and :data:`AREA_GRID`), every combination,
-    that rank the truth first most often on the training pools (then within the top 5; ties to
-    the smaller reach, then the smaller cover weight, then the smaller continuation, drift and
-    area change weights, in that order)."""
-    best, best_s = None, None
-    for rho in REACH_GRID:
-        table = _Stacked(items, terms_key(dict(fixed, cover_reach=rho)))
-        for cov in COVER_GRID:
-            for c, d, a in itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID):
-                w = dict(fixed, cover_reach=rho, cover=cov, continuation=c, drift=d, area_change=a)
-                r = table.ranks(weight_vector(w))
-                s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
-                if best_s is None or s > best_s:
-                    best, best_s = w, s
-    return best
+    """``fixed`` with the continuation, drift and area change weights (of
+    :data:`CONTINUATION_GRID`, :data:`DRIFT_GRID` and :data:`AREA_GRID`, every triple), then with
+    those the cover term's reach and weight (of :data:`REACH_GRID` and :data:`COVER_GRID`), that
+    rank the truth first most often on the training pools (then within the top 5). Ties go to
+    the smaller weights (continuation first, then the drift), and to the smaller reach, then the
+    smaller cover weight: the reach is a step from the model fitted without it."""
+    def fit(grid, keys):
+        best, best_s = None, None
+        tables = {}
+        for values in grid:
+            w = dict(fixed, **dict(zip(keys, values)))
+            key = terms_key(w)
+            if key not in tables:
+                tables[key] = _Stacked(items, key)
+            r = tables[key].ranks(weight_vector(w))
+            s = (int(np.sum(r == 0)), int(np.sum(r < 5)))
+            if best_s is None or s > best_s:
+                best, best_s = w, s
+        return best
+
+    fixed = fit(itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID), ("continuation", "drift", "area_change"))
+    return fit(itertools.product(REACH_GRID, COVER_GRID), ("cover_reach", "cover"))
 
 
 def exact_scores(items, weights: dict):
