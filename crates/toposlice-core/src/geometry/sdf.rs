@@ -49,6 +49,10 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
         for j in 0..ny {
             let y = ys[j];
             let (ci, cj) = cell(x, y);
+            // how far the point lies inside its own cell: a segment outside the rings 0..r
+            // of cells around it lies at least r * bsize + that away
+            let inset = (x - (x0 + ci as f64 * bsize)).min(x0 + (ci + 1) as f64 * bsize - x)
+                .min(y - (y0 + cj as f64 * bsize)).min(y0 + (cj + 1) as f64 * bsize - y).max(0.0);
             // (squared distances: the square root, monotone, is taken once at the end)
             let mut best = f64::INFINITY;
             let mut r = 0usize;
@@ -69,9 +73,10 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
                         }
                     }
                 }
-                // a segment in no bucket of rings 0..r lies at least r * bsize away
+                // a segment in no bucket of rings 0..r lies at least r * bsize + inset away
                 let covered = ilo == 0 && jlo == 0 && ihi == bx - 1 && jhi == by - 1;
-                if covered || best.sqrt() <= r as f64 * bsize {
+                let reach = r as f64 * bsize + inset;
+                if covered || best <= reach * reach {
                     break;
                 }
                 r += 1;
