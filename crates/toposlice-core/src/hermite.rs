@@ -5,7 +5,7 @@
 //! file holding float32 coordinates sees it), the midpoints go back to the straight band, and
 //! where a straight split still crosses, the split itself is undone.
 
-use std::collections::HashSet;
+use rustc_hash::FxHashSet as HashSet;
 
 use crate::meshcheck::self_intersections_among;
 use crate::meshtopo::written_position;

@@ -9,7 +9,7 @@
 //! - [`marching_tetrahedra`]: each cube split into the same six tetrahedra (Freudenthal: along
 //!   the main diagonal), no ambiguous case, about twice the triangles.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// The faces of the unit cube, corners (`x + 2 y + 4 z`) counter-clockwise seen from outside.
 const FACES: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
@@ -53,7 +53,7 @@ pub fn marching_cubes(phi: &[f64], xs: &[f64], ys: &[f64], zs: &[f64], zero_rel:
     let axes = [xs, ys, zs];
     let mut verts: Vec<[f64; 3]> = Vec::new();
     let mut faces: Vec<[usize; 3]> = Vec::new();
-    let mut index: HashMap<usize, usize> = HashMap::new();
+    let mut index: HashMap<usize, usize> = HashMap::default();
     let mut next = [usize::MAX; 24];
     let mut face_of = [0usize; 24]; // the cube face of each piece of curve, by its first end
     let mut seen = [false; 24];

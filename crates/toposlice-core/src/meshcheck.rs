@@ -105,7 +105,7 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
 /// boundary edge not yet walked. None when the boundary is not a set of simple loops (a
 /// vertex starts two boundary edges, or a walk does not come back to its start).
 pub fn boundary_loops(faces: &[[usize; 3]]) -> Option<Vec<Vec<usize>>> {
-    use std::collections::{HashMap, HashSet};
+    use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
     let directed: HashSet<(usize, usize)> = faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).collect();
     let mut bnd = Vec::new();
     for (x, y) in [(0, 1), (1, 2), (2, 0)] {
@@ -115,13 +115,13 @@ pub fn boundary_loops(faces: &[[usize; 3]]) -> Option<Vec<Vec<usize>>> {
             }
         }
     }
-    let mut next: HashMap<usize, usize> = HashMap::with_capacity(bnd.len());
+    let mut next: HashMap<usize, usize> = HashMap::with_capacity_and_hasher(bnd.len(), Default::default());
     for &(a, b) in &bnd {
         if next.insert(a, b).is_some() {
             return None;
         }
     }
-    let mut seen: HashSet<usize> = HashSet::with_capacity(bnd.len());
+    let mut seen: HashSet<usize> = HashSet::with_capacity_and_hasher(bnd.len(), Default::default());
     let mut loops = Vec::new();
     for &(s, _) in &bnd {
         if seen.contains(&s) {
@@ -143,7 +143,7 @@ pub fn boundary_loops(faces: &[[usize; 3]]) -> Option<Vec<Vec<usize>>> {
 /// `(V - E + F, V)` over the vertices the faces use (an edge counted once whichever way its
 /// faces run).
 pub fn euler_characteristic(faces: &[[usize; 3]]) -> (i64, usize) {
-    use std::collections::HashSet;
+    use rustc_hash::FxHashSet as HashSet;
     let edges: HashSet<(usize, usize)> =
         faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).map(|(a, b)| (a.min(b), a.max(b))).collect();
     let verts: HashSet<usize> = faces.iter().flatten().copied().collect();
@@ -210,8 +210,8 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     let idx = |p: V3, k: usize| (((p[k] - lo[k]) / cellk[k]).floor().max(0.0) as usize).min(dims[k] - 1);
     let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
     // with `active`, only the cells an active face touches matter
-    let marked: Option<std::collections::HashSet<u64>> = active.map(|act| {
-        let mut m = std::collections::HashSet::new();
+    let marked: Option<rustc_hash::FxHashSet<u64>> = active.map(|act| {
+        let mut m = rustc_hash::FxHashSet::default();
         for (i, (a, b)) in boxes.iter().enumerate() {
             if !act[i] {
                 continue;
@@ -303,14 +303,14 @@ struct FaceGrid {
     lo: V3,
     cell: V3,
     dims: [usize; 3],
-    cells: std::collections::HashMap<u64, Vec<usize>>,
+    cells: rustc_hash::FxHashMap<u64, Vec<usize>>,
 }
 
 impl FaceGrid {
     fn new(vertices: &[V3], faces: &[[usize; 3]]) -> Self {
         let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
         let (lo, cell, dims) = grid_frame(&boxes);
-        let mut g = FaceGrid { lo, cell, dims, cells: std::collections::HashMap::new() };
+        let mut g = FaceGrid { lo, cell, dims, cells: rustc_hash::FxHashMap::default() };
         for (i, f) in faces.iter().enumerate() {
             g.insert(vertices, f, i);
         }
@@ -345,7 +345,7 @@ impl FaceGrid {
     /// Faces (other than `skip`) that cross triangle `f`.
     fn crossing(&self, vertices: &[V3], faces: &[[usize; 3]], f: &[usize; 3], skip: &[usize]) -> Vec<usize> {
         let (a, b) = bbox(vertices, f);
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = rustc_hash::FxHashSet::default();
         let mut out = Vec::new();
         for k in self.keys(a, b) {
             let Some(list) = self.cells.get(&k) else { continue };
@@ -410,7 +410,7 @@ fn bbox(vertices: &[V3], f: &[usize; 3]) -> (V3, V3) {
 /// `known`: the crossing pairs when the caller has them (else they are found first).
 pub fn untangle_by_flips(vertices: &mut [V3], faces: &mut [[usize; 3]], protected: &[(usize, usize)], movable: &[bool],
                          rounds: usize, known: Option<&[(usize, usize)]>) -> usize {
-    use std::collections::{HashMap, HashSet};
+    use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
     let key = |a: usize, b: usize| (a.min(b), a.max(b));
     let protected: HashSet<(usize, usize)> = protected.iter().map(|&(a, b)| key(a, b)).collect();
     let mut pairs: HashSet<(usize, usize)> = match known {
@@ -420,7 +420,7 @@ pub fn untangle_by_flips(vertices: &mut [V3], faces: &mut [[usize; 3]], protecte
     if pairs.is_empty() {
         return 0;
     }
-    let mut edge_faces: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
+    let mut edge_faces: HashMap<(usize, usize), Vec<usize>> = HashMap::default();
     for (i, f) in faces.iter().enumerate() {
         for k in 0..3 {
             edge_faces.entry(key(f[k], f[(k + 1) % 3])).or_default().push(i);

@@ -4,7 +4,6 @@
 //! crossing face pairs, in one pass.
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::meshcheck::{cross, dot, graph_components, self_intersections_among, sub};
 
@@ -38,28 +37,6 @@ pub struct MeshTopology {
     pub degenerate_faces: usize,
 }
 
-/// A fast hash for the float32 keys (multiply-rotate, as rustc's FxHasher); the keys are
-/// not adversarial.
-#[derive(Default)]
-struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(b as u64);
-        }
-    }
-    fn write_u32(&mut self, x: u32) {
-        self.write_u64(x as u64);
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
 /// The float32 key of a position (−0 is +0).
 fn key(p: &V3) -> [u32; 3] {
     let k = |x: f64| {
@@ -77,7 +54,8 @@ pub fn written_position(p: &V3) -> V3 {
 /// Merges vertices of equal float32 position: the merged positions (float32 values, in order
 /// of first appearance) and the new index of each vertex.
 pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
-    let mut index: HashMap<[u32; 3], usize, BuildHasherDefault<FxHasher>> =
+    // (a fast hash: the keys are not adversarial)
+    let mut index: rustc_hash::FxHashMap<[u32; 3], usize> =
         HashMap::with_capacity_and_hasher(vertices.len(), Default::default());
     let mut out = Vec::new();
     let map = vertices
