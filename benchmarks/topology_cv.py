@@ -134,14 +134,7 @@ def terms_key(w: dict) -> tuple:
 
 def pool_ranks(items, weights: dict) -> np.ndarray:
     """The truth's rank (0-based) in each item's pool under ``weights`` (ties count against it)."""
-    wv = weight_vector(weights)
-    key = terms_key(weights)
-    out = np.empty(len(items), dtype=np.int64)
-    for k, x in enumerate(items):
-        c = x.terms[key] @ wv
-        ct = c[x.truth_at]
-        out[k] = int(np.sum(c < ct - 1e-9)) + int(np.sum(np.abs(c - ct) <= 1e-9)) - 1
-    return out
+    return _Stacked(items, terms_key(weights)).ranks(weight_vector(weights))
 
 
 #: Largest weight the search may give (a term beyond it would act as a hard rule).
@@ -176,7 +169,7 @@ def coordinate_search(start: dict, names, trials, score, rounds: int, log=None) 
     for _ in range(rounds):
         improved = False
         for n in names:
-            for val in trials(n, best.get(n, 1.0 if n == "cover_radius" else 0.0)):  # (cover_reach: 0)
+            for val in trials(n, best.get(n, 1.0 if n == "cover_radius" else 0.0)):
                 w = dict(best, **{n: val})
                 s = score(w)
                 if s > best_s:
@@ -208,7 +201,8 @@ class _Stacked:
         self.item = np.repeat(np.arange(len(items)), sizes)
 
     def ranks(self, wv) -> np.ndarray:
-        """As :func:`pool_ranks`, for the weight vector ``wv``."""
+        """The truth's rank (0-based) in each pool under the weight vector ``wv`` (ties count
+        against it)."""
         c = self.terms @ wv
         ct = c[self.truth][self.item]
         less = np.add.reduceat((c < ct - 1e-9).astype(np.int64), self.starts)

@@ -471,6 +471,35 @@ impl Model<'_> {
         }
     }
 
+    /// The fraction of contour `x` of side `side` that the block `members` of the other side
+    /// covers, `sign(y)` = ±1 the sign with which member y's region counts for x: by area
+    /// (Σ sign · overlap / area), or within the objective's reach ([`crate::reach`]).
+    fn covered(&self, side: usize, x: usize, members: &[usize], sign: impl Fn(usize) -> f64) -> f64 {
+        if let Some(r) = self.reach() {
+            return r.covered(side, x, members, sign);
+        }
+        let n = self.f.n;
+        let at = |y: usize| if side == 0 { x * n + y } else { y * n + x };
+        let c: f64 = members.iter().map(|&y| sign(y) * self.f.overlap[at(y)]).sum();
+        (c / self.f.area[side][x].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0)
+    }
+
+    /// The most any block of the other side can cover of contour `x` of side `side` (see
+    /// [`Model::covered`]): by area, the overlap of the other side's contours of its depth
+    /// parity (the other parity's only take coverage away); within a reach,
+    /// [`crate::reach::ReachCover::possible`].
+    fn most_covered(&self, side: usize, x: usize) -> f64 {
+        if let Some(r) = self.reach() {
+            return r.possible(side, x);
+        }
+        let (n, depth) = (self.f.n, &self.f.depth);
+        let c: f64 = (0..self.f.len(1 - side))
+            .filter(|&y| depth[side][x] % 2 == depth[1 - side][y] % 2)
+            .map(|y| self.f.overlap[if side == 0 { x * n + y } else { y * n + x }])
+            .sum();
+        (c / self.f.area[side][x].max(f64::MIN_POSITIVE)).min(1.0)
+    }
+
     /// Factor of a contour's uncovered fraction (see [`Objective::cover_radius`]).
     pub fn cover_scale(&self, side: usize, x: usize) -> f64 {
         self.scale_of_area(self.f.area[side][x])
@@ -525,26 +554,13 @@ impl Model<'_> {
                 }
                 let mut cover = 0.0;
                 if self.obj.w_cover > 0.0 {
-                    if let Some(r) = self.reach() {
-                        for &i in a {
-                            let si = sa(i);
-                            cover += self.cover_scale(0, i) * (1.0 - r.covered(0, i, b, |j| si * sb(j)));
-                        }
-                        for &j in b {
-                            let sj = sb(j);
-                            cover += self.cover_scale(1, j) * (1.0 - r.covered(1, j, a, |i| sj * sa(i)));
-                        }
-                    } else {
-                        for &i in a {
-                            let si = sa(i);
-                            let c: f64 = b.iter().map(|&j| si * sb(j) * self.f.overlap[i * n + j]).sum();
-                            cover += self.cover_scale(0, i) * (1.0 - (c / self.f.area[0][i].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
-                        }
-                        for &j in b {
-                            let sj = sb(j);
-                            let c: f64 = a.iter().map(|&i| sa(i) * sj * self.f.overlap[i * n + j]).sum();
-                            cover += self.cover_scale(1, j) * (1.0 - (c / self.f.area[1][j].max(f64::MIN_POSITIVE)).clamp(0.0, 1.0));
-                        }
+                    for &i in a {
+                        let si = sa(i);
+                        cover += self.cover_scale(0, i) * (1.0 - self.covered(0, i, b, |j| si * sb(j)));
+                    }
+                    for &j in b {
+                        let sj = sb(j);
+                        cover += self.cover_scale(1, j) * (1.0 - self.covered(1, j, a, |i| sj * sa(i)));
                     }
                 }
                 let drift = if self.obj.w_drift != 0.0 { self.obj.w_drift * self.drift(a, b) } else { 0.0 };
@@ -2765,22 +2781,8 @@ fn search_fixed(lower: &ContourTree, upper: &ContourTree, f: &Features, obj: Obj
     // members have one parity), so the other parity's overlaps only take coverage away.
     let same_parity = |i: usize, j: usize| f.depth[0][i] % 2 == f.depth[1][j] % 2;
     let mut own: [Vec<f64>; 2] = if sobj.kind == ObjectiveKind::Overlap && sobj.w_cover > 0.0 {
-        if let Some(r) = model.reach() {
-            // within a reach: 1 − the most any block could cover ([`crate::reach::ReachCover::possible`])
-            [(0..m).map(|i| sobj.w_cover * model.cover_scale(0, i) * (1.0 - r.possible(0, i)).max(0.0)).collect(),
-             (0..n).map(|j| sobj.w_cover * model.cover_scale(1, j) * (1.0 - r.possible(1, j)).max(0.0)).collect()]
-        } else {
-            [
-                (0..m).map(|i| {
-                    let c: f64 = (0..n).filter(|&j| same_parity(i, j)).map(|j| f.overlap[i * n + j]).sum();
-                    sobj.w_cover * model.cover_scale(0, i) * (1.0 - (c / f.area[0][i].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
-                }).collect(),
-                (0..n).map(|j| {
-                    let c: f64 = (0..m).filter(|&i| same_parity(i, j)).map(|i| f.overlap[i * n + j]).sum();
-                    sobj.w_cover * model.cover_scale(1, j) * (1.0 - (c / f.area[1][j].max(f64::MIN_POSITIVE)).min(1.0)).max(0.0)
-                }).collect(),
-            ]
-        }
+        let own = |side: usize, x: usize| sobj.w_cover * model.cover_scale(side, x) * (1.0 - model.most_covered(side, x)).max(0.0);
+        [(0..m).map(|i| own(0, i)).collect(), (0..n).map(|j| own(1, j)).collect()]
     } else {
         [vec![0.0; m], vec![0.0; n]]
     };

@@ -58,6 +58,10 @@ fn bit(b: &Bits, k: usize) -> bool {
     b[k / 64] >> (k % 64) & 1 == 1
 }
 
+fn set(b: &mut Bits, k: usize) {
+    b[k / 64] |= 1 << (k % 64);
+}
+
 /// The sample points of a contour: the centres of the cells of a square grid over its bounding
 /// box that lie inside it (boundary included), between [`MIN_SAMPLES`] and [`MAX_SAMPLES`]
 /// where the contour allows; its vertices (at most [`MAX_SAMPLES`], evenly taken) where no cell
@@ -149,10 +153,10 @@ impl ReachCover {
                         for (k, &p) in pts.iter().enumerate() {
                             let (inside, near) = inside_and_near(p, o, tol.dist, d);
                             if near {
-                                bn[k / 64] |= 1 << (k % 64);
+                                set(&mut bn, k);
                             }
                             if inside {
-                                bi[k / 64] |= 1 << (k % 64);
+                                set(&mut bi, k);
                             }
                         }
                     }
@@ -193,7 +197,7 @@ impl ReachCover {
             for p in 0..ns {
                 let c: f64 = members.iter().filter(|&&y| bit(&self.inside[side][row + y], p)).map(|&y| sign(y)).sum();
                 if c > 0.0 {
-                    cov[p / 64] |= 1 << (p % 64);
+                    set(&mut cov, p);
                 }
             }
         }

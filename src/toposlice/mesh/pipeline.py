@@ -329,10 +329,7 @@ def compact(lay: Layout, blk: Block):
     input points, and the faces in the compact numbering."""
     if blk._compact is not None and blk._compact[0] is lay:  # (the tangents and the smoothing both ask)
         return blk._compact[1]
-    if len(blk.faces):
-        ids, f = used_ids(blk.faces, lay.n + len(blk.verts))
-    else:
-        ids, f = np.zeros(0, np.int64), np.zeros((0, 3), np.int64)
+    ids, f = used_ids(blk.faces, lay.n + len(blk.verts))
     n_fixed = int(np.searchsorted(ids, lay.n))
     v = np.empty((len(ids), 3))
     v[:n_fixed] = lay.points[ids[:n_fixed]]
