@@ -31,8 +31,10 @@ GROUPS = {"3holes.off": "3holes", "fertility.off": "fertility", "libigl-arm.obj"
 #: cover_radius values the search tries (the cover term depends on it non-linearly).
 COVER_RADII = (0.5, 1.0, 2.0)
 #: cover_reach values (in slice spacings) the fits try: each pool's terms are kept for every
-#: (cover_radius, cover_reach) pair.
-COVER_REACHES = (0.0, 1.0, 1.5, 2.0)
+#: (cover_radius, cover_reach) pair. Reaches of 1.5 and 2.0 were fitted in session 18: at
+#: them the real lungs come apart (NSCLC Lung-Right in 2 to 4 significant pieces, a handle
+#: in the breast Lt Lung; ``benchmarks/whole_stack_real.py``), so the fits keep to 1.0 or less.
+COVER_REACHES = (0.0, 0.5, 1.0)
 #: Weightings whose top 20 make up each pool: fixed here, never the shipped defaults (which
 #: are fitted on every mesh, the held-out one included).
 _ONES = {"singular_point": 1.0, "overlap": 1.0, "cover": 1.0, "buried": 1.0, "join": 1.0, "vanish": 1.0,

@@ -22,13 +22,29 @@ pub(crate) fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Where segment pq crosses the interior of triangle abc, if it does: its ends lie on opposite
-/// sides of the triangle's plane, farther than `tol` from it (an end within `tol` touches the
+/// A triangle's normal (unnormalised, `(b - a) × (c - a)`), its length and the triangle's
+/// size (longest edge), computed once per face for the pair tests.
+#[derive(Clone, Copy, Default)]
+struct Plane {
+    n: V3,
+    nn: f64,
+    size: f64,
+}
+
+impl Plane {
+    fn of(t: &[V3; 3]) -> Plane {
+        let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+        Plane { n, nn: dot(n, n).sqrt(), size: size(t) }
+    }
+}
+
+/// Where segment pq crosses the interior of triangle `t` (its [`Plane`] `pl`), if it does:
+/// its ends lie on opposite sides of the triangle's plane, farther than `tol` from it (an end within `tol` touches the
 /// plane; a segment within `tol` of it is coplanar, neither counts), and the crossing point
 /// lies inside the triangle by a relative margin.
-fn segment_hit_point(p: V3, q: V3, a: V3, b: V3, c: V3, tol: f64) -> Option<V3> {
-    let n = cross(sub(b, a), sub(c, a));
-    let nn = dot(n, n).sqrt();
+fn segment_hit_plane(p: V3, q: V3, t: [V3; 3], pl: &Plane, tol: f64) -> Option<V3> {
+    let [a, b, c] = t;
+    let (n, nn) = (pl.n, pl.nn);
     if nn == 0.0 {
         return None; // a degenerate triangle has no interior
     }
@@ -59,12 +75,16 @@ fn size(t: &[V3; 3]) -> f64 {
 /// `shared` vertex, a crossing within a millionth of their size from it is their contact
 /// there, not a crossing.
 fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
-    let scale = size(&t1).max(size(&t2));
+    tri_intersect_planes(t1, &Plane::of(&t1), t2, &Plane::of(&t2), shared)
+}
+
+/// [`tri_intersect`] with the triangles' [`Plane`]s.
+fn tri_intersect_planes(t1: [V3; 3], p1: &Plane, t2: [V3; 3], p2: &Plane, shared: Option<V3>) -> bool {
+    let scale = p1.size.max(p2.size);
     let tol = CONTACT_REL * scale;
     // quick rejection: one triangle strictly on one side of the other's plane
-    let side_apart = |a: &[V3; 3], b: &[V3; 3]| -> bool {
-        let n = cross(sub(a[1], a[0]), sub(a[2], a[0]));
-        let nn = dot(n, n).sqrt();
+    let side_apart = |a: &[V3; 3], pa: &Plane, b: &[V3; 3]| -> bool {
+        let (n, nn) = (pa.n, pa.nn);
         if nn == 0.0 {
             return true; // degenerate: no interior to cross
         }
@@ -79,7 +99,7 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
         }
         !(pos && neg)
     };
-    if side_apart(&t1, &t2) || side_apart(&t2, &t1) {
+    if side_apart(&t1, p1, &t2) || side_apart(&t2, p2, &t1) {
         return false;
     }
     let near_shared = SHARED_VERTEX_REL * scale;
@@ -89,10 +109,10 @@ fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
         (None, _) => false,
     };
     for k in 0..3 {
-        if counts(segment_hit_point(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2], tol)) {
+        if counts(segment_hit_plane(t1[k], t1[(k + 1) % 3], t2, p2, tol)) {
             return true;
         }
-        if counts(segment_hit_point(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2], tol)) {
+        if counts(segment_hit_plane(t2[k], t2[(k + 1) % 3], t1, p1, tol)) {
             return true;
         }
     }
@@ -180,6 +200,14 @@ fn faces_cross(vertices: &[V3], f: &[usize; 3], g: &[usize; 3]) -> bool {
                          first.map(|c| vertices[c]))
 }
 
+/// [`faces_cross`] with the faces' [`Plane`]s.
+fn faces_cross_planes(vertices: &[V3], f: &[usize; 3], pf: &Plane, g: &[usize; 3], pg: &Plane) -> bool {
+    let (n_common, first) = shared_vertices(f, g);
+    n_common < 2
+        && tri_intersect_planes([vertices[f[0]], vertices[f[1]], vertices[f[2]]], pf,
+                                [vertices[g[0]], vertices[g[1]], vertices[g[2]]], pg, first.map(|c| vertices[c]))
+}
+
 /// How many vertices two faces share, and the first of them.
 #[inline]
 fn shared_vertices(a: &[usize; 3], b: &[usize; 3]) -> (usize, Option<usize>) {
@@ -197,6 +225,9 @@ fn shared_vertices(a: &[usize; 3], b: &[usize; 3]) -> (usize, Option<usize>) {
 pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> Vec<(usize, usize)> {
     self_intersections_among(vertices, faces, None, limit)
 }
+
+/// Cells with more faces than this are swept along one axis rather than paired all with all.
+const SWEEP_FROM: usize = 16;
 
 /// As [`self_intersections`], testing only pairs with at least one face marked in `active`
 /// (all pairs when None): after a change to some faces, the pairs that can have changed.
@@ -259,34 +290,83 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
         s0 = s1;
     }
     use rayon::prelude::*;
+    // the planes of the faces that take part in a pair test, once each
+    let mut planes = vec![Plane::default(); nf];
+    {
+        let mut need = vec![false; nf];
+        for &(s0, s1) in &groups {
+            for &(_, i) in &entries[s0..s1] {
+                need[i as usize] = true;
+            }
+        }
+        planes.par_iter_mut().zip(need.par_iter()).enumerate().for_each(|(i, (p, &n))| {
+            if n {
+                let f = &faces[i];
+                *p = Plane::of(&[vertices[f[0]], vertices[f[1]], vertices[f[2]]]);
+            }
+        });
+    }
     let mut out: Vec<(usize, usize)> = groups
         .par_iter()
         .flat_map_iter(|&(s0, s1)| {
             let c = entries[s0].0 as usize;
             let cell = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
-            let list = &entries[s0..s1];
             let mut found = Vec::new();
-            for (a, &(_, i)) in list.iter().enumerate() {
-                for &(_, j) in &list[a + 1..] {
-                    let (i, j) = (i.min(j) as usize, i.max(j) as usize);
-                    if let Some(act) = active {
-                        if !act[i] && !act[j] {
-                            continue;
+            let mut test = |i: u32, j: u32| {
+                let (i, j) = (i.min(j) as usize, i.max(j) as usize);
+                if let Some(act) = active {
+                    if !act[i] && !act[j] {
+                        return;
+                    }
+                }
+                // test each pair once: in the cell of the lower corner of the boxes' overlap
+                // (the cell index is monotone in the coordinate: that corner's cell is the
+                // larger of the two first cells, axis by axis)
+                let (fi, fj) = (first[i], first[j]);
+                if (0..3).any(|k| fi[k].max(fj[k]) != cell[k]) {
+                    return;
+                }
+                let (bi, bj) = (boxes[i], boxes[j]);
+                if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
+                    return;
+                }
+                if faces_cross_planes(vertices, &faces[i], &planes[i], &faces[j], &planes[j]) {
+                    found.push((i, j));
+                }
+            };
+            let list = &entries[s0..s1];
+            if list.len() <= SWEEP_FROM {
+                for (a, &(_, i)) in list.iter().enumerate() {
+                    for &(_, j) in &list[a + 1..] {
+                        test(i, j);
+                    }
+                }
+            } else {
+                // a crowded cell (small faces where the cells were sized for the mean face):
+                // sweep along the axis where the boxes spread most for their size, and pair
+                // only the faces whose boxes overlap along it (the others cannot cross)
+                let axis = (0..3)
+                    .map(|k| {
+                        let (mut lo, mut hi, mut ext) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+                        for &(_, i) in list {
+                            let b = boxes[i as usize];
+                            lo = lo.min(b.0[k]);
+                            hi = hi.max(b.0[k]);
+                            ext += b.1[k] - b.0[k];
                         }
-                    }
-                    // test each pair once: in the cell of the lower corner of the boxes' overlap
-                    // (the cell index is monotone in the coordinate: that corner's cell is the
-                    // larger of the two first cells, axis by axis)
-                    let (fi, fj) = (first[i], first[j]);
-                    if (0..3).any(|k| fi[k].max(fj[k]) != cell[k]) {
-                        continue;
-                    }
-                    let (bi, bj) = (boxes[i], boxes[j]);
-                    if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
-                        continue;
-                    }
-                    if faces_cross(vertices, &faces[i], &faces[j]) {
-                        found.push((i, j));
+                        ((hi - lo) / (ext / list.len() as f64).max(f64::MIN_POSITIVE), k)
+                    })
+                    .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
+                    .1;
+                let mut sweep: Vec<(f64, f64, u32)> =
+                    list.iter().map(|&(_, i)| (boxes[i as usize].0[axis], boxes[i as usize].1[axis], i)).collect();
+                sweep.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+                for (a, &(_, hi, i)) in sweep.iter().enumerate() {
+                    for &(lo, _, j) in &sweep[a + 1..] {
+                        if lo > hi {
+                            break;
+                        }
+                        test(i, j);
                     }
                 }
             }
@@ -612,6 +692,48 @@ mod tests {
     fn components_by_union_find() {
         assert_eq!(graph_components(6, &[0, 4, 2], &[1, 3, 1]), vec![0, 0, 0, 3, 3, 5]);
         assert!(graph_components(0, &[], &[]).is_empty());
+    }
+
+    /// A soup of `n` triangles: most small and packed into a corner (crowded cells, swept),
+    /// a few large across the rest, some sharing vertices.
+    fn soup(n: usize, seed: u64) -> (Vec<V3>, Vec<[usize; 3]>) {
+        let mut x = seed | 1;
+        let mut r = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut v, mut f) = (Vec::new(), Vec::new());
+        for k in 0..n {
+            let (c, s) = if k % 10 == 0 { ([10.0 * r(), 10.0 * r(), 10.0 * r()], 3.0) } else { ([r(), r(), r()], 0.15) };
+            let base = v.len();
+            for _ in 0..3 {
+                v.push([c[0] + s * (r() - 0.5), c[1] + s * (r() - 0.5), c[2] + s * (r() - 0.5)]);
+            }
+            // every fourth triangle takes one corner of the previous one (a shared vertex)
+            let first = if k % 4 == 3 && base >= 3 { base - 3 } else { base };
+            f.push([first, base + 1, base + 2]);
+        }
+        (v, f)
+    }
+
+    #[test]
+    fn the_grid_and_its_sweep_find_every_crossing_pair() {
+        for seed in [1u64, 7, 42] {
+            let (v, f) = soup(400, seed);
+            let brute: Vec<(usize, usize)> = (0..f.len())
+                .flat_map(|i| (i + 1..f.len()).map(move |j| (i, j)))
+                .filter(|&(i, j)| faces_cross(&v, &f[i], &f[j]))
+                .collect();
+            assert!(brute.len() > 50, "the soup must cross itself ({} pairs)", brute.len());
+            assert_eq!(self_intersections(&v, &f, usize::MAX), brute);
+            // with some faces active: the pairs with an active face
+            let active: Vec<bool> = (0..f.len()).map(|i| i % 3 == 0).collect();
+            let want: Vec<(usize, usize)> = brute.iter().copied().filter(|&(i, j)| active[i] || active[j]).collect();
+            assert_eq!(self_intersections_among(&v, &f, Some(&active), usize::MAX), want);
+            assert_eq!(self_intersections(&v, &f, 5), brute[..5].to_vec());
+        }
     }
 
     #[test]
