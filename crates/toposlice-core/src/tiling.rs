@@ -21,10 +21,9 @@ thread_local! {
     /// Buffers of earlier tilings on this thread, reused: a band of two contours of a few
     /// hundred points each needs a few megabytes, and fresh pages cost a fault each.
     static SPARE_F64: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
-    static SPARE_BOOL: RefCell<Vec<Vec<bool>>> = const { RefCell::new(Vec::new()) };
 }
 
-/// How many buffers of each kind a thread keeps.
+/// How many buffers a thread keeps.
 const SPARE_BUFFERS: usize = 4;
 
 fn take<T: Copy>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, len: usize, fill: T) -> Vec<T> {
@@ -127,6 +126,32 @@ impl<'a> Grid<'a> {
         self.cost_q[self.at(i, t)]
     }
 
+    /// The costs of arriving at columns `a..=b` of row `i > 0` by a P step from row `i - 1`
+    /// (its columns `plo..` at `prev`; infinite outside `plo..=phi`), into `out`: one pass
+    /// without a carried dependency, apart from the scan along the row.
+    #[inline]
+    fn from_below(&self, i: usize, a: usize, b: usize, prev: &[f64], plo: usize, phi: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(b + 1 - a, f64::INFINITY);
+        let (s, e) = (a.max(plo), b.min(phi));
+        if s > e {
+            return;
+        }
+        let dst = &mut out[s - a..=e - a];
+        let src = &prev[s - plo..=e - plo];
+        if self.cost_p.is_empty() {
+            for (k, (d, &x)) in dst.iter_mut().zip(src).enumerate() {
+                *d = x + self.step_p(i - 1, s + k);
+            }
+        } else {
+            let at = self.at(i - 1, s);
+            let cost = &self.cost_p[at..=at + (e - s)];
+            for ((d, &x), &c) in dst.iter_mut().zip(src).zip(cost) {
+                *d = x + c;
+            }
+        }
+    }
+
     /// Shortest path from (0, j) to (m, j + n), within per-row column bounds [lo_i, hi_i]
     /// (absolute columns). Returns (cost, per-row column intervals of the path, moves).
     fn path(&self, j: usize, lo: &[usize], hi: &[usize]) -> (f64, Vec<(usize, usize)>, Vec<bool>) {
@@ -142,49 +167,69 @@ impl<'a> Grid<'a> {
         for i in 0..=m {
             off.push(off[i] + (hi[i] + 1).saturating_sub(lo[i]));
         }
+        // the columns each row searches
+        let span = |i: usize| (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n));
         let mut dist = take(&SPARE_F64, off[m + 1], inf);
-        let mut from_p = take(&SPARE_BOOL, off[m + 1], false);
+        let mut below = take(&SPARE_F64, 0, inf);
         dist[j - lo[0]] = 0.0;
         for i in 0..=m {
-            let (a, b) = (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n));
+            let (a, b) = span(i);
             if a > b {
                 continue;
             }
             let row = off[i];
-            let (plo, phi, prow) = if i > 0 { (lo[i - 1], hi[i - 1], off[i - 1]) } else { (1, 0, 0) };
-            for t in a..=b {
-                let k = row + t - lo[i];
-                let mut best = dist[k];
-                let mut bp = from_p[k];
-                // from the left (Q step in the same row)
-                if t > a {
-                    let d = dist[k - 1] + self.step_q(i, t - 1);
-                    if d < best {
-                        best = d;
-                        bp = false;
+            if i > 0 {
+                self.from_below(i, a, b, &dist[off[i - 1]..row], lo[i - 1], hi[i - 1], &mut below);
+            }
+            // along the row: from the left (a Q step) or from below, the left on a tie
+            let start = row + a - lo[i];
+            let mut left = dist[start];
+            if i > 0 && below[0] < left {
+                left = below[0];
+            }
+            dist[start] = left;
+            // (every cell but the start is unreached before its row is scanned)
+            let cells = &mut dist[start + 1..=start + (b - a)];
+            if self.cost_q.is_empty() {
+                for (x, t) in cells.iter_mut().zip(a + 1..=b) {
+                    let mut best = left + self.step_q(i, t - 1);
+                    if i > 0 && below[t - a] < best {
+                        best = below[t - a];
+                    }
+                    *x = best;
+                    left = best;
+                }
+            } else {
+                let at = self.at(i, a);
+                let cost = &self.cost_q[at..at + (b - a)];
+                if i > 0 {
+                    for ((x, &c), &d) in cells.iter_mut().zip(cost).zip(&below[1..]) {
+                        left = (left + c).min(d);
+                        *x = left;
+                    }
+                } else {
+                    for (x, &c) in cells.iter_mut().zip(cost) {
+                        left += c;
+                        *x = left;
                     }
                 }
-                // from below (P step from the previous row)
-                if i > 0 && t >= plo && t <= phi {
-                    let d = dist[prow + t - plo] + self.step_p(i - 1, t);
-                    if d < best {
-                        best = d;
-                        bp = true;
-                    }
-                }
-                dist[k] = best;
-                from_p[k] = bp;
             }
         }
+        give(&SPARE_F64, below);
         let end = j + n;
         if end < lo[m] || end > hi[m] || !dist[off[m] + end - lo[m]].is_finite() {
             give(&SPARE_F64, dist);
-            give(&SPARE_BOOL, from_p);
             return (inf, Vec::new(), Vec::new());
         }
         let cost = dist[off[m] + end - lo[m]];
-        give(&SPARE_F64, dist);
-        // trace back
+        // trace back: a cell was reached from below where that costs strictly less than from
+        // the left (as the scan chose)
+        let at = |i: usize, t: usize| -> f64 {
+            if t < lo[i] || t > hi[i] {
+                return inf;
+            }
+            dist[off[i] + t - lo[i]]
+        };
         let mut rows = vec![(usize::MAX, 0usize); m + 1];
         let mut moves = Vec::with_capacity(m + n);
         let (mut i, mut t) = (m, end);
@@ -195,7 +240,10 @@ impl<'a> Grid<'a> {
             if i == 0 && t == j {
                 break;
             }
-            if from_p[off[i] + t - lo[i]] {
+            let (a, _) = span(i);
+            let from_left = if t > a { at(i, t - 1) + self.step_q(i, t - 1) } else { inf };
+            let from_below = if i > 0 && t >= span(i - 1).0 && t <= span(i - 1).1 { at(i - 1, t) + self.step_p(i - 1, t) } else { inf };
+            if from_below < from_left {
                 moves.push(true);
                 i -= 1;
             } else {
@@ -203,8 +251,8 @@ impl<'a> Grid<'a> {
                 t -= 1;
             }
         }
+        give(&SPARE_F64, dist);
         moves.reverse();
-        give(&SPARE_BOOL, from_p);
         (cost, rows, moves)
     }
 }
@@ -224,40 +272,48 @@ impl Grid<'_> {
         let (m, n) = (self.p.len(), self.q.len());
 
         let inf = f64::INFINITY;
-        let mut prev: Vec<f64> = Vec::new();
-        let mut row: Vec<f64> = Vec::new();
+        let mut prev: Vec<f64> = take(&SPARE_F64, 0, inf);
+        let mut row: Vec<f64> = take(&SPARE_F64, 0, inf);
         let mut prev_lo = 0usize;
         for i in 0..=m {
             let (a, b) = (lo[i], hi[i]);
             if a > b {
+                give(&SPARE_F64, prev);
+                give(&SPARE_F64, row);
                 return inf;
             }
-            row.clear();
-            row.resize(b + 1 - a, inf);
-            for t in a..=b {
-                let k = t - a;
-                let mut best = if i == 0 && t >= s_lo && t <= s_hi { 0.0 } else { inf };
-                if t > a {
-                    let d = row[k - 1] + self.step_q(i, t - 1);
-                    if d < best {
-                        best = d;
+            if i == 0 {
+                row.clear();
+                row.extend((a..=b).map(|t| if t >= s_lo && t <= s_hi { 0.0 } else { inf }));
+            } else {
+                self.from_below(i, a, b, &prev, prev_lo, prev_lo + prev.len() - 1, &mut row);
+            }
+            if self.cost_q.is_empty() {
+                for t in a + 1..=b {
+                    let d = row[t - 1 - a] + self.step_q(i, t - 1);
+                    if d < row[t - a] {
+                        row[t - a] = d;
                     }
                 }
-                if i > 0 && t >= prev_lo && t < prev_lo + prev.len() {
-                    let d = prev[t - prev_lo] + self.step_p(i - 1, t);
-                    if d < best {
-                        best = d;
-                    }
+            } else {
+                let at = self.at(i, a);
+                let cost = &self.cost_q[at..at + (b - a)];
+                let mut left = row[0];
+                for (x, &c) in row[1..].iter_mut().zip(cost) {
+                    left = (left + c).min(*x);
+                    *x = left;
                 }
-                row[k] = best;
             }
             std::mem::swap(&mut prev, &mut row);
             prev_lo = a;
         }
-        (s_lo + n..=s_hi + n)
+        let out = (s_lo + n..=s_hi + n)
             .filter(|&t| t >= prev_lo && t < prev_lo + prev.len())
             .map(|t| prev[t - prev_lo])
-            .fold(inf, f64::min)
+            .fold(inf, f64::min);
+        give(&SPARE_F64, prev);
+        give(&SPARE_F64, row);
+        out
     }
 }
 
@@ -596,6 +652,32 @@ mod tests {
             let t = a as f64 / k as f64 * std::f64::consts::TAU;
             [shift + r * t.cos(), r * t.sin()]
         }).collect()
+    }
+
+    #[test]
+    fn the_optimum_equals_every_path_enumerated() {
+        // the dynamic programme against every monotone path from every start (an oracle that
+        // shares nothing with it but the triangle areas), and the cost is its moves' own
+        for seed in 1..80u64 {
+            let (m, n) = (3 + (seed as usize % 5), 3 + (seed as usize * 3 % 5));
+            let p = poly(seed, m, 5.0, 0.0);
+            let q = poly(seed * 13, n, 3.0 + (seed % 4) as f64, 0.7 * (seed % 3) as f64);
+            let (c, j, moves) = optimal_tiling(&p, 0.0, &q, 1.5);
+            assert!((c - brute_valid(&p, 0.0, &q, 1.5)).abs() < 1e-9, "seed {seed}");
+            let p3: Vec<[f64; 3]> = p.iter().map(|v| [v[0], v[1], 0.0]).collect();
+            let q3: Vec<[f64; 3]> = q.iter().map(|v| [v[0], v[1], 1.5]).collect();
+            let (mut i, mut t, mut own) = (0usize, j, 0.0);
+            for &step_p in &moves {
+                if step_p {
+                    own += tri_area(p3[i % m], p3[(i + 1) % m], q3[t % n]);
+                    i += 1;
+                } else {
+                    own += tri_area(p3[i % m], q3[t % n], q3[(t + 1) % n]);
+                    t += 1;
+                }
+            }
+            assert!((own - c).abs() < 1e-9, "seed {seed}: {own} against {c}");
+        }
     }
 
     #[test]
