@@ -226,6 +226,34 @@ pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -
     self_intersections_among(vertices, faces, None, limit)
 }
 
+/// Grids of at most this many cells mark the cells of active faces with a bit each.
+const DENSE_CELLS: usize = 1 << 22;
+/// Fewer (cell, face) entries than this are sorted on the calling thread.
+const PARALLEL_SORT_FROM: usize = 1 << 16;
+
+/// The cells an active face touches.
+enum CellSet {
+    Dense(Vec<u64>),
+    Sparse(rustc_hash::FxHashSet<u64>),
+}
+
+impl CellSet {
+    fn insert(&mut self, c: u64) {
+        match self {
+            CellSet::Dense(bits) => bits[(c / 64) as usize] |= 1 << (c % 64),
+            CellSet::Sparse(set) => {
+                set.insert(c);
+            }
+        }
+    }
+    fn contains(&self, c: u64) -> bool {
+        match self {
+            CellSet::Dense(bits) => bits[(c / 64) as usize] >> (c % 64) & 1 == 1,
+            CellSet::Sparse(set) => set.contains(&c),
+        }
+    }
+}
+
 /// Cells with more faces than this are swept along one axis rather than paired all with all.
 const SWEEP_FROM: usize = 16;
 
@@ -238,11 +266,14 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     }
     let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
     let (lo, cellk, dims) = grid_frame(&boxes);
-    let idx = |p: V3, k: usize| (((p[k] - lo[k]) / cellk[k]).floor().max(0.0) as usize).min(dims[k] - 1);
+    // (truncating a non-negative number is its floor)
+    let idx = |p: V3, k: usize| ((((p[k] - lo[k]) / cellk[k]).max(0.0)) as usize).min(dims[k] - 1);
     let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
-    // with `active`, only the cells an active face touches matter
-    let marked: Option<rustc_hash::FxHashSet<u64>> = active.map(|act| {
-        let mut m = rustc_hash::FxHashSet::default();
+    // with `active`, only the cells an active face touches matter (a bit per cell where the
+    // grid is small enough, else a set of them)
+    let n_cells = dims[0] * dims[1] * dims[2];
+    let marked: Option<CellSet> = active.map(|act| {
+        let mut m = if n_cells <= DENSE_CELLS { CellSet::Dense(vec![0u64; n_cells.div_ceil(64)]) } else { CellSet::Sparse(Default::default()) };
         for (i, (a, b)) in boxes.iter().enumerate() {
             if !act[i] {
                 continue;
@@ -265,16 +296,18 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
             for y in first[i][1]..=idx(*b, 1) {
                 for z in first[i][2]..=idx(*b, 2) {
                     let c = cell_id(x, y, z);
-                    if marked.as_ref().is_none_or(|m| m.contains(&c)) {
+                    if marked.as_ref().is_none_or(|m| m.contains(c)) {
                         entries.push((c, i as u32));
                     }
                 }
             }
         }
     }
-    {
+    if entries.len() >= PARALLEL_SORT_FROM {
         use rayon::slice::ParallelSliceMut;
         entries.par_sort_unstable();
+    } else {
+        entries.sort_unstable();
     }
     // the groups of faces sharing a cell, tested in parallel
     let mut groups: Vec<(usize, usize)> = Vec::new();
@@ -397,7 +430,7 @@ impl FaceGrid {
         g
     }
     fn keys(&self, a: V3, b: V3) -> Vec<u64> {
-        let idx = |p: V3, k: usize| (((p[k] - self.lo[k]) / self.cell[k]).floor().max(0.0) as usize).min(self.dims[k] - 1);
+        let idx = |p: V3, k: usize| ((((p[k] - self.lo[k]) / self.cell[k]).max(0.0)) as usize).min(self.dims[k] - 1);
         let mut out = Vec::new();
         for x in idx(a, 0)..=idx(b, 0) {
             for y in idx(a, 1)..=idx(b, 1) {
