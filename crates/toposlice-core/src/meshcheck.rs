@@ -173,22 +173,49 @@ pub fn euler_characteristic(faces: &[[usize; 3]]) -> (i64, usize) {
 /// Connected components of the graph on `n` nodes with edges `(a[k], b[k])`: the label of
 /// each node is the smallest node of its component (union-find).
 pub fn graph_components(n: usize, a: &[usize], b: &[usize]) -> Vec<usize> {
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(parent: &mut [usize], mut x: usize) -> usize {
-        while parent[x] != x {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        x
-    }
+    let mut u = UnionFind::new(n);
     for (&x, &y) in a.iter().zip(b) {
-        let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
+        u.union(x, y);
+    }
+    u.labels()
+}
+
+/// The union-find of the crate: the root of a set is its smallest node (a union hangs the
+/// larger root under the smaller), paths halved as they are walked. Nodes are `u32`: a
+/// mesh's corners, four bytes each.
+pub(crate) struct UnionFind {
+    parent: Vec<u32>,
+}
+
+impl UnionFind {
+    pub(crate) fn new(n: usize) -> Self {
+        assert!(n <= u32::MAX as usize, "union-find of {n} nodes: at most {} are supported", u32::MAX);
+        UnionFind { parent: (0..n as u32).collect() }
+    }
+    fn find(&mut self, x: usize) -> usize {
+        let p = &mut self.parent;
+        let mut x = x as u32;
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x as usize
+    }
+    pub(crate) fn union(&mut self, x: usize, y: usize) {
+        let (rx, ry) = (self.find(x), self.find(y));
         if rx != ry {
             let (lo, hi) = (rx.min(ry), rx.max(ry));
-            parent[hi] = lo;
+            self.parent[hi] = lo as u32;
         }
     }
-    (0..n).map(|x| find(&mut parent, x)).collect()
+    /// How many sets there are.
+    pub(crate) fn sets(&self) -> usize {
+        self.parent.iter().enumerate().filter(|&(x, &p)| p as usize == x).count()
+    }
+    /// Each node's label: the smallest node of its set.
+    pub(crate) fn labels(mut self) -> Vec<usize> {
+        (0..self.parent.len()).map(|x| self.find(x)).collect()
+    }
 }
 
 /// Do two faces of a mesh cross? Neighbours across an edge never do; faces that share one

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use crate::meshcheck::{cross, dot, graph_components, self_intersections_among, sub};
+use crate::meshcheck::{cross, dot, self_intersections_among, sub, UnionFind};
 
 type V3 = [f64; 3];
 
@@ -112,9 +112,10 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
         }
     }
     let nf = f.len();
-    let nv = wv.len() as u64;
-    // half-edges: (undirected key, directed key, face, position in face), grouped by their
-    // smaller vertex (a counting sort, linear), then sorted within each small group
+    // half-edges grouped by their smaller vertex (a counting sort, linear), then sorted within
+    // each small group; each is one u64: (larger vertex, direction) above its corner 3 t + k
+    // (face t, position k), so that the half-edges of one edge are consecutive, sorted by
+    // direction, then face
     let mut count = vec![0usize; wv.len() + 1];
     for g in &f {
         for k in 0..3 {
@@ -124,62 +125,63 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     for x in 1..count.len() {
         count[x] += count[x - 1];
     }
-    let mut half: Vec<(u64, u64, usize, usize)> = vec![(0, 0, 0, 0); 3 * nf];
+    assert!(3 * nf <= u32::MAX as usize && 2 * wv.len() <= u32::MAX as usize, "mesh too large: {nf} faces");
+    let mut half: Vec<u64> = vec![0; 3 * nf];
     {
         let mut next = count.clone();
         for (t, g) in f.iter().enumerate() {
             for k in 0..3 {
-                let (a, b) = (g[k] as u64, g[(k + 1) % 3] as u64);
-                let lo = a.min(b) as usize;
-                half[next[lo]] = (a.min(b) * nv + a.max(b), a * nv + b, t, k);
+                let (a, b) = (g[k], g[(k + 1) % 3]);
+                let (lo, hi) = (a.min(b), a.max(b));
+                half[next[lo]] = ((2 * hi + usize::from(a > b)) as u64) << 32 | (3 * t + k) as u64;
                 next[lo] += 1;
             }
         }
     }
+    let edge_of = |h: u64| (h >> 33) as usize; // the larger vertex
+    let direction = |h: u64| (h >> 32) & 1;
+    let corner = |h: u64| (h & 0xffff_ffff) as usize;
+    // oriented: no directed edge twice; faces joined across their edges, and corners at equal
+    // vertices across them (the fans around each vertex)
+    let mut oriented = true;
+    let (mut edges, mut boundary_edges, mut all_two) = (0usize, 0usize, true);
+    let mut faces_uf = UnionFind::new(nf);
+    let mut fans_uf = UnionFind::new(3 * nf);
     for x in 0..wv.len() {
         let group = &mut half[count[x]..count[x + 1]];
         if group.len() > 1 {
             group.sort_unstable();
         }
-    }
-    // oriented: no directed edge twice (the half-edges of one edge are consecutive, and sorted
-    // by their directed key within it)
-    let mut oriented = true;
-    let (mut edges, mut boundary_edges, mut all_two) = (0usize, 0usize, true);
-    let (mut fa, mut fb) = (Vec::with_capacity(half.len() / 2 + 1), Vec::with_capacity(half.len() / 2 + 1));
-    let (mut ca, mut cb) = (Vec::with_capacity(half.len() + 1), Vec::with_capacity(half.len() + 1));
-    let mut i = 0;
-    while i < half.len() {
-        let mut j = i + 1;
-        while j < half.len() && half[j].0 == half[i].0 {
-            j += 1;
-        }
-        edges += 1;
-        if half[i..j].windows(2).any(|w| w[0].1 == w[1].1) {
-            oriented = false;
-        }
-        match j - i {
-            1 => {
-                boundary_edges += 1;
-                all_two = false;
+        let group = &half[count[x]..count[x + 1]];
+        let mut i = 0;
+        while i < group.len() {
+            let mut j = i + 1;
+            while j < group.len() && edge_of(group[j]) == edge_of(group[i]) {
+                j += 1;
             }
-            2 => {}
-            _ => all_two = false,
+            edges += 1;
+            if group[i..j].windows(2).any(|w| direction(w[0]) == direction(w[1])) {
+                oriented = false;
+            }
+            match j - i {
+                1 => {
+                    boundary_edges += 1;
+                    all_two = false;
+                }
+                2 => {}
+                _ => all_two = false,
+            }
+            for w in i..j - 1 {
+                let (cx, cy) = (corner(group[w + 1]), corner(group[w]));
+                faces_uf.union(cx / 3, cy / 3);
+                let ends = |c: usize| (c, 3 * (c / 3) + (c % 3 + 1) % 3);
+                let (ex, ey) = (ends(cx), ends(cy));
+                let same_direction = direction(group[w + 1]) == direction(group[w]);
+                fans_uf.union(ex.0, if same_direction { ey.0 } else { ey.1 });
+                fans_uf.union(ex.1, if same_direction { ey.1 } else { ey.0 });
+            }
+            i = j;
         }
-        for w in i..j - 1 {
-            // consecutive half-edges of one edge: join their faces, and their corners at equal vertices
-            let (x, y) = (half[w + 1], half[w]);
-            fa.push(x.2);
-            fb.push(y.2);
-            let corners = |h: (u64, u64, usize, usize)| (3 * h.2 + h.3, 3 * h.2 + (h.3 + 1) % 3);
-            let (ex, ey) = (corners(x), corners(y));
-            let same_direction = f[x.2][x.3] == f[y.2][y.3];
-            ca.push(ex.0);
-            cb.push(if same_direction { ey.0 } else { ey.1 });
-            ca.push(ex.1);
-            cb.push(if same_direction { ey.1 } else { ey.0 });
-        }
-        i = j;
     }
     let closed = edges > 0 && all_two;
     let mut used = vec![false; wv.len()];
@@ -190,11 +192,9 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     }
     let used = used.iter().filter(|&&u| u).count();
     let euler = used as i64 - edges as i64 + nf as i64;
-    let count = |n: usize, a: &[usize], b: &[usize]| -> (usize, Vec<usize>) {
-        let lab = graph_components(n, a, b);
-        ((0..n).filter(|&x| lab[x] == x).count(), lab)
-    };
-    let ((components, face_label), (fans, _)) = rayon::join(|| count(nf, &fa, &fb), || count(3 * nf, &ca, &cb));
+    let components = faces_uf.sets();
+    let face_label = faces_uf.labels();
+    let fans = fans_uf.sets();
     let vertex_manifold = fans == used;
     let genus = if closed && oriented && vertex_manifold && (2 * components as i64 - euler) % 2 == 0 {
         Some(components as i64 - euler / 2)
