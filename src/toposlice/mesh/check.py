@@ -168,6 +168,27 @@ def graph_labels(n: int, a, b) -> np.ndarray:
     return _core.graph_components(int(n), np.ascontiguousarray(a, dtype=np.int64), np.ascontiguousarray(b, dtype=np.int64))
 
 
+def used_ids(faces: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The vertex ids ``faces`` use, ascending (``np.unique(faces)``), and the faces renumbered
+    to index them (``np.searchsorted(ids, faces)``); ``size`` is more than every id. A mask and
+    a lookup, not a sort: a block uses a few thousand of the stack's points."""
+    mask = np.zeros(size, dtype=bool)
+    mask[faces.ravel()] = True
+    ids = np.flatnonzero(mask)
+    lut = np.cumsum(mask) - 1
+    return ids, lut[faces]
+
+
+def _used_only(vertices, faces):
+    """``(vertices, faces)`` with only the vertices the faces use, where they are few of them
+    (a block uses a few thousand of the stack's points): what the core is handed, so that it
+    does not copy the rest, with the interpreter held."""
+    if len(vertices) > 4 * len(faces) and len(faces):
+        ids, faces = used_ids(faces, len(vertices))
+        vertices = np.asarray(vertices)[ids]
+    return vertices, faces
+
+
 def self_intersections(vertices, faces, limit: int = 1000, active=None) -> list[tuple[int, int]]:
     """Pairs of faces that share no edge and intersect (an edge of one crosses the other's
     interior), at most ``limit`` of them (Rust core, uniform grid). ``active`` (F,) bool:
@@ -187,6 +208,7 @@ def written_crossings(vertices, faces, limit: int = 1000, active=None) -> list[t
     report's count is that of the written file."""
     from ..geometry.predicates import WELD_DTYPE
 
+    vertices, faces = _used_only(vertices, np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3))
     v = np.asarray(vertices, dtype=np.float64).astype(WELD_DTYPE).astype(np.float64)
     return self_intersections(v, faces, limit=limit, active=active)
 
@@ -201,7 +223,8 @@ def written_degenerate(vertices, faces, active=None) -> np.ndarray:
     if len(f) == 0:
         return np.zeros(0, np.int64)
     act = None if active is None else np.ascontiguousarray(active, dtype=bool)
-    return _core.written_degenerate(np.ascontiguousarray(vertices, dtype=np.float64), f, act)
+    v, f = _used_only(vertices, f)
+    return _core.written_degenerate(np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f), act)
 
 
 def boundary_loops(faces: np.ndarray) -> list[list[int]] | None:

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .check import used_ids
 from .frames import component_frames, e0_height, openings
 from .parts import (
     _Builder,
@@ -125,28 +126,13 @@ class Block:
         return self._fixed
 
 
-def used_ids(faces: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
-    """The vertex ids ``faces`` use, ascending (``np.unique(faces)``), and the faces renumbered
-    to index them (``np.searchsorted(ids, faces)``); ``size`` is more than every id. A mask and
-    a lookup, not a sort: a block uses a few thousand of the stack's points."""
-    mask = np.zeros(size, dtype=bool)
-    mask[faces.ravel()] = True
-    ids = np.flatnonzero(mask)
-    lut = np.cumsum(mask) - 1
-    return ids, lut[faces]
-
-
 def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 100000) -> list:
-    """Crossing face pairs of ``f`` (see :func:`toposlice.mesh.check.self_intersections`),
-    with only the vertices the faces use handed to the core (a block uses few of the stack's
-    points)."""
+    """Crossing face pairs of ``f`` as a file holds them (see
+    :func:`toposlice.mesh.check.written_crossings`), as ints."""
     from .check import written_crossings
 
     if len(f) == 0:
         return []
-    if len(v) > 4 * len(f):
-        used, f = used_ids(f, len(v))
-        v = v[used]
     return [(int(a), int(c)) for a, c in written_crossings(v, f, limit=limit, active=active)]
 
 
