@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -68,12 +69,29 @@ def _read(path):
     return ds
 
 
+class _Contours(Mapping):
+    """The Contour Sequence of each ROI by ROI number, each read when first asked for (a
+    file's other ROIs are not parsed to load one of them)."""
+
+    def __init__(self, ds):
+        self._items = {int(rc.ReferencedROINumber): rc for rc in getattr(ds, "ROIContourSequence", [])}
+        self._read: dict = {}
+
+    def __getitem__(self, number):
+        if number not in self._read:
+            self._read[number] = list(getattr(self._items[number], "ContourSequence", []) or [])
+        return self._read[number]
+
+    def __iter__(self):
+        return iter(self._items)
+
+    def __len__(self):
+        return len(self._items)
+
+
 def _rois(ds):
     names = {int(r.ROINumber): str(getattr(r, "ROIName", "")) for r in ds.StructureSetROISequence}
-    contours = {}
-    for rc in getattr(ds, "ROIContourSequence", []):
-        contours[int(rc.ReferencedROINumber)] = list(getattr(rc, "ContourSequence", []) or [])
-    return names, contours
+    return names, _Contours(ds)
 
 
 def _contour_points(item) -> np.ndarray:
