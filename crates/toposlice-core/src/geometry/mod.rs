@@ -109,21 +109,47 @@ pub fn point_segment_distance(p: Pt, a: Pt, b: Pt) -> (f64, f64) {
 /// The nearest point of the closed polygon `poly` to each of `points`, and its distance.
 pub fn nearest_on_polygon(points: &[Pt], poly: &[Pt]) -> Vec<(Pt, f64)> {
     let n = poly.len();
+    if n == 0 {
+        return vec![([f64::NAN, f64::NAN], f64::INFINITY); points.len()];
+    }
+    // the nearest point of segment k (the same arithmetic either way)
+    let point = |p: Pt, k: usize| -> (Pt, f64) {
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let (d, t) = point_segment_distance(p, a, b);
+        ([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])], d)
+    };
+    if points.len() < TREE_FROM || n < TREE_FROM {
+        return points.iter().map(|&p| point(p, (0..n).fold((f64::INFINITY, 0), |best, k| {
+            let d = point_segment_distance(p, poly[k], poly[(k + 1) % n]).0;
+            if d < best.0 { (d, k) } else { best }
+        }).1)).collect();
+    }
+    // many points: a tree of the segments. The answer is the first segment (by index) at the
+    // least distance, as the scan above finds it: the least squared distance from the tree,
+    // then, of the segments within rounding of it, the first whose distance is the least
+    let segs: Vec<(Pt, Pt)> = (0..n).map(|k| (poly[k], poly[(k + 1) % n])).collect();
+    let tree = segtree::SegmentTree::new(&segs);
+    let (mut guess, mut stack) = (0usize, Vec::new());
     points
         .iter()
         .map(|&p| {
-            let mut best = (f64::INFINITY, [f64::NAN, f64::NAN]);
-            for k in 0..n {
-                let (a, b) = (poly[k], poly[(k + 1) % n]);
-                let (d, t) = point_segment_distance(p, a, b);
-                if d < best.0 {
-                    best = (d, [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            let (d2, k) = tree.nearest(p, guess, &mut stack);
+            guess = k;
+            let mut best = (f64::INFINITY, usize::MAX);
+            tree.within(p, d2 * (1.0 + 1e-9), &mut stack, |k, _| {
+                let d = point_segment_distance(p, poly[k], poly[(k + 1) % n]).0;
+                if d < best.0 || (d == best.0 && k < best.1) {
+                    best = (d, k);
                 }
-            }
-            (best.1, best.0)
+            });
+            point(p, best.1)
         })
         .collect()
 }
+
+/// Nearest points of at least this many points to a polygon of at least this many edges
+/// are found in a tree of its edges.
+const TREE_FROM: usize = 16;
 
 /// Where a point lies with respect to a polygon.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -557,6 +583,7 @@ pub fn split_self_touching(pts: &[Pt], tol: Tolerance) -> Vec<Vec<Pt>> {
 
 mod area;
 mod sdf;
+mod segtree;
 pub use area::{boundary_distance, box_distance, centroid, intersection_area};
 pub use sdf::signed_distance_grid;
 

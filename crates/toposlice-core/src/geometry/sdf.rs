@@ -1,5 +1,6 @@
 //! Signed distance to the region of a slice, sampled on a grid (the morph's fields).
 
+use super::segtree::SegmentTree;
 use super::*;
 
 /// Signed distance to a region bounded by polygons, sampled on a rectilinear grid.
@@ -60,117 +61,6 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
         }
     }
     out
-}
-
-/// Leaves of a [`SegmentTree`] hold at most this many segments.
-const LEAF_SEGMENTS: usize = 4;
-
-/// A bounding-volume tree of segments (boxes split at the median of the longer side) for
-/// exact nearest-segment queries.
-struct SegmentTree<'a> {
-    segs: &'a [(Pt, Pt)],
-    /// the segments in leaf order
-    order: Vec<u32>,
-    /// per node: its box, and its children (`left`, `left + 1`) or, for a leaf, its range
-    /// of `order` (`leaf`: start, count)
-    lo: Vec<Pt>,
-    hi: Vec<Pt>,
-    left: Vec<u32>,
-    leaf: Vec<(u32, u32)>,
-}
-
-impl<'a> SegmentTree<'a> {
-    fn new(segs: &'a [(Pt, Pt)]) -> Self {
-        let mut t = SegmentTree { segs, order: (0..segs.len() as u32).collect(), lo: Vec::new(), hi: Vec::new(), left: Vec::new(),
-                                  leaf: Vec::new() };
-        t.push_node();
-        let mut todo = vec![(0usize, 0usize, segs.len())];
-        while let Some((node, s, e)) = todo.pop() {
-            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-            for &k in &t.order[s..e] {
-                let (a, b) = segs[k as usize];
-                for d in 0..2 {
-                    lo[d] = lo[d].min(a[d].min(b[d]));
-                    hi[d] = hi[d].max(a[d].max(b[d]));
-                }
-            }
-            t.lo[node] = lo;
-            t.hi[node] = hi;
-            if e - s <= LEAF_SEGMENTS {
-                t.leaf[node] = (s as u32, (e - s) as u32);
-                continue;
-            }
-            let d = if hi[0] - lo[0] >= hi[1] - lo[1] { 0 } else { 1 };
-            let mid = (s + e) / 2;
-            let centre = |k: &u32| {
-                let (a, b) = segs[*k as usize];
-                a[d] + b[d]
-            };
-            t.order[s..e].select_nth_unstable_by(mid - s, |x, y| centre(x).total_cmp(&centre(y)));
-            let l = t.push_node();
-            t.push_node();
-            t.left[node] = l as u32;
-            todo.push((l, s, mid));
-            todo.push((l + 1, mid, e));
-        }
-        t
-    }
-
-    fn push_node(&mut self) -> usize {
-        self.lo.push([0.0; 2]);
-        self.hi.push([0.0; 2]);
-        self.left.push(0);
-        self.leaf.push((0, 0));
-        self.lo.len() - 1
-    }
-
-    /// The squared distance from `p` to its box (0 inside).
-    #[inline]
-    fn box_distance_squared(&self, node: usize, p: Pt) -> f64 {
-        let dx = (self.lo[node][0] - p[0]).max(p[0] - self.hi[node][0]).max(0.0);
-        let dy = (self.lo[node][1] - p[1]).max(p[1] - self.hi[node][1]).max(0.0);
-        dx * dx + dy * dy
-    }
-
-    /// The least squared distance from `p` to a segment, and that segment (the first of
-    /// those at it, in the order searched), starting from segment `guess`. A box is passed
-    /// over only where it lies farther than the best distance found (with a relative margin
-    /// far above rounding), so the minimum is over every segment.
-    fn nearest(&self, p: Pt, guess: usize, stack: &mut Vec<u32>) -> (f64, usize) {
-        let (a, b) = self.segs[guess];
-        let (mut best, mut arg) = (point_segment_distance_squared(p, a, b), guess);
-        stack.clear();
-        stack.push(0);
-        while let Some(node) = stack.pop() {
-            let node = node as usize;
-            if self.box_distance_squared(node, p) > best * (1.0 + 1e-9) {
-                continue;
-            }
-            let (s, n) = self.leaf[node];
-            if n > 0 {
-                for &k in &self.order[s as usize..(s + n) as usize] {
-                    let (a, b) = self.segs[k as usize];
-                    let d = point_segment_distance_squared(p, a, b);
-                    if d < best {
-                        best = d;
-                        arg = k as usize;
-                    }
-                }
-                continue;
-            }
-            // the nearer child is searched first (pushed last)
-            let l = self.left[node] as usize;
-            let (dl, dr) = (self.box_distance_squared(l, p), self.box_distance_squared(l + 1, p));
-            if dl <= dr {
-                stack.push((l + 1) as u32);
-                stack.push(l as u32);
-            } else {
-                stack.push(l as u32);
-                stack.push((l + 1) as u32);
-            }
-        }
-        (best, arg)
-    }
 }
 
 #[cfg(test)]
