@@ -141,19 +141,26 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
     from .check import written_degenerate
 
     v, f = b.verts.view().copy(), b.faces.view().copy()
+    pairs, flat = [], []
     if len(f):  # built vertices a file reader would merge move apart first, so the repair sees that
         ids, fc = used_ids(f, len(v))
         n_fixed = int(np.searchsorted(ids, lay.n))
         v[ids] = _apart(v[ids], fc, n_fixed)
-    pairs = local_crossings(v, f)
-    # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
-    pairs += [(int(x), int(x)) for x in written_degenerate(v, f)]
+        vc = v[ids]  # (the checks on the vertices the faces use; the same faces)
+        pairs = local_crossings(vc, fc)
+        # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
+        flat = written_degenerate(vc, fc)
+        pairs += [(int(x), int(x)) for x in flat]
+    changed = False
     if pairs and b.parts:
         v, f, pairs = repair_parts(b, pairs)
+        changed = True
     pairs = [(x, y) for x, y in pairs if x != y]  # the crossings left (degenerate faces: the report)
     if pairs:
         v, f, pairs = untangle(v, f, pairs, lay.n, lay.protected)
-    flat = written_degenerate(v, f)
+        changed = True
+    if changed:
+        flat = written_degenerate(v, f)
     if len(flat):  # what the repair left: a built corner in line with the other two moves off the line
         v, moved = _off_the_line(v, f, flat, lay.n)
         if moved:
