@@ -14,8 +14,8 @@ from toposlice.cli import main
 from toposlice.demo import sample_stacks
 from toposlice.stack import ContourStack
 from toposlice.topology.ranking import CALIBRATION, TERMS, confidence_from_margin, cost_terms
-from toposlice.topology.stack_topology import (PRICES, StackTopology, best_priced, end_regions, piece_counts,
-                                               significant_pieces)
+from toposlice.topology.stack_topology import (CALIBRATION_IN_CONTEXT, PRICES, StackTopology, best_priced, end_regions,
+                                               piece_counts, significant_pieces)
 
 from conftest import circle, shared_file
 
@@ -298,9 +298,13 @@ def test_cost_terms_refuse_what_is_not_a_candidate():
 def test_confidence_is_monotone_and_only_for_the_defaults():
     ms = np.linspace(0, 60, 200)
     ps = [confidence_from_margin(m) for m in ms]
-    assert all(0.0 < p <= 1.0 for p in ps) and all(b >= a - 1e-12 for a, b in zip(ps, ps[1:]))
+    assert all(0.0 < p < 1.0 for p in ps) and all(b >= a - 1e-12 for a, b in zip(ps, ps[1:]))
     assert ps[0] < 0.9 < ps[-1]
+    # certainty is for an interspace without a second candidate only: a large finite margin
+    # (where the logistic rounds to 1.0) stays below it
     assert confidence_from_margin(math.inf) == 1.0
+    assert confidence_from_margin(14.5, CALIBRATION_IN_CONTEXT) < 1.0
+    assert confidence_from_margin(1e6) < 1.0
     assert len(CALIBRATION) == 3
     stack = sample_stacks()["ring"]
     it = next(it for it in stack.interspaces if sum(it.census().values()) > 1)

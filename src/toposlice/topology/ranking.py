@@ -110,12 +110,15 @@ EXACT_CONTOURS = 48
 #: and weights with the number of singular points chosen by the objective.
 CALIBRATION = (-0.5256747860322818, 3.1215050630899284, -0.0005678310049357905)
 MARGIN_CAP = 50.0
+#: The highest confidence of a top candidate that has a second one.
+MOST_CONFIDENT = 1.0 - 1e-9
 
 
 def confidence_from_margin(margin: float, calibration=CALIBRATION) -> float:
     """The calibrated probability that a top candidate is right, from its margin (see
     :data:`CALIBRATION`; the cross-validation passes each fold's own ``calibration``); 1.0
-    for an interspace with a single candidate (``margin`` inf).
+    for an interspace with a single candidate (``margin`` inf), at most
+    :data:`MOST_CONFIDENT` otherwise.
 
     Examples
     --------
@@ -131,7 +134,9 @@ def confidence_from_margin(margin: float, calibration=CALIBRATION) -> float:
     if b1 < 0 < b2:  # never less confident for a larger margin: stop at the curve's peak
         m = min(m, -b2 / b1)
     z = b0 + b1 * m + b2 * float(np.log(m + 1e-3))
-    return float(1.0 / (1.0 + np.exp(-z)))
+    # (a finite margin is never certainty: the logistic would round to 1.0 past a margin of
+    # about 14; 1.0 is kept for an interspace with no second candidate)
+    return min(float(1.0 / (1.0 + np.exp(-z))), MOST_CONFIDENT)
 
 
 #: largest k (the core counts in 64 bits)
