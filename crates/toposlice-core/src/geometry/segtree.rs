@@ -80,42 +80,28 @@ impl<'a> SegmentTree<'a> {
     pub(crate) fn nearest(&self, p: Pt, guess: usize, stack: &mut Vec<u32>) -> (f64, usize) {
         let (a, b) = self.segs[guess];
         let (mut best, mut arg) = (point_segment_distance_squared(p, a, b), guess);
-        stack.clear();
-        stack.push(0);
-        while let Some(node) = stack.pop() {
-            let node = node as usize;
-            if self.box_distance_squared(node, p) > best * (1.0 + 1e-9) {
-                continue;
+        self.search(p, best * (1.0 + 1e-9), stack, |k, d| {
+            if d < best {
+                best = d;
+                arg = k;
             }
-            let (s, n) = self.leaf[node];
-            if n > 0 {
-                for &k in &self.order[s as usize..(s + n) as usize] {
-                    let (a, b) = self.segs[k as usize];
-                    let d = point_segment_distance_squared(p, a, b);
-                    if d < best {
-                        best = d;
-                        arg = k as usize;
-                    }
-                }
-                continue;
-            }
-            // the nearer child is searched first (pushed last)
-            let l = self.left[node] as usize;
-            let (dl, dr) = (self.box_distance_squared(l, p), self.box_distance_squared(l + 1, p));
-            if dl <= dr {
-                stack.push((l + 1) as u32);
-                stack.push(l as u32);
-            } else {
-                stack.push(l as u32);
-                stack.push((l + 1) as u32);
-            }
-        }
+            best * (1.0 + 1e-9)
+        });
         (best, arg)
     }
 
     /// Calls `f(k, d)` for every segment `k` whose squared distance `d` to `p` is at most
     /// `bound`.
     pub(crate) fn within(&self, p: Pt, bound: f64, stack: &mut Vec<u32>, mut f: impl FnMut(usize, f64)) {
+        self.search(p, bound, stack, |k, d| {
+            f(k, d);
+            bound
+        });
+    }
+
+    /// Visits every segment within `bound` (squared) of `p`, nearer boxes first; `visit(k, d)`
+    /// returns the bound from then on (it may shrink it).
+    fn search(&self, p: Pt, mut bound: f64, stack: &mut Vec<u32>, mut visit: impl FnMut(usize, f64) -> f64) {
         stack.clear();
         stack.push(0);
         while let Some(node) = stack.pop() {
@@ -129,14 +115,17 @@ impl<'a> SegmentTree<'a> {
                     let (a, b) = self.segs[k as usize];
                     let d = point_segment_distance_squared(p, a, b);
                     if d <= bound {
-                        f(k as usize, d);
+                        bound = visit(k as usize, d);
                     }
                 }
                 continue;
             }
-            let l = self.left[node];
-            stack.push(l);
-            stack.push(l + 1);
+            // the nearer child is searched first (pushed last)
+            let l = self.left[node] as usize;
+            let (dl, dr) = (self.box_distance_squared(l, p), self.box_distance_squared(l + 1, p));
+            let (first, second) = if dl <= dr { (l, l + 1) } else { (l + 1, l) };
+            stack.push(second as u32);
+            stack.push(first as u32);
         }
     }
 }
