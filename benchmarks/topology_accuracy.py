@@ -133,7 +133,7 @@ def shipped_choice(cut, weights: dict, prices: dict) -> tuple:
     return h1, h5, (chosen.topology.components, chosen.topology.genus)
 
 
-def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
+def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False, fixed_prices=None):
     import topology_cv as cv
     from toposlice.topology.stack_topology import _priced_dp, end_regions, piece_levels, surface_summary
 
@@ -147,10 +147,13 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
     def fit(train_cuts_idx):
         items = [x for ci in train_cuts_idx for x in cuts[ci].items if x is not None]
         w = cv.fit_continuation(items, fixed_weights) if fixed_weights is not None else cv.fit_weights(items, START_WEIGHTS)
-        radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w),
-                                                  tag=tuple(sorted(w.items())))
-        prices = dict(prices, piece_radius=radius)
-        if in_context:  # then the weights for the ranking in context, under those prices, and the prices again
+        if fixed_prices is not None:  # the prices given, not fitted (the weights and calibrations are)
+            prices = dict(fixed_prices)
+        else:
+            radius, prices = cv.fit_pieces_and_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w),
+                                                      tag=tuple(sorted(w.items())))
+            prices = dict(prices, piece_radius=radius)
+        if in_context and fixed_prices is None:  # then the weights for the ranking in context, under those prices, and the prices again
             w = cv.fit_in_context(cuts, train_cuts_idx, w, prices, log=log)
             prices = cv.refit_prices(cuts, train_cuts_idx, lambda ci: cv.pool_rankings(cuts[ci].items, w), prices,
                                      tag=tuple(sorted(w.items())))
@@ -240,7 +243,8 @@ def cross_validate(meshes, planes, log, fixed_weights=None, in_context=False):
                 stack_confident=s_confident,
                 shipped=dict(weights=w_all, prices=prices_all, calibration=beta_all.tolist(),
                              stack_calibration=beta_s_all.tolist()),
-                fixed_weights=fixed_weights is not None, in_context=in_context, seconds=time.perf_counter() - t0)
+                fixed_weights=fixed_weights is not None, in_context=in_context, fixed_prices=fixed_prices,
+                seconds=time.perf_counter() - t0)
 
 
 def print_cv(out):
@@ -278,7 +282,8 @@ def print_cv(out):
           f"{100 * (cf['top1'] or 0):.2f}%")
     print(f"fitted on all meshes (to ship): {out['shipped']}")
     print(f"{out['seconds']:.0f} s; command: python benchmarks/topology_accuracy.py --cross-validate"
-          + (" --fixed-weights" if out.get("fixed_weights") else "") + (" --in-context" if out.get("in_context") else ""))
+          + (" --fixed-weights" if out.get("fixed_weights") else "") + (" --in-context" if out.get("in_context") else "")
+          + (" --prices shipped" if out.get("fixed_prices") else ""))
 
 
 def main():
@@ -292,6 +297,10 @@ def main():
     ap.add_argument("--in-context", action="store_true", dest="in_context",
                     help="with --cross-validate: then fit the weights for the ranking in context (the whole-stack "
                          "choice), on the training meshes' pools")
+    ap.add_argument("--prices", choices=["fit", "shipped"], default="fit",
+                    help="with --cross-validate: fit the prices in each fold (fit), or keep the shipped ones "
+                         "(stack_topology.PRICES and PIECE_MIN_RADIUS: the prices the real structure sets were "
+                         "checked with), fitting the rest")
     args = ap.parse_args()
     if args.cv:
         import sys
@@ -299,8 +308,14 @@ def main():
         sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
         import topology_cv as cv
 
+        fixed_prices = None
+        if args.prices == "shipped":
+            from toposlice.topology.stack_topology import PIECE_MIN_RADIUS, PRICES
+
+            fixed_prices = dict(PRICES, piece_radius=PIECE_MIN_RADIUS)
         out = cross_validate(load_meshes(), cv.PLANES, log=(lambda m: None) if args.json else print,
-                             fixed_weights=PREVIOUS_WEIGHTS if args.fixed_weights else None, in_context=args.in_context)
+                             fixed_weights=PREVIOUS_WEIGHTS if args.fixed_weights else None, in_context=args.in_context,
+                             fixed_prices=fixed_prices)
         if args.json:
             print(json.dumps(out, default=str))
         else:
