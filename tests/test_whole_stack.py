@@ -240,17 +240,19 @@ def test_the_whole_stack_choice_makes_each_nsclc_lung_one_piece():
 
 
 def test_a_whole_stack_choice_that_cannot_be_built_cleanly_is_chosen_again(monkeypatch):
-    """NSCLC Lung-Right ranked without the drift term (its weight 0, as before issue 13's
-    drift): the cheapest priced topology joins a 1.2 mm² speck beside the lung in one
-    interspace, and that join's surface crosses itself. The reconstruction excludes it,
-    chooses the whole stack again (exactly, without it) and builds a surface with no crossing,
-    and says so. (With the default weights the drift keeps the speck apart from the start.)"""
+    """NSCLC Lung-Right ranked without the drift term and with the cover by area (as before
+    issue 13's drift and cover reach): the cheapest priced topology joins a 1.2 mm² speck
+    beside the lung in one interspace, and that join's surface crosses itself. The
+    reconstruction excludes it, chooses the whole stack again (exactly, without it) and builds
+    a surface with no crossing, and says so. (With the default weights the speck stays apart
+    from the start.)"""
     from toposlice.stack import Interspace
 
     ranked = Interspace.ranked
+    before = {"drift": 0.0, "cover_reach": 0.0, "cover": 1.0}
 
     def without_drift(self, k=20, *, weights=None, **kw):
-        return ranked(self, k, weights={"drift": 0.0} if weights is None else weights, **kw)
+        return ranked(self, k, weights=before if weights is None else weights, **kw)
 
     monkeypatch.setattr(Interspace, "ranked", without_drift)
     path = shared_file("rtstruct", "mirp-nsclc-lung1-001-rs.dcm")

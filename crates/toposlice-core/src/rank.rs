@@ -87,8 +87,11 @@ pub const DRIFT_WEIGHT: f64 = 0.75;
 /// (It slows the exact search on contours of mixed sizes: pairs cost more, and its bound
 /// charges parts of three or more no area change; see benchmarks/RESULTS.md.)
 pub const AREA_CHANGE_WEIGHT: f64 = 0.75;
-/// The default reach of the cover term, in slice spacings (see [`Objective::cover_reach`]).
-pub const COVER_REACH: f64 = 0.0;
+/// The default reach of the cover term, in slice spacings (see [`Objective::cover_reach`]):
+/// fitted with the cover weight (1.5) by `benchmarks/topology_accuracy.py --cross-validate
+/// --fixed-weights` on every shared mesh, from reaches of at most one spacing (at 1.5 and 2 the
+/// real lungs come apart; see benchmarks/RESULTS.md).
+pub const COVER_REACH: f64 = 1.0;
 
 /// The objectives by name, as the Python API and the CLI offer them.
 pub const OBJECTIVES: [&str; 2] = ["overlap", "paper"];
@@ -140,9 +143,9 @@ impl Objective {
     pub fn overlap() -> Self {
         // session 2's weights (those the cross-validation fits make the exact search several
         // times slower: joins nearly free weaken its bound, see benchmarks/RESULTS.md), and the
-        // continuation's, the drift's and the area change's (issue 13 item 3), fitted with them
-        // fixed on every shared mesh
-        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.0, cover_radius: 1.0, cover_reach: COVER_REACH, w_buried: 3.0,
+        // continuation's, the drift's and the area change's (issue 13 item 3), then the cover's
+        // weight and reach, fitted with them fixed on every shared mesh
+        Objective { kind: ObjectiveKind::Overlap, w_sing: 0.6, w_overlap: 0.0, w_join: 0.2, w_vanish: 0.5, w_dist: 0.5, w_cover: 1.5, cover_radius: 1.0, cover_reach: COVER_REACH, w_buried: 3.0,
                     w_cont: CONTINUATION_WEIGHT, w_drift: DRIFT_WEIGHT, w_area: AREA_CHANGE_WEIGHT }
     }
 }
@@ -3711,11 +3714,14 @@ mod tests {
         let (lt, ut) = (ContourTree::from_parents(&lp).unwrap(), ContourTree::from_parents(&up).unwrap());
         let f = Features::new(&lc, &lt, &uc, &ut, 2.0).unwrap();
         let s = crate::count::min_singularities(&lt, &ut).unwrap() + 4;
+        // (an objective of its own, so that the search stays large enough to cut whatever the
+        // defaults become: the cover by area)
+        let obj = Objective::by_name("overlap", &[("cover_reach".into(), 0.0), ("cover".into(), 1.0)]).unwrap();
         PARALLEL_TEST.with(|c| c.set(Some((3, 1))));
-        let full = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), u64::MAX);
-        let cut = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), 40);
+        let full = top_k(&lt, &ut, &f, obj, 10, Some(s), u64::MAX);
+        let cut = top_k(&lt, &ut, &f, obj, 10, Some(s), 40);
         PARALLEL_TEST.with(|c| c.set(None));
-        let alone = top_k(&lt, &ut, &f, Objective::overlap(), 10, Some(s), u64::MAX);
+        let alone = top_k(&lt, &ut, &f, obj, 10, Some(s), u64::MAX);
         assert!(full.exhaustive && alone.exhaustive);
         assert_eq!(full.best, alone.best);
         assert!(full.nodes > 200, "too small a search to cut: {} nodes", full.nodes);
@@ -3724,7 +3730,7 @@ mod tests {
         assert!(!cut.exhaustive);
         assert!(cut.nodes < 40 + 3 * 300, "{} nodes", cut.nodes);
         assert_eq!(cut.best.len(), 10);
-        let model = Model { f: &f, obj: Objective::overlap() };
+        let model = Model { f: &f, obj: obj };
         for r in &cut.best {
             assert_eq!(r.singularities, s);
             assert!((r.cost - canonical_cost(&model, &r.parts, &r.e0)).abs() < 1e-12);

@@ -108,7 +108,7 @@ EXACT_CONTOURS = 48
 #: 1e-3))``. Fitted by ``benchmarks/topology_accuracy.py --cross-validate`` on all shared meshes
 #: (its held-out reliability table is in ``benchmarks/RESULTS.md``), for the default objective
 #: and weights with the number of singular points chosen by the objective.
-CALIBRATION = (-0.5256747860322818, 3.1215050630899284, -0.0005678310049357905)
+CALIBRATION = (-0.22912099532463262, 2.8042908985572943, 0.0582231550566217)
 MARGIN_CAP = 50.0
 #: The highest confidence of a top candidate that has a second one.
 MOST_CONFIDENT = 1.0 - 1e-9

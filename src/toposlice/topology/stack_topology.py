@@ -260,7 +260,7 @@ class ConstrainedChoice:
 #: coefficients of :func:`toposlice.topology.ranking.confidence_from_margin` fitted on the
 #: margins in context of the cross-validation's meshes
 #: (``benchmarks/topology_accuracy.py --cross-validate --fixed-weights``, "in context").
-CALIBRATION_IN_CONTEXT = (0.25521305965176383, 2.7078684270621523, 0.0698321883064265)
+CALIBRATION_IN_CONTEXT = (0.101400804832592, 2.3838801789563933, 0.19935227672747963)
 #: How many candidates of each interspace the ranking in context starts from (the lists the
 #: cross-validation calibrated its confidence on).
 IN_CONTEXT_LISTS = 20
