@@ -29,6 +29,8 @@ piece); otherwise the caller falls back to the bridged bands (SPEC §7).
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from .. import _core
@@ -68,6 +70,32 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
 #: The level extractions, by name, in the order ``extractor="auto"`` tries them (both in the
 #: core: the mesh does not depend on what else is installed).
 EXTRACTORS = {"cubes": marching_cubes, "tetrahedra": marching_tetrahedra}
+
+
+#: How many signed distance fields each thread keeps (the ways of building one part, tried in
+#: turn, morph the same contours on the same grid).
+FIELDS_KEPT = 8
+_FIELDS = threading.local()
+
+
+def _field(cs, xs, ys, shift=(0.0, 0.0)) -> np.ndarray:
+    """The signed distance to the region of contours ``cs`` on the grid ``xs`` × ``ys`` moved by
+    ``-shift`` (Rust core), the same array again for the same contours, grid and shift (the
+    last :data:`FIELDS_KEPT` of this thread; read only)."""
+    key = (xs.tobytes(), ys.tobytes(), float(shift[0]), float(shift[1]),
+           tuple((c.shape, np.ascontiguousarray(c, dtype=np.float64).tobytes()) for c in cs))
+    kept = getattr(_FIELDS, "kept", None)
+    if kept is None:
+        kept = _FIELDS.kept = {}
+    got = kept.pop(key, None)
+    if got is None:
+        p, o = _pack(cs)
+        got = _core.signed_distance_grid(p, o, (xs - shift[0]).tolist(), (ys - shift[1]).tolist())
+        got.flags.writeable = False
+        while len(kept) >= FIELDS_KEPT:
+            kept.pop(next(iter(kept)))
+    kept[key] = got  # (the most recent last)
+    return got
 
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
@@ -148,8 +176,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         return None
 
     def field(cs, shift=(0.0, 0.0)):
-        p, o = _pack(cs)
-        return _core.signed_distance_grid(p, o, (xs - shift[0]).tolist(), (ys - shift[1]).tolist())
+        return _field(cs, xs, ys, shift)
 
     dA = field(lower)
     H = abs(z1 - z0)
