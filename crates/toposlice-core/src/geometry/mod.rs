@@ -112,14 +112,18 @@ pub fn nearest_on_polygon(points: &[Pt], poly: &[Pt]) -> Vec<(Pt, f64)> {
     if n == 0 {
         return vec![([f64::NAN, f64::NAN], f64::INFINITY); points.len()];
     }
-    // the nearest point of segment k (the same arithmetic either way)
+    // the nearest point of segment k (the same arithmetic either way); none where no distance
+    // is below infinity (a point not finite), as the scan had it
     let point = |p: Pt, k: usize| -> (Pt, f64) {
+        if k == usize::MAX {
+            return ([f64::NAN, f64::NAN], f64::INFINITY);
+        }
         let (a, b) = (poly[k], poly[(k + 1) % n]);
         let (d, t) = point_segment_distance(p, a, b);
         ([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])], d)
     };
     if points.len() < TREE_FROM || n < TREE_FROM {
-        return points.iter().map(|&p| point(p, (0..n).fold((f64::INFINITY, 0), |best, k| {
+        return points.iter().map(|&p| point(p, (0..n).fold((f64::INFINITY, usize::MAX), |best, k| {
             let d = point_segment_distance(p, poly[k], poly[(k + 1) % n]).0;
             if d < best.0 { (d, k) } else { best }
         }).1)).collect();

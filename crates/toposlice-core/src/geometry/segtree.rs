@@ -169,6 +169,16 @@ mod tests {
         let mut pts: Vec<Pt> = vec![[0.0, 0.0], [0.5, 0.5], [-0.5, 0.5], [1.0, 1.0], [2.0, 2.0], [0.0, -1.0], [0.125, -1.0]];
         pts.extend((0..200).map(|k| [-4.0 + 0.04 * k as f64, -3.3 + 0.033 * k as f64]));
         pts.extend((0..50).map(|k| [0.02 * k as f64 - 0.5, 0.02 * k as f64 - 0.5]));
+        // a point that is not finite has no nearest point, as in the scan, with few points or many
+        for k in [1usize, 40] {
+            let mut bad = pts[..k].to_vec();
+            bad[0] = [f64::NAN, 0.0];
+            for poly in [&square, &ring] {
+                let g = nearest_on_polygon(&bad, poly)[0];
+                assert!(g.0[0].is_nan() && g.0[1].is_nan() && g.1 == f64::INFINITY);
+                assert_eq!(scan(bad[0], poly).1, f64::INFINITY);
+            }
+        }
         for poly in [&square, &ring] {
             let got = nearest_on_polygon(&pts, poly);
             for (p, g) in pts.iter().zip(&got) {
