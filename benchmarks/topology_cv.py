@@ -219,11 +219,12 @@ def fit_continuation(items, fixed: dict) -> dict:
     rank the truth first most often on the training pools (then within the top 5). Ties go to
     the smaller weights (continuation first, then the drift), and to the smaller reach, then the
     smaller cover weight: the reach is a step from the model fitted without it."""
-    def fit(grid, keys):
+    tables = {}
+
+    def fit(base, grid, keys):
         best, best_s = None, None
-        tables = {}
         for values in grid:
-            w = dict(fixed, **dict(zip(keys, values)))
+            w = dict(base, **dict(zip(keys, values)))
             key = terms_key(w)
             if key not in tables:
                 tables[key] = _Stacked(items, key)
@@ -233,8 +234,8 @@ def fit_continuation(items, fixed: dict) -> dict:
                 best, best_s = w, s
         return best
 
-    fixed = fit(itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID), ("continuation", "drift", "area_change"))
-    return fit(itertools.product(REACH_GRID, COVER_GRID), ("cover_reach", "cover"))
+    first = fit(fixed, itertools.product(CONTINUATION_GRID, DRIFT_GRID, AREA_GRID), ("continuation", "drift", "area_change"))
+    return fit(first, itertools.product(REACH_GRID, COVER_GRID), ("cover_reach", "cover"))
 
 
 def exact_scores(items, weights: dict):

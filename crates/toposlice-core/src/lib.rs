@@ -13,6 +13,7 @@
 //!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh;
 //!   [`voxelize`]: voxel masks of closed meshes; [`hermite`]: the interpolating smoothing.
 
+mod bits;
 pub mod components;
 pub mod count;
 pub mod enumerate;

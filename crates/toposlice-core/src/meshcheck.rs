@@ -71,15 +71,10 @@ fn size(t: &[V3; 3]) -> f64 {
     (0..3).map(|k| dot(sub(t[k], t[(k + 1) % 3]), sub(t[k], t[(k + 1) % 3]))).fold(0.0, f64::max).sqrt()
 }
 
-/// Do the triangles cross? Distances below a billionth of their size count as contact; with a
-/// `shared` vertex, a crossing within a millionth of their size from it is their contact
-/// there, not a crossing.
-fn tri_intersect(t1: [V3; 3], t2: [V3; 3], shared: Option<V3>) -> bool {
-    tri_intersect_planes(t1, &Plane::of(&t1), t2, &Plane::of(&t2), shared)
-}
-
-/// [`tri_intersect`] with the triangles' [`Plane`]s.
-fn tri_intersect_planes(t1: [V3; 3], p1: &Plane, t2: [V3; 3], p2: &Plane, shared: Option<V3>) -> bool {
+/// Do the triangles (with their [`Plane`]s) cross? Distances below a billionth of their size
+/// count as contact; with a `shared` vertex, a crossing within a millionth of their size from
+/// it is their contact there, not a crossing.
+fn tri_intersect(t1: [V3; 3], p1: &Plane, t2: [V3; 3], p2: &Plane, shared: Option<V3>) -> bool {
     let scale = p1.size.max(p2.size);
     let tol = CONTACT_REL * scale;
     // quick rejection: one triangle strictly on one side of the other's plane
@@ -221,18 +216,22 @@ impl UnionFind {
 /// Do two faces of a mesh cross? Neighbours across an edge never do; faces that share one
 /// vertex can (a fold there), their contact at that vertex not counted.
 fn faces_cross(vertices: &[V3], f: &[usize; 3], g: &[usize; 3]) -> bool {
-    let (n_common, first) = shared_vertices(f, g);
-    n_common < 2
-        && tri_intersect([vertices[f[0]], vertices[f[1]], vertices[f[2]]], [vertices[g[0]], vertices[g[1]], vertices[g[2]]],
-                         first.map(|c| vertices[c]))
+    faces_cross_planes(vertices, f, g, None)
 }
 
-/// [`faces_cross`] with the faces' [`Plane`]s.
-fn faces_cross_planes(vertices: &[V3], f: &[usize; 3], pf: &Plane, g: &[usize; 3], pg: &Plane) -> bool {
+/// [`faces_cross`] with the faces' [`Plane`]s where the caller has them (else they are made
+/// here, for the faces that share fewer than two vertices).
+fn faces_cross_planes(vertices: &[V3], f: &[usize; 3], g: &[usize; 3], planes: Option<(&Plane, &Plane)>) -> bool {
     let (n_common, first) = shared_vertices(f, g);
-    n_common < 2
-        && tri_intersect_planes([vertices[f[0]], vertices[f[1]], vertices[f[2]]], pf,
-                                [vertices[g[0]], vertices[g[1]], vertices[g[2]]], pg, first.map(|c| vertices[c]))
+    if n_common >= 2 {
+        return false;
+    }
+    let (t1, t2) = (f.map(|k| vertices[k]), g.map(|k| vertices[k]));
+    let (p1, p2) = match planes {
+        Some((a, b)) => (*a, *b),
+        None => (Plane::of(&t1), Plane::of(&t2)),
+    };
+    tri_intersect(t1, &p1, t2, &p2, first.map(|c| vertices[c]))
 }
 
 /// How many vertices two faces share, and the first of them.
@@ -267,7 +266,7 @@ enum CellSet {
 impl CellSet {
     fn insert(&mut self, c: u64) {
         match self {
-            CellSet::Dense(bits) => bits[(c / 64) as usize] |= 1 << (c % 64),
+            CellSet::Dense(bits) => crate::bits::set(bits, c as usize),
             CellSet::Sparse(set) => {
                 set.insert(c);
             }
@@ -275,7 +274,7 @@ impl CellSet {
     }
     fn contains(&self, c: u64) -> bool {
         match self {
-            CellSet::Dense(bits) => bits[(c / 64) as usize] >> (c % 64) & 1 == 1,
+            CellSet::Dense(bits) => crate::bits::bit(bits, c as usize),
             CellSet::Sparse(set) => set.contains(&c),
         }
     }
@@ -293,8 +292,7 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     }
     let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
     let (lo, cellk, dims) = grid_frame(&boxes);
-    // (truncating a non-negative number is its floor)
-    let idx = |p: V3, k: usize| ((((p[k] - lo[k]) / cellk[k]).max(0.0)) as usize).min(dims[k] - 1);
+    let idx = |p: V3, k: usize| cell_index(p, &lo, &cellk, &dims, k);
     let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
     // with `active`, only the cells an active face touches matter (a bit per cell where the
     // grid is small enough, else a set of them)
@@ -390,7 +388,7 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                 if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
                     return;
                 }
-                if faces_cross_planes(vertices, &faces[i], &planes[i], &faces[j], &planes[j]) {
+                if faces_cross_planes(vertices, &faces[i], &faces[j], Some((&planes[i], &planes[j]))) {
                     found.push((i, j));
                 }
             };
@@ -457,7 +455,7 @@ impl FaceGrid {
         g
     }
     fn keys(&self, a: V3, b: V3) -> Vec<u64> {
-        let idx = |p: V3, k: usize| ((((p[k] - self.lo[k]) / self.cell[k]).max(0.0)) as usize).min(self.dims[k] - 1);
+        let idx = |p: V3, k: usize| cell_index(p, &self.lo, &self.cell, &self.dims, k);
         let mut out = Vec::new();
         for x in idx(a, 0)..=idx(b, 0) {
             for y in idx(a, 1)..=idx(b, 1) {
@@ -525,6 +523,13 @@ fn grid_frame(boxes: &[(V3, V3)]) -> (V3, V3, [usize; 3]) {
     let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size).ceil() as usize).clamp(1, 512));
     let cell = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(1e-12));
     (lo, cell, dims)
+}
+
+/// The cell of `p` along axis `k` of a grid from [`grid_frame`] (clamped to the grid;
+/// truncating a non-negative number is its floor).
+#[inline]
+fn cell_index(p: V3, lo: &V3, cell: &V3, dims: &[usize; 3], k: usize) -> usize {
+    (((p[k] - lo[k]) / cell[k]).max(0.0) as usize).min(dims[k] - 1)
 }
 
 fn bbox(vertices: &[V3], f: &[usize; 3]) -> (V3, V3) {

@@ -3,8 +3,6 @@
 //! manifoldness, connected components, Euler characteristic and genus, and optionally the
 //! crossing face pairs, in one pass.
 
-use std::collections::HashMap;
-
 use crate::meshcheck::{cross, dot, self_intersections_among, sub, UnionFind};
 
 type V3 = [f64; 3];
@@ -56,7 +54,7 @@ pub fn written_position(p: &V3) -> V3 {
 pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
     // (a fast hash: the keys are not adversarial)
     let mut index: rustc_hash::FxHashMap<[u32; 3], usize> =
-        HashMap::with_capacity_and_hasher(vertices.len(), Default::default());
+        rustc_hash::FxHashMap::with_capacity_and_hasher(vertices.len(), Default::default());
     let mut out = Vec::new();
     let map = vertices
         .iter()

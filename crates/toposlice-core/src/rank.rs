@@ -3730,7 +3730,7 @@ mod tests {
         assert!(!cut.exhaustive);
         assert!(cut.nodes < 40 + 3 * 300, "{} nodes", cut.nodes);
         assert_eq!(cut.best.len(), 10);
-        let model = Model { f: &f, obj: obj };
+        let model = Model { f: &f, obj };
         for r in &cut.best {
             assert_eq!(r.singularities, s);
             assert!((r.cost - canonical_cost(&model, &r.parts, &r.e0)).abs() < 1e-12);

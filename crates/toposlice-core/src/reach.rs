@@ -13,6 +13,7 @@
 //! then a few word operations (the search costs many parts).
 
 use crate::geometry::{box_distance, signed_area, BBox, Pt, Tolerance};
+use crate::bits::{bit, count, or, set};
 
 /// Most samples of one contour (the coverage is then known to within 1 / 64 of the cells).
 pub const MAX_SAMPLES: usize = 128;
@@ -42,24 +43,6 @@ fn inside_and_near(p: Pt, poly: &[Pt], tol: f64, reach: f64) -> (bool, bool) {
         crossings ^= (a[1] > p[1]) != (b[1] > p[1]) && a[0] + (p[1] - a[1]) * ex / ey > p[0];
     }
     (crossings || least <= tol * tol, least <= reach * reach)
-}
-
-fn count(b: &Bits) -> u32 {
-    b.iter().map(|w| w.count_ones()).sum()
-}
-
-fn or(a: &mut Bits, b: &Bits) {
-    for (x, y) in a.iter_mut().zip(b) {
-        *x |= y;
-    }
-}
-
-fn bit(b: &Bits, k: usize) -> bool {
-    b[k / 64] >> (k % 64) & 1 == 1
-}
-
-fn set(b: &mut Bits, k: usize) {
-    b[k / 64] |= 1 << (k % 64);
 }
 
 /// The sample points of a contour: the centres of the cells of a square grid over its bounding

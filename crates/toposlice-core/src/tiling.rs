@@ -127,13 +127,16 @@ impl<'a> Grid<'a> {
     }
 
     /// The costs of arriving at columns `a..=b` of row `i > 0` by a P step from row `i - 1`
-    /// (its columns `plo..` at `prev`; infinite outside `plo..=phi`), into `out`: one pass
-    /// without a carried dependency, apart from the scan along the row.
+    /// (its columns `plo .. plo + prev.len()` in `prev`, infinite outside them), into `out`:
+    /// one pass without a carried dependency, apart from the scan along the row.
     #[inline]
-    fn from_below(&self, i: usize, a: usize, b: usize, prev: &[f64], plo: usize, phi: usize, out: &mut Vec<f64>) {
+    fn steps_from_below(&self, i: usize, (a, b): (usize, usize), prev: &[f64], plo: usize, out: &mut Vec<f64>) {
         out.clear();
         out.resize(b + 1 - a, f64::INFINITY);
-        let (s, e) = (a.max(plo), b.min(phi));
+        if prev.is_empty() {
+            return;
+        }
+        let (s, e) = (a.max(plo), b.min(plo + prev.len() - 1));
         if s > e {
             return;
         }
@@ -179,7 +182,7 @@ impl<'a> Grid<'a> {
             }
             let row = off[i];
             if i > 0 {
-                self.from_below(i, a, b, &dist[off[i - 1]..row], lo[i - 1], hi[i - 1], &mut below);
+                self.steps_from_below(i, (a, b), &dist[off[i - 1]..row], lo[i - 1], &mut below);
             }
             // along the row: from the left (a Q step) or from below, the left on a tie
             let start = row + a - lo[i];
@@ -286,7 +289,7 @@ impl Grid<'_> {
                 row.clear();
                 row.extend((a..=b).map(|t| if t >= s_lo && t <= s_hi { 0.0 } else { inf }));
             } else {
-                self.from_below(i, a, b, &prev, prev_lo, prev_lo + prev.len() - 1, &mut row);
+                self.steps_from_below(i, (a, b), &prev, prev_lo, &mut row);
             }
             if self.cost_q.is_empty() {
                 for t in a + 1..=b {

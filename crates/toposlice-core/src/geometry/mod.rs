@@ -140,7 +140,7 @@ pub fn nearest_on_polygon(points: &[Pt], poly: &[Pt]) -> Vec<(Pt, f64)> {
             let (d2, k) = tree.nearest(p, guess, &mut stack);
             guess = k;
             let mut best = (f64::INFINITY, usize::MAX);
-            tree.within(p, d2 * (1.0 + 1e-9), &mut stack, |k, _| {
+            tree.within(p, d2 * (1.0 + segtree::ROUNDING_MARGIN), &mut stack, |k, _| {
                 let d = point_segment_distance(p, poly[k], poly[(k + 1) % n]).0;
                 if d < best.0 || (d == best.0 && k < best.1) {
                     best = (d, k);

@@ -3,6 +3,10 @@
 
 use super::*;
 
+/// A box or a segment within this relative margin of the best squared distance is still
+/// searched: far above rounding, so that no segment at the least distance is passed over.
+pub(crate) const ROUNDING_MARGIN: f64 = 1e-9;
+
 /// Leaves of a [`SegmentTree`] hold at most this many segments.
 const LEAF_SEGMENTS: usize = 4;
 
@@ -80,12 +84,12 @@ impl<'a> SegmentTree<'a> {
     pub(crate) fn nearest(&self, p: Pt, guess: usize, stack: &mut Vec<u32>) -> (f64, usize) {
         let (a, b) = self.segs[guess];
         let (mut best, mut arg) = (point_segment_distance_squared(p, a, b), guess);
-        self.search(p, best * (1.0 + 1e-9), stack, |k, d| {
+        self.search(p, best * (1.0 + ROUNDING_MARGIN), stack, |k, d| {
             if d < best {
                 best = d;
                 arg = k;
             }
-            best * (1.0 + 1e-9)
+            best * (1.0 + ROUNDING_MARGIN)
         });
         (best, arg)
     }
