@@ -243,3 +243,82 @@ def test_the_cubic_morph_follows_a_branching_tube_closer_than_the_straight_one()
     d_straight = true_pts.query(straight[0])[0].mean()
     d_bent = true_pts.query(bent[0])[0].mean()
     assert d_bent < 0.9 * d_straight, (d_bent, d_straight)
+
+
+def _star(rng, cx, cy, r, n, thin=1.0):
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    rr = r * rng.uniform(0.7, 1.0, n)
+    return np.c_[cx + rr * np.cos(t), cy + thin * rr * np.sin(t)]
+
+
+def _morph_cases():
+    """Domes, joins and splits with the straight and the Hermite blend: star-shaped contours of
+    many sizes, thin ones (their own finer grid lines), holes, downward domes."""
+    rng = np.random.default_rng(11)
+    for k in range(24):
+        n = int(rng.integers(8, 140))
+        thin = 0.04 if k % 5 == 0 else 1.0
+        a = _star(rng, 0, 0, 3, n, thin)
+        if k % 3 == 0:  # a dome, up or down, over one contour or a contour with a hole
+            lower = [a] if k % 2 else [a, circle(0, 0, 0.6 * thin, 11)[::-1]]
+            yield dict(lower=lower, upper=None, z0=0.0, z1=(1.5 if k % 2 else -2.0), dome=True)
+        else:
+            b = [_star(rng, -1.5, 0, 1.2, int(rng.integers(6, 60))), _star(rng, 1.6, 0.2, 1.1, int(rng.integers(6, 60)))]
+            nb = None
+            if k % 3 == 2:
+                nb = ([_star(rng, 0.1, 0, 3.2, 50)], 1.3, [b[0] * 0.9, b[1] * 0.9] if k % 2 else [], 0.8)
+            lower, upper = ([a], b) if k % 2 else (b, [a])
+            yield dict(lower=lower, upper=upper, z0=0.0, z1=float(rng.uniform(0.5, 3.0)), neighbours=nb)
+
+
+def test_core_morph_equals_the_numpy_reference_bit_for_bit():
+    from oracle import morph_part_reference, onto_contours_reference
+
+    from toposlice.mesh.morph import core_part
+    from toposlice.mesh.parts import _onto_contours
+
+    built = 0
+    for case in _morph_cases():
+        for extractor in ("auto", "tetrahedra"):
+            want = morph_part_reference(case["lower"], case["upper"], case["z0"], case["z1"], dome=case.get("dome", False),
+                                        neighbours=case.get("neighbours"), extractor=extractor)
+            got = morph_part(case["lower"], case["upper"], case["z0"], case["z1"], dome=case.get("dome", False),
+                             neighbours=case.get("neighbours"), extractor=extractor)
+            assert (want is None) == (got is None)
+            if want is None:
+                continue
+            built += 1
+            np.testing.assert_array_equal(got[0], want[0])
+            np.testing.assert_array_equal(got[1], want[1])
+            assert [list(x) for x in want[2]] == [list(x) for x in got[2]]
+            assert [list(x) for x in want[3]] == [list(x) for x in got[3]]
+            # the loops moved onto their contours: the core's move is the reference's
+            loops = [(lp, c) for lps, cs in ((got[2], case["lower"]), (got[3], case["upper"] or [])) for lp, c in zip(lps, cs)]
+            np.testing.assert_array_equal(_onto_contours(got[0], got[1], loops), onto_contours_reference(got[0], got[1], loops))
+            # and in the same call, faces turned over for a void
+            both = core_part(case["lower"], case["upper"], case["z0"], case["z1"], dome=case.get("dome", False),
+                             neighbours=case.get("neighbours"), extractor=extractor, void=True, onto=True)
+            np.testing.assert_array_equal(both[0], onto_contours_reference(want[0], want[1], loops))
+            np.testing.assert_array_equal(both[1], want[1][:, ::-1])
+    assert built >= 30
+
+
+def test_core_morph_rejects_bad_arguments_with_typed_errors():
+    from toposlice.errors import ArgumentError
+
+    c = circle(0, 0, 1)
+    with pytest.raises(OutOfRangeError, match="extractor"):
+        morph_part([c], None, 0.0, 1.0, dome=True, extractor="marching")
+    with pytest.raises(OutOfRangeError, match="distinct"):
+        morph_part([c], None, 1.0, 1.0, dome=True)
+    with pytest.raises(OutOfRangeError, match="blend"):
+        _core.morph_part(c, [0, len(c)], [1.0], c, [0, len(c)], [1.0], 0.0, 1.0, blend="cubic")
+    with pytest.raises(OutOfRangeError, match="signed area"):
+        _core.morph_part(c, [0, len(c)], [], c, [0, len(c)], [1.0], 0.0, 1.0, blend="linear")
+    with pytest.raises(OutOfRangeError, match="offsets"):
+        _core.morph_part(c, [0, 5], [1.0], c, [0, len(c)], [1.0], 0.0, 1.0, blend="linear")
+    with pytest.raises(ArgumentError, match="loop"):
+        _core.onto_contours(np.zeros((3, 3)), np.array([[0, 1, 2]]), [[0, 7]], [c])
+    # a contour that is not finite, or too thin to have a region, gives no part (no panic)
+    assert morph_part([np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 0.0]])], None, 0.0, 1.0, dome=True) is None
+    assert morph_part([np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])], None, 0.0, 1.0, dome=True) is None

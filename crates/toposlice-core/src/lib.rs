@@ -11,7 +11,8 @@
 //!   their components; [`priced`]: the priced whole-stack programme.
 //! - [`geometry`]: planar predicates and tolerances; [`tiling`]: bands between contours;
 //!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh;
-//!   [`voxelize`]: voxel masks of closed meshes; [`hermite`]: the interpolating smoothing.
+//!   [`voxelize`]: voxel masks of closed meshes; [`hermite`]: the interpolating smoothing;
+//!   [`morph`]: the morph part of a junction or a dome (fields, levels, extraction, checks).
 
 mod bits;
 pub mod components;
@@ -23,6 +24,7 @@ pub mod hermite;
 pub mod meshcheck;
 pub mod marching;
 pub mod meshtopo;
+pub mod morph;
 pub mod priced;
 pub mod rank;
 pub mod reach;

@@ -6,7 +6,8 @@
 //! - [`trees`]: contour trees, counts, the candidate stream;
 //! - [`slices`]: the geometry of one slice;
 //! - [`ranking`]: ranking an interspace, candidates from components;
-//! - [`mesh`]: tiling, crossings, untangling, the mesh topology report.
+//! - [`mesh`]: tiling, crossings, untangling, the mesh topology report;
+//! - [`morph`]: the morph part of one component.
 //!
 //! Every entry point runs the core under `catch_unwind` without the GIL ([`guarded`]), so that
 //! a bug can never surface in Python as a `PanicException`: it becomes
@@ -20,6 +21,7 @@ use toposlice_core::CoreError;
 mod convert;
 mod errors;
 mod mesh;
+mod morph;
 mod ranking;
 mod slices;
 mod trees;
@@ -65,6 +67,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     tol.set_item("contact_rel", toposlice_core::meshcheck::CONTACT_REL)?;
     tol.set_item("shared_vertex_rel", toposlice_core::meshcheck::SHARED_VERTEX_REL)?;
     tol.set_item("inside_rel", toposlice_core::meshcheck::INSIDE_REL)?;
+    tol.set_item("field_zero_rel", toposlice_core::morph::FIELD_ZERO_REL)?;
+    tol.set_item("field_off_node", toposlice_core::morph::FIELD_OFF_NODE)?;
+    tol.set_item("dome_close_rel", toposlice_core::morph::DOME_CLOSE_REL)?;
+    tol.set_item("level_rel", toposlice_core::morph::LEVEL_REL)?;
     m.add("TOLERANCES", tol)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(trees::validate_tree, m)?)?;
@@ -96,6 +102,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::untangle_by_flips, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::graph_components, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::marching_cubes, m)?)?;
+    m.add_function(wrap_pyfunction!(morph::morph_part, m)?)?;
+    m.add_function(wrap_pyfunction!(morph::onto_contours, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::marching_tetrahedra, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::voxelize, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::hermite_bands, m)?)?;

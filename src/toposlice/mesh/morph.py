@@ -138,14 +138,65 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     None when the morph does not have the asked topology, else
     ``(vertices (V, 3), faces (F, 3), lower_loops, upper_loops)``: the loops are vertex index
     lists (in the faces' edge direction), ``lower_loops[k]`` next to ``lower[k]``.
+
+    Raises
+    ------
+    OutOfRangeError
+        An unknown ``extractor``, or ``z0 == z1``.
+
+    Notes
+    -----
+    Domes and the straight and Hermite morphs are built in one core call
+    (``toposlice_core::morph``, the same arithmetic as the numpy reference in
+    ``tests/oracle.py``, which it equals bit for bit); the variants that move the contours
+    (``align``) or open corridors (``openings``) are built here, with the core's fields and
+    extraction.
     """
     if extractor != "auto" and extractor not in EXTRACTORS:
         from ..errors import OutOfRangeError
 
         raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
                               f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
+    if dome or not (align or openings):
+        return core_part(lower, upper, z0, z1, dome=dome, neighbours=neighbours, extractor=extractor,
+                         resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
+    return _moved_or_opened(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
+                            extractor=extractor, resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
+
+
+def _packed(cs) -> tuple:
+    """Contours as the core takes them: points, offsets and signed areas (numpy's, as the
+    reference computes them)."""
+    if not cs:
+        return np.zeros((0, 2)), [0], []
+    cs = [np.asarray(c, dtype=np.float64) for c in cs]
+    p, o = _pack(cs)
+    return p, o, [signed_area(c) for c in cs]
+
+
+def core_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, neighbours=None,
+              extractor: str = "auto", resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000,
+              void: bool = False, onto: bool = False):
+    """A dome, straight or Hermite morph part (see :func:`morph_part`) in one core call;
+    ``void``: the faces turned over (the part bounds a hole); ``onto``: its loops moved onto
+    their contours (``toposlice.mesh.parts._onto_contours``)."""
+    lp, lo, la = _packed(lower)
+    up, uo, ua = _packed([] if dome else (upper or []))
+    nb = None
+    if neighbours is not None and not dome:
+        before, h_before, after, h_after = neighbours
+        nb = (*_packed(before)[:2], float(h_before), *_packed(after)[:2], float(h_after))
+    blend = "dome" if dome else ("hermite" if nb is not None else "linear")
+    return _core.morph_part(lp, lo, la, up, uo, ua, float(z0), float(z1), blend=blend, neighbours=nb, extractor=extractor,
+                            resolution=int(resolution), max_levels=int(max_levels), max_nodes=int(max_nodes),
+                            void=bool(void), onto=bool(onto))
+
+
+def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, openings, neighbours, extractor: str,
+                     resolution: int, max_levels: int, max_nodes: int):
+    """:func:`morph_part` with ``align`` or ``openings``: the levels made here."""
     lower = [np.asarray(c, dtype=np.float64) for c in lower]
-    upper = [np.asarray(c, dtype=np.float64) for c in (upper or [])]
+    upper = [np.asarray(c, dtype=np.float64) for c in upper]
     allc = lower + upper
     pts = np.vstack(allc)
     lo, hi = pts.min(0), pts.max(0)
@@ -188,51 +239,42 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         return min(0.5 * np.sqrt(abs(signed_area(c)) / np.pi) for c in cs)
 
     mid = (np.arange(K) + 0.5) / K
-    if dome:
-        r = float(dA.max())
-        if r <= 0:
+    dB = field(upper)
+    e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
+    e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
+    ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
+    if align == "parts":
+        levels = _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field)
+        if levels is None:
             return None
-        ts = np.concatenate([[0.2 / K], mid])
-        levels = [dA - r * t * t for t in ts]
-        levels.append(np.minimum(dA - r, -TOLERANCES.dome_close_rel * r))  # closes at t = 1
-        ts = np.append(ts, 1.0)
-    else:
-        dB = field(upper)
-        e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
-        e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
-        ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
-        if align == "parts":
-            levels = _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field)
-            if levels is None:
-                return None
-        elif align:
-            def cen(cs):
-                w = np.array([signed_area(c) for c in cs])
-                cc = np.array([c.mean(axis=0) for c in cs])
-                return (w[:, None] * cc).sum(0) / w.sum() if abs(w.sum()) > 0 else cc.mean(0)
+    elif align:
+        def cen(cs):
+            w = np.array([signed_area(c) for c in cs])
+            cc = np.array([c.mean(axis=0) for c in cs])
+            return (w[:, None] * cc).sum(0) / w.sum() if abs(w.sum()) > 0 else cc.mean(0)
 
-            delta = cen(upper) - cen(lower)
-            levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
-        elif neighbours is not None:
-            before, h_before, after, h_after = neighbours
-            H0 = abs(z1 - z0)
-            chord = dB - dA  # per unit t
-            mA = 0.5 * (chord + (dA - field(before)) * (H0 / h_before)) if before else chord
-            mB = 0.5 * (chord + (field(after) - dB) * (H0 / h_after)) if after else chord
-            # the bend limited: a slope differs from the chord's by at most one spacing, so the
-            # surface leaves the straight morph by at most about a third of the spacing
-            mA = chord + np.clip(mA - chord, -H0, H0)
-            mB = chord + np.clip(mB - chord, -H0, H0)
-            levels = []
-            for t in ts:
-                t2, t3 = t * t, t * t * t
-                levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
-        else:
-            levels = [(1 - t) * dA + t * dB for t in ts]
-        if openings:
-            levels = _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field)
-            if levels is None:
-                return None
+        delta = cen(upper) - cen(lower)
+        levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
+    elif neighbours is not None:
+        before, h_before, after, h_after = neighbours
+        H0 = abs(z1 - z0)
+        chord = dB - dA  # per unit t
+        mA = 0.5 * (chord + (dA - field(before)) * (H0 / h_before)) if before else chord
+        mB = 0.5 * (chord + (field(after) - dB) * (H0 / h_after)) if after else chord
+        # the bend limited: a slope differs from the chord's by at most one spacing, so the
+        # surface leaves the straight morph by at most about a third of the spacing
+        mA = chord + np.clip(mA - chord, -H0, H0)
+        mB = chord + np.clip(mB - chord, -H0, H0)
+        levels = []
+        for t in ts:
+            t2, t3 = t * t, t * t * t
+            levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
+    else:
+        levels = [(1 - t) * dA + t * dB for t in ts]
+    if openings:
+        levels = _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field)
+        if levels is None:
+            return None
     phi = np.stack(levels, axis=2)
     # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
     # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
@@ -247,7 +289,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
         v[:, 2] = z0 + v[:, 2] * (z1 - z0)  # levels were in t
         if z1 < z0:  # levels run downward: the map reversed the orientation
             f = f[:, ::-1]
-        res = _checked(v, f, zs, lower, upper, dome)
+        res = _checked(v, f, zs, lower, upper, False)
         if res is not None:
             return res
     return None

@@ -270,21 +270,27 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
     (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
     not material); False (nothing added) when the morph does not have the asked topology."""
-    from .morph import morph_part
+    from .morph import core_part, morph_part
 
     lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
     up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
-    res = morph_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, align=align, openings=openings,
-                     neighbours=neighbours, extractor=extractor)
-    if res is None:
-        return False
-    v, f, lb, ub = res
-    v = v.copy()
-    if void:  # the morph's outside is the material
-        f = f[:, ::-1]
     # the loops traced next to the contours move onto them (seen from above): the stitches
-    # are then upright ribbons, which cannot fold over
-    v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
+    # are then upright ribbons, which cannot fold over; where the morph's outside is the
+    # material (``void``), its faces turn over
+    if dome or not (align or openings):  # one core call
+        res = core_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, neighbours=neighbours, extractor=extractor,
+                        void=void, onto=True)
+        if res is None:
+            return False
+        v, f, lb, ub = res
+    else:
+        res = morph_part(lo_xy, up_xy, z0, z1, align=align, openings=openings, neighbours=neighbours, extractor=extractor)
+        if res is None:
+            return False
+        v, f, lb, ub = res
+        if void:
+            f = f[:, ::-1]
+        v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
     ids = np.asarray(b.add(v))
     b.faces.push(ids[f])
     down = z1 < z0  # the part lies below the contours it starts from
@@ -370,31 +376,11 @@ def _neighbours(stack, choices, i: int, lower: list, upper: list):
 def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
     """Move each loop's vertices (``(vertex ids, contour (n, 2))``) to their nearest contour
     points in x and y, except where that would turn a face of the part over (a loop vertex
-    next to a nearly flat face at the slice): those vertices stay."""
-    out = v.copy()
-    moved = []
-    for lp, xy in loops:
-        out[lp, :2] = nearest_on_polygon(v[lp, :2], xy)[0]
-        moved.extend(lp)
-    if not moved:
-        return out
-    is_moved = np.zeros(len(v), dtype=bool)
-    is_moved[moved] = True
-    inc = f[is_moved[f].any(axis=1)]
-    n0 = np.cross(v[inc[:, 1]] - v[inc[:, 0]], v[inc[:, 2]] - v[inc[:, 0]])
-    for _ in range(8):
-        n1 = np.cross(out[inc[:, 1]] - out[inc[:, 0]], out[inc[:, 2]] - out[inc[:, 0]])
-        dot = (n0 * n1).sum(axis=1)
-        turned = dot <= 0.2 * np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
-        if not turned.any():
-            break
-        back = np.unique(inc[turned])
-        back = back[is_moved[back]]
-        if not len(back):
-            break
-        out[back] = v[back]
-        is_moved[back] = False
-    return out
+    next to a nearly flat face at the slice): those vertices stay (the core's
+    ``morph::onto_contours``; ``tests/oracle.py`` holds the numpy reference it equals)."""
+    loops = [(list(map(int, lp)), np.ascontiguousarray(xy, dtype=np.float64)) for lp, xy in loops]
+    return _core.onto_contours(np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.int64),
+                               [lp for lp, _ in loops], [xy for _, xy in loops])
 
 
 #: Fewer bands than this are tiled in the calling thread (a pool costs more than it saves).
