@@ -12,7 +12,7 @@
 //! inside it and the samples within ρ h of its boundary. A block's coverage of the contour is
 //! then a few word operations (the search costs many parts).
 
-use crate::geometry::{box_distance, signed_area, BBox, Pt, Tolerance};
+use crate::geometry::{box_distance, signed_area, BBox, Pt, Slabs, Tolerance};
 use crate::bits::{bit, count, or, set};
 
 /// Most samples of one contour (the coverage is then known to within 1 / 64 of the cells).
@@ -27,7 +27,8 @@ type Bits = [u64; WORDS];
 
 /// Whether `p` lies in the polygon `poly` (its boundary within `tol` included, as
 /// [`crate::geometry::locate`] has it), and whether it lies within `reach` of its boundary:
-/// one pass over the edges, squared distances.
+/// one pass over the edges, squared distances (the reference of [`inside_and_near_row`]).
+#[cfg(test)]
 fn inside_and_near(p: Pt, poly: &[Pt], tol: f64, reach: f64) -> (bool, bool) {
     let n = poly.len();
     let mut crossings = false;
@@ -45,6 +46,55 @@ fn inside_and_near(p: Pt, poly: &[Pt], tol: f64, reach: f64) -> (bool, bool) {
     (crossings || least <= tol * tol, least <= reach * reach)
 }
 
+/// [`inside_and_near`] for points of one row (`y` and each of `xs`), the same answers: the
+/// edges that span `y` give the crossings once for the row (the crossing rule depends on `p`'s
+/// height only, then on comparing with its `x`), and only the edges within `max(tol, reach)`
+/// of the row (and of each point, by their boxes, with a margin far above rounding) can be
+/// within the tolerance or the reach of a point of it. `slabs`: `poly`'s, with at least that
+/// slack (the edges of the row's slab are the only ones looked at).
+fn inside_and_near_row(y: f64, xs: &[f64], poly: &[Pt], slabs: &Slabs, tol: f64, reach: f64, out: &mut Vec<(bool, bool)>) {
+    let n = poly.len();
+    out.clear();
+    let band = slabs.slack();
+    debug_assert!(band >= tol.max(reach));
+    let mut xc: Vec<f64> = Vec::new();
+    let mut near: Vec<(usize, f64, f64)> = Vec::new(); // (edge, x lo, x hi)
+    for &i in slabs.near(y) {
+        let i = i as usize;
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if (a[1] > y) != (b[1] > y) {
+            xc.push(a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]));
+        }
+        if a[1].min(b[1]) - band <= y && y <= a[1].max(b[1]) + band {
+            near.push((i, a[0].min(b[0]) - band, a[0].max(b[0]) + band));
+        }
+    }
+    for &x in xs {
+        let crossings = xc.iter().filter(|&&c| c > x).count() % 2 == 1;
+        let mut least = f64::INFINITY;
+        for &(i, lo, hi) in &near {
+            if x < lo || x > hi {
+                continue;
+            }
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            let (px, py) = (x - a[0], y - a[1]);
+            let l2 = ex * ex + ey * ey;
+            let t = if l2 > 0.0 { ((px * ex + py * ey) / l2).clamp(0.0, 1.0) } else { 0.0 };
+            let (dx, dy) = (px - t * ex, py - t * ey);
+            least = least.min(dx * dx + dy * dy);
+        }
+        out.push((crossings || least <= tol * tol, least <= reach * reach));
+    }
+}
+
+/// [`Slabs`] of `poly` for [`inside_and_near_row`] within `r` (the slack `r` plus a margin far
+/// above the rounding of its coordinates).
+fn slabs_within(poly: &[Pt], r: f64) -> Slabs {
+    let scale = poly.iter().fold(1.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
+    Slabs::of(poly, r + 1e-9 * scale)
+}
+
 /// The sample points of a contour: the centres of the cells of a square grid over its bounding
 /// box that lie inside it (boundary included), between [`MIN_SAMPLES`] and [`MAX_SAMPLES`]
 /// where the contour allows; its vertices (at most [`MAX_SAMPLES`], evenly taken) where no cell
@@ -54,6 +104,8 @@ pub fn samples(c: &[Pt], tol: Tolerance) -> Vec<Pt> {
     let area = signed_area(c).abs();
     let (w, hgt) = (bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]);
     let mut out = Vec::new();
+    let mut row = Vec::new();
+    let slabs = slabs_within(c, tol.dist);
     if area > 0.0 && w > 0.0 && hgt > 0.0 {
         let mut cell = (area / TARGET_SAMPLES).sqrt();
         for _ in 0..8 {
@@ -64,13 +116,11 @@ pub fn samples(c: &[Pt], tol: Tolerance) -> Vec<Pt> {
             }
             // the grid centred on the box
             let (x0, y0) = (bb.min[0] + 0.5 * (w - (nx as f64 - 1.0) * cell), bb.min[1] + 0.5 * (hgt - (ny as f64 - 1.0) * cell));
+            let xs: Vec<f64> = (0..nx).map(|ix| x0 + ix as f64 * cell).collect();
             for iy in 0..ny {
-                for ix in 0..nx {
-                    let p = [x0 + ix as f64 * cell, y0 + iy as f64 * cell];
-                    if inside_and_near(p, c, tol.dist, 0.0).0 {
-                        out.push(p);
-                    }
-                }
+                let y = y0 + iy as f64 * cell;
+                inside_and_near_row(y, &xs, c, &slabs, tol.dist, 0.0, &mut row);
+                out.extend(xs.iter().zip(&row).filter(|(_, r)| r.0).map(|(&x, _)| [x, y]));
             }
             if out.len() > MAX_SAMPLES {
                 cell *= (out.len() as f64 / (0.9 * MAX_SAMPLES as f64)).sqrt();
@@ -123,6 +173,9 @@ impl ReachCover {
         let mut inside: [Vec<Bits>; 2] = [Vec::new(), Vec::new()];
         let mut near: [Vec<Bits>; 2] = [Vec::new(), Vec::new()];
         let mut possible: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let (mut xs, mut row) = (Vec::new(), Vec::new());
+        let r = tol.dist.max(d);
+        let slabs: [Vec<Slabs>; 2] = [contours[0].iter().map(|c| slabs_within(c, r)).collect(), contours[1].iter().map(|c| slabs_within(c, r)).collect()];
         for s in 0..2 {
             let (own, other) = (contours[s], contours[1 - s]);
             for (x, c) in own.iter().enumerate() {
@@ -133,14 +186,25 @@ impl ReachCover {
                 for (y, o) in other.iter().enumerate() {
                     let (mut bi, mut bn) = ([0u64; WORDS], [0u64; WORDS]);
                     if box_distance(&sb, &bb[1 - s][y]) <= d {
-                        for (k, &p) in pts.iter().enumerate() {
-                            let (inside, near) = inside_and_near(p, o, tol.dist, d);
-                            if near {
-                                set(&mut bn, k);
+                        // the samples by rows of one height (a grid's rows, in order)
+                        let mut k = 0;
+                        while k < pts.len() {
+                            let mut e = k + 1;
+                            while e < pts.len() && pts[e][1] == pts[k][1] {
+                                e += 1;
                             }
-                            if inside {
-                                set(&mut bi, k);
+                            xs.clear();
+                            xs.extend(pts[k..e].iter().map(|p| p[0]));
+                            inside_and_near_row(pts[k][1], &xs, o, &slabs[1 - s][y], tol.dist, d, &mut row);
+                            for (j, &(inside, near)) in row.iter().enumerate() {
+                                if near {
+                                    set(&mut bn, k + j);
+                                }
+                                if inside {
+                                    set(&mut bi, k + j);
+                                }
                             }
+                            k = e;
                         }
                     }
                     if depth[s][x] % 2 == depth[1 - s][y] % 2 {
@@ -234,6 +298,32 @@ mod tests {
                 let d = nearest_on_polygon(&[p], &poly)[0].1;
                 if (d - 1.3).abs() > 1e-9 {
                     assert_eq!(near, d <= 1.3, "{p:?}: {d}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_row_test_is_the_one_pass_test() {
+        // jagged polygons (horizontal and vertical edges, points on edges and vertices, rows at
+        // vertex heights), reaches from 0 up
+        let star: Vec<Pt> = (0..23).map(|k| {
+            let a = k as f64 / 23.0 * std::f64::consts::TAU;
+            let r = if k % 2 == 0 { 5.0 } else { 2.0 + 0.1 * k as f64 };
+            [(r * a.cos() * 4.0).round() / 4.0, (r * a.sin() * 4.0).round() / 4.0]
+        }).collect();
+        let stairs: Vec<Pt> = vec![[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0], [1.0, 2.0], [0.0, 2.0]];
+        for poly in [&star, &stairs] {
+            let tol = Tolerance::for_contours(&[poly.as_slice()]);
+            for reach in [0.0, 0.3, 1.0, 2.5] {
+                let mut row = Vec::new();
+                for iy in 0..57 {
+                    let y = -6.0 + iy as f64 * 0.25;
+                    let xs: Vec<f64> = (0..61).map(|ix| -6.5 + ix as f64 * 0.25).collect();
+                    inside_and_near_row(y, &xs, poly, &slabs_within(poly, tol.dist.max(reach)), tol.dist, reach, &mut row);
+                    for (&x, &got) in xs.iter().zip(&row) {
+                        assert_eq!(got, inside_and_near([x, y], poly, tol.dist, reach), "({x}, {y}), reach {reach}");
+                    }
                 }
             }
         }

@@ -124,29 +124,107 @@ fn near(b: &BBox, lo: Pt, hi: Pt, slack: f64) -> bool {
     b.min[0] <= hi[0] + slack && lo[0] <= b.max[0] + slack && b.min[1] <= hi[1] + slack && lo[1] <= b.max[1] + slack
 }
 
-/// [`locate`] with `poly`'s [`Chunks`]: the same answer, testing only the chunks near `p`
-/// for the boundary and only those that span `p`'s height for the crossing rule.
-fn locate_in(p: Pt, poly: &[Pt], ch: &Chunks, tol: Tolerance, slack: f64) -> Location {
+/// The edges of a closed polygon by horizontal slabs: slab `k` lists (in edge order) every
+/// edge whose height range, widened by `slack`, meets the slab's. A point's slab then holds
+/// every edge within `slack` of it in y, so every edge it could lie on within the tolerance
+/// and every edge that spans its height (the crossing rule's).
+pub(crate) struct Slabs {
+    y0: f64,
+    y1: f64,
+    h: f64,
+    slack: f64,
+    start: Vec<u32>,
+    edges: Vec<u32>,
+}
+
+impl Slabs {
+    pub(crate) fn of(poly: &[Pt], slack: f64) -> Self {
+        let n = poly.len();
+        let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in poly {
+            y0 = y0.min(p[1]);
+            y1 = y1.max(p[1]);
+        }
+        let count = (n / 2).clamp(1, 4096);
+        let h = if y1 > y0 { (y1 - y0) / count as f64 } else { 1.0 };
+        let mut s = Slabs { y0, y1, h, slack, start: vec![0; count + 1], edges: Vec::new() };
+        if n == 0 || !(y0.is_finite() && y1.is_finite() && h > 0.0) {
+            s.start = vec![0, 0];
+            return s;
+        }
+        let span = |s: &Slabs, i: usize| {
+            let (a, b) = (poly[i][1], poly[(i + 1) % n][1]);
+            (s.slab(a.min(b) - slack), s.slab(a.max(b) + slack))
+        };
+        for i in 0..n {
+            let (k0, k1) = span(&s, i);
+            for k in k0..=k1 {
+                s.start[k + 1] += 1;
+            }
+        }
+        for k in 0..count {
+            s.start[k + 1] += s.start[k];
+        }
+        let mut next = s.start.clone();
+        s.edges = vec![0; s.start[count] as usize];
+        for i in 0..n {
+            let (k0, k1) = span(&s, i);
+            for k in k0..=k1 {
+                s.edges[next[k] as usize] = i as u32;
+                next[k] += 1;
+            }
+        }
+        s
+    }
+    /// The slab of height `y` (clamped to the first and the last).
+    fn slab(&self, y: f64) -> usize {
+        let last = self.start.len() - 2;
+        let k = (y - self.y0) / self.h; // (truncation is the floor where it is kept)
+        if k.is_nan() || k < 0.0 { 0 } else if k >= last as f64 { last } else { k as usize }
+    }
+    /// The slabs `k0..=k1` that every edge within `slack` of the heights `lo..=hi` is listed
+    /// in (some slab of them), None when none is.
+    fn range(&self, lo: f64, hi: f64) -> Option<(usize, usize)> {
+        if self.edges.is_empty() || !(hi >= self.y0 - self.slack && lo <= self.y1 + self.slack) {
+            return None;
+        }
+        Some((self.slab(lo), self.slab(hi)))
+    }
+    fn slab_edges(&self, k: usize) -> &[u32] {
+        &self.edges[self.start[k] as usize..self.start[k + 1] as usize]
+    }
+    /// The slack the slabs were built with.
+    pub(crate) fn slack(&self) -> f64 {
+        self.slack
+    }
+    /// Every edge within `slack` of height `y` (and others), in edge order.
+    pub(crate) fn near(&self, y: f64) -> &[u32] {
+        if self.edges.is_empty() || !(y >= self.y0 - self.slack && y <= self.y1 + self.slack) {
+            return &[];
+        }
+        let k = self.slab(y);
+        &self.edges[self.start[k] as usize..self.start[k + 1] as usize]
+    }
+}
+
+/// [`locate`] with `poly`'s [`Slabs`] (built with `slack` at least the tolerance plus a margin
+/// far above rounding): the same answer, testing only the edges of `p`'s slab.
+fn locate_in(p: Pt, poly: &[Pt], slabs: &Slabs, tol: Tolerance) -> Location {
     let n = poly.len();
-    for (c, b) in ch.boxes.iter().enumerate() {
-        if !near(b, p, p, slack) {
+    let near = slabs.near(p[1]);
+    let slack = slabs.slack;
+    for &i in near {
+        let (a, b) = (poly[i as usize], poly[(i as usize + 1) % n]);
+        if a[0].min(b[0]) - slack > p[0] || a[0].max(b[0]) + slack < p[0] {
             continue;
         }
-        for i in ch.edges(c) {
-            if point_segment_distance(p, poly[i], poly[(i + 1) % n]).0 <= tol.dist {
-                return Location::Boundary;
-            }
+        if point_segment_distance(p, a, b).0 <= tol.dist {
+            return Location::Boundary;
         }
     }
     let mut inside = false;
-    for (c, b) in ch.boxes.iter().enumerate() {
-        // (no edge spans p's height when every vertex of the chunk lies above it, or none does)
-        if b.min[1] > p[1] || b.max[1] <= p[1] {
-            continue;
-        }
-        for i in ch.edges(c) {
-            inside ^= ray_crosses(p, poly[i], poly[(i + 1) % n]);
-        }
+    for &i in near {
+        inside ^= ray_crosses(p, poly[i as usize], poly[(i as usize + 1) % n]);
     }
     if inside {
         Location::Inside
@@ -186,6 +264,8 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
     let bb = BBox::of(b);
     let ch = Chunks::of(b);
     let slack = tol.dist + rounding_margin(&[&ch]);
+    let slabs = Slabs::of(b, slack);
+    let mut seen = vec![0usize; nb];
     let mut sum = 0.0;
     let mut ts: Vec<f64> = Vec::new();
     for i in 0..na {
@@ -204,12 +284,20 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
             continue; // an edge outside b's box lies outside b
         }
         let (lo, hi) = ([p0[0].min(p1[0]), p0[1].min(p1[1])], [p0[0].max(p1[0]), p0[1].max(p1[1])]);
-        for (c, cb) in ch.boxes.iter().enumerate() {
-            if !near(cb, lo, hi, slack) {
-                continue; // (a vertex within tol of the edge, or an edge that meets it, is near)
-            }
-            for e in ch.edges(c) {
+        // b's edges that come near this one: a vertex within tol of it, or an edge that meets
+        // it, has its box within `slack` of this edge's (each edge once: `seen`)
+        let (k0, k1) = slabs.range(lo[1] - slack, hi[1] + slack).unwrap_or((1, 0));
+        for k in k0..=k1 {
+            for &e in slabs.slab_edges(k) {
+                let e = e as usize;
+                if seen[e] == i + 1 {
+                    continue;
+                }
+                seen[e] = i + 1;
                 let (c, dd) = (b[e], b[(e + 1) % nb]);
+                if !near(&BBox { min: [c[0].min(dd[0]), c[1].min(dd[1])], max: [c[0].max(dd[0]), c[1].max(dd[1])] }, lo, hi, slack) {
+                    continue;
+                }
                 // parameters along p0->p1 of b's vertices that lie on it, and of proper crossings
                 for v in [c, dd] {
                     let (dist, t) = point_segment_distance(v, p0, p1);
@@ -233,10 +321,10 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
             }
             let tm = 0.5 * (t0 + t1);
             let mid = [p0[0] + tm * d[0], p0[1] + tm * d[1]];
-            let inside = match locate_in(mid, b, &ch, tol, slack) {
+            let inside = match locate_in(mid, b, &slabs, tol) {
                 Location::Inside => true,
                 Location::Outside => false,
-                Location::Boundary => keep_shared && shared_same_direction(mid, d, b, &ch, tol, slack),
+                Location::Boundary => keep_shared && shared_same_direction(mid, d, b, &slabs, tol),
             };
             if inside {
                 let (x0, y0) = (p0[0] + t0 * d[0], p0[1] + t0 * d[1]);
@@ -249,17 +337,15 @@ fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
 }
 
 /// Whether the first edge of `b` (in order) within `tol` of `mid` runs the way `d` does.
-fn shared_same_direction(mid: Pt, d: Pt, b: &[Pt], ch: &Chunks, tol: Tolerance, slack: f64) -> bool {
+fn shared_same_direction(mid: Pt, d: Pt, b: &[Pt], slabs: &Slabs, tol: Tolerance) -> bool {
     let n = b.len();
-    for (c, cb) in ch.boxes.iter().enumerate() {
-        if !near(cb, mid, mid, slack) {
+    for &e in slabs.near(mid[1]) {
+        let (c, dd) = (b[e as usize], b[(e as usize + 1) % n]);
+        if c[0].min(dd[0]) - slabs.slack > mid[0] || c[0].max(dd[0]) + slabs.slack < mid[0] {
             continue;
         }
-        for e in ch.edges(c) {
-            let (c, dd) = (b[e], b[(e + 1) % n]);
-            if point_segment_distance(mid, c, dd).0 <= tol.dist {
-                return dot(sub(dd, c), d) > 0.0;
-            }
+        if point_segment_distance(mid, c, dd).0 <= tol.dist {
+            return dot(sub(dd, c), d) > 0.0;
         }
     }
     false

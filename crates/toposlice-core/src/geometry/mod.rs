@@ -589,6 +589,7 @@ mod area;
 mod sdf;
 mod segtree;
 pub use area::{boundary_distance, box_distance, centroid, intersection_area};
+pub(crate) use area::Slabs;
 pub use sdf::signed_distance_grid;
 
 #[cfg(test)]
