@@ -1,6 +1,9 @@
 //! Signed distance to the region of a slice, sampled on a grid (the morph's fields).
 
-use super::segtree::SegmentTree;
+use super::segtree::{SegmentTree, ROUNDING_MARGIN};
+
+/// Nodes per side of the blocks whose candidate segments are gathered at once.
+const BLOCK: usize = 4;
 use super::*;
 
 /// Signed distance to a region bounded by polygons, sampled on a rectilinear grid.
@@ -23,20 +26,69 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
     if segs.is_empty() {
         return vec![f64::NEG_INFINITY; nx * ny];
     }
-    // the distances: a nearest-segment query in a bounding-volume tree of the segments for
-    // each node, started from the nearest segment of the node before it in its column (its
-    // distance bounds this node's from the start, so that only the boxes nearer than that are
-    // opened: the segments within about a grid step of the nearest)
+    // the distances, by blocks of nodes: the segment nearest the block's centre bounds every
+    // node's distance (by its farthest corner: the distance to a segment is convex), so only
+    // the segments within that bound of the block (the tree's leaves near it, with a margin
+    // far above rounding) can be nearest to one of its nodes; each node's distance is the
+    // least over those, the same value as over every segment
     let tree = SegmentTree::new(&segs);
+    let scale = segs.iter().fold(1.0f64, |m, (a, b)| m.max(a[0].abs()).max(a[1].abs()).max(b[0].abs()).max(b[1].abs()));
+    let scale = xs.iter().chain(ys).fold(scale, |m, v| m.max(v.abs()));
+    let margin = 1e-9 * scale;
     let mut near = 0usize;
     let mut stack: Vec<u32> = Vec::new();
-    for i in 0..nx {
-        let x = xs[i];
-        for j in 0..ny {
-            let p = [x, ys[j]];
-            let (best, k) = tree.nearest(p, near, &mut stack);
+    let (mut ax, mut ay, mut ex, mut ey, mut l2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut cand: Vec<usize> = Vec::new();
+    for bi in (0..nx).step_by(BLOCK) {
+        let i1 = (bi + BLOCK).min(nx);
+        for bj in (0..ny).step_by(BLOCK) {
+            let j1 = (bj + BLOCK).min(ny);
+            let (lo, hi) = ([xs[bi], ys[bj]], [xs[i1 - 1], ys[j1 - 1]]);
+            let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+            let (_, k) = tree.nearest(centre, near, &mut stack);
             near = k;
-            out[i * ny + j] = best.sqrt();
+            let (a, b) = segs[k];
+            let u = [lo, [lo[0], hi[1]], [hi[0], lo[1]], hi].iter().map(|&c| point_segment_distance_squared(c, a, b)).fold(0.0f64, f64::max).sqrt();
+            let bound = (u * (1.0 + ROUNDING_MARGIN) + margin).powi(2);
+            ax.clear();
+            ay.clear();
+            ex.clear();
+            ey.clear();
+            l2.clear();
+            // (the leaves' segments whose own boxes lie within the bound)
+            cand.clear();
+            tree.near_box(lo, hi, bound, &mut stack, |k| cand.push(k));
+            for &k in &cand {
+                let (a, b) = segs[k];
+                let dx = (a[0].min(b[0]) - hi[0]).max(lo[0] - a[0].max(b[0])).max(0.0);
+                let dy = (a[1].min(b[1]) - hi[1]).max(lo[1] - a[1].max(b[1])).max(0.0);
+                if dx * dx + dy * dy > bound {
+                    continue;
+                }
+                let e = [b[0] - a[0], b[1] - a[1]];
+                ax.push(a[0]);
+                ay.push(a[1]);
+                ex.push(e[0]);
+                ey.push(e[1]);
+                l2.push(e[0] * e[0] + e[1] * e[1]);
+            }
+            for i in bi..i1 {
+                let x = xs[i];
+                for j in bj..j1 {
+                    let y = ys[j];
+                    let mut best = f64::INFINITY;
+                    // point_segment_distance_squared, operation for operation
+                    for c in 0..ax.len() {
+                        let (px, py) = (x - ax[c], y - ay[c]);
+                        let t = if l2[c] > 0.0 { ((px * ex[c] + py * ey[c]) / l2[c]).clamp(0.0, 1.0) } else { 0.0 };
+                        let (qx, qy) = (ax[c] + t * ex[c], ay[c] + t * ey[c]);
+                        let (dx, dy) = (x - qx, y - qy);
+                        let d = dx * dx + dy * dy;
+                        best = if d < best { d } else { best };
+                    }
+                    out[i * ny + j] = best.sqrt();
+                }
+            }
         }
     }
     // even-odd inside test by scanlines along y for each grid column x
@@ -94,6 +146,37 @@ mod tests {
                 assert_eq!(g.abs(), want, "node ({x}, {y})");
                 let crossings = segs.iter().filter(|&&(a, b)| (a[0] <= x) != (b[0] <= x) && a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]) < y).count();
                 assert_eq!(g > 0.0, crossings % 2 == 1, "node ({x}, {y})");
+            }
+        }
+        // random jagged polygons on uneven grids (blocks cut at the grid's edges): every
+        // distance is still the least over every segment, bit for bit
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..12 {
+            let n = 3 + (rnd() * 90.0) as usize;
+            let (cx, cy, r) = (rnd() * 10.0 - 5.0, rnd() * 10.0 - 5.0, 0.5 + rnd() * 6.0);
+            let poly: Vec<Pt> = (0..n)
+                .map(|k| {
+                    let t = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let rr = r * (0.3 + 0.7 * rnd());
+                    [cx + rr * t.cos(), cy + rr * t.sin()]
+                })
+                .collect();
+            let mut xs: Vec<f64> = (0..(5 + (rnd() * 40.0) as usize)).map(|_| rnd() * 24.0 - 12.0).collect();
+            let mut ys: Vec<f64> = (0..(5 + (rnd() * 40.0) as usize)).map(|_| rnd() * 24.0 - 12.0).collect();
+            xs.sort_by(f64::total_cmp);
+            ys.sort_by(f64::total_cmp);
+            let got = signed_distance_grid(&[&poly], &xs, &ys);
+            for (i, &x) in xs.iter().enumerate() {
+                for (j, &y) in ys.iter().enumerate() {
+                    let want = (0..n).map(|k| point_segment_distance_squared([x, y], poly[k], poly[(k + 1) % n])).fold(f64::INFINITY, f64::min).sqrt();
+                    assert_eq!(got[i * ys.len() + j].abs(), want, "node ({x}, {y}) of a {n}-gon");
+                }
             }
         }
         // no segment: outside everywhere

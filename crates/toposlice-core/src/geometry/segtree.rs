@@ -103,6 +103,35 @@ impl<'a> SegmentTree<'a> {
         });
     }
 
+    /// Calls `f(k)` for every segment `k` of the leaves whose boxes lie within `bound`
+    /// (squared) of the box `lo .. hi` (every segment within that distance of it, and some
+    /// others).
+    pub(crate) fn near_box(&self, lo: Pt, hi: Pt, bound: f64, stack: &mut Vec<u32>, mut f: impl FnMut(usize)) {
+        let gap = |node: usize| {
+            let dx = (self.lo[node][0] - hi[0]).max(lo[0] - self.hi[node][0]).max(0.0);
+            let dy = (self.lo[node][1] - hi[1]).max(lo[1] - self.hi[node][1]).max(0.0);
+            dx * dx + dy * dy
+        };
+        stack.clear();
+        stack.push(0);
+        while let Some(node) = stack.pop() {
+            let node = node as usize;
+            if gap(node) > bound {
+                continue;
+            }
+            let (s, n) = self.leaf[node];
+            if n > 0 {
+                for &k in &self.order[s as usize..(s + n) as usize] {
+                    f(k as usize);
+                }
+                continue;
+            }
+            let l = self.left[node];
+            stack.push(l + 1);
+            stack.push(l);
+        }
+    }
+
     /// Visits every segment within `bound` (squared) of `p`, nearer boxes first; `visit(k, d)`
     /// returns the bound from then on (it may shrink it).
     fn search(&self, p: Pt, mut bound: f64, stack: &mut Vec<u32>, mut visit: impl FnMut(usize, f64) -> f64) {
