@@ -75,11 +75,26 @@ impl<'a> Grid<'a> {
         if m * n <= 4_000_000 {
             let mut cp = take(&SPARE_F64, (m + 1) * stride, 0.0);
             let mut cq = take(&SPARE_F64, (m + 1) * stride, 0.0);
+            // Q by coordinate, closed (q[n] = q[0]): the rows below are straight loops over
+            // arrays, which the compiler runs several spans at a time ([`tri_area`]'s
+            // arithmetic, operation for operation)
+            let coord = |k: usize| -> Vec<f64> { (0..=n).map(|t| q[t % n][k]).collect() };
+            let (qx, qy, qz) = (coord(0), coord(1), coord(2));
             for i in 0..m {
                 let row = i * stride;
+                let (a, b) = (p[i], p[(i + 1) % m]);
+                let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                let (rp, rq) = (&mut cp[row..row + n], &mut cq[row..row + n]);
+                let (x0, y0, z0) = (&qx[..n], &qy[..n], &qz[..n]);
+                let (x1, y1, z1) = (&qx[1..=n], &qy[1..=n], &qz[1..=n]);
                 for t in 0..n {
-                    cp[row + t] = tri_area(p[i], p[(i + 1) % m], q[t]);
-                    cq[row + t] = tri_area(p[i], q[t], q[(t + 1) % n]);
+                    // tri_area(a, b, q[t]) and tri_area(a, q[t], q[t + 1])
+                    let v = [x0[t] - a[0], y0[t] - a[1], z0[t] - a[2]];
+                    let w = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+                    rp[t] = 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+                    let v2 = [x1[t] - a[0], y1[t] - a[1], z1[t] - a[2]];
+                    let w2 = [v[1] * v2[2] - v[2] * v2[1], v[2] * v2[0] - v[0] * v2[2], v[0] * v2[1] - v[1] * v2[0]];
+                    rq[t] = 0.5 * (w2[0] * w2[0] + w2[1] * w2[1] + w2[2] * w2[2]).sqrt();
                 }
                 cp.copy_within(row..row + n, row + n);
                 cq.copy_within(row..row + n, row + n);
