@@ -17,41 +17,53 @@ fn at_least_three(n: usize, m: usize) -> PyResult<()> {
     Ok(())
 }
 
-/// tile(lower, z_lower, upper, z_upper) -> (area, faces as list of [a, b, c])
+/// tile(lower, z_lower, upper, z_upper) -> (area, faces (F, 3) int64)
 ///
 /// The minimal-area band of triangles between two contours (Fuchs, Kedem, Uselton), with
 /// vertex indices into [lower..., upper...].
 #[pyfunction]
-pub fn tile(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, z_lower: f64, upper: numpy::PyReadonlyArray2<'_, f64>, z_upper: f64) -> PyResult<(f64, Vec<[usize; 3]>)> {
+pub fn tile<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>, z_lower: f64, upper: numpy::PyReadonlyArray2<'_, f64>, z_upper: f64)
+                 -> PyResult<(f64, Bound<'py, numpy::PyArray2<i64>>)> {
     let (p, q) = (points_of(&lower)?, points_of(&upper)?);
     at_least_three(p.len(), q.len())?;
-    guarded(py, move || {
+    let (cost, faces) = guarded(py, move || {
         let (cost, j, moves) = toposlice_core::tiling::optimal_tiling(&p, z_lower, &q, z_upper);
         Ok((cost, toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves)))
-    })
+    })?;
+    Ok((cost, face_array(py, faces)?))
+}
+
+/// Faces as an (F, 3) int64 array.
+fn face_array<'py>(py: Python<'py>, faces: Vec<[usize; 3]>) -> PyResult<Bound<'py, numpy::PyArray2<i64>>> {
+    let n = faces.len();
+    array2(py, faces.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), n, 3)
 }
 
 /// tile3(lower, upper) -> (area, faces): as `tile` for closed 3D polylines ((m, 3), (n, 3)).
 #[pyfunction]
-pub fn tile3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<(f64, Vec<[usize; 3]>)> {
+pub fn tile3<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>)
+                  -> PyResult<(f64, Bound<'py, numpy::PyArray2<i64>>)> {
     let (p, q) = (points3_of(&lower)?, points3_of(&upper)?);
     at_least_three(p.len(), q.len())?;
-    guarded(py, move || {
+    let (cost, faces) = guarded(py, move || {
         let (cost, j, moves) = toposlice_core::tiling::optimal_tiling_3d(&p, &q);
         Ok((cost, toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves)))
-    })
+    })?;
+    Ok((cost, face_array(py, faces)?))
 }
 
 /// stitch3(lower, upper) -> faces: a fast band between two loops that run close to each other
 /// (arc-length parametric tiling), faces as `tile3` gives them.
 #[pyfunction]
-pub fn stitch3(py: Python<'_>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[usize; 3]>> {
+pub fn stitch3<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>, upper: numpy::PyReadonlyArray2<'_, f64>)
+                   -> PyResult<Bound<'py, numpy::PyArray2<i64>>> {
     let (p, q) = (points3_of(&lower)?, points3_of(&upper)?);
     at_least_three(p.len(), q.len())?;
-    guarded(py, move || {
+    let faces = guarded(py, move || {
         let (j, moves) = toposlice_core::tiling::parametric_tiling_3d(&p, &q);
         Ok(toposlice_core::tiling::tiling_faces(p.len(), q.len(), j, &moves))
-    })
+    })?;
+    face_array(py, faces)
 }
 
 /// self_intersections(vertices (V, 3), faces (F, 3), limit, active=None) -> list of (i, j)

@@ -255,7 +255,7 @@ def _band(b: _Builder, lo: list, up: list, how: str = "area", ways=(), kind: str
         faces = _core.stitch3(lo_xyz, up_xyz)
     else:
         faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
-    b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
+    b.faces.push(np.asarray(lo + up, dtype=np.int64)[faces])
     b.part(kind, start, ways)
     return True
 
@@ -417,7 +417,7 @@ def _tile_bands(b: _Builder, jobs) -> None:
     results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
     for (lo, up, _, _, ways), faces in zip(jobs, results):
         start = len(b.faces)
-        b.faces.push(np.asarray(lo + up, dtype=np.int64)[np.asarray(faces, dtype=np.int64)])
+        b.faces.push(np.asarray(lo + up, dtype=np.int64)[faces])
         b.part("band", start, ways)
 
 
