@@ -73,20 +73,22 @@ impl<'a> Grid<'a> {
         let stride = 2 * n + 1;
         let mut g = Grid { p, q, cost_p: Vec::new(), cost_q: Vec::new(), stride };
         if m * n <= 4_000_000 {
-            let mut cp = take(&SPARE_F64, (m + 1) * stride, 0.0);
-            let mut cq = take(&SPARE_F64, (m + 1) * stride, 0.0);
+            // (every entry is written: the buffers are filled row by row, not cleared first)
+            let mut cp = take(&SPARE_F64, 0, 0.0);
+            let mut cq = take(&SPARE_F64, 0, 0.0);
+            cp.reserve((m + 1) * stride);
+            cq.reserve((m + 1) * stride);
+            let (mut rp, mut rq) = (vec![0.0f64; n], vec![0.0f64; n]);
             // Q by coordinate, closed (q[n] = q[0]): the rows below are straight loops over
             // arrays, which the compiler runs several spans at a time ([`tri_area`]'s
             // arithmetic, operation for operation)
             let coord = |k: usize| -> Vec<f64> { (0..=n).map(|t| q[t % n][k]).collect() };
             let (qx, qy, qz) = (coord(0), coord(1), coord(2));
+            let (x0, y0, z0) = (&qx[..n], &qy[..n], &qz[..n]);
+            let (x1, y1, z1) = (&qx[1..=n], &qy[1..=n], &qz[1..=n]);
             for i in 0..m {
-                let row = i * stride;
                 let (a, b) = (p[i], p[(i + 1) % m]);
                 let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                let (rp, rq) = (&mut cp[row..row + n], &mut cq[row..row + n]);
-                let (x0, y0, z0) = (&qx[..n], &qy[..n], &qz[..n]);
-                let (x1, y1, z1) = (&qx[1..=n], &qy[1..=n], &qz[1..=n]);
                 for t in 0..n {
                     // tri_area(a, b, q[t]) and tri_area(a, q[t], q[t + 1])
                     let v = [x0[t] - a[0], y0[t] - a[1], z0[t] - a[2]];
@@ -96,13 +98,14 @@ impl<'a> Grid<'a> {
                     let w2 = [v[1] * v2[2] - v[2] * v2[1], v[2] * v2[0] - v[0] * v2[2], v[0] * v2[1] - v[1] * v2[0]];
                     rq[t] = 0.5 * (w2[0] * w2[0] + w2[1] * w2[1] + w2[2] * w2[2]).sqrt();
                 }
-                cp.copy_within(row..row + n, row + n);
-                cq.copy_within(row..row + n, row + n);
-                cp[row + 2 * n] = cp[row];
-                cq[row + 2 * n] = cq[row];
+                for (c, r) in [(&mut cp, &rp), (&mut cq, &rq)] {
+                    c.extend_from_slice(r);
+                    c.extend_from_slice(r);
+                    c.push(r[0]);
+                }
             }
-            cp.copy_within(0..stride, m * stride);
-            cq.copy_within(0..stride, m * stride);
+            cp.extend_from_within(0..stride);
+            cq.extend_from_within(0..stride);
             g.cost_p = cp;
             g.cost_q = cq;
         }
