@@ -309,8 +309,9 @@ def test_core_morph_rejects_bad_arguments_with_typed_errors():
     c = circle(0, 0, 1)
     with pytest.raises(OutOfRangeError, match="extractor"):
         morph_part([c], None, 0.0, 1.0, dome=True, extractor="marching")
-    with pytest.raises(OutOfRangeError, match="distinct"):
-        morph_part([c], None, 1.0, 1.0, dome=True)
+    with pytest.raises(OutOfRangeError, match="finite"):
+        morph_part([c], None, 1.0, float("inf"), dome=True)
+    assert morph_part([c], None, 1.0, 1.0, dome=True) is None  # no height to build in
     with pytest.raises(OutOfRangeError, match="blend"):
         _core.morph_part(c, [0, len(c)], [1.0], c, [0, len(c)], [1.0], 0.0, 1.0, blend="cubic")
     with pytest.raises(OutOfRangeError, match="signed area"):

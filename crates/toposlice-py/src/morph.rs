@@ -42,7 +42,7 @@ type Neighbours<'py> = (numpy::PyReadonlyArray2<'py, f64>, Vec<usize>, f64, nump
 /// The morph part of one component (`toposlice.mesh.morph.morph_part`): `blend` one of
 /// "dome", "linear", "hermite"; `neighbours` (before points, offsets, h_before, after points,
 /// offsets, h_after) for the Hermite blend; the areas are the contours' signed areas. None
-/// when the part has not the asked topology.
+/// when the part has not the asked topology (or the heights are equal).
 #[pyfunction]
 #[pyo3(signature = (lower, lower_offsets, lower_areas, upper, upper_offsets, upper_areas, z0, z1, *, blend, neighbours=None,
                     extractor="auto", resolution=64, max_levels=10, max_nodes=2_000_000, void=false, onto=false))]
@@ -61,8 +61,11 @@ pub fn morph_part<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>,
         "tetrahedra" => Extractor::Tetrahedra,
         other => return Err(allowed("extractor", other, &EXTRACTORS)),
     };
-    if !(z0.is_finite() && z1.is_finite()) || z0 == z1 {
-        return Err(out_of_range(format!("the morph needs two distinct finite heights (got {z0} and {z1})")));
+    if !(z0.is_finite() && z1.is_finite()) {
+        return Err(out_of_range(format!("the morph's heights must be finite (got {z0} and {z1})")));
+    }
+    if z0 == z1 {
+        return Ok(None); // no height to build in
     }
     if resolution == 0 || max_levels < 3 {
         return Err(out_of_range(format!("resolution must be at least 1 and max_levels at least 3 (got {resolution}, {max_levels})")));

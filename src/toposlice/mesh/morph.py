@@ -142,7 +142,7 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     Raises
     ------
     OutOfRangeError
-        An unknown ``extractor``, or ``z0 == z1``.
+        An unknown ``extractor``, or a height that is not finite (equal heights give None).
 
     Notes
     -----
