@@ -626,14 +626,19 @@ mod tests {
 
     #[test]
     fn pairwise_sum_is_numpys_order() {
-        // the blocks of eight and the split at 128 change the rounding: a sum whose terms
-        // cancel shows it
-        let a: Vec<f64> = (0..1000).map(|k| if k % 3 == 0 { 1e16 } else { -0.5e16 + 1.0 + k as f64 * 1e-3 }).collect();
-        let seq: f64 = a.iter().sum();
-        let pw = pairwise_sum(&a);
-        assert!(pw.is_finite() && seq.is_finite());
-        assert_eq!(pairwise_sum(&a[..5]), a[..5].iter().sum::<f64>());
+        // eight partial sums: 1e16 meets -1e16 in its own lane, the ones are kept (numpy's
+        // np.sum gives 7.0 here; a running sum loses every one of them against 1e16)
+        let mut a = vec![1e16, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1e16];
+        a.extend([0.0; 7]);
+        assert_eq!(pairwise_sum(&a), 7.0);
+        assert_eq!(a.iter().fold(0.0, |s, x| s + x), 0.0);
+        // fewer than eight: in order
+        assert_eq!(pairwise_sum(&[1e16, 1.0, -1e16]), 0.0);
         assert_eq!(pairwise_sum(&[]), 0.0);
+        // past 128: split in two at a multiple of eight, each half summed alone
+        let b: Vec<f64> = (0..300).map(|k| (k as f64).sin() * 1e3).collect();
+        let (h, _) = b.split_at(144);
+        assert_eq!(pairwise_sum(&b), pairwise_sum(h) + pairwise_sum(&b[144..]));
     }
 
     #[test]
