@@ -48,6 +48,13 @@ fn give<T>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, v: Vec<T
     }
 }
 
+/// The smaller of two costs (finite, never -0: sums of areas), without `f64::min`'s handling of
+/// NaN, which lengthens the row scan's chain of dependent steps.
+#[inline(always)]
+fn least(x: f64, y: f64) -> f64 {
+    if y < x { y } else { x }
+}
+
 fn tri_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
@@ -225,7 +232,7 @@ impl<'a> Grid<'a> {
                 let cost = &self.cost_q[at..at + (b - a)];
                 if i > 0 {
                     for ((x, &c), &d) in cells.iter_mut().zip(cost).zip(&below[1..]) {
-                        left = (left + c).min(d);
+                        left = least(left + c, d);
                         *x = left;
                     }
                 } else {
@@ -321,7 +328,7 @@ impl Grid<'_> {
                 let cost = &self.cost_q[at..at + (b - a)];
                 let mut left = row[0];
                 for (x, &c) in row[1..].iter_mut().zip(cost) {
-                    left = (left + c).min(*x);
+                    left = least(left + c, *x);
                     *x = left;
                 }
             }
