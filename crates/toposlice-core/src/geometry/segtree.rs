@@ -7,6 +7,14 @@ use super::*;
 /// searched: far above rounding, so that no segment at the least distance is passed over.
 pub(crate) const ROUNDING_MARGIN: f64 = 1e-9;
 
+/// `f64::max` by a comparison (without its NaN handling, in the searches' inner loops): the
+/// same value unless `b` alone is NaN, which cannot happen here (a point that is not finite
+/// makes both of a box's gaps NaN, and both then give 0, as `f64::max` does).
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
 /// Leaves of a [`SegmentTree`] hold at most this many segments.
 const LEAF_SEGMENTS: usize = 4;
 
@@ -72,8 +80,8 @@ impl<'a> SegmentTree<'a> {
     /// The squared distance from `p` to its box (0 inside).
     #[inline]
     fn box_distance_squared(&self, node: usize, p: Pt) -> f64 {
-        let dx = (self.lo[node][0] - p[0]).max(p[0] - self.hi[node][0]).max(0.0);
-        let dy = (self.lo[node][1] - p[1]).max(p[1] - self.hi[node][1]).max(0.0);
+        let dx = larger(larger(self.lo[node][0] - p[0], p[0] - self.hi[node][0]), 0.0);
+        let dy = larger(larger(self.lo[node][1] - p[1], p[1] - self.hi[node][1]), 0.0);
         dx * dx + dy * dy
     }
 
@@ -108,8 +116,8 @@ impl<'a> SegmentTree<'a> {
     /// others).
     pub(crate) fn near_box(&self, lo: Pt, hi: Pt, bound: f64, stack: &mut Vec<u32>, mut f: impl FnMut(usize)) {
         let gap = |node: usize| {
-            let dx = (self.lo[node][0] - hi[0]).max(lo[0] - self.hi[node][0]).max(0.0);
-            let dy = (self.lo[node][1] - hi[1]).max(lo[1] - self.hi[node][1]).max(0.0);
+            let dx = larger(larger(self.lo[node][0] - hi[0], lo[0] - self.hi[node][0]), 0.0);
+            let dy = larger(larger(self.lo[node][1] - hi[1], lo[1] - self.hi[node][1]), 0.0);
             dx * dx + dy * dy
         };
         stack.clear();
