@@ -265,90 +265,40 @@ def marching_tetrahedra_reference(phi: np.ndarray, xs, ys, zs):
 def morph_part_reference(lower, upper, z0, z1, *, dome=False, neighbours=None, extractor="auto",
                          resolution=64, max_levels=10, max_nodes=2_000_000):
     """``toposlice.mesh.morph.morph_part`` for a dome, the straight or the Hermite morph, in
-    numpy (what the core's ``morph::morph_part`` replaced, operation for operation)."""
-    from toposlice.geometry.predicates import TOLERANCES, mean_width, signed_area
-    from toposlice.mesh.morph import EXTRACTORS, _checked, _field
+    numpy (what the core's ``morph::morph_part`` replaced, operation for operation; the grid,
+    the junction's levels and the extraction are the package's numpy helpers, which its aligned
+    and corridor variants still use)."""
+    from toposlice.geometry.predicates import TOLERANCES
+    from toposlice.mesh.morph import _field, hermite_levels, junction_levels, level_count, numpy_extract, numpy_grid
 
     lower = [np.asarray(c, dtype=np.float64) for c in lower]
     upper = [np.asarray(c, dtype=np.float64) for c in (upper or [])]
     allc = lower + upper
-    pts = np.vstack(allc)
-    lo, hi = pts.min(0), pts.max(0)
-    extent = float((hi - lo).max())
-    if not np.isfinite(extent) or extent <= 0:
+    grid = numpy_grid(allc, resolution, max_nodes)
+    if grid is None:
         return None
-    edges = np.concatenate([np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1) for c in allc])
-    step = max(extent / resolution, float(np.median(edges)))
-    pad = 3 * step
-    lo, hi = lo - pad, hi + pad
-    axes = []
-    for d in range(2):
-        ax = [np.arange(lo[d], hi[d] + step, step)]
-        for c in allc:
-            width = mean_width(c)
-            if width < 3 * step:
-                c_lo, c_hi = c[:, d].min(), c[:, d].max()
-                n_l = int(min(48, np.ceil((c_hi - c_lo) / max(width / 3, 1e-12 * extent)) + 1))
-                ax.append(np.linspace(c_lo, c_hi, max(n_l, 5)))
-        ax = np.unique(np.concatenate(ax))
-        keep = np.concatenate([[True], np.diff(ax) > TOLERANCES.level_rel * extent])
-        axes.append(ax[keep])
-    xs, ys = axes
-    if len(xs) * len(ys) > max_nodes:
-        return None
+    xs, ys, step = grid
 
     def field(cs):
         return _field(cs, xs, ys)
 
     dA = field(lower)
     H = abs(z1 - z0)
-    K = int(np.clip(np.ceil(H / step), 3, max_levels))
-
-    def r_min(cs):
-        return min(0.5 * np.sqrt(abs(signed_area(c)) / np.pi) for c in cs)
-
-    mid = (np.arange(K) + 0.5) / K
+    K = level_count(H, step, max_levels)
     if dome:
         r = float(dA.max())
         if r <= 0:
             return None
-        ts = np.concatenate([[0.2 / K], mid])
+        ts = np.concatenate([[0.2 / K], (np.arange(K) + 0.5) / K])
         levels = [dA - r * t * t for t in ts]
         levels.append(np.minimum(dA - r, -TOLERANCES.dome_close_rel * r))
         ts = np.append(ts, 1.0)
     else:
         dB = field(upper)
-        e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
-        e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
-        ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
-        if neighbours is not None:
-            before, h_before, after, h_after = neighbours
-            chord = dB - dA
-            mA = 0.5 * (chord + (dA - field(before)) * (H / h_before)) if before else chord
-            mB = 0.5 * (chord + (field(after) - dB) * (H / h_after)) if after else chord
-            mA = chord + np.clip(mA - chord, -H, H)
-            mB = chord + np.clip(mB - chord, -H, H)
-            levels = []
-            for t in ts:
-                t2, t3 = t * t, t * t * t
-                levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
-        else:
-            levels = [(1 - t) * dA + t * dB for t in ts]
-    phi = np.stack(levels, axis=2)
-    delta = TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
-    phi = np.where(np.abs(phi) < delta, -delta, phi)
-    zs = z0 + ts * (z1 - z0)
-    for extract in (EXTRACTORS.values() if extractor == "auto" else (EXTRACTORS[extractor],)):
-        v, f = extract(phi, xs, ys, ts)
-        if len(f) == 0:
-            continue
-        v[:, 2] = z0 + v[:, 2] * (z1 - z0)
-        if z1 < z0:
-            f = f[:, ::-1]
-        res = _checked(v, f, zs, lower, upper, dome)
-        if res is not None:
-            return res
-    return None
+        ts = junction_levels(lower, upper, dA, dB, K)
+        levels = hermite_levels(ts, dA, dB, neighbours, H, field) if neighbours is not None else \
+            [(1 - t) * dA + t * dB for t in ts]
+    return numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extractor, dome)
 
 
 def onto_contours_reference(v, f, loops):

@@ -198,6 +198,44 @@ def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, o
     lower = [np.asarray(c, dtype=np.float64) for c in lower]
     upper = [np.asarray(c, dtype=np.float64) for c in upper]
     allc = lower + upper
+    grid = numpy_grid(allc, resolution, max_nodes)
+    if grid is None:
+        return None
+    xs, ys, step = grid
+
+    def field(cs, shift=(0.0, 0.0)):
+        return _field(cs, xs, ys, shift)
+
+    dA, dB = field(lower), field(upper)
+    H = abs(z1 - z0)
+    ts = junction_levels(lower, upper, dA, dB, level_count(H, step, max_levels))
+    if align == "parts":
+        levels = _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field)
+        if levels is None:
+            return None
+    elif align:
+        def cen(cs):
+            w = np.array([signed_area(c) for c in cs])
+            cc = np.array([c.mean(axis=0) for c in cs])
+            return (w[:, None] * cc).sum(0) / w.sum() if abs(w.sum()) > 0 else cc.mean(0)
+
+        delta = cen(upper) - cen(lower)
+        levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
+    elif neighbours is not None:
+        levels = hermite_levels(ts, dA, dB, neighbours, H, field)
+    else:
+        levels = [(1 - t) * dA + t * dB for t in ts]
+    if openings:
+        levels = _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field)
+        if levels is None:
+            return None
+    return numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extractor, False)
+
+
+def numpy_grid(allc, resolution: int, max_nodes: int):
+    """The morph's grid over the contours ``allc`` (see :func:`morph_part`): ``(xs, ys, step)``,
+    or None for contours of no extent or a grid of more than ``max_nodes`` nodes (the numpy
+    arithmetic that the core's ``morph::axes`` follows)."""
     pts = np.vstack(allc)
     lo, hi = pts.min(0), pts.max(0)
     extent = float((hi - lo).max())
@@ -222,59 +260,54 @@ def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, o
         keep = np.concatenate([[True], np.diff(ax) > TOLERANCES.level_rel * extent])
         axes.append(ax[keep])
     xs, ys = axes
-    nx, ny = len(xs), len(ys)
-    if nx * ny > max_nodes:
+    if len(xs) * len(ys) > max_nodes:
         return None
+    return xs, ys, step
 
-    def field(cs, shift=(0.0, 0.0)):
-        return _field(cs, xs, ys, shift)
 
-    dA = field(lower)
-    H = abs(z1 - z0)
-    K = int(np.clip(np.ceil(H / step), 3, max_levels))
-    # levels: the first and the last close to the slices (thin stitching bands, and what the
-    # morph joins or splits happens between levels, not before the first); close enough that
-    # the smallest contour of each side keeps its shape there against the other side's field
+def level_count(H: float, step: float, max_levels: int) -> int:
+    """How many levels between two slices ``H`` apart on a grid of ``step``: one a step, from 3
+    to ``max_levels``."""
+    return int(np.clip(np.ceil(H / step), 3, max_levels))
+
+
+def junction_levels(lower, upper, dA, dB, K: int) -> np.ndarray:
+    """The heights ``t`` of a junction's ``K + 2`` levels: the first and the last close to the
+    slices (thin stitching bands, and what the morph joins or splits happens between levels,
+    not before the first), close enough that the smallest contour of each side keeps its shape
+    there against the other side's field; the others at ``(k + 1/2) / K``."""
     def r_min(cs):
         return min(0.5 * np.sqrt(abs(signed_area(c)) / np.pi) for c in cs)
 
     mid = (np.arange(K) + 0.5) / K
-    dB = field(upper)
     e_lo = min(0.2 / K, 0.25 * r_min(lower) / (r_min(lower) + float(np.abs(dB).max())))
     e_hi = min(0.2 / K, 0.25 * r_min(upper) / (r_min(upper) + float(np.abs(dA).max())))
-    ts = np.concatenate([[e_lo], mid, [1 - e_hi]])
-    if align == "parts":
-        levels = _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field)
-        if levels is None:
-            return None
-    elif align:
-        def cen(cs):
-            w = np.array([signed_area(c) for c in cs])
-            cc = np.array([c.mean(axis=0) for c in cs])
-            return (w[:, None] * cc).sum(0) / w.sum() if abs(w.sum()) > 0 else cc.mean(0)
+    return np.concatenate([[e_lo], mid, [1 - e_hi]])
 
-        delta = cen(upper) - cen(lower)
-        levels = [(1 - t) * field(lower, t * delta) + t * field(upper, -(1 - t) * delta) for t in ts]
-    elif neighbours is not None:
-        before, h_before, after, h_after = neighbours
-        H0 = abs(z1 - z0)
-        chord = dB - dA  # per unit t
-        mA = 0.5 * (chord + (dA - field(before)) * (H0 / h_before)) if before else chord
-        mB = 0.5 * (chord + (field(after) - dB) * (H0 / h_after)) if after else chord
-        # the bend limited: a slope differs from the chord's by at most one spacing, so the
-        # surface leaves the straight morph by at most about a third of the spacing
-        mA = chord + np.clip(mA - chord, -H0, H0)
-        mB = chord + np.clip(mB - chord, -H0, H0)
-        levels = []
-        for t in ts:
-            t2, t3 = t * t, t * t * t
-            levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
-    else:
-        levels = [(1 - t) * dA + t * dB for t in ts]
-    if openings:
-        levels = _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field)
-        if levels is None:
-            return None
+
+def hermite_levels(ts, dA, dB, neighbours, H: float, field) -> list:
+    """The levels of the cubic Hermite blend (see ``neighbours`` of :func:`morph_part`): the
+    slopes from the neighbouring slices' fields (``field(contours)``), each within ``H`` (the
+    interspace's height) of the chord's."""
+    before, h_before, after, h_after = neighbours
+    chord = dB - dA  # per unit t
+    mA = 0.5 * (chord + (dA - field(before)) * (H / h_before)) if before else chord
+    mB = 0.5 * (chord + (field(after) - dB) * (H / h_after)) if after else chord
+    # the bend limited: a slope differs from the chord's by at most one spacing, so the
+    # surface leaves the straight morph by at most about a third of the spacing
+    mA = chord + np.clip(mA - chord, -H, H)
+    mB = chord + np.clip(mB - chord, -H, H)
+    levels = []
+    for t in ts:
+        t2, t3 = t * t, t * t * t
+        levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
+    return levels
+
+
+def numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extractor: str, dome: bool):
+    """The part from its levels: the zero set kept off the grid nodes, extracted (marching
+    cubes, then tetrahedra for ``"auto"``), mapped from ``t`` to heights and checked
+    (:func:`_checked`); None when no extraction has the asked topology."""
     phi = np.stack(levels, axis=2)
     # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
     # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
@@ -289,7 +322,7 @@ def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, o
         v[:, 2] = z0 + v[:, 2] * (z1 - z0)  # levels were in t
         if z1 < z0:  # levels run downward: the map reversed the orientation
             f = f[:, ::-1]
-        res = _checked(v, f, zs, lower, upper, False)
+        res = _checked(v, f, zs, lower, upper, dome)
         if res is not None:
             return res
     return None
