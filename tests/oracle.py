@@ -302,7 +302,7 @@ def morph_part_reference(lower, upper, z0, z1, *, dome=False, neighbours=None, e
 
 
 def onto_contours_reference(v, f, loops):
-    """``toposlice.mesh.parts._onto_contours`` in numpy (what the core's
+    """``toposlice.mesh.morph.onto_contours`` in numpy (what the core's
     ``morph::onto_contours`` replaced)."""
     from toposlice.geometry.predicates import nearest_on_polygon
 

@@ -274,8 +274,7 @@ def _morph_cases():
 def test_core_morph_equals_the_numpy_reference_bit_for_bit():
     from oracle import morph_part_reference, onto_contours_reference
 
-    from toposlice.mesh.morph import core_part
-    from toposlice.mesh.parts import _onto_contours
+    from toposlice.mesh.morph import core_part, onto_contours
 
     built = 0
     for case in _morph_cases():
@@ -294,7 +293,7 @@ def test_core_morph_equals_the_numpy_reference_bit_for_bit():
             assert [list(x) for x in want[3]] == [list(x) for x in got[3]]
             # the loops moved onto their contours: the core's move is the reference's
             loops = [(lp, c) for lps, cs in ((got[2], case["lower"]), (got[3], case["upper"] or [])) for lp, c in zip(lps, cs)]
-            np.testing.assert_array_equal(_onto_contours(got[0], got[1], loops), onto_contours_reference(got[0], got[1], loops))
+            np.testing.assert_array_equal(onto_contours(got[0], got[1], loops), onto_contours_reference(got[0], got[1], loops))
             # and in the same call, faces turned over for a void
             both = core_part(case["lower"], case["upper"], case["z0"], case["z1"], dome=case.get("dome", False),
                              neighbours=case.get("neighbours"), extractor=extractor, void=True, onto=True)

@@ -157,11 +157,45 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
 
         raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
                               f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
-    if dome or not (align or openings):
+    if _in_core(dome, align, openings):
         return core_part(lower, upper, z0, z1, dome=dome, neighbours=neighbours, extractor=extractor,
                          resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
     return _moved_or_opened(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
                             extractor=extractor, resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
+
+
+def _in_core(dome: bool, align, openings) -> bool:
+    """Whether the core builds the part in one call (a dome, the straight or the Hermite
+    morph), else :func:`_moved_or_opened` (a dome ignores ``align`` and ``openings``)."""
+    return bool(dome or not (align or openings))
+
+
+def placed_part(lower: list, upper: list, z0: float, z1: float, *, dome: bool = False, void: bool = False,
+                align=False, openings=(), neighbours=None, extractor: str = "auto"):
+    """:func:`morph_part` ready to stitch: its faces turned over where its outside is the
+    material (``void``), and the loops traced next to the contours moved onto them (seen from
+    above; the stitches are then upright ribbons, which cannot fold over; see
+    :func:`onto_contours`). ``upper`` is ignored for a dome. None as :func:`morph_part`."""
+    if _in_core(dome, align, openings):  # one core call
+        return core_part(lower, None if dome else upper, z0, z1, dome=dome, neighbours=neighbours,
+                         extractor=extractor, void=void, onto=True)
+    res = morph_part(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours, extractor=extractor)
+    if res is None:
+        return None
+    v, f, lb, ub = res
+    if void:
+        f = f[:, ::-1]
+    return onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lower), (ub, upper)) for lp, xy in zip(lps, xys)]), f, lb, ub
+
+
+def onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
+    """Move each loop's vertices (``(vertex ids, contour (n, 2))``) to their nearest contour
+    points in x and y, except where that would turn a face of the part over (a loop vertex
+    next to a nearly flat face at the slice): those vertices stay (the core's
+    ``morph::onto_contours``; ``tests/oracle.py`` holds the numpy reference it equals)."""
+    loops = [(list(map(int, lp)), np.ascontiguousarray(xy, dtype=np.float64)) for lp, xy in loops]
+    return _core.onto_contours(np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.int64),
+                               [lp for lp, _ in loops], [xy for _, xy in loops])
 
 
 def _packed(cs) -> tuple:
@@ -179,7 +213,7 @@ def core_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bo
               void: bool = False, onto: bool = False):
     """A dome, straight or Hermite morph part (see :func:`morph_part`) in one core call;
     ``void``: the faces turned over (the part bounds a hole); ``onto``: its loops moved onto
-    their contours (``toposlice.mesh.parts._onto_contours``)."""
+    their contours (:func:`onto_contours`)."""
     lp, lo, la = _packed(lower)
     up, uo, ua = _packed([] if dome else (upper or []))
     nb = None

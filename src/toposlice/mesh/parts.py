@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import inside_region, nearest_on_polygon, signed_area, successors
+from ..geometry.predicates import inside_region, signed_area, successors
 from ..io._common import require
 
 class Way(NamedTuple):
@@ -270,27 +270,15 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     """Add a morph part (see :mod:`toposlice.mesh.morph`) stitched to the given contour loops
     (vertex ids in material orientation; ``void``: the part bounds a hole, whose inside is
     not material); False (nothing added) when the morph does not have the asked topology."""
-    from .morph import core_part, morph_part
+    from .morph import placed_part
 
     lo_xy = [b.xyz(lp)[:, :2] for lp in lower_loops]
     up_xy = [b.xyz(lp)[:, :2] for lp in upper_loops]
-    # the loops traced next to the contours move onto them (seen from above): the stitches
-    # are then upright ribbons, which cannot fold over; where the morph's outside is the
-    # material (``void``), its faces turn over
-    if dome or not (align or openings):  # one core call
-        res = core_part(lo_xy, None if dome else up_xy, z0, z1, dome=dome, neighbours=neighbours, extractor=extractor,
-                        void=void, onto=True)
-        if res is None:
-            return False
-        v, f, lb, ub = res
-    else:
-        res = morph_part(lo_xy, up_xy, z0, z1, align=align, openings=openings, neighbours=neighbours, extractor=extractor)
-        if res is None:
-            return False
-        v, f, lb, ub = res
-        if void:
-            f = f[:, ::-1]
-        v = _onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lo_xy), (ub, up_xy)) for lp, xy in zip(lps, xys)])
+    res = placed_part(lo_xy, up_xy, z0, z1, dome=dome, void=void, align=align, openings=openings, neighbours=neighbours,
+                      extractor=extractor)
+    if res is None:
+        return False
+    v, f, lb, ub = res
     ids = np.asarray(b.add(v))
     b.faces.push(ids[f])
     down = z1 < z0  # the part lies below the contours it starts from
@@ -371,16 +359,6 @@ def _neighbours(stack, choices, i: int, lower: list, upper: list):
     h_before = sl[i].z - sl[i - 1].z if i > 0 else 1.0
     h_after = sl[i + 2].z - sl[i + 1].z if i + 2 < len(sl) else 1.0
     return before, h_before, after, h_after
-
-
-def _onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
-    """Move each loop's vertices (``(vertex ids, contour (n, 2))``) to their nearest contour
-    points in x and y, except where that would turn a face of the part over (a loop vertex
-    next to a nearly flat face at the slice): those vertices stay (the core's
-    ``morph::onto_contours``; ``tests/oracle.py`` holds the numpy reference it equals)."""
-    loops = [(list(map(int, lp)), np.ascontiguousarray(xy, dtype=np.float64)) for lp, xy in loops]
-    return _core.onto_contours(np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.int64),
-                               [lp for lp, _ in loops], [xy for _, xy in loops])
 
 
 #: Fewer bands than this are tiled in the calling thread (a pool costs more than it saves).

@@ -262,8 +262,8 @@ pub fn intersection_area(p: &[Pt], q: &[Pt], tol: Tolerance) -> f64 {
 fn clipped_sum(a: &[Pt], b: &[Pt], tol: Tolerance, keep_shared: bool) -> f64 {
     let (na, nb) = (a.len(), b.len());
     let bb = BBox::of(b);
-    let ch = Chunks::of(b);
-    let slack = tol.dist + rounding_margin(&[&ch]);
+    // (the margin of `rounding_margin` over b's points: its chunks' boxes hold exactly them)
+    let slack = tol.dist + 1e-9 * b.iter().fold(1.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
     let slabs = Slabs::of(b, slack);
     let mut seen = vec![0usize; nb];
     let mut sum = 0.0;
