@@ -43,6 +43,7 @@ from .geometry.predicates import (
     separate_touching,
     signed_area,
     split_self_touching,
+    successors,
     tolerance_for,
 )
 
@@ -644,9 +645,8 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
         raise LimitError(_problem(path, i, z, units, j, label, f"has {len(a)} points, more than the limit of "
                                   f"{MAX_CONTOUR_POINTS} (toposlice.limits.MAX_CONTOUR_POINTS); resample it"),
                          limit="MAX_CONTOUR_POINTS")
-    bad = ~np.isfinite(a).all(axis=1)
-    if bad.any():
-        k = int(np.argmax(bad))
+    if not np.isfinite(a).all():
+        k = int(np.argmax(~np.isfinite(a).all(axis=1)))
         fail(f"point {k} has a non-finite coordinate {tuple(a[k].tolist())}")
     if a.shape[1] == 3:
         tol = plane_tolerance if plane_tolerance is not None else 1e-6 * max(1.0, abs(z))
@@ -658,11 +658,12 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
     tol = tolerance_for([a])
     # merge consecutive duplicates (cyclically: a repeated closing point goes too)
     if len(a) > 1:
-        d = np.linalg.norm(np.diff(np.vstack([a, a[:1]]), axis=0), axis=1)
-        keep = d > tol
-        if not keep.any():
-            fail("has fewer than 3 distinct points", True)
-        a = a[keep]
+        e = successors(a) - a
+        keep = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]) > tol  # (each edge's length, as np.linalg.norm)
+        if not keep.all():
+            if not keep.any():
+                fail("has fewer than 3 distinct points", True)
+            a = a[keep]
     if len(a) < 3:
         fail(f"has fewer than 3 distinct points ({len(a)})", True)
     area = signed_area(a)

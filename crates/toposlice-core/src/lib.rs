@@ -12,7 +12,8 @@
 //! - [`geometry`]: planar predicates and tolerances; [`tiling`]: bands between contours;
 //!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh;
 //!   [`voxelize`]: voxel masks of closed meshes; [`hermite`]: the interpolating smoothing;
-//!   [`morph`]: the morph part of a junction or a dome (fields, levels, extraction, checks).
+//!   [`morph`]: the morph part of a junction or a dome (fields, levels, extraction, checks);
+//!   [`text`]: numbers written as text (DICOM decimal strings).
 
 mod bits;
 pub mod components;
@@ -29,6 +30,7 @@ pub mod priced;
 pub mod rank;
 pub mod reach;
 pub mod shape;
+pub mod text;
 pub mod tiling;
 pub mod transform;
 pub mod tree;

@@ -102,3 +102,13 @@ pub fn signed_distance_grid<'py>(py: Python<'py>, points: numpy::PyReadonlyArray
     })?;
     array2(py, g, nx, ny)
 }
+
+/// decimal_strings(raw) -> (n,) float64 array | None
+///
+/// The numbers of a DICOM decimal-string value (backslash-separated, space-padded), each
+/// correctly rounded as Python's float gives it; None when a value is not a number (the
+/// caller's slower path names it).
+#[pyfunction]
+pub fn decimal_strings<'py>(py: Python<'py>, raw: &[u8]) -> PyResult<Option<Bound<'py, numpy::PyArray1<f64>>>> {
+    Ok(toposlice_core::text::decimal_strings(raw).map(|v| numpy::PyArray1::from_vec(py, v)))
+}

@@ -259,16 +259,22 @@ def separate_touching(contours: list, tol: float) -> int:
     if len(contours) < 2:
         return 0
     pts = np.vstack(contours)
+    key = np.round(pts / max(tol, MIN_TOL)).astype(np.int64)
+    # the groups of points with one key, in the order of their keys (x, then y), each in the
+    # order of the points (a stable sort)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    sk = key[order]
+    starts = np.flatnonzero(np.concatenate(([True], (sk[1:] != sk[:-1]).any(axis=1), [True])))
+    shared = np.flatnonzero(np.diff(starts) > 1)
+    if len(shared) == 0:
+        return 0  # no point shared (most slices)
     owner = np.concatenate([np.full(len(c), k) for k, c in enumerate(contours)])
     local = np.concatenate([np.arange(len(c)) for c in contours])
-    key = np.round(pts / max(tol, MIN_TOL)).astype(np.int64)
-    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.ravel()
     scale = max(1.0, float(np.abs(pts).max()))
     area = np.array([abs(signed_area(c)) for c in contours])
     moved = 0
-    for g in np.nonzero(cnt > 1)[0]:
-        ids = np.nonzero(inv == g)[0]
+    for g in shared:
+        ids = order[starts[g]:starts[g + 1]]
         ids = ids[np.argsort(-area[owner[ids]], kind="stable")]
         seen = {int(owner[ids[0]])}
         for q in ids[1:]:

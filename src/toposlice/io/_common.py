@@ -47,7 +47,12 @@ def group_by_height(items, tol: float):
             groups[-1].append((z, payload))
         else:
             groups.append([(z, payload)])
-    return [(float(np.median([z for z, _ in g])), [p for _, p in g]) for g in groups]
+    return [(_median([z for z, _ in g]), [p for _, p in g]) for g in groups]
+
+
+def _median(zs) -> float:
+    """``np.median(zs)``, without its overhead when all are equal (one plane's contours)."""
+    return float(zs[0]) if min(zs) == max(zs) else float(np.median(zs))
 
 
 def check_tolerance(v, name: str) -> None:

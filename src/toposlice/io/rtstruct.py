@@ -27,6 +27,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .. import _core
 from ..errors import ContourError, FormatError
 from ..geometry.frame import FITTED_AXIAL_ANGLE, frame_matrix, is_axial, plane_frame
 from ..geometry.predicates import successors
@@ -99,8 +100,10 @@ def _contour_points(item) -> np.ndarray:
     raw = item.get_item(0x30060050) if hasattr(item, "get_item") else None
     value = getattr(raw, "value", None)
     if isinstance(value, (bytes, bytearray)):
-        txt = bytes(value).replace(b"\\", b" ").decode("ascii", errors="replace")
-        data = np.array(txt.split(), dtype=np.float64) if txt.strip() else np.zeros(0)
+        data = _core.decimal_strings(bytes(value))
+        if data is None:  # not all numbers: the slow path says which
+            txt = bytes(value).replace(b"\\", b" ").decode("ascii", errors="replace")
+            data = np.array(txt.split(), dtype=np.float64) if txt.strip() else np.zeros(0)
     else:
         data = np.asarray([float(v) for v in item.ContourData], dtype=np.float64)
     if data.size % 3:
@@ -320,7 +323,8 @@ def _stack(p, number, name, items, z_tolerance, every_roi=None, repair=False) ->
     for k, pts in enumerate(parsed):
         local = pts if rot is None else pts @ rot
         h = local[:, 2]
-        if float(np.ptp(h)) > tol:
+        spread = float(np.ptp(h))
+        if spread > tol:
             if rot is None:
                 raise ContourError(
                     f"{p}: structure {name!r}, Contour Sequence item {k + 1}: not in an axial plane "
@@ -330,7 +334,7 @@ def _stack(p, number, name, items, z_tolerance, every_roi=None, repair=False) ->
                 f"structure's other contours (it spreads {np.ptp(h):.6g} mm along their normal "
                 f"({', '.join(f'{x:.4f}' for x in normal)}), more than the tolerance {tol:.6g} mm; z_tolerance)",
                 path=p)
-        planar.append((float(np.median(h)), (k, local)))
+        planar.append((float(h[0]) if spread == 0.0 else float(np.median(h)), (k, local)))  # (an axial plane: one z)
     slices, labels = [], []
     for z, group in group_by_height(planar, tol):
         slices.append((z, [pts[:, :2] for _, pts in group]))
