@@ -1,7 +1,7 @@
 //! Times the crossing test on meshes read from a file (`cargo run --release --example
 //! crossings_file -- FILE`): per mesh a line `V F active`, a line of 3 V coordinates, a line of
 //! 3 F vertex ids, and with `active` 1 a line of F flags. Prints the best of 3 and the pairs
-//! found (to compare two builds).
+//! found (to compare two builds); REPEAT=n for the best of n.
 fn main() {
     let path = std::env::args().nth(1).expect("usage: crossings_file FILE");
     let text = std::fs::read_to_string(path).unwrap();
@@ -19,7 +19,8 @@ fn main() {
     let mut best = f64::INFINITY;
     let mut pairs = 0;
     let mut digest = 0u64;
-    for _ in 0..3 {
+    let reps: usize = std::env::var("REPEAT").ok().and_then(|r| r.parse().ok()).unwrap_or(3);
+    for _ in 0..reps {
         let t = std::time::Instant::now();
         pairs = 0;
         digest = 0xcbf2_9ce4_8422_2325;

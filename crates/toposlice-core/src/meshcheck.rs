@@ -71,6 +71,10 @@ fn size(t: &[V3; 3]) -> f64 {
     (0..3).map(|k| dot(sub(t[k], t[(k + 1) % 3]), sub(t[k], t[(k + 1) % 3]))).fold(0.0, f64::max).sqrt()
 }
 
+/// The relative rounding of `tol * nn` against `dot / nn > tol` that a test without the
+/// division allows for (a few units in the last place, with room).
+const SIDE_MARGIN: f64 = 1e-12;
+
 /// Do the triangles (with their [`Plane`]s) cross? Distances below a billionth of their size
 /// count as contact; with a `shared` vertex, a crossing within a millionth of their size from
 /// it is their contact there, not a crossing.
@@ -83,9 +87,20 @@ fn tri_intersect(t1: [V3; 3], p1: &Plane, t2: [V3; 3], p2: &Plane, shared: Optio
         if nn == 0.0 {
             return true; // degenerate: no interior to cross
         }
+        // the signed distances are dot / nn; compared first without the divisions, with a
+        // margin that covers their rounding, and divided only where that does not decide
+        let raw = b.map(|p| dot(n, sub(p, a[0])));
+        let (hi, lo) = (raw[0].max(raw[1]).max(raw[2]), raw[0].min(raw[1]).min(raw[2]));
+        let (t_in, t_out) = (tol * nn * (1.0 - SIDE_MARGIN), tol * nn * (1.0 + SIDE_MARGIN));
+        if hi <= t_in || lo >= -t_in {
+            return true; // no corner beyond the plane on one of its sides
+        }
+        if hi > t_out && lo < -t_out {
+            return false;
+        }
         let (mut pos, mut neg) = (false, false);
-        for p in b {
-            let d = dot(n, sub(*p, a[0])) / nn;
+        for r in raw {
+            let d = r / nn;
             if d > tol {
                 pos = true;
             } else if d < -tol {
@@ -254,6 +269,9 @@ pub fn self_intersections(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -
 
 /// Grids of at most this many cells mark the cells of active faces with a bit each.
 const DENSE_CELLS: usize = 1 << 22;
+/// Grids of at most this many cells per (cell, face) entry order the entries by a counting
+/// sort (linear), larger ones by comparison.
+const COUNTING_SORT_CELLS: usize = 4;
 /// Fewer (cell, face) entries than this are sorted on the calling thread.
 const PARALLEL_SORT_FROM: usize = 1 << 16;
 
@@ -278,6 +296,17 @@ impl CellSet {
             CellSet::Sparse(set) => set.contains(&c),
         }
     }
+}
+
+/// A face of one grid cell as that cell's pair tests read it: its box, its index, the axes
+/// (bits 0, 1, 2) along which its box starts in this cell, and whether it is active.
+#[derive(Clone, Copy)]
+struct InCell {
+    lo: V3,
+    hi: V3,
+    face: u32,
+    here: u8,
+    active: bool,
 }
 
 /// Cells with more faces than this are swept along one axis rather than paired all with all.
@@ -328,7 +357,23 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
             }
         }
     }
-    if entries.len() >= PARALLEL_SORT_FROM {
+    if n_cells <= COUNTING_SORT_CELLS * entries.len().max(1) {
+        // by cell with a counting sort (the entries are made in face order, and it keeps it)
+        let mut start = vec![0u32; n_cells + 1];
+        for &(c, _) in &entries {
+            start[c as usize + 1] += 1;
+        }
+        for x in 1..start.len() {
+            start[x] += start[x - 1];
+        }
+        let mut sorted = vec![(0u64, 0u32); entries.len()];
+        for &(c, i) in &entries {
+            let at = &mut start[c as usize];
+            sorted[*at as usize] = (c, i);
+            *at += 1;
+        }
+        entries = sorted;
+    } else if entries.len() >= PARALLEL_SORT_FROM {
         use rayon::slice::ParallelSliceMut;
         entries.par_sort_unstable();
     } else {
@@ -348,8 +393,9 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
         s0 = s1;
     }
     use rayon::prelude::*;
-    // the planes of the faces that take part in a pair test, once each
-    let mut planes = vec![Plane::default(); nf];
+    // the corners and planes of the faces that take part in a pair test, once each, side by
+    // side (a pair test reads them without going through the vertex list)
+    let mut tris = vec![([[0.0; 3]; 3], Plane::default()); nf];
     {
         let mut need = vec![false; nf];
         for &(s0, s1) in &groups {
@@ -357,10 +403,11 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                 need[i as usize] = true;
             }
         }
-        planes.par_iter_mut().zip(need.par_iter()).enumerate().for_each(|(i, (p, &n))| {
+        tris.par_iter_mut().zip(need.par_iter()).enumerate().for_each(|(i, (p, &n))| {
             if n {
                 let f = &faces[i];
-                *p = Plane::of(&[vertices[f[0]], vertices[f[1]], vertices[f[2]]]);
+                let t = [vertices[f[0]], vertices[f[1]], vertices[f[2]]];
+                *p = (t, Plane::of(&t));
             }
         });
     }
@@ -369,34 +416,44 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
         .flat_map_iter(|&(s0, s1)| {
             let c = entries[s0].0 as usize;
             let cell = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
+            // the cell's faces with what the pair loops read, side by side: the box, whether
+            // the face is active, and the axes along which its first cell is this one
+            let mut local: Vec<InCell> = entries[s0..s1]
+                .iter()
+                .map(|&(_, i)| {
+                    let f = first[i as usize];
+                    let here = (0..3).fold(0u8, |m, k| m | (u8::from(f[k] == cell[k]) << k));
+                    let (lo, hi) = boxes[i as usize];
+                    InCell { lo, hi, face: i, here, active: active.is_none_or(|act| act[i as usize]) }
+                })
+                .collect();
             let mut found = Vec::new();
-            let mut test = |i: u32, j: u32| {
-                let (i, j) = (i.min(j) as usize, i.max(j) as usize);
-                if let Some(act) = active {
-                    if !act[i] && !act[j] {
-                        return;
-                    }
-                }
+            let mut test = |x: &InCell, y: &InCell| {
                 // test each pair once: in the cell of the lower corner of the boxes' overlap
                 // (the cell index is monotone in the coordinate: that corner's cell is the
-                // larger of the two first cells, axis by axis)
-                let (fi, fj) = (first[i], first[j]);
-                if (0..3).any(|k| fi[k].max(fj[k]) != cell[k]) {
+                // larger of the two first cells, axis by axis; the first cells of two faces
+                // in this cell are at most this one, so that is: along every axis, one of the
+                // two starts here)
+                if x.here | y.here != 0b111 || !(x.active || y.active) {
                     return;
                 }
-                let (bi, bj) = (boxes[i], boxes[j]);
-                if (0..3).any(|k| bi.1[k] < bj.0[k] || bj.1[k] < bi.0[k]) {
+                if (0..3).any(|k| x.hi[k] < y.lo[k] || y.hi[k] < x.lo[k]) {
                     return;
                 }
-                if faces_cross_planes(vertices, &faces[i], &faces[j], Some((&planes[i], &planes[j]))) {
+                let (i, j) = (x.face.min(y.face) as usize, x.face.max(y.face) as usize);
+                let (n_common, shared) = shared_vertices(&faces[i], &faces[j]);
+                if n_common >= 2 {
+                    return; // neighbours across an edge
+                }
+                let ((ti, pi), (tj, pj)) = (&tris[i], &tris[j]);
+                if tri_intersect(*ti, pi, *tj, pj, shared.map(|x| vertices[x])) {
                     found.push((i, j));
                 }
             };
-            let list = &entries[s0..s1];
-            if list.len() <= SWEEP_FROM {
-                for (a, &(_, i)) in list.iter().enumerate() {
-                    for &(_, j) in &list[a + 1..] {
-                        test(i, j);
+            if local.len() <= SWEEP_FROM {
+                for (a, x) in local.iter().enumerate() {
+                    for y in &local[a + 1..] {
+                        test(x, y);
                     }
                 }
             } else {
@@ -406,25 +463,22 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                 let axis = (0..3)
                     .map(|k| {
                         let (mut lo, mut hi, mut ext) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
-                        for &(_, i) in list {
-                            let b = boxes[i as usize];
-                            lo = lo.min(b.0[k]);
-                            hi = hi.max(b.0[k]);
-                            ext += b.1[k] - b.0[k];
+                        for x in &local {
+                            lo = lo.min(x.lo[k]);
+                            hi = hi.max(x.lo[k]);
+                            ext += x.hi[k] - x.lo[k];
                         }
-                        ((hi - lo) / (ext / list.len() as f64).max(f64::MIN_POSITIVE), k)
+                        ((hi - lo) / (ext / local.len() as f64).max(f64::MIN_POSITIVE), k)
                     })
                     .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
                     .1;
-                let mut sweep: Vec<(f64, f64, u32)> =
-                    list.iter().map(|&(_, i)| (boxes[i as usize].0[axis], boxes[i as usize].1[axis], i)).collect();
-                sweep.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
-                for (a, &(_, hi, i)) in sweep.iter().enumerate() {
-                    for &(lo, _, j) in &sweep[a + 1..] {
-                        if lo > hi {
+                local.sort_unstable_by(|a, b| a.lo[axis].total_cmp(&b.lo[axis]).then(a.face.cmp(&b.face)));
+                for (a, x) in local.iter().enumerate() {
+                    for y in &local[a + 1..] {
+                        if y.lo[axis] > x.hi[axis] {
                             break;
                         }
-                        test(i, j);
+                        test(x, y);
                     }
                 }
             }
