@@ -321,20 +321,27 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     }
     let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
     let (lo, cellk, dims) = grid_frame(&boxes);
-    let idx = |p: V3, k: usize| cell_index(p, &lo, &cellk, &dims, k);
-    let cell_id = |x: usize, y: usize, z: usize| ((x * dims[1] + y) * dims[2] + z) as u64;
+    // each face's cells, first and last along each axis (of its box's corners)
+    let spans: Vec<([u32; 3], [u32; 3])> = boxes
+        .iter()
+        .map(|(a, b)| {
+            let at = |p: V3| [0, 1, 2].map(|k| cell_index(p, &lo, &cellk, &dims, k) as u32);
+            (at(*a), at(*b))
+        })
+        .collect();
+    let cell_id = |x: u32, y: u32, z: u32| ((x as usize * dims[1] + y as usize) * dims[2] + z as usize) as u64;
     // with `active`, only the cells an active face touches matter (a bit per cell where the
     // grid is small enough, else a set of them)
     let n_cells = dims[0] * dims[1] * dims[2];
     let marked: Option<CellSet> = active.map(|act| {
         let mut m = if n_cells <= DENSE_CELLS { CellSet::Dense(vec![0u64; n_cells.div_ceil(64)]) } else { CellSet::Sparse(Default::default()) };
-        for (i, (a, b)) in boxes.iter().enumerate() {
+        for (i, (a, b)) in spans.iter().enumerate() {
             if !act[i] {
                 continue;
             }
-            for x in idx(*a, 0)..=idx(*b, 0) {
-                for y in idx(*a, 1)..=idx(*b, 1) {
-                    for z in idx(*a, 2)..=idx(*b, 2) {
+            for x in a[0]..=b[0] {
+                for y in a[1]..=b[1] {
+                    for z in a[2]..=b[2] {
                         m.insert(cell_id(x, y, z));
                     }
                 }
@@ -342,13 +349,11 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
         }
         m
     });
-    let mut entries: Vec<(u64, u32)> = Vec::new();
-    // each face's first cell along each axis (the cell of its box's lower corner)
-    let first: Vec<[usize; 3]> = boxes.iter().map(|(a, _)| [idx(*a, 0), idx(*a, 1), idx(*a, 2)]).collect();
-    for (i, (_, b)) in boxes.iter().enumerate() {
-        for x in first[i][0]..=idx(*b, 0) {
-            for y in first[i][1]..=idx(*b, 1) {
-                for z in first[i][2]..=idx(*b, 2) {
+    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(nf * 2);
+    for (i, (a, b)) in spans.iter().enumerate() {
+        for x in a[0]..=b[0] {
+            for y in a[1]..=b[1] {
+                for z in a[2]..=b[2] {
                     let c = cell_id(x, y, z);
                     if marked.as_ref().is_none_or(|m| m.contains(c)) {
                         entries.push((c, i as u32));
@@ -421,8 +426,8 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
             let mut local: Vec<InCell> = entries[s0..s1]
                 .iter()
                 .map(|&(_, i)| {
-                    let f = first[i as usize];
-                    let here = (0..3).fold(0u8, |m, k| m | (u8::from(f[k] == cell[k]) << k));
+                    let f = spans[i as usize].0;
+                    let here = (0..3).fold(0u8, |m, k| m | (u8::from(f[k] as usize == cell[k]) << k));
                     let (lo, hi) = boxes[i as usize];
                     InCell { lo, hi, face: i, here, active: active.is_none_or(|act| act[i as usize]) }
                 })
