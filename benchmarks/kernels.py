@@ -30,7 +30,7 @@ def record(path, structure):
     """``{kernel: [(args, kwargs), ...]}``: the calls one build of ``structure`` (a fresh stack,
     after a warm-up build) makes, on one thread."""
     import toposlice
-    import toposlice.mesh.pipeline as pipeline
+    import toposlice.parallel as parallel
     from toposlice import _core
 
     toposlice.reconstruct(toposlice.load(path, structure=structure))
@@ -44,16 +44,16 @@ def record(path, structure):
             return real[name](*a, **k)
         return call
 
-    saved_blocks = pipeline.PARALLEL_BLOCKS
+    saved_blocks = parallel.PARALLEL_BLOCKS
     for k in kernels:
         setattr(_core, k, recorder(k))
-    pipeline.PARALLEL_BLOCKS = 10 ** 9  # (one thread: the calls in the order they were made)
+    parallel.PARALLEL_BLOCKS = 10 ** 9  # (one thread: the calls in the order they were made)
     try:
         toposlice.reconstruct(toposlice.load(path, structure=structure))
     finally:
         for k in kernels:
             setattr(_core, k, real[k])
-        pipeline.PARALLEL_BLOCKS = saved_blocks
+        parallel.PARALLEL_BLOCKS = saved_blocks
     return calls
 
 

@@ -14,7 +14,7 @@
 //! edge to a lower contour already connected to it closes a cycle, and the cycle is short when
 //! the two are already connected through this interspace and the groups just below alone.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::error::{CoreError, Result};
 
@@ -93,27 +93,57 @@ struct Step {
     short: usize,
 }
 
+/// The working arrays of [`step`], kept from one call to the next (a programme makes a step
+/// per state and candidate).
+#[derive(Default)]
+struct Scratch {
+    parent: Vec<usize>,
+    near: Vec<usize>,
+    up_group: Vec<usize>,
+    level: Vec<u8>,
+    up_roots: Vec<usize>,
+    is_up: Vec<bool>,
+    seen: Vec<bool>,
+    relabel: Vec<u32>,
+    regroup: Vec<u32>,
+}
+
+/// `v` as `0..n` (an identity map, the nodes of a union-find).
+fn identity(v: &mut Vec<usize>, n: usize) {
+    v.clear();
+    v.extend(0..n);
+}
+
+/// `v` as `n` copies of `x`.
+fn filled<T: Copy>(v: &mut Vec<T>, n: usize, x: T) {
+    v.clear();
+    v.resize(n, x);
+}
+
 /// One interspace: the state after it, and what it did.
-fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, lv_upper: Option<&[u8]>) -> Result<(State, Step)> {
+fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, lv_upper: Option<&[u8]>,
+        sc: &mut Scratch) -> Result<(State, Step)> {
     let r = st.labels.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
     let nc = comps.len();
     let g = st.groups.iter().map(|&x| x as usize + 1).max().unwrap_or(0);
-    let mut parent: Vec<usize> = (0..r + nc + n_upper).collect();
-    let mut near: Vec<usize> = (0..g + nc).collect();
+    let nodes = r + nc + n_upper;
+    let Scratch { parent, near, up_group, level, up_roots, is_up, seen, relabel, regroup } = sc;
+    identity(parent, nodes);
+    identity(near, g + nc);
     let (mut handles, mut short) = (0, 0);
     let base = r + nc;
-    let mut up_group = vec![usize::MAX; n_upper];
+    filled(up_group, n_upper, usize::MAX);
     for (c, (lower, upper)) in comps.iter().enumerate() {
         let node = r + c;
         for &j in lower {
             if j >= st.labels.len() {
                 return Err(CoreError::Internal(format!("lower contour {j} of a candidate is out of range")));
             }
-            let (h, sh) = link(&mut parent, &mut near, (st.labels[j] as usize, node), (st.groups[j] as usize, g + c));
+            let (h, sh) = link(parent, near, (st.labels[j] as usize, node), (st.groups[j] as usize, g + c));
             handles += h as usize;
             short += sh as usize;
         }
-        let rn = find(&mut parent, node);
+        let rn = find(parent, node);
         for &j in upper {
             if j >= n_upper {
                 return Err(CoreError::Internal(format!("upper contour {j} of a candidate is out of range")));
@@ -125,25 +155,25 @@ fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, lv_upper
     if up_group.contains(&usize::MAX) {
         return Err(CoreError::Internal("a candidate leaves an upper contour out".into()));
     }
-    let mut level = vec![CAVITY; r + nc + n_upper];
+    filled(level, nodes, CAVITY);
     for x in 0..r {
-        let root = find(&mut parent, x);
+        let root = find(parent, x);
         level[root] = level[root].max(st.levels[x]);
     }
-    let mut up_roots = Vec::with_capacity(n_upper);
+    up_roots.clear();
     for j in 0..n_upper {
-        let root = find(&mut parent, base + j);
+        let root = find(parent, base + j);
         up_roots.push(root);
         level[root] = level[root].max(lv_upper.map_or(SIGNIFICANT, |l| l[j]));
     }
-    let mut is_up = vec![false; r + nc + n_upper];
-    for &root in &up_roots {
+    filled(is_up, nodes, false);
+    for &root in up_roots.iter() {
         is_up[root] = true;
     }
-    let mut seen = vec![false; r + nc + n_upper];
+    filled(seen, nodes, false);
     let mut closed = (0, 0);
     for x in 0..r {
-        let root = find(&mut parent, x);
+        let root = find(parent, x);
         if !seen[root] {
             seen[root] = true;
             if !is_up[root] {
@@ -155,19 +185,24 @@ fn step(st: &State, comps: &[(Vec<usize>, Vec<usize>)], n_upper: usize, lv_upper
             }
         }
     }
-    let mut relabel: HashMap<usize, u32> = HashMap::new();
+    // the upper contours' roots and components numbered in order of first appearance
+    filled(relabel, nodes, u32::MAX);
+    let mut levels = Vec::new();
     let labels: Vec<u32> = up_roots.iter().map(|&root| {
-        let n = relabel.len() as u32;
-        *relabel.entry(root).or_insert(n)
+        if relabel[root] == u32::MAX {
+            relabel[root] = levels.len() as u32;
+            levels.push(level[root]);
+        }
+        relabel[root]
     }).collect();
-    let mut levels = vec![CAVITY; relabel.len()];
-    for (&root, &lab) in &relabel {
-        levels[lab as usize] = level[root];
-    }
-    let mut regroup: HashMap<usize, u32> = HashMap::new();
+    filled(regroup, nc, u32::MAX);
+    let mut n_groups = 0u32;
     let groups: Vec<u32> = up_group.iter().map(|&c| {
-        let n = regroup.len() as u32;
-        *regroup.entry(c).or_insert(n)
+        if regroup[c] == u32::MAX {
+            regroup[c] = n_groups;
+            n_groups += 1;
+        }
+        regroup[c]
     }).collect();
     let state = State { labels, levels, closed_significant: st.closed_significant || closed.0 > 0,
                         closed_speck: st.closed_speck || closed.1 > 0, groups };
@@ -255,6 +290,7 @@ fn top_price(st: &State, shape: &StackShape, prices: Prices) -> f64 {
 pub fn priced_marginals(shape: &StackShape, lists: &[Vec<Listed>], prices: Prices,
                         deadline: Option<std::time::Instant>) -> Result<Vec<Vec<f64>>> {
     let start = start_state(shape, lists)?;
+    let mut sc = Scratch::default();
     let mut states: Vec<State> = vec![start];
     let mut forward: Vec<f64> = vec![0.0];
     // per interspace: (from, candidate, to, cost of the step) and the layer's forward costs
@@ -262,7 +298,7 @@ pub fn priced_marginals(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
     for (i, list) in lists.iter().enumerate() {
         let n_up = shape.sizes[i + 1];
         let lv = shape.levels[i + 1].as_deref();
-        let mut index: HashMap<State, u32> = HashMap::new();
+        let mut index: HashMap<State, u32> = HashMap::default();
         let mut next: Vec<State> = Vec::new();
         let mut next_cost: Vec<f64> = Vec::new();
         let mut edges = Vec::with_capacity(states.len() * list.len());
@@ -271,7 +307,7 @@ pub fn priced_marginals(shape: &StackShape, lists: &[Vec<Listed>], prices: Price
                 return Err(CoreError::TooLarge(format!("the priced programme ran out of time at interspace {i}")));
             }
             for (j, (c, comps)) in list.iter().enumerate() {
-                let (new, did) = step(st, comps, n_up, lv)?;
+                let (new, did) = step(st, comps, n_up, lv, &mut sc)?;
                 let w = c + step_price(&did, prices);
                 let t = match index.get(&new) {
                     Some(&t) => t,
@@ -367,8 +403,9 @@ pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices:
                               deadline: Option<std::time::Instant>) -> Result<PricedPath> {
     let n_its = lists.len();
     let start = start_state(shape, lists)?;
+    let mut sc = Scratch::default();
     let price = |s: &Step| step_price(s, prices);
-    let mut layer: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
+    let mut layer: HashMap<State, (f64, Vec<u32>)> = HashMap::default();
     layer.insert(start, (0.0, Vec::new()));
     let mut prefix = Vec::with_capacity(n_its);
     for (i, list) in lists.iter().enumerate() {
@@ -378,7 +415,7 @@ pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices:
         prefix.push(layer.iter().map(|(st, v)| v.0 - credit(st, prices)).fold(f64::INFINITY, f64::min));
         let n_up = shape.sizes[i + 1];
         let lv = shape.levels[i + 1].as_deref();
-        let mut next: HashMap<State, (f64, Vec<u32>)> = HashMap::new();
+        let mut next: HashMap<State, (f64, Vec<u32>)> = HashMap::default();
         // states in a fixed order, so that the result does not depend on the hash order
         let mut states: Vec<(&State, &(f64, Vec<u32>))> = layer.iter().collect();
         states.sort_by(|a, b| a.1 .1.cmp(&b.1 .1));
@@ -387,7 +424,7 @@ pub fn priced_programme_until(shape: &StackShape, lists: &[Vec<Listed>], prices:
                 return Err(CoreError::TooLarge(format!("the priced programme ran out of time at interspace {i}")));
             }
             for (j, (c, comps)) in list.iter().enumerate() {
-                let (new, did) = step(st, comps, n_up, lv)?;
+                let (new, did) = step(st, comps, n_up, lv, &mut sc)?;
                 let val = cost + c + price(&did);
                 if better(val, path, Some(j as u32), next.get(&new)) {
                     let mut p = path.clone(); // the path is copied only when it is kept

@@ -23,6 +23,7 @@ import numpy as np
 from .. import _core
 from ..geometry.predicates import inside_region, signed_area, successors
 from ..io._common import require
+from ..parallel import on_pool_thread, thread_pool
 
 class Way(NamedTuple):
     """One way to build a part: ``build()`` appends the part to the builder and returns True,
@@ -363,35 +364,13 @@ def _neighbours(stack, choices, i: int, lower: list, upper: list):
 
 #: Fewer bands than this are tiled in the calling thread (a pool costs more than it saves).
 PARALLEL_BANDS = 2
-_POOLS: dict = {}
-
-
-def thread_pool(name: str):
-    """The process's thread pool ``name`` (one thread a core, or ``RAYON_NUM_THREADS`` when
-    set, as on a batch worker), or None for a single thread; the core releases the interpreter
-    while it works, so the threads run at once."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    from ..limits import thread_count
-
-    n = thread_count()
-    if n < 2:
-        return None
-    if name not in _POOLS:
-        _POOLS[name] = ThreadPoolExecutor(max_workers=n, thread_name_prefix=f"toposlice-{name}")
-    return _POOLS[name]
-
-
 def _tile_bands(b: _Builder, jobs) -> None:
     """Minimal-area bands for ``(lo ids, up ids, lo xyz, up xyz, ways)`` jobs; the core
     releases the interpreter, so the bands are tiled on every core."""
     def tile(job):
         return _core.tile3(job[2], job[3])[1]
 
-    import threading
-
-    in_block_pool = threading.current_thread().name.startswith("toposlice-blocks")
-    pool = thread_pool("bands") if len(jobs) >= PARALLEL_BANDS and not in_block_pool else None
+    pool = thread_pool("bands") if len(jobs) >= PARALLEL_BANDS and not on_pool_thread("blocks") else None
     results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
     for (lo, up, _, _, ways), faces in zip(jobs, results):
         start = len(b.faces)

@@ -48,13 +48,13 @@ from .parts import (
     _tile_bands,
     _vanish,
     neighbour_ids,
-    thread_pool,
 )
+from ..parallel import in_parallel
 from .repair import _apart, contour_edges, repair_parts, untangle
 
 __all__ = ["Layout", "Block", "State", "lay_out", "build_interspace", "build_end", "build_blocks", "assemble",
            "smooth_block", "smooth_blocks", "block_tangent_sums", "final_crossings", "block_slabs",
-           "local_crossings", "in_parallel"]
+           "local_crossings"]
 
 
 @dataclass(frozen=True)
@@ -439,23 +439,6 @@ def build_blocks(stack, lay: Layout, choices, options: dict, old: State | None =
             blocks[i] = build_interspace(stack, lay, choices, i, joins, avoid)
             rebuilt[i] = True
     return blocks, rebuilt
-
-
-#: Fewer blocks than this are built in the calling thread (a rebuild after one change).
-PARALLEL_BLOCKS = 4
-
-
-def in_parallel(jobs: list, done=None) -> list:
-    """The results of ``jobs`` (callables), in order, on the block threads when there are
-    enough of them; ``done(n)`` is called in this thread as the n-th result (from 0) arrives."""
-    pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS else None
-    pending = [pool.submit(job) for job in jobs] if pool is not None else jobs
-    out = []
-    for n, item in enumerate(pending):
-        if done is not None:
-            done(n)
-        out.append(item.result() if pool is not None else item())
-    return out
 
 
 def block_slabs(stack, n_blocks: int) -> list:

@@ -479,7 +479,7 @@ def _reconstruct(stack, topology="auto", *, objective: str = "overlap", end_caps
                                           caps=caps, singularities=split or None,
                                           time_limit=search_time).topology.choices
         else:
-            from .pipeline import in_parallel
+            from ..parallel import in_parallel
 
             if progress is not None:
                 progress(0, len(its) + 2, "ranking")

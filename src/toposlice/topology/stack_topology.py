@@ -575,6 +575,7 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     (True, 1, 0)
     """
     from ..errors import TooLargeError, ToposliceError
+    from ..parallel import in_parallel
 
     p = _check_prices(prices)
     alpha_min = min(p["handle"], p["short_handle"])  # what any handle pays at least (for the bound below)
@@ -596,10 +597,13 @@ def best_priced(stack, *, prices: dict | None = None, singularities: dict | None
     t_start = time.perf_counter()
     choice = None
     while True:
-        for i, it in enumerate(its):
-            if ranked[i] is None or len(ranked[i].candidates) < ks[i] and (totals[i] is None or len(ranked[i].candidates) < totals[i]):
-                ranked[i] = it.ranked(ks[i], singularities=s_fixed.get(i), objective=objective, weights=weights,
-                                      time_limit=time_limit)
+        todo = [i for i in range(len(its)) if ranked[i] is None or len(ranked[i].candidates) < ks[i]
+                and (totals[i] is None or len(ranked[i].candidates) < totals[i])]
+        # (the core releases the interpreter while it ranks: the lists grow on every core)
+        for i, r in zip(todo, in_parallel([lambda i=i: its[i].ranked(ks[i], singularities=s_fixed.get(i), objective=objective,
+                                                                     weights=weights, time_limit=time_limit)
+                                           for i in todo])):
+            ranked[i] = r
         # a list shorter than asked holds every candidate
         complete = [len(r.candidates) < max(ks[i], 1) or (totals[i] is not None and len(r.candidates) >= totals[i])
                     for i, r in enumerate(ranked)]

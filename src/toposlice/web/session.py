@@ -237,7 +237,7 @@ class SelectorSession:
         return r
 
     def _summarise(self) -> list:
-        from ..mesh.pipeline import in_parallel
+        from ..parallel import in_parallel
 
         its = self.stack.interspaces
         ranked = in_parallel([lambda i=i: self.ranking(i, 20) for i in range(len(its))])

@@ -1,0 +1,53 @@
+"""The interpreter-side thread pools: the core releases the interpreter while it works, so
+jobs that are mostly core calls (rankings, blocks, bands) run on every core at once.
+
+``thread_pool(name)`` is the process's pool ``name``, one thread a core (or
+``RAYON_NUM_THREADS``, as on a batch worker), None for a single thread; ``in_parallel(jobs)``
+runs callables on the "blocks" pool and returns their results in order. A job that is itself
+on a pool thread runs its own jobs in its thread (waiting on the pool from inside it could
+leave no thread to run them).
+"""
+
+from __future__ import annotations
+
+import threading
+
+__all__ = ["PARALLEL_BLOCKS", "thread_pool", "in_parallel", "on_pool_thread"]
+
+#: Fewer jobs than this are run in the calling thread (a rebuild after one change).
+PARALLEL_BLOCKS = 4
+_POOLS: dict = {}
+_PREFIX = "toposlice-"
+
+
+def thread_pool(name: str):
+    """The process's thread pool ``name`` (one thread a core, or ``RAYON_NUM_THREADS`` when
+    set, as on a batch worker), or None for a single thread."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .limits import thread_count
+
+    n = thread_count()
+    if n < 2:
+        return None
+    if name not in _POOLS:
+        _POOLS[name] = ThreadPoolExecutor(max_workers=n, thread_name_prefix=f"{_PREFIX}{name}")
+    return _POOLS[name]
+
+
+def on_pool_thread(name: str | None = None) -> bool:
+    """Whether the calling thread is one of the pool ``name``'s (any pool's when None)."""
+    return threading.current_thread().name.startswith(_PREFIX + (name or ""))
+
+
+def in_parallel(jobs: list, done=None) -> list:
+    """The results of ``jobs`` (callables), in order, on the "blocks" threads when there are
+    enough of them; ``done(n)`` is called in this thread as the n-th result (from 0) arrives."""
+    pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS and not on_pool_thread("blocks") else None
+    pending = [pool.submit(job) for job in jobs] if pool is not None else jobs
+    out = []
+    for n, item in enumerate(pending):
+        if done is not None:
+            done(n)
+        out.append(item.result() if pool is not None else item())
+    return out
