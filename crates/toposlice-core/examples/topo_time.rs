@@ -7,7 +7,7 @@ fn main() {
     let fb = std::fs::read(&a[2]).unwrap();
     let v: Vec<[f64; 3]> = vb.chunks(24).map(|c| [0, 1, 2].map(|k| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().unwrap()))).collect();
     let f: Vec<[usize; 3]> = fb.chunks(24).map(|c| [0, 1, 2].map(|k| i64::from_le_bytes(c[8 * k..8 * k + 8].try_into().unwrap()) as usize)).collect();
-    for _ in 0..3 {
+    for _ in 0..std::env::var("REPEAT").ok().and_then(|r| r.parse().ok()).unwrap_or(3) {
         let t = Instant::now();
         let (w, _) = toposlice_core::meshtopo::weld_float32(&v);
         let t1 = t.elapsed();

@@ -73,15 +73,45 @@ class _Grow:
         return self._a[:self._n]
 
 
+class _Verts:
+    """A block's vertices: the input points ``base`` (ids 0 .. N-1, shared with every block and
+    not copied), then the block's own rows (ids N on), pushed at the end."""
+
+    def __init__(self, base=None):
+        self.base = np.zeros((0, 3)) if base is None else np.asarray(base, dtype=np.float64).reshape(-1, 3)
+        self.own = _Grow(np.float64)
+
+    def __len__(self) -> int:
+        return len(self.base) + len(self.own)
+
+    def push(self, rows) -> None:
+        self.own.push(rows)
+
+    def view(self) -> np.ndarray:
+        """All of them, as one (N + own, 3) array (a copy)."""
+        return np.concatenate([self.base, self.own.view()])
+
+    def take(self, ids) -> np.ndarray:
+        """The rows ``ids`` (int64 array), as ``view()[ids]``."""
+        n = len(self.base)
+        if len(ids) == 0 or int(ids.max()) < n:
+            return self.base[ids]
+        if int(ids.min()) >= n:
+            return self.own.view()[ids - n]
+        out = np.empty((len(ids), 3))
+        mine = ids >= n
+        out[~mine] = self.base[ids[~mine]]
+        out[mine] = self.own.view()[ids[mine] - n]
+        return out
+
+
 class _Builder:
     """Vertices and faces of one block of the surface, with its parts. ``base`` (N, 3): the
     input contours' points, which come first (ids 0 .. N-1)."""
 
     def __init__(self, base=None):
-        self.verts = _Grow(np.float64)
+        self.verts = _Verts(base)
         self.faces = _Grow(np.int64)
-        if base is not None and len(base):
-            self.verts.push(base)
         self.parts: list[_Part] = []
         self.bridged: set = set()  # pairs of input points joined by a bridge (see _bridge)
         self._inside = None  # the part whose rebuild is running (see inside())
@@ -115,7 +145,7 @@ class _Builder:
         return list(range(start, len(self.verts)))
 
     def xyz(self, ids) -> np.ndarray:
-        return self.verts.view()[np.asarray(ids, dtype=np.int64)]
+        return self.verts.take(np.asarray(ids, dtype=np.int64))
 
 
 def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None, avoid=frozenset()) -> list:

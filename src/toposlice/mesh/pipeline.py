@@ -140,17 +140,24 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
     """Repair and untangle a block's parts, drop the vertices of rebuilt parts."""
     from .check import written_degenerate
 
-    v, f = b.verts.view().copy(), b.faces.view().copy()
+    f = b.faces.view()
     pairs, flat = [], []
     if len(f):  # built vertices a file reader would merge move apart first, so the repair sees that
-        ids, fc = used_ids(f, len(v))
+        ids, fc = used_ids(f, len(b.verts))
         n_fixed = int(np.searchsorted(ids, lay.n))
-        v[ids] = _apart(v[ids], fc, n_fixed)
-        vc = v[ids]  # (the checks on the vertices the faces use; the same faces)
+        vc = _apart(b.xyz(ids), fc, n_fixed)  # (the checks on the vertices the faces use; the same faces)
         pairs = local_crossings(vc, fc)
         # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
         flat = written_degenerate(vc, fc)
+        if not pairs and not len(flat):
+            # nothing to repair (most blocks): the block is the used vertices, renumbered (the
+            # input points keep their ids, the block's own follow in order)
+            faces = np.where(fc < n_fixed, ids[fc], lay.n + fc - n_fixed)
+            return Block(key=key, verts=vc[n_fixed:], faces=faces, pairs=[], bridged=frozenset(b.bridged))
         pairs += [(int(x), int(x)) for x in flat]
+    v, f = b.verts.view(), f.copy()
+    if len(f):
+        v[ids] = vc
     changed = False
     if pairs and b.parts:
         v, f, pairs = repair_parts(b, pairs)
