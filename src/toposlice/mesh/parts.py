@@ -94,12 +94,17 @@ class _Verts:
     def take(self, ids) -> np.ndarray:
         """The rows ``ids`` (int64 array), as ``view()[ids]``."""
         n = len(self.base)
-        if len(ids) == 0 or int(ids.max()) < n:
+        if not len(ids):
             return self.base[ids]
-        if int(ids.min()) >= n:
-            return self.own.view()[ids - n]
-        out = np.empty((len(ids), 3))
+        if ids[0] < n:
+            try:  # (most are input points)
+                return self.base.take(ids, axis=0)
+            except IndexError:  # some of the block's own
+                pass
+        elif int(ids.min()) >= n:
+            return self.own.view().take(ids - n, axis=0)
         mine = ids >= n
+        out = np.empty((len(ids), 3))
         out[~mine] = self.base[ids[~mine]]
         out[mine] = self.own.view()[ids[mine] - n]
         return out
