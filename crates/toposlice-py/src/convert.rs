@@ -34,6 +34,9 @@ pub fn points_of(arr: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pt>> {
     if a.ncols() != 2 {
         return Err(argument("points must have shape (n, 2)"));
     }
+    if let Some(flat) = a.as_slice() {
+        return Ok(flat.chunks_exact(2).map(|r| [r[0], r[1]]).collect()); // (C order: one pass)
+    }
     Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
 }
 
@@ -42,6 +45,9 @@ pub fn points3_of(a: &numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]
     let v = a.as_array();
     if v.ncols() != 3 {
         return Err(argument("points must have shape (n, 3)"));
+    }
+    if let Some(flat) = v.as_slice() {
+        return Ok(flat.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect()); // (C order: one pass)
     }
     Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
 }
@@ -52,6 +58,13 @@ pub fn index_rows<const K: usize>(a: &numpy::PyReadonlyArray2<'_, i64>, nv: usiz
     let m = a.as_array();
     if m.ncols() != K {
         return Err(argument(format!("{what}s must have shape (n, {K})")));
+    }
+    if let Some(flat) = m.as_slice() {
+        // (C order: the range checked in one pass over every index, then the rows copied)
+        if flat.iter().any(|&x| x < 0 || x as usize >= nv) {
+            return Err(argument(format!("a {what} refers to a vertex that does not exist")));
+        }
+        return Ok(flat.chunks_exact(K).map(|r| std::array::from_fn(|k| r[k] as usize)).collect());
     }
     let mut out = Vec::with_capacity(m.nrows());
     for r in m.rows() {
