@@ -52,19 +52,42 @@ pub fn written_position(p: &V3) -> V3 {
 /// Merges vertices of equal float32 position: the merged positions (float32 values, in order
 /// of first appearance) and the new index of each vertex.
 pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
-    // (a fast hash: the keys are not adversarial)
-    let mut index: rustc_hash::FxHashMap<[u32; 3], usize> =
-        rustc_hash::FxHashMap::with_capacity_and_hasher(vertices.len(), Default::default());
-    let mut out = Vec::new();
-    let map = vertices
-        .iter()
-        .map(|p| {
-            *index.entry(key(p)).or_insert_with(|| {
+    let (out, map) = weld_keys(vertices);
+    (out, map.into_iter().map(|x| x as usize).collect())
+}
+
+/// [`weld_float32`] with 32-bit indices: an open-addressing table of merged indices (4 bytes a
+/// slot, at most half full, so that it stays in cache where a map of keys would not), probed
+/// by a multiplicative hash of the key.
+fn weld_keys(vertices: &[V3]) -> (Vec<V3>, Vec<u32>) {
+    let n = vertices.len();
+    assert!(n < u32::MAX as usize, "too many vertices: {n}");
+    let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();
+    let mask = (1usize << bits) - 1;
+    let mut slots = vec![u32::MAX; 1 << bits];
+    let mut keys: Vec<[u32; 3]> = Vec::with_capacity(n);
+    let mut out: Vec<V3> = Vec::with_capacity(n);
+    let mut map: Vec<u32> = Vec::with_capacity(n);
+    for p in vertices {
+        let k = key(p);
+        let x = (u64::from(k[0]) | u64::from(k[1]) << 32) ^ u64::from(k[2]).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let mut h = (x.wrapping_mul(0xff51_afd7_ed55_8ccd) >> (64 - bits)) as usize;
+        loop {
+            let s = slots[h];
+            if s == u32::MAX {
+                slots[h] = keys.len() as u32;
+                map.push(keys.len() as u32);
+                keys.push(k);
                 out.push(written_position(p));
-                out.len() - 1
-            })
-        })
-        .collect();
+                break;
+            }
+            if keys[s as usize] == k {
+                map.push(s);
+                break;
+            }
+            h = (h + 1) & mask;
+        }
+    }
     (out, map)
 }
 
@@ -139,12 +162,12 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     let edge_of = |h: u64| (h >> 33) as usize; // the larger vertex
     let direction = |h: u64| (h >> 32) & 1;
     let corner = |h: u64| (h & 0xffff_ffff) as usize;
-    // oriented: no directed edge twice; faces joined across their edges, and corners at equal
-    // vertices across them (the fans around each vertex)
+    // oriented: no directed edge twice; the consecutive half-edges of each edge, as (corner,
+    // corner, same direction), join faces across it and corners at equal vertices across it
+    // (the fans around each vertex), in two union-finds below
     let mut oriented = true;
     let (mut edges, mut boundary_edges, mut all_two) = (0usize, 0usize, true);
-    let mut faces_uf = UnionFind::new(nf);
-    let mut fans_uf = UnionFind::new(3 * nf);
+    let mut links: Vec<(u32, u32, bool)> = Vec::with_capacity(3 * nf / 2);
     for x in 0..wv.len() {
         let group = &mut half[count[x]..count[x + 1]];
         if group.len() > 1 {
@@ -170,13 +193,8 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
                 _ => all_two = false,
             }
             for w in i..j - 1 {
-                let (cx, cy) = (corner(group[w + 1]), corner(group[w]));
-                faces_uf.union(cx / 3, cy / 3);
-                let ends = |c: usize| (c, 3 * (c / 3) + (c % 3 + 1) % 3);
-                let (ex, ey) = (ends(cx), ends(cy));
                 let same_direction = direction(group[w + 1]) == direction(group[w]);
-                fans_uf.union(ex.0, if same_direction { ey.0 } else { ey.1 });
-                fans_uf.union(ex.1, if same_direction { ey.1 } else { ey.0 });
+                links.push((corner(group[w + 1]) as u32, corner(group[w]) as u32, same_direction));
             }
             i = j;
         }
@@ -190,16 +208,34 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     }
     let used = used.iter().filter(|&&u| u).count();
     let euler = used as i64 - edges as i64 + nf as i64;
-    let components = faces_uf.sets();
-    let face_label = faces_uf.labels();
-    let fans = fans_uf.sets();
+    // the components (and the cavities among them) on one thread, the fans on another
+    let ((components, cavities), fans) = rayon::join(
+        || {
+            let mut faces_uf = UnionFind::new(nf);
+            for &(cx, cy, _) in &links {
+                faces_uf.union(cx as usize / 3, cy as usize / 3);
+            }
+            let components = faces_uf.sets();
+            let cavities = if closed && oriented { inward_components(&wv, &f, &faces_uf.labels()) } else { 0 };
+            (components, cavities)
+        },
+        || {
+            let mut fans_uf = UnionFind::new(3 * nf);
+            let ends = |c: usize| (c, 3 * (c / 3) + (c % 3 + 1) % 3);
+            for &(cx, cy, same_direction) in &links {
+                let (ex, ey) = (ends(cx as usize), ends(cy as usize));
+                fans_uf.union(ex.0, if same_direction { ey.0 } else { ey.1 });
+                fans_uf.union(ex.1, if same_direction { ey.1 } else { ey.0 });
+            }
+            fans_uf.sets()
+        },
+    );
     let vertex_manifold = fans == used;
     let genus = if closed && oriented && vertex_manifold && (2 * components as i64 - euler) % 2 == 0 {
         Some(components as i64 - euler / 2)
     } else {
         None
     };
-    let cavities = if closed && oriented { inward_components(&wv, &f, &face_label) } else { 0 };
     let crossings = crossing_limit.map(|limit| if nf == 0 { 0 } else { self_intersections_among(&wv, &f, None, limit).len() });
     MeshTopology { closed, oriented, vertex_manifold, components, cavities, euler, genus, boundary_edges, crossings, merged_vertices,
                    degenerate_faces }
