@@ -56,6 +56,35 @@ pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {
     (out, map.into_iter().map(|x| x as usize).collect())
 }
 
+/// The groups of vertices that [`weld_float32`] merges (two or more each): each group's
+/// vertex indices ascending, the groups in the order of their merged vertex (first
+/// appearance). Empty when every vertex keeps its own float32 position.
+pub fn coincident_vertices(vertices: &[V3]) -> Vec<Vec<usize>> {
+    let (out, map) = weld_keys(vertices);
+    if out.len() == vertices.len() {
+        return Vec::new();
+    }
+    let mut count = vec![0u32; out.len()];
+    for &m in &map {
+        count[m as usize] += 1;
+    }
+    // the merged vertices with company, numbered in order
+    let mut slot = vec![u32::MAX; out.len()];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (m, &c) in count.iter().enumerate() {
+        if c > 1 {
+            slot[m] = groups.len() as u32;
+            groups.push(Vec::with_capacity(c as usize));
+        }
+    }
+    for (i, &m) in map.iter().enumerate() {
+        if slot[m as usize] != u32::MAX {
+            groups[slot[m as usize] as usize].push(i);
+        }
+    }
+    groups
+}
+
 /// [`weld_float32`] with 32-bit indices: an open-addressing table of merged indices (4 bytes a
 /// slot, at most half full, so that it stays in cache where a map of keys would not), probed
 /// by a multiplicative hash of the key.
@@ -306,6 +335,15 @@ mod tests {
         g.extend([[0, 4, 5], [0, 6, 4], [4, 6, 5], [0, 5, 6]]);
         let t = mesh_topology(&v, &g, None);
         assert!(t.closed && !t.vertex_manifold && t.components == 2);
+    }
+
+    #[test]
+    fn coincident_groups_in_order_of_first_appearance() {
+        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0 + 1e-12, 0.0, 0.0], [0.0, 0.0, 1e-50], [2.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        assert_eq!(coincident_vertices(&v), vec![vec![0, 3], vec![1, 2, 5]]);
+        assert!(coincident_vertices(&v[..2]).is_empty());
+        let (w, map) = weld_float32(&v);
+        assert_eq!((w.len(), map), (3, vec![0, 1, 1, 0, 2, 1]));
     }
 
     #[test]

@@ -97,6 +97,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::self_intersections, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::mesh_topology, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::weld_float32, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::coincident_vertices, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::written_degenerate, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::boundary_loops, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::euler_characteristic, m)?)?;

@@ -136,6 +136,15 @@ pub fn weld_float32<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, 
     Ok((array2(py, w.into_iter().flatten().collect(), n, 3)?, numpy::PyArray1::from_vec(py, map.into_iter().map(|x| x as i64).collect())))
 }
 
+/// coincident_vertices(vertices (V, 3)) -> list of (k,) int64 arrays: the groups of two or
+/// more vertices that share a float32 position, ids ascending, in order of first appearance.
+#[pyfunction]
+pub fn coincident_vertices<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Bound<'py, numpy::PyArray1<i64>>>> {
+    let verts = points3_of(&vertices)?;
+    let groups = guarded(py, move || Ok(meshtopo::coincident_vertices(&verts)))?;
+    Ok(groups.into_iter().map(|g| numpy::PyArray1::from_vec(py, g.into_iter().map(|x| x as i64).collect())).collect())
+}
+
 /// untangle_by_flips(vertices (V, 3), faces (F, 3), protected (E, 2), movable (V,), rounds,
 ///     known=None) -> (vertices, faces, crossings left); `known`: the crossing pairs, if found
 #[pyfunction]

@@ -151,13 +151,7 @@ def coincident_vertices(vertices) -> list[np.ndarray]:
     """Groups (arrays of vertex ids, ascending) of vertices that :func:`weld` would merge."""
     if len(vertices) == 0:
         return []
-    _, inv, cnt = _float32_groups(vertices)
-    dup = np.nonzero(cnt > 1)[0]
-    if not len(dup):
-        return []
-    order = np.argsort(inv, kind="stable")
-    starts = np.concatenate([[0], np.cumsum(cnt)])
-    return [order[starts[g]:starts[g + 1]] for g in dup]
+    return _core.coincident_vertices(np.ascontiguousarray(vertices, dtype=np.float64))
 
 
 def graph_labels(n: int, a, b) -> np.ndarray:
