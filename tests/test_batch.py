@@ -326,3 +326,21 @@ def test_without_dask_the_command_says_what_to_install(tmp_path, capsys, monkeyp
     assert "toposlice[batch]" in err and "Traceback" not in err
     # serial needs no Dask
     assert main(["batch", str(tmp_path / "a.json"), "--all", "--out", str(tmp_path / "o"), "--scheduler", "serial"]) == 0
+
+
+def test_malloc_tuning_is_reported_and_can_be_left_alone():
+    """glibc's malloc keeps freed memory once toposlice is imported (Linux, glibc), unless
+    TOPOSLICE_MALLOC=system; elsewhere nothing is changed and the flag says so."""
+    import os
+    import platform
+    import subprocess
+    import sys
+
+    code = "from toposlice import _core; print(_core.MALLOC_TUNED)"
+    env = dict(os.environ, TOPOSLICE_MALLOC="system")
+    off = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert off.stdout.strip() == "False"
+    env.pop("TOPOSLICE_MALLOC")
+    on = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    glibc = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
+    assert on.stdout.strip() == str(glibc)

@@ -5,6 +5,7 @@ import numpy as np
 from collections.abc import Iterator
 
 __version__: str
+MALLOC_TUNED: bool
 OBJECTIVES: list[str]
 WEIGHTS: list[str]
 TERMS: list[str]

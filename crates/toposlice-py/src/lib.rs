@@ -48,8 +48,35 @@ fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
     guarded(py, || -> Result<(), CoreError> { panic!("deliberate panic for the test suite") })
 }
 
+/// glibc's malloc, told to keep freed memory for reuse: a build allocates and frees many
+/// arrays of a few megabytes (a mesh's faces, half-edges, union-finds, numpy's copies), and by
+/// default each one above the mmap threshold is mapped fresh and returned on free, so that
+/// every call pays its page faults again (half the mesh topology's time on a 190 000-face
+/// mesh). Allocations below 32 MB (glibc's largest threshold) come from the heap, and the heap
+/// is trimmed once 256 MB lie free at its top. `TOPOSLICE_MALLOC=system` leaves glibc's
+/// defaults; other platforms and C libraries are left alone. Returns whether it was set.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn keep_freed_memory() -> bool {
+    extern "C" {
+        fn mallopt(param: std::ffi::c_int, value: std::ffi::c_int) -> std::ffi::c_int;
+    }
+    const M_TRIM_THRESHOLD: std::ffi::c_int = -1; // (glibc's malloc.h)
+    const M_MMAP_THRESHOLD: std::ffi::c_int = -3;
+    if std::env::var("TOPOSLICE_MALLOC").is_ok_and(|v| v == "system") {
+        return false;
+    }
+    // SAFETY: mallopt only sets the allocator's parameters (it takes the arena lock)
+    unsafe { mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 256 << 20) == 1 }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn keep_freed_memory() -> bool {
+    false
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("MALLOC_TUNED", keep_freed_memory())?;
     // a panic becomes InternalError with its message; the default hook would also print it
     // (and a backtrace) to standard error. TOPOSLICE_PANIC_TRACE=1 keeps the default hook.
     if std::env::var_os("TOPOSLICE_PANIC_TRACE").is_none() {
