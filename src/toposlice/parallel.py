@@ -5,7 +5,8 @@ jobs that are mostly core calls (rankings, blocks, bands) run on every core at o
 ``RAYON_NUM_THREADS``, as on a batch worker), None for a single thread; ``in_parallel(jobs)``
 runs callables on the "blocks" pool and returns their results in order. A job that is itself
 on a pool thread runs its own jobs in its thread (waiting on the pool from inside it could
-leave no thread to run them).
+leave no thread to run them). The core's kernels called on a pool thread run on that
+thread alone, not on rayon's pool as well (``_core.serial_on_this_thread``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,12 @@ def thread_pool(name: str):
     if n < 2:
         return None
     if name not in _POOLS:
-        _POOLS[name] = ThreadPoolExecutor(max_workers=n, thread_name_prefix=f"{_PREFIX}{name}")
+        from . import _core
+
+        # (the pool runs one kernel a core: each kernel stays on its thread, see
+        # toposlice_core::threads)
+        _POOLS[name] = ThreadPoolExecutor(max_workers=n, thread_name_prefix=f"{_PREFIX}{name}",
+                                          initializer=_core.serial_on_this_thread, initargs=(True,))
     return _POOLS[name]
 
 

@@ -13,7 +13,8 @@
 //!   [`meshcheck`]: crossings, untangling and the topology of a triangle mesh;
 //!   [`voxelize`]: voxel masks of closed meshes; [`hermite`]: the interpolating smoothing;
 //!   [`morph`]: the morph part of a junction or a dome (fields, levels, extraction, checks);
-//!   [`text`]: numbers written as text (DICOM decimal strings).
+//!   [`text`]: numbers written as text (DICOM decimal strings); [`threads`]: whether a kernel
+//!   may use rayon's threads from the calling one.
 
 mod bits;
 pub mod components;
@@ -31,6 +32,7 @@ pub mod rank;
 pub mod reach;
 pub mod shape;
 pub mod text;
+pub mod threads;
 pub mod tiling;
 pub mod transform;
 pub mod tree;

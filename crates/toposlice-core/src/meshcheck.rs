@@ -362,6 +362,7 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
             }
         }
     }
+    let parallel = crate::threads::parallel_here();
     if n_cells <= COUNTING_SORT_CELLS * entries.len().max(1) {
         // by cell with a counting sort (the entries are made in face order, and it keeps it)
         let mut start = vec![0u32; n_cells + 1];
@@ -378,7 +379,7 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
             *at += 1;
         }
         entries = sorted;
-    } else if entries.len() >= PARALLEL_SORT_FROM {
+    } else if parallel && entries.len() >= PARALLEL_SORT_FROM {
         use rayon::slice::ParallelSliceMut;
         entries.par_sort_unstable();
     } else {
@@ -408,88 +409,95 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
                 need[i as usize] = true;
             }
         }
-        tris.par_iter_mut().zip(need.par_iter()).enumerate().for_each(|(i, (p, &n))| {
+        let fill = |(i, (p, &n)): (usize, (&mut ([V3; 3], Plane), &bool))| {
             if n {
                 let f = &faces[i];
                 let t = [vertices[f[0]], vertices[f[1]], vertices[f[2]]];
                 *p = (t, Plane::of(&t));
             }
-        });
+        };
+        if parallel {
+            tris.par_iter_mut().zip(need.par_iter()).enumerate().for_each(fill);
+        } else {
+            tris.iter_mut().zip(need.iter()).enumerate().for_each(fill);
+        }
     }
-    let mut out: Vec<(usize, usize)> = groups
-        .par_iter()
-        .flat_map_iter(|&(s0, s1)| {
-            let c = entries[s0].0 as usize;
-            let cell = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
-            // the cell's faces with what the pair loops read, side by side: the box, whether
-            // the face is active, and the axes along which its first cell is this one
-            let mut local: Vec<InCell> = entries[s0..s1]
-                .iter()
-                .map(|&(_, i)| {
-                    let f = spans[i as usize].0;
-                    let here = (0..3).fold(0u8, |m, k| m | (u8::from(f[k] as usize == cell[k]) << k));
-                    let (lo, hi) = boxes[i as usize];
-                    InCell { lo, hi, face: i, here, active: active.is_none_or(|act| act[i as usize]) }
-                })
-                .collect();
-            let mut found = Vec::new();
-            let mut test = |x: &InCell, y: &InCell| {
-                // test each pair once: in the cell of the lower corner of the boxes' overlap
-                // (the cell index is monotone in the coordinate: that corner's cell is the
-                // larger of the two first cells, axis by axis; the first cells of two faces
-                // in this cell are at most this one, so that is: along every axis, one of the
-                // two starts here)
-                if x.here | y.here != 0b111 || !(x.active || y.active) {
-                    return;
-                }
-                if (0..3).any(|k| x.hi[k] < y.lo[k] || y.hi[k] < x.lo[k]) {
-                    return;
-                }
-                let (i, j) = (x.face.min(y.face) as usize, x.face.max(y.face) as usize);
-                let (n_common, shared) = shared_vertices(&faces[i], &faces[j]);
-                if n_common >= 2 {
-                    return; // neighbours across an edge
-                }
-                let ((ti, pi), (tj, pj)) = (&tris[i], &tris[j]);
-                if tri_intersect(*ti, pi, *tj, pj, shared.map(|x| vertices[x])) {
-                    found.push((i, j));
-                }
-            };
-            if local.len() <= SWEEP_FROM {
-                for (a, x) in local.iter().enumerate() {
-                    for y in &local[a + 1..] {
-                        test(x, y);
-                    }
-                }
-            } else {
-                // a crowded cell (small faces where the cells were sized for the mean face):
-                // sweep along the axis where the boxes spread most for their size, and pair
-                // only the faces whose boxes overlap along it (the others cannot cross)
-                let axis = (0..3)
-                    .map(|k| {
-                        let (mut lo, mut hi, mut ext) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
-                        for x in &local {
-                            lo = lo.min(x.lo[k]);
-                            hi = hi.max(x.lo[k]);
-                            ext += x.hi[k] - x.lo[k];
-                        }
-                        ((hi - lo) / (ext / local.len() as f64).max(f64::MIN_POSITIVE), k)
-                    })
-                    .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
-                    .1;
-                local.sort_unstable_by(|a, b| a.lo[axis].total_cmp(&b.lo[axis]).then(a.face.cmp(&b.face)));
-                for (a, x) in local.iter().enumerate() {
-                    for y in &local[a + 1..] {
-                        if y.lo[axis] > x.hi[axis] {
-                            break;
-                        }
-                        test(x, y);
-                    }
+    let in_cell = |&(s0, s1): &(usize, usize)| -> Vec<(usize, usize)> {
+        let c = entries[s0].0 as usize;
+        let cell = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
+        // the cell's faces with what the pair loops read, side by side: the box, whether
+        // the face is active, and the axes along which its first cell is this one
+        let mut local: Vec<InCell> = entries[s0..s1]
+            .iter()
+            .map(|&(_, i)| {
+                let f = spans[i as usize].0;
+                let here = (0..3).fold(0u8, |m, k| m | (u8::from(f[k] as usize == cell[k]) << k));
+                let (lo, hi) = boxes[i as usize];
+                InCell { lo, hi, face: i, here, active: active.is_none_or(|act| act[i as usize]) }
+            })
+            .collect();
+        let mut found = Vec::new();
+        let mut test = |x: &InCell, y: &InCell| {
+            // test each pair once: in the cell of the lower corner of the boxes' overlap
+            // (the cell index is monotone in the coordinate: that corner's cell is the
+            // larger of the two first cells, axis by axis; the first cells of two faces
+            // in this cell are at most this one, so that is: along every axis, one of the
+            // two starts here)
+            if x.here | y.here != 0b111 || !(x.active || y.active) {
+                return;
+            }
+            if (0..3).any(|k| x.hi[k] < y.lo[k] || y.hi[k] < x.lo[k]) {
+                return;
+            }
+            let (i, j) = (x.face.min(y.face) as usize, x.face.max(y.face) as usize);
+            let (n_common, shared) = shared_vertices(&faces[i], &faces[j]);
+            if n_common >= 2 {
+                return; // neighbours across an edge
+            }
+            let ((ti, pi), (tj, pj)) = (&tris[i], &tris[j]);
+            if tri_intersect(*ti, pi, *tj, pj, shared.map(|x| vertices[x])) {
+                found.push((i, j));
+            }
+        };
+        if local.len() <= SWEEP_FROM {
+            for (a, x) in local.iter().enumerate() {
+                for y in &local[a + 1..] {
+                    test(x, y);
                 }
             }
-            found
-        })
-        .collect();
+        } else {
+            // a crowded cell (small faces where the cells were sized for the mean face):
+            // sweep along the axis where the boxes spread most for their size, and pair
+            // only the faces whose boxes overlap along it (the others cannot cross)
+            let axis = (0..3)
+                .map(|k| {
+                    let (mut lo, mut hi, mut ext) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+                    for x in &local {
+                        lo = lo.min(x.lo[k]);
+                        hi = hi.max(x.lo[k]);
+                        ext += x.hi[k] - x.lo[k];
+                    }
+                    ((hi - lo) / (ext / local.len() as f64).max(f64::MIN_POSITIVE), k)
+                })
+                .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
+                .1;
+            local.sort_unstable_by(|a, b| a.lo[axis].total_cmp(&b.lo[axis]).then(a.face.cmp(&b.face)));
+            for (a, x) in local.iter().enumerate() {
+                for y in &local[a + 1..] {
+                    if y.lo[axis] > x.hi[axis] {
+                        break;
+                    }
+                    test(x, y);
+                }
+            }
+        }
+        found
+    };
+    let mut out: Vec<(usize, usize)> = if parallel {
+        groups.par_iter().flat_map_iter(in_cell).collect()
+    } else {
+        groups.iter().flat_map(in_cell).collect()
+    };
     out.sort_unstable();
     out.truncate(limit);
     out

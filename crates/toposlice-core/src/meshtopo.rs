@@ -238,8 +238,7 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
     let used = used.iter().filter(|&&u| u).count();
     let euler = used as i64 - edges as i64 + nf as i64;
     // the components (and the cavities among them) on one thread, the fans on another
-    let ((components, cavities), fans) = rayon::join(
-        || {
+    let components_of = || {
             let mut faces_uf = UnionFind::new(nf);
             for &(cx, cy, _) in &links {
                 faces_uf.union(cx as usize / 3, cy as usize / 3);
@@ -247,8 +246,8 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
             let components = faces_uf.sets();
             let cavities = if closed && oriented { inward_components(&wv, &f, &faces_uf.labels()) } else { 0 };
             (components, cavities)
-        },
-        || {
+        };
+    let fans_of = || {
             let mut fans_uf = UnionFind::new(3 * nf);
             let ends = |c: usize| (c, 3 * (c / 3) + (c % 3 + 1) % 3);
             for &(cx, cy, same_direction) in &links {
@@ -257,8 +256,9 @@ pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Opti
                 fans_uf.union(ex.1, if same_direction { ey.1 } else { ey.0 });
             }
             fans_uf.sets()
-        },
-    );
+        };
+    let ((components, cavities), fans) =
+        if crate::threads::parallel_here() { rayon::join(components_of, fans_of) } else { (components_of(), fans_of()) };
     let vertex_manifold = fans == used;
     let genus = if closed && oriented && vertex_manifold && (2 * components as i64 - euler) % 2 == 0 {
         Some(components as i64 - euler / 2)

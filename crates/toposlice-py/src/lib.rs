@@ -100,6 +100,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     tol.set_item("level_rel", toposlice_core::morph::LEVEL_REL)?;
     m.add("TOLERANCES", tol)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    m.add_function(wrap_pyfunction!(serial_on_this_thread, m)?)?;
     m.add_function(wrap_pyfunction!(trees::validate_tree, m)?)?;
     m.add_function(wrap_pyfunction!(trees::count, m)?)?;
     m.add_function(wrap_pyfunction!(trees::census, m)?)?;
@@ -138,4 +139,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::hermite_bands, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::tangent_sums, m)?)?;
     Ok(())
+}
+
+/// serial_on_this_thread(on) -> None: marks the calling thread so that the core's kernels
+/// called from it run on it alone (toposlice's own pools mark their threads: they already run
+/// one kernel a core); see `toposlice_core::threads`.
+#[pyfunction]
+fn serial_on_this_thread(on: bool) {
+    toposlice_core::threads::set_serial(on);
 }

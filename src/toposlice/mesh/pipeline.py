@@ -238,7 +238,7 @@ def _interspace_key(choices, i: int, joins: str, avoid=frozenset()) -> tuple:
 def build_interspace(stack, lay: Layout, choices, i: int, joins: str, avoid=frozenset()) -> Block:
     """Stage 3: the parts of interspace ``i`` for its candidate (SPEC §7), repaired; its
     bridges do not take the pairs of input points in ``avoid`` (those of the block below)."""
-    it, cand = stack.interspaces[i], choices[i]
+    it, cand = stack.interspace(i), choices[i]
     loops, depths = lay.loops, lay.depths
     b = _Builder(lay.points)
     h, zl, zu = it.spacing, it.lower.z, it.upper.z
