@@ -157,3 +157,34 @@ def test_lt_lung_has_no_crossing_faces():
     assert r.report.ok
     assert r.report.self_intersections == 0
     assert len(self_intersections(r.vertices, r.faces, limit=10)) == 0
+
+
+def _inside_region_numpy(pts, contours):
+    """The even-odd test by numpy broadcasting (what the core's inside_region computes,
+    operation for operation)."""
+    q = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+    odd = np.zeros(len(q), dtype=bool)
+    for c in contours:
+        a = np.asarray(c, dtype=np.float64)
+        b = np.roll(a, -1, axis=0)
+        x, y = q[:, 0:1], q[:, 1:2]
+        straddle = (a[None, :, 1] > y) != (b[None, :, 1] > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+        odd ^= (straddle & (x < xc)).sum(axis=1) % 2 == 1
+    return odd
+
+
+def test_inside_region_equals_the_numpy_even_odd_test():
+    # jagged polygons, points on vertices' heights and on edges, a grid of points; and no contour
+    rng = np.random.default_rng(7)
+    for trial in range(30):
+        polys = []
+        for _ in range(1 + trial % 3):
+            n = int(rng.integers(3, 40))
+            t = np.sort(rng.uniform(0, 2 * np.pi, n))
+            r = rng.uniform(0.5, 3.0, n)
+            polys.append(np.c_[rng.uniform(-2, 2) + r * np.cos(t), rng.uniform(-2, 2) + r * np.sin(t)].round(1))
+        pts = np.r_[rng.uniform(-6, 6, (200, 2)).round(1), np.vstack(polys)]
+        assert np.array_equal(inside_region(pts, polys), _inside_region_numpy(pts, polys)), trial
+    assert inside_region(np.zeros((3, 2)), []).tolist() == [False] * 3

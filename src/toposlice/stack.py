@@ -96,13 +96,31 @@ class Slice:
 
     def depths(self) -> list[int]:
         """Depth of each contour: 1 for outer boundaries, 2 for holes, 3 for islands, ..."""
-        d: list[int] = []
-        for j in range(len(self._parents)):
-            k, p = 1, self._parents[j]
-            while p >= 0:
-                k, p = k + 1, self._parents[p]
-            d.append(k)
-        return d
+        cached = self.__dict__.get("_depths")
+        if cached is None:
+            d: list[int] = []
+            for j in range(len(self._parents)):
+                k, p = 1, self._parents[j]
+                while p >= 0:
+                    k, p = k + 1, self._parents[p]
+                d.append(k)
+            cached = tuple(d)
+            object.__setattr__(self, "_depths", cached)  # (a cache: the dataclass is frozen)
+        return list(cached)
+
+    def _packed(self) -> tuple[np.ndarray, list[int]]:
+        """The contours as the core takes them (:func:`toposlice.geometry.predicates._pack`),
+        made once: ``(points (N, 2) float64, read-only; offsets)``. The offsets list is shared:
+        callers must not change it."""
+        cached = self.__dict__.get("_packed_contours")
+        if cached is None:
+            from .geometry.predicates import _pack
+
+            pts, off = _pack(self.contours)
+            pts.setflags(write=False)
+            cached = (pts, off)
+            object.__setattr__(self, "_packed_contours", cached)
+        return cached
 
     def regions(self) -> list[list[int]]:
         """Material regions: each outer contour (odd depth) with its direct children, its holes

@@ -112,6 +112,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(slices::split_self_touching, m)?)?;
     m.add_function(wrap_pyfunction!(slices::decimal_strings, m)?)?;
     m.add_function(wrap_pyfunction!(slices::nearest_on_polygon, m)?)?;
+    m.add_function(wrap_pyfunction!(slices::inside_region, m)?)?;
     m.add_function(wrap_pyfunction!(slices::signed_distance_grid, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::rank, m)?)?;
     m.add_function(wrap_pyfunction!(ranking::candidate_from_components, m)?)?;

@@ -67,6 +67,17 @@ pub fn split_self_touching<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2
         .collect()
 }
 
+/// inside_region(points (m, 2), contour points (N, 2), offsets) -> (m,) bool: whether each
+/// point lies in the even-odd region of the contours (contour k is points[offsets[k]:offsets[k+1]]).
+#[pyfunction]
+pub fn inside_region<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, contours: numpy::PyReadonlyArray2<'_, f64>,
+                          offsets: Vec<usize>) -> PyResult<Bound<'py, numpy::PyArray1<bool>>> {
+    let (pts, cps) = (points_of(&points)?, points_of(&contours)?);
+    check_offsets(cps.len(), &offsets)?;
+    let inside = guarded(py, move || Ok(geometry::inside_region(&pts, &contour_slices(&cps, &offsets))))?;
+    Ok(numpy::PyArray1::from_vec(py, inside))
+}
+
 /// nearest_on_polygon(points (m, 2), polygon (n, 2)) -> (nearest (m, 2), distance (m,))
 #[pyfunction]
 pub fn nearest_on_polygon<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, polygon: numpy::PyReadonlyArray2<'_, f64>)

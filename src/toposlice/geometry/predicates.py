@@ -185,18 +185,12 @@ def inside_region(pts: np.ndarray, contours: Sequence[np.ndarray]) -> np.ndarray
     >>> inside_region(np.array([[0.0, 0.0], [1.5, 0.0], [3.0, 0.0]]), [sq(2), sq(1)]).tolist()
     [False, True, False]
     """
-    q = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-    odd = np.zeros(len(q), dtype=bool)
-    for c in contours:
-        a = np.asarray(c, dtype=np.float64)
-        b = successors(a)
-        for s0 in range(0, len(q), 4096):
-            x, y = q[s0:s0 + 4096, 0:1], q[s0:s0 + 4096, 1:2]
-            straddle = (a[None, :, 1] > y) != (b[None, :, 1] > y)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xc = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
-            odd[s0:s0 + 4096] ^= (straddle & (x < xc)).sum(axis=1) % 2 == 1
-    return odd
+    q = np.ascontiguousarray(np.asarray(pts, dtype=np.float64).reshape(-1, 2))
+    cs = [np.asarray(c, dtype=np.float64).reshape(-1, 2) for c in contours]
+    if not cs:
+        return np.zeros(len(q), dtype=bool)
+    p, o = _pack(cs)
+    return _core.inside_region(q, p, o)  # (a ray toward +x crosses an odd number of edges)
 
 
 def _pack(contours: Sequence[np.ndarray]) -> tuple[np.ndarray, list[int]]:

@@ -310,7 +310,7 @@ def _continuation(interspace) -> tuple:
         if beyond is None or not m or not len(beyond.contours) or not n:
             out.append((np.zeros(m), np.zeros((m, n))))
             continue
-        (bp, bo), (xp, xo), (tp, to) = _pack(beyond.contours), _pack(sl.contours), _pack(toward.contours)
+        (bp, bo), (xp, xo), (tp, to) = beyond._packed(), sl._packed(), toward._packed()
         scores, drift = _core.continuation(bp, bo, list(beyond.depths()), xp, xo, list(sl.depths()),
                                            tp, to, list(toward.depths()))
         out.append((np.asarray(scores, dtype=np.float64), np.asarray(drift, dtype=np.float64).reshape(m, n)))
@@ -424,8 +424,8 @@ def cost_terms(interspace, candidates, *, cover_radius: float = 1.0, cover_reach
     comps = [[(list(a), list(b)) for a, b in (c.components if isinstance(c, Candidate) else c)] for c in candidates]
     if not comps:
         return np.zeros((0, len(TERMS)))
-    lp, lo = _pack(lower.contours)
-    up, uo = _pack(upper.contours)
+    lp, lo = _packed(lower)
+    up, uo = _packed(upper)
     (c_lo, c_up), (d_lo, d_up) = interspace.continuation(), interspace.drift()
     raw = _core.candidate_terms(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                 float(upper.z - lower.z), float(cover_radius), comps,
@@ -473,9 +473,14 @@ class _Context:
                 None if self.drift is None else (self.drift[0].ravel().tolist(), self.drift[1].ravel().tolist()))
 
 
+def _packed(sl) -> tuple:
+    """A slice's contours as the core takes them (made once for a :class:`Slice`)."""
+    return sl._packed() if hasattr(sl, "_packed") else _pack(sl.contours)
+
+
 def _rank_once(lower, upper, k, s, objective, w, node_limit, time_limit, brute=False, continuation=None) -> Ranking:
-    lp, lo = _pack(lower.contours)
-    up, uo = _pack(upper.contours)
+    lp, lo = _packed(lower)
+    up, uo = _packed(upper)
     cont, drift = (None, None) if continuation is None else continuation.lists()
     raws, exhaustive, nodes = _core.rank(lp, lo, list(lower.contour_tree()), up, uo, list(upper.contour_tree()),
                                          float(upper.z - lower.z), objective, w, int(k), s, node_limit, brute,

@@ -106,6 +106,29 @@ pub fn point_segment_distance(p: Pt, a: Pt, b: Pt) -> (f64, f64) {
     (norm(sub(p, c)), t)
 }
 
+/// Whether each of `points` lies in the even-odd region of `contours` (inside an outer contour
+/// and not in its holes): a point is inside where a ray toward +x crosses an odd number of
+/// edges, an edge `ab` counting where it straddles the point's y (`(a.y > y) != (b.y > y)`)
+/// and meets that line beyond the point (`x < a.x + (y - a.y) (b.x - a.x) / (b.y - a.y)`).
+/// The arithmetic of `toposlice.geometry.predicates.inside_region`'s numpy, operation for
+/// operation.
+pub fn inside_region(points: &[Pt], contours: &[&[Pt]]) -> Vec<bool> {
+    let mut odd = vec![false; points.len()];
+    for c in contours {
+        let n = c.len();
+        for k in 0..n {
+            let (a, b) = (c[k], c[(k + 1) % n]);
+            for (o, p) in odd.iter_mut().zip(points) {
+                let (x, y) = (p[0], p[1]);
+                if (a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+                    *o = !*o;
+                }
+            }
+        }
+    }
+    odd
+}
+
 /// The nearest point of the closed polygon `poly` to each of `points`, and its distance.
 pub fn nearest_on_polygon(points: &[Pt], poly: &[Pt]) -> Vec<(Pt, f64)> {
     let n = poly.len();
