@@ -169,7 +169,8 @@ def used_ids(faces: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
     mask = np.zeros(size, dtype=bool)
     mask[faces.ravel()] = True
     ids = np.flatnonzero(mask)
-    lut = np.cumsum(mask) - 1
+    lut = np.empty(size, dtype=np.int64)  # (only the used ids are written, and only they are read)
+    lut[ids] = np.arange(len(ids))
     return ids, lut[faces]
 
 

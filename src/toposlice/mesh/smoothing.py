@@ -42,13 +42,16 @@ def tangents(v, n_fixed, sums) -> np.ndarray:
     :func:`tangent_sums`: the slope from the mean neighbour below to the mean neighbour
     above (zero sideways where the point has none)."""
     n = n_fixed
-    up_sum, dn_sum = np.zeros((n, 3)), np.zeros((n, 3))
-    up_n, dn_n = np.zeros(n), np.zeros(n)
-    for ids, us, un, ds, dn in sums:
-        up_sum[ids] += us
-        up_n[ids] += un
-        dn_sum[ids] += ds
-        dn_n[ids] += dn
+    sums = list(sums)
+    # each block's ids are distinct (ascending), so the sums over the blocks are bincounts of
+    # them all, which add in the blocks' order from zero, as block-by-block sums would
+    ids = np.concatenate([np.asarray(s[0], dtype=np.int64) for s in sums] or [np.zeros(0, np.int64)])
+
+    def total(k, width):
+        w = np.concatenate([np.asarray(s[k], dtype=np.float64).reshape(-1, width) for s in sums] or [np.zeros((0, width))])
+        return np.stack([np.bincount(ids, weights=w[:, c], minlength=n) for c in range(width)], axis=1)
+
+    up_sum, up_n, dn_sum, dn_n = total(1, 3), total(2, 1)[:, 0], total(3, 3), total(4, 1)[:, 0]
     base = v[:n]
     U = np.where(up_n[:, None] > 0, up_sum / np.maximum(up_n, 1)[:, None], base)
     D = np.where(dn_n[:, None] > 0, dn_sum / np.maximum(dn_n, 1)[:, None], base)
