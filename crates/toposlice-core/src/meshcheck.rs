@@ -325,7 +325,8 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     let spans: Vec<([u32; 3], [u32; 3])> = boxes
         .iter()
         .map(|(a, b)| {
-            let at = |p: V3| [0, 1, 2].map(|k| cell_index(p, &lo, &cellk, &dims, k) as u32);
+            let c = |p: V3, k: usize| cell_index(p, &lo, &cellk, &dims, k) as u32;
+            let at = |p: V3| [c(p, 0), c(p, 1), c(p, 2)];
             (at(*a), at(*b))
         })
         .collect();
