@@ -322,3 +322,63 @@ def test_core_morph_rejects_bad_arguments_with_typed_errors():
     # a contour that is not finite, or too thin to have a region, gives no part (no panic)
     assert morph_part([np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 0.0]])], None, 0.0, 1.0, dome=True) is None
     assert morph_part([np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])], None, 0.0, 1.0, dome=True) is None
+
+
+def _variant_cases():
+    """The variants the core does not blend itself: contours shifted against each other
+    (``align``), branches far apart (``align="parts"``), and a hole or an island that opens
+    onto its parent (``openings``)."""
+    rng = np.random.default_rng(5)
+    for k in range(10):
+        a = _star(rng, 0, 0, 2.5, int(rng.integers(12, 90)))
+        shifted = _star(rng, 1.5 + 0.2 * k, 0.4, 2.2, int(rng.integers(12, 90)))
+        yield dict(lower=[a], upper=[shifted], align=True)
+        sep = 2.0 + 0.2 * k
+        b = [_star(rng, -sep, 0, 1.0, int(rng.integers(8, 40))), _star(rng, sep, 0.3, 1.1, int(rng.integers(8, 40)))]
+        wide = _star(rng, 0, 0, 1.0, int(rng.integers(20, 60))) * [1.5 * sep, 0.8]
+        yield dict(lower=b, upper=[wide], align="parts")
+        hole = circle(0.3 * (k % 3), 0, 0.8, 13)[::-1]
+        yield dict(lower=[circle(0, 0, 3, 40), hole], upper=[circle(0.2, 0, 3, 44)],
+                   openings=[("lower", 1, 0, 0.3 + 0.05 * k, True)])
+
+
+def test_core_extraction_of_the_variants_equals_numpy_extract_bit_for_bit():
+    from toposlice.mesh import morph as mm
+
+    built = 0
+    for case in _variant_cases():
+        for z1 in (1.7, -1.2):
+            for extractor in ("auto", "tetrahedra"):
+                kw = dict(align=case.get("align", False), openings=case.get("openings", ()), neighbours=None,
+                          resolution=mm.RESOLUTION, max_levels=mm.MAX_LEVELS, max_nodes=mm.MAX_NODES)
+                lv = mm.variant_levels(case["lower"], case["upper"], 0.0, z1, **kw)
+                got = mm._moved_or_opened(case["lower"], case["upper"], 0.0, z1, extractor=extractor, **kw)
+                if lv is None:
+                    assert got is None
+                    continue
+                levels, ts, xs, ys, step, lower, upper = lv
+                want = mm.numpy_extract(levels, ts, xs, ys, step, lower + upper, lower, upper, 0.0, z1, extractor, False)
+                assert (want is None) == (got is None)
+                if want is None:
+                    continue
+                built += 1
+                np.testing.assert_array_equal(got[0], want[0])
+                np.testing.assert_array_equal(got[1], want[1])
+                assert [list(x) for x in got[2]] == [list(x) for x in want[2]]
+                assert [list(x) for x in got[3]] == [list(x) for x in want[3]]
+                # placed for stitching in the same call: turned over for a void, moved onto the contours
+                placed = mm.placed_part(case["lower"], case["upper"], 0.0, z1, void=True, extractor=extractor,
+                                        align=case.get("align", False), openings=case.get("openings", ()))
+                loops = [(lp, c) for lps, cs in ((want[2], lower), (want[3], upper)) for lp, c in zip(lps, cs)]
+                f = want[1][:, ::-1]
+                np.testing.assert_array_equal(placed[1], f)
+                np.testing.assert_array_equal(placed[0], mm.onto_contours(want[0], f, loops))
+    assert built >= 90
+    with pytest.raises(OutOfRangeError, match="extractor"):
+        _core.extract_part(np.zeros((2, 2, 3)), [0.0, 1.0], [0.0, 1.0], [0.0, 0.5, 1.0], 1e-9, np.zeros((3, 2)), [0, 3], [1.0],
+                           np.zeros((3, 2)), [0, 3], [1.0], 0.0, 1.0, extractor="marching")
+    from toposlice.errors import ArgumentError
+
+    with pytest.raises(ArgumentError, match="shape"):
+        _core.extract_part(np.zeros((2, 2, 2)), [0.0, 1.0], [0.0, 1.0], [0.0, 0.5, 1.0], 1e-9, np.zeros((3, 2)), [0, 3], [1.0],
+                           np.zeros((3, 2)), [0, 3], [1.0], 0.0, 1.0)

@@ -497,7 +497,11 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     let mut out: Vec<(usize, usize)> = if parallel {
         groups.par_iter().flat_map_iter(in_cell).collect()
     } else {
-        groups.iter().flat_map(in_cell).collect()
+        let mut out = Vec::new();
+        for g in &groups {
+            out.extend(in_cell(g));
+        }
+        out
     };
     out.sort_unstable();
     out.truncate(limit);

@@ -394,19 +394,47 @@ pub fn morph_part(lower: &[Contour], upper: &[Contour], z0: f64, z1: f64, blend:
         }
     }
     drop(levels);
+    if !phi.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    extracted(&phi, &xs, &ys, &ts, z0, z1, lower, upper, dome, extractor, void, onto)
+}
+
+/// The part from levels made elsewhere (`toposlice.mesh.morph`'s aligned and corridor
+/// variants, in numpy): `phi` the levels node by node (`(nx, ny, nl)` in C order, the level
+/// fastest), sampled at `xs`, `ys` and the heights `ts` (0 at `z0`, 1 at `z1`); nodes within
+/// `delta` of the zero set are moved outside, then the part is extracted, checked and placed
+/// as [`morph_part`] does (`morph.numpy_extract`, then `morph.placed_part`'s turn and move onto
+/// the contours, operation for operation). None when no extraction has the asked topology.
+#[allow(clippy::too_many_arguments)]
+pub fn extract_part(mut phi: Vec<f64>, xs: &[f64], ys: &[f64], ts: &[f64], delta: f64, z0: f64, z1: f64, lower: &[Contour],
+                    upper: &[Contour], dome: bool, extractor: Extractor, void: bool, onto: bool) -> Option<Morphed> {
+    if phi.len() != xs.len() * ys.len() * ts.len() {
+        return None;
+    }
+    for x in phi.iter_mut() {
+        if x.abs() < delta {
+            *x = -delta;
+        }
+    }
+    let upper = if dome { &[][..] } else { upper };
+    extracted(&phi, xs, ys, ts, z0, z1, lower, upper, dome, extractor, void, onto)
+}
+
+/// The extraction, check and placing shared by [`morph_part`] and [`extract_part`].
+#[allow(clippy::too_many_arguments)]
+fn extracted(phi: &[f64], xs: &[f64], ys: &[f64], ts: &[f64], z0: f64, z1: f64, lower: &[Contour], upper: &[Contour], dome: bool,
+             extractor: Extractor, void: bool, onto: bool) -> Option<Morphed> {
     let zs: Vec<f64> = ts.iter().map(|&t| z0 + t * (z1 - z0)).collect();
     let ways: &[Extractor] = match extractor {
         Extractor::Auto => &[Extractor::Cubes, Extractor::Tetrahedra],
         Extractor::Cubes => &[Extractor::Cubes],
         Extractor::Tetrahedra => &[Extractor::Tetrahedra],
     };
-    if !phi.iter().all(|x| x.is_finite()) {
-        return None;
-    }
     for way in ways {
         let (mut v, mut f) = match way {
-            Extractor::Tetrahedra => marching_tetrahedra(&phi, &xs, &ys, &ts, FIELD_ZERO_REL),
-            _ => marching_cubes(&phi, &xs, &ys, &ts, FIELD_ZERO_REL),
+            Extractor::Tetrahedra => marching_tetrahedra(phi, xs, ys, ts, FIELD_ZERO_REL),
+            _ => marching_cubes(phi, xs, ys, ts, FIELD_ZERO_REL),
         };
         if f.is_empty() {
             continue;

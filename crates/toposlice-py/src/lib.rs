@@ -135,6 +135,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::marching_cubes, m)?)?;
     m.add_function(wrap_pyfunction!(morph::morph_part, m)?)?;
     m.add_function(wrap_pyfunction!(morph::onto_contours, m)?)?;
+    m.add_function(wrap_pyfunction!(morph::extract_part, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::marching_tetrahedra, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::voxelize, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::hermite_bands, m)?)?;

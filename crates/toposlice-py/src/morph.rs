@@ -106,6 +106,54 @@ pub fn morph_part<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>,
              m.lower_loops, m.upper_loops)))
 }
 
+/// extract_part(phi (nx, ny, nl), xs, ys, ts, delta, lower (N, 2), lower_offsets, lower_areas,
+///     upper (M, 2), upper_offsets, upper_areas, z0, z1, *, extractor="auto", void=False,
+///     onto=False) -> None | (vertices (V, 3), faces (F, 3), lower_loops, upper_loops)
+///
+/// The part from levels made by the caller (`toposlice.mesh.morph`'s aligned and corridor
+/// variants): the nodes within `delta` of the zero set moved outside, the zero set extracted,
+/// checked and placed as `morph_part` does.
+#[pyfunction]
+#[pyo3(signature = (phi, xs, ys, ts, delta, lower, lower_offsets, lower_areas, upper, upper_offsets, upper_areas, z0, z1, *,
+                    extractor="auto", void=false, onto=false))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+pub fn extract_part<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>, xs: Vec<f64>, ys: Vec<f64>, ts: Vec<f64>, delta: f64,
+                         lower: numpy::PyReadonlyArray2<'_, f64>, lower_offsets: Vec<usize>, lower_areas: Vec<f64>,
+                         upper: numpy::PyReadonlyArray2<'_, f64>, upper_offsets: Vec<usize>, upper_areas: Vec<f64>, z0: f64, z1: f64,
+                         extractor: &str, void: bool, onto: bool)
+                         -> PyResult<Option<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, Vec<Vec<usize>>, Vec<Vec<usize>>)>> {
+    let extractor = match extractor {
+        "auto" => Extractor::Auto,
+        "cubes" => Extractor::Cubes,
+        "tetrahedra" => Extractor::Tetrahedra,
+        other => return Err(allowed("extractor", other, &EXTRACTORS)),
+    };
+    let shape = phi.as_array().shape().to_vec();
+    if shape != [xs.len(), ys.len(), ts.len()] {
+        return Err(argument(format!("phi must have shape (len(xs), len(ys), len(ts)) = ({}, {}, {}), got {shape:?}",
+                                    xs.len(), ys.len(), ts.len())));
+    }
+    if !(z0.is_finite() && z1.is_finite() && delta.is_finite()) {
+        return Err(out_of_range(format!("the heights and delta must be finite (got {z0}, {z1}, {delta})")));
+    }
+    let field: Vec<f64> = phi.as_array().iter().copied().collect(); // (C order)
+    let lo = contours_of(&lower, &lower_offsets)?;
+    let up = contours_of(&upper, &upper_offsets)?;
+    if lower_areas.len() + 1 != lower_offsets.len().max(1) || upper_areas.len() + 1 != upper_offsets.len().max(1) {
+        return Err(out_of_range("one signed area per contour"));
+    }
+    let got = guarded(py, move || {
+        let lo_c = with_areas(&lo, &lower_offsets, &lower_areas);
+        let up_c = with_areas(&up, &upper_offsets, &upper_areas);
+        Ok(morph::extract_part(field, &xs, &ys, &ts, delta, z0, z1, &lo_c, &up_c, false, extractor, void, onto))
+    })?;
+    let Some(m) = got else { return Ok(None) };
+    let (nv, nf) = (m.vertices.len(), m.faces.len());
+    Ok(Some((array2(py, m.vertices.into_iter().flatten().collect(), nv, 3)?,
+             array2(py, m.faces.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), nf, 3)?,
+             m.lower_loops, m.upper_loops)))
+}
+
 /// onto_contours(vertices (V, 3), faces (F, 3), loops, contours) -> vertices (V, 3): each loop's
 /// vertices (`loops[k]`, ids) moved to their nearest points of `contours[k]` ((n, 2)) in x and
 /// y, except where a face of the part would turn over (the core's `morph::onto_contours`).

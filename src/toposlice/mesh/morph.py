@@ -67,6 +67,11 @@ def marching_tetrahedra(phi: np.ndarray, xs, ys, zs):
                                      TOLERANCES.field_zero_rel)
 
 
+#: The morph's grid: nodes across the contours' extent (finer where the contours' edges are
+#: longer), levels between two slices at most, and nodes at most (the defaults of
+#: :func:`morph_part`).
+RESOLUTION, MAX_LEVELS, MAX_NODES = 64, 10, 2_000_000
+
 #: The level extractions, by name, in the order ``extractor="auto"`` tries them (both in the
 #: core: the mesh does not depend on what else is installed).
 EXTRACTORS = {"cubes": marching_cubes, "tetrahedra": marching_tetrahedra}
@@ -100,7 +105,7 @@ def _field(cs, xs, ys, shift=(0.0, 0.0)) -> np.ndarray:
 
 def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, align: bool = False,
                openings=(), neighbours=None, extractor: str = "auto",
-               resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000):
+               resolution: int = RESOLUTION, max_levels: int = MAX_LEVELS, max_nodes: int = MAX_NODES):
     """Surface of one non-trivial component between heights ``z0`` and ``z1``.
 
     Parameters
@@ -179,13 +184,14 @@ def placed_part(lower: list, upper: list, z0: float, z1: float, *, dome: bool = 
     if _in_core(dome, align, openings):  # one core call
         return core_part(lower, None if dome else upper, z0, z1, dome=dome, neighbours=neighbours,
                          extractor=extractor, void=void, onto=True)
-    res = morph_part(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours, extractor=extractor)
-    if res is None:
-        return None
-    v, f, lb, ub = res
-    if void:
-        f = f[:, ::-1]
-    return onto_contours(v, f, [(lp, xy) for lps, xys in ((lb, lower), (ub, upper)) for lp, xy in zip(lps, xys)]), f, lb, ub
+    if extractor != "auto" and extractor not in EXTRACTORS:
+        from ..errors import OutOfRangeError
+
+        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
+                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
+    return _moved_or_opened(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
+                            extractor=extractor, resolution=RESOLUTION, max_levels=MAX_LEVELS, max_nodes=MAX_NODES, void=void,
+                            onto=True)
 
 
 def onto_contours(v: np.ndarray, f: np.ndarray, loops) -> np.ndarray:
@@ -209,7 +215,7 @@ def _packed(cs) -> tuple:
 
 
 def core_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bool = False, neighbours=None,
-              extractor: str = "auto", resolution: int = 64, max_levels: int = 10, max_nodes: int = 2_000_000,
+              extractor: str = "auto", resolution: int = RESOLUTION, max_levels: int = MAX_LEVELS, max_nodes: int = MAX_NODES,
               void: bool = False, onto: bool = False):
     """A dome, straight or Hermite morph part (see :func:`morph_part`) in one core call;
     ``void``: the faces turned over (the part bounds a hole); ``onto``: its loops moved onto
@@ -227,8 +233,34 @@ def core_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bo
 
 
 def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, openings, neighbours, extractor: str,
-                     resolution: int, max_levels: int, max_nodes: int):
-    """:func:`morph_part` with ``align`` or ``openings``: the levels made here."""
+                     resolution: int, max_levels: int, max_nodes: int, void: bool = False, onto: bool = False):
+    """:func:`morph_part` with ``align`` or ``openings``: the levels made here, the part
+    extracted, checked and placed by the core (``_core.extract_part``: what
+    :func:`numpy_extract` does, operation for operation; ``void`` and ``onto`` as
+    :func:`core_part`)."""
+    got = variant_levels(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
+                         resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
+    if got is None:
+        return None
+    levels, ts, xs, ys, step, lower, upper = got
+    lp, lo, la = _packed(lower)
+    up, uo, ua = _packed(upper)
+    return _core.extract_part(np.stack(levels, axis=2), [float(x) for x in xs], [float(y) for y in ys],
+                              [float(t) for t in ts], off_node_delta(step, lower + upper), lp, lo, la, up, uo, ua,
+                              float(z0), float(z1), extractor=extractor, void=bool(void), onto=bool(onto))
+
+
+def off_node_delta(step: float, allc) -> float:
+    """How near the zero set a node may lie before it is moved outside (see
+    :func:`numpy_extract`)."""
+    return TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
+
+
+def variant_levels(lower: list, upper: list, z0: float, z1: float, *, align, openings, neighbours, resolution: int,
+                   max_levels: int, max_nodes: int):
+    """The levels of :func:`morph_part` with ``align`` or ``openings``: ``(levels, ts, xs, ys,
+    step, lower, upper)`` (the contours as float64 arrays), or None where the grid or the
+    variant cannot be made."""
     lower = [np.asarray(c, dtype=np.float64) for c in lower]
     upper = [np.asarray(c, dtype=np.float64) for c in upper]
     allc = lower + upper
@@ -263,7 +295,7 @@ def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, o
         levels = _corridor_levels(levels, ts, openings, lower, upper, dA, dB, xs, ys, step, field)
         if levels is None:
             return None
-    return numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extractor, False)
+    return levels, ts, xs, ys, step, lower, upper
 
 
 def numpy_grid(allc, resolution: int, max_nodes: int):
@@ -345,7 +377,7 @@ def numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extracto
     phi = np.stack(levels, axis=2)
     # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
     # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
-    delta = TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
+    delta = off_node_delta(step, allc)
     phi = np.where(np.abs(phi) < delta, -delta, phi)
     zs = z0 + ts * (z1 - z0)
     for extract in (EXTRACTORS.values() if extractor == "auto" else (EXTRACTORS[extractor],)):
