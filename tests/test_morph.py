@@ -271,6 +271,14 @@ def _morph_cases():
             yield dict(lower=lower, upper=upper, z0=0.0, z1=float(rng.uniform(0.5, 3.0)), neighbours=nb)
 
 
+def _assert_same_part(got, want):
+    """Two parts (vertices, faces, lower loops, upper loops) equal bit for bit."""
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], want[1])
+    assert [list(x) for x in got[2]] == [list(x) for x in want[2]]
+    assert [list(x) for x in got[3]] == [list(x) for x in want[3]]
+
+
 def test_core_morph_equals_the_numpy_reference_bit_for_bit():
     from oracle import morph_part_reference, onto_contours_reference
 
@@ -287,10 +295,7 @@ def test_core_morph_equals_the_numpy_reference_bit_for_bit():
             if want is None:
                 continue
             built += 1
-            np.testing.assert_array_equal(got[0], want[0])
-            np.testing.assert_array_equal(got[1], want[1])
-            assert [list(x) for x in want[2]] == [list(x) for x in got[2]]
-            assert [list(x) for x in want[3]] == [list(x) for x in got[3]]
+            _assert_same_part(got, want)
             # the loops moved onto their contours: the core's move is the reference's
             loops = [(lp, c) for lps, cs in ((got[2], case["lower"]), (got[3], case["upper"] or [])) for lp, c in zip(lps, cs)]
             np.testing.assert_array_equal(onto_contours(got[0], got[1], loops), onto_contours_reference(got[0], got[1], loops))
@@ -362,10 +367,7 @@ def test_core_extraction_of_the_variants_equals_numpy_extract_bit_for_bit():
                 if want is None:
                     continue
                 built += 1
-                np.testing.assert_array_equal(got[0], want[0])
-                np.testing.assert_array_equal(got[1], want[1])
-                assert [list(x) for x in got[2]] == [list(x) for x in want[2]]
-                assert [list(x) for x in got[3]] == [list(x) for x in want[3]]
+                _assert_same_part(got, want)
                 # placed for stitching in the same call: turned over for a void, moved onto the contours
                 placed = mm.placed_part(case["lower"], case["upper"], 0.0, z1, void=True, extractor=extractor,
                                         align=case.get("align", False), openings=case.get("openings", ()))

@@ -32,6 +32,29 @@ fn with_areas<'a>(pts: &'a [Pt], offsets: &[usize], areas: &[f64]) -> Vec<Contou
     offsets.windows(2).zip(areas).map(|(w, &a)| Contour { points: &pts[w[0]..w[1]], signed_area: a }).collect()
 }
 
+/// The two sides' contours, checked: offsets that cut the points, one signed area a contour.
+fn sides(lower: &numpy::PyReadonlyArray2<'_, f64>, lower_offsets: &[usize], lower_areas: &[f64], upper: &numpy::PyReadonlyArray2<'_, f64>,
+         upper_offsets: &[usize], upper_areas: &[f64]) -> PyResult<(Vec<Pt>, Vec<Pt>)> {
+    let lo = contours_of(lower, lower_offsets)?;
+    let up = contours_of(upper, upper_offsets)?;
+    if lower_areas.len() + 1 != lower_offsets.len().max(1) || upper_areas.len() + 1 != upper_offsets.len().max(1) {
+        return Err(out_of_range("one signed area per contour"));
+    }
+    Ok((lo, up))
+}
+
+/// What a part call returns to Python: None, or (vertices (V, 3), faces (F, 3), lower loops,
+/// upper loops).
+type PartOut<'py> = Option<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, Vec<Vec<usize>>, Vec<Vec<usize>>)>;
+
+fn part_out<'py>(py: Python<'py>, got: Option<morph::Morphed>) -> PyResult<PartOut<'py>> {
+    let Some(m) = got else { return Ok(None) };
+    let (nv, nf) = (m.vertices.len(), m.faces.len());
+    Ok(Some((array2(py, m.vertices.into_iter().flatten().collect(), nv, 3)?,
+             array2(py, m.faces.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), nf, 3)?,
+             m.lower_loops, m.upper_loops)))
+}
+
 type Neighbours<'py> = (numpy::PyReadonlyArray2<'py, f64>, Vec<usize>, f64, numpy::PyReadonlyArray2<'py, f64>, Vec<usize>, f64);
 
 /// morph_part(lower (N, 2), lower_offsets, lower_areas, upper (M, 2), upper_offsets,
@@ -51,7 +74,7 @@ pub fn morph_part<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>,
                        upper: numpy::PyReadonlyArray2<'_, f64>, upper_offsets: Vec<usize>, upper_areas: Vec<f64>, z0: f64, z1: f64,
                        blend: &str, neighbours: Option<Neighbours<'_>>, extractor: &str, resolution: usize, max_levels: usize,
                        max_nodes: usize, void: bool, onto: bool)
-                       -> PyResult<Option<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, Vec<Vec<usize>>, Vec<Vec<usize>>)>> {
+                       -> PyResult<PartOut<'py>> {
     if !BLENDS.contains(&blend) {
         return Err(allowed("blend", blend, &BLENDS));
     }
@@ -70,11 +93,7 @@ pub fn morph_part<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>,
     if resolution == 0 || max_levels < 3 {
         return Err(out_of_range(format!("resolution must be at least 1 and max_levels at least 3 (got {resolution}, {max_levels})")));
     }
-    let lo = contours_of(&lower, &lower_offsets)?;
-    let up = contours_of(&upper, &upper_offsets)?;
-    if lower_areas.len() + 1 != lower_offsets.len().max(1) || upper_areas.len() + 1 != upper_offsets.len().max(1) {
-        return Err(out_of_range("one signed area per contour"));
-    }
+    let (lo, up) = sides(&lower, &lower_offsets, &lower_areas, &upper, &upper_offsets, &upper_areas)?;
     let nb = match neighbours {
         None => None,
         Some((b, bo, hb, a, ao, ha)) => {
@@ -99,11 +118,7 @@ pub fn morph_part<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>,
         };
         Ok(morph::morph_part(&lo_c, &up_c, z0, z1, blend, extractor, &grid, void, onto))
     })?;
-    let Some(m) = got else { return Ok(None) };
-    let (nv, nf) = (m.vertices.len(), m.faces.len());
-    Ok(Some((array2(py, m.vertices.into_iter().flatten().collect(), nv, 3)?,
-             array2(py, m.faces.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), nf, 3)?,
-             m.lower_loops, m.upper_loops)))
+    part_out(py, got)
 }
 
 /// extract_part(phi (nx, ny, nl), xs, ys, ts, delta, lower (N, 2), lower_offsets, lower_areas,
@@ -121,7 +136,7 @@ pub fn extract_part<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>,
                          lower: numpy::PyReadonlyArray2<'_, f64>, lower_offsets: Vec<usize>, lower_areas: Vec<f64>,
                          upper: numpy::PyReadonlyArray2<'_, f64>, upper_offsets: Vec<usize>, upper_areas: Vec<f64>, z0: f64, z1: f64,
                          extractor: &str, void: bool, onto: bool)
-                         -> PyResult<Option<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<i64>>, Vec<Vec<usize>>, Vec<Vec<usize>>)>> {
+                         -> PyResult<PartOut<'py>> {
     let extractor = match extractor {
         "auto" => Extractor::Auto,
         "cubes" => Extractor::Cubes,
@@ -137,21 +152,13 @@ pub fn extract_part<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>,
         return Err(out_of_range(format!("the heights and delta must be finite (got {z0}, {z1}, {delta})")));
     }
     let field: Vec<f64> = phi.as_array().iter().copied().collect(); // (C order)
-    let lo = contours_of(&lower, &lower_offsets)?;
-    let up = contours_of(&upper, &upper_offsets)?;
-    if lower_areas.len() + 1 != lower_offsets.len().max(1) || upper_areas.len() + 1 != upper_offsets.len().max(1) {
-        return Err(out_of_range("one signed area per contour"));
-    }
+    let (lo, up) = sides(&lower, &lower_offsets, &lower_areas, &upper, &upper_offsets, &upper_areas)?;
     let got = guarded(py, move || {
         let lo_c = with_areas(&lo, &lower_offsets, &lower_areas);
         let up_c = with_areas(&up, &upper_offsets, &upper_areas);
         Ok(morph::extract_part(field, &xs, &ys, &ts, delta, z0, z1, &lo_c, &up_c, false, extractor, void, onto))
     })?;
-    let Some(m) = got else { return Ok(None) };
-    let (nv, nf) = (m.vertices.len(), m.faces.len());
-    Ok(Some((array2(py, m.vertices.into_iter().flatten().collect(), nv, 3)?,
-             array2(py, m.faces.into_iter().flat_map(|t| t.map(|x| x as i64)).collect(), nf, 3)?,
-             m.lower_loops, m.upper_loops)))
+    part_out(py, got)
 }
 
 /// onto_contours(vertices (V, 3), faces (F, 3), loops, contours) -> vertices (V, 3): each loop's
