@@ -21,6 +21,7 @@ Contour indices within a slice follow the order of the ROI's Contour Sequence.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from collections.abc import Mapping
@@ -51,11 +52,15 @@ def _read(path):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
+            # parsed from memory: pydicom's many small reads and tells cost a quarter of the
+            # time on a file
+            with open(p, "rb") as fh:
+                raw = fh.read()
             try:
-                ds = pydicom.dcmread(p)
+                ds = pydicom.dcmread(io.BytesIO(raw))
             except pydicom.errors.InvalidDicomError:
                 # no preamble / "DICM" prefix: read it anyway, and keep it only if it is an RTSTRUCT
-                ds = pydicom.dcmread(p, force=True)
+                ds = pydicom.dcmread(io.BytesIO(raw), force=True)
                 if getattr(ds, "Modality", None) != "RTSTRUCT":
                     raise FormatError(f"{p}: not a DICOM file (no DICM prefix, and not an RT Structure Set)") from None
             ds.get("StructureSetROISequence")
