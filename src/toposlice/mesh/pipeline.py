@@ -85,7 +85,8 @@ class Layout:
 
 def lay_out(stack) -> Layout:
     """Stage 2: the input contours' points and loops."""
-    pts, loops, depths = [], [], []
+    loops, depths = [], []
+    points = np.empty((sum(len(c) for s in stack.slices for c in s.contours), 3))
     n = 0
     for s in stack.slices:
         d = s.depths()
@@ -93,11 +94,11 @@ def lay_out(stack) -> Layout:
         row = []
         for c, dep in zip(s.contours, d):
             ids = list(range(n, n + len(c)))
+            points[n:n + len(c), :2] = c
+            points[n:n + len(c), 2] = s.z
             n += len(c)
-            pts.append(np.c_[c, np.full(len(c), s.z)])
             row.append(ids if dep % 2 == 1 else ids[::-1])
         loops.append(row)
-    points = np.vstack(pts) if pts else np.zeros((0, 3))
     return Layout(points=points, loops=loops, depths=depths, protected=contour_edges(loops))
 
 

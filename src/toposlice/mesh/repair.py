@@ -13,7 +13,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
-from ..geometry.predicates import successors
 from .parts import _Builder, _Part
 
 
@@ -134,8 +133,12 @@ def _ancestors(p):
 
 def contour_edges(loops: list) -> np.ndarray:
     """The input contours' edges as vertex id pairs ``(E, 2)`` (the mesh keeps them)."""
-    out = [np.c_[np.asarray(lp), successors(np.asarray(lp))] for row in loops for lp in row]
-    return np.ascontiguousarray(np.vstack(out) if out else np.zeros((0, 2), np.int64), dtype=np.int64)
+    lps = [lp for row in loops for lp in row if len(lp)]
+    if not lps:
+        return np.zeros((0, 2), np.int64)
+    a = np.fromiter((x for lp in lps for x in lp), dtype=np.int64)
+    b = np.fromiter((x for lp in lps for x in (*lp[1:], lp[0])), dtype=np.int64)  # (each loop's next vertex)
+    return np.ascontiguousarray(np.c_[a, b])
 
 
 def untangle(v: np.ndarray, f: np.ndarray, pairs, n_fixed: int, protected: np.ndarray):
