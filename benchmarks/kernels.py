@@ -30,7 +30,10 @@ def record(path, structure):
     """``{kernel: [(args, kwargs), ...]}``: the calls one build of ``structure`` (a fresh stack,
     after a warm-up build) makes, on one thread."""
     import toposlice
-    import toposlice.parallel as parallel
+    try:  # (where the thread pools live; an older build has them in the pipeline)
+        import toposlice.parallel as parallel
+    except ImportError:
+        import toposlice.mesh.pipeline as parallel
     from toposlice import _core
 
     toposlice.reconstruct(toposlice.load(path, structure=structure))
