@@ -319,6 +319,8 @@ pub fn self_intersections_among(vertices: &[V3], faces: &[[usize; 3]], active: O
     if nf == 0 {
         return Vec::new();
     }
+    // every face active: every pair (without the marking of the active faces' cells)
+    let active = active.filter(|act| !act.iter().all(|&a| a));
     let boxes: Vec<(V3, V3)> = faces.iter().map(|f| bbox(vertices, f)).collect();
     let (lo, cellk, dims) = grid_frame(&boxes);
     // each face's cells, first and last along each axis (of its box's corners)
