@@ -344,3 +344,19 @@ def test_malloc_tuning_is_reported_and_can_be_left_alone():
     on = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     glibc = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
     assert on.stdout.strip() == str(glibc)
+
+
+def test_in_background_gives_the_result_or_raises_its_error(monkeypatch):
+    """toposlice.parallel.in_background: on a thread of its own, or inline on one thread; the
+    result (or the error) comes back through result()."""
+    from toposlice.errors import ArgumentError
+    from toposlice.parallel import in_background
+
+    def fail():
+        raise ArgumentError("bad")
+
+    for threads in ("2", "1"):
+        monkeypatch.setenv("RAYON_NUM_THREADS", threads)
+        assert in_background(lambda: 6 * 7).result() == 42
+        with pytest.raises(ArgumentError, match="bad"):
+            in_background(fail).result()

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import threading
 
-__all__ = ["PARALLEL_BLOCKS", "thread_pool", "in_parallel", "on_pool_thread"]
+__all__ = ["PARALLEL_BLOCKS", "thread_pool", "in_parallel", "in_background", "on_pool_thread"]
 
 #: Fewer jobs than this are run in the calling thread (a rebuild after one change).
 PARALLEL_BLOCKS = 4
@@ -39,6 +39,38 @@ def thread_pool(name: str):
         _POOLS[name] = ThreadPoolExecutor(max_workers=n, thread_name_prefix=f"{_PREFIX}{name}",
                                           initializer=_core.serial_on_this_thread, initargs=(True,))
     return _POOLS[name]
+
+
+class _Done:
+    """A result already there, as a future gives it."""
+
+    def __init__(self, fn):
+        self._value, self._error = None, None
+        try:
+            self._value = fn()
+        except BaseException as e:  # (raised again by result(), as a future would)
+            self._error = e
+
+    def result(self):
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
+def in_background(fn):
+    """``fn()`` on a thread of its own while the caller goes on (a core call that releases the
+    interpreter, beside the caller's Python): an object whose ``result()`` waits for it and
+    gives it (or raises its error). Its kernels may use rayon's threads (the thread is not
+    marked serial). In the calling thread when there is a single thread."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .limits import thread_count
+
+    if thread_count() < 2:
+        return _Done(fn)
+    if "background" not in _POOLS:
+        _POOLS["background"] = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{_PREFIX}background")
+    return _POOLS["background"].submit(fn)
 
 
 def on_pool_thread(name: str | None = None) -> bool:

@@ -632,12 +632,12 @@ def _checked_choices(stack, topology) -> tuple:
 def _build(stack, choices, options: dict, notes: list, progress=None, old=None) -> Reconstruction:
     """Stages 2 to 7 (:mod:`toposlice.mesh.pipeline`) for the chosen topology, reusing the
     blocks of ``old`` (a previous build's state) that the change does not touch."""
+    from ..parallel import in_background
     from .pipeline import (
         State,
         assemble,
         block_slabs,
         build_blocks,
-        candidate_key,
         final_crossings,
         lay_out,
         smooth_blocks,
@@ -668,7 +668,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     def is_predicted(report) -> bool:
         return predicted is None or (report.ok and (report.components, report.genus) == predicted)
 
-    final = rep = None
+    final = rep = placed = None
     sums = T = smoothed = None
     if smoothing != "none":
         if progress is not None:
@@ -688,7 +688,11 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
             soffsets = np.array([0, len(sf)])
             s_blocks = [Block(key=("loop",), verts=sv[lay.n:], faces=sf, pairs=local_crossings(sv, sf))]
         sva = _apart(sv, sf, lay.n)
-        srep = check_mesh(sva, sf, crossings=0)  # the crossings are counted on the final mesh
+        # the crossings are counted on the final mesh; the report is made beside the singular
+        # points' places (the core releases the interpreter)
+        pending = in_background(lambda: check_mesh(sva, sf, crossings=0))
+        placed = places_of(old, its, choices)
+        srep = pending.result()
         if is_predicted(srep):  # refining keeps the surface: the unrefined one needs no check
             final, rep = (sva, sv, sf, soffsets, s_blocks), srep
     if final is None:
@@ -723,11 +727,9 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
     # the blocks (interspaces in order, then the two ends) that hold a crossing face
     crossing_blocks = sorted({int(b) for b in np.searchsorted(np.asarray(foffsets), np.asarray(pairs).reshape(-1),
                                                                side="right") - 1}) if pairs else []
-    # the SPEC §7 places of each interspace's singular points, reused for unchanged choices
-    cache = old.places if old is not None else {}
-    keys = [(it.index, candidate_key(c)) for it, c in zip(its, choices)]
-    placed = {key: cache[key] if key in cache else interspace_places(it, c) for key, it, c in zip(keys, its, choices)}
-    places = tuple(p for key in keys for p in placed[key])
+    if placed is None:
+        placed = places_of(old, its, choices)
+    places = tuple(p for key in _place_keys(its, choices) for p in placed[key])
     state = State(options=options, layout=lay, blocks=blocks, sums=sums, smoothed=smoothed, T=T, places=placed)
     frame = stack_frame(stack)
     if frame is not None:  # planes that are not axial: back to patient coordinates (a rotation)
@@ -740,6 +742,21 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
                           singular_points=places, warnings=tuple(notes), joins=options["joins"],
                           end_caps=end_caps, _session={"stack": stack, "state": state, "options": None,
                                                        "crossing_blocks": crossing_blocks})
+
+
+def _place_keys(its, choices) -> list:
+    """What each interspace's singular points' places are made from (its index, its candidate)."""
+    from .pipeline import candidate_key
+
+    return [(it.index, candidate_key(c)) for it, c in zip(its, choices)]
+
+
+def places_of(old, its, choices) -> dict:
+    """The SPEC §7 places of each interspace's singular points by :func:`_place_keys`, those of
+    ``old`` (a previous build's state) reused for unchanged choices."""
+    cache = old.places if old is not None else {}
+    return {key: cache[key] if key in cache else interspace_places(it, c)
+            for key, it, c in zip(_place_keys(its, choices), its, choices)}
 
 
 def _name(stack) -> str:
