@@ -720,7 +720,10 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
         if final is None:
             final = (va, v, f, offsets, blocks)
     fv, raw_v, ff, foffsets, fblocks = final
-    touched = (fv != raw_v).any(axis=1)[ff].any(axis=1) if len(ff) else np.zeros(0, dtype=bool)
+    if fv is raw_v or not len(ff):  # (nothing was moved apart: _apart gave its input back)
+        touched = np.zeros(len(ff), dtype=bool)
+    else:
+        touched = (fv != raw_v).any(axis=1)[ff].any(axis=1)
     slabs = block_slabs(stack, len(fblocks)) if len(fblocks) == len(blocks) else []
     pairs = final_crossings(fv, ff, foffsets, fblocks, slabs, touched)
     rep = replace(rep, self_intersections=min(len(pairs), 1000))
