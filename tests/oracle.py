@@ -265,11 +265,11 @@ def marching_tetrahedra_reference(phi: np.ndarray, xs, ys, zs):
 def morph_part_reference(lower, upper, z0, z1, *, dome=False, neighbours=None, extractor="auto",
                          resolution=64, max_levels=10, max_nodes=2_000_000):
     """``toposlice.mesh.morph.morph_part`` for a dome, the straight or the Hermite morph, in
-    numpy (what the core's ``morph::morph_part`` replaced, operation for operation; the grid,
-    the junction's levels and the extraction are the package's numpy helpers, which its aligned
-    and corridor variants still use)."""
+    numpy (what the core's ``morph::morph_part`` replaced, operation for operation; the grid
+    and the junction's levels are the package's numpy helpers, which its aligned and corridor
+    variants still use; the extraction is :func:`numpy_extract` below)."""
     from toposlice.geometry.predicates import TOLERANCES
-    from toposlice.mesh.morph import _field, hermite_levels, junction_levels, level_count, numpy_extract, numpy_grid
+    from toposlice.mesh.morph import _field, hermite_levels, junction_levels, level_count, numpy_grid
 
     lower = [np.asarray(c, dtype=np.float64) for c in lower]
     upper = [np.asarray(c, dtype=np.float64) for c in (upper or [])]
@@ -330,3 +330,106 @@ def onto_contours_reference(v, f, loops):
         out[back] = v[back]
         is_moved[back] = False
     return out
+
+
+def numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extractor: str, dome: bool):
+    """The part from its levels in numpy (what the core's ``morph::extract_part`` and the tail
+    of ``morph::morph_part`` replaced, operation for operation): the zero set kept off the grid
+    nodes, extracted (marching cubes, then tetrahedra for ``"auto"``), mapped from ``t`` to
+    heights and checked (:func:`_checked`); None when no extraction has the asked topology."""
+    from toposlice.mesh.morph import EXTRACTORS, off_node_delta
+
+    phi = np.stack(levels, axis=2)
+    # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
+    # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
+    delta = off_node_delta(step, allc)
+    phi = np.where(np.abs(phi) < delta, -delta, phi)
+    zs = z0 + ts * (z1 - z0)
+    for extract in (EXTRACTORS.values() if extractor == "auto" else (EXTRACTORS[extractor],)):
+        got = extract(phi, xs, ys, ts)
+        if len(got[1]) == 0:
+            continue
+        v, f = got[0], got[1]
+        v[:, 2] = z0 + v[:, 2] * (z1 - z0)  # levels were in t
+        if z1 < z0:  # levels run downward: the map reversed the orientation
+            f = f[:, ::-1]
+        res = _checked(v, f, zs, lower, upper, dome)
+        if res is not None:
+            return res
+    return None
+
+
+
+
+def _checked(v, f, zs, lower, upper, dome):
+    """The part with its loops matched to the contours, or None when its topology is not the
+    one asked (the core's ``morph::checked``; see ``toposlice.mesh.morph``'s notes)."""
+    from toposlice.geometry.predicates import TOLERANCES, nearest_on_polygon, perimeter
+    from toposlice.mesh.check import boundary_loops, euler_characteristic, vertex_components
+
+    # the grid may cut a thin tip off as a separate small piece: keep the largest piece when
+    # the others are small (the final checks still decide)
+    lab = vertex_components(f)[f[:, 0]]
+    ids, counts = np.unique(lab, return_counts=True)
+    if len(ids) > 1:
+        if counts.max() < 0.9 * len(f):
+            return None
+        f = f[lab == ids[np.argmax(counts)]]
+        used = np.unique(f)
+        remap = np.full(len(v), -1, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        v, f = v[used], remap[f]
+    loops = boundary_loops(f)
+    if loops is None:
+        return None
+    # match loops to contours: bottom loops to `lower`, top loops to `upper`
+    zb, zt = zs[0], zs[-1]
+    tol = TOLERANCES.level_rel * max(1.0, abs(zb), abs(zt))
+    bottom = [lp for lp in loops if abs(v[lp[0], 2] - zb) <= tol]
+    top = [lp for lp in loops if abs(v[lp[0], 2] - zt) <= tol] if not dome else []
+    if len(bottom) + len(top) != len(loops):
+        return None
+
+    def assign(lps, cs):
+        """One loop per contour (the longest near it); the other loops near a contour are
+        slivers of a thin tip that the grid cut apart: they are capped (a disc each keeps the
+        surface a sphere with one hole per kept loop)."""
+        near: list = [[] for _ in cs]
+        for lp in lps:
+            xy = v[lp, :2]
+            sample = xy[:: max(1, len(xy) // 16)]
+            d = [float(nearest_on_polygon(sample, c)[1].mean()) for c in cs]
+            near[int(np.argmin(d))].append(lp)
+        if any(not x for x in near):
+            return None, []
+        keep, extra = [], []
+        for group, c in zip(near, cs):
+            group = sorted(group, key=len, reverse=True)
+            keep.append(group[0])
+            # a sliver is small: a loop of a fifth of its contour's length or more is a real
+            # piece of the morph that does not belong there, and the morph is refused
+            limit = 0.2 * perimeter(c)
+            for lp in group[1:]:
+                if perimeter(v[lp, :2]) > limit:
+                    return None, []
+            extra.extend(group[1:])
+        return keep, extra
+
+    lb, xb = assign(bottom, lower)
+    ub, xt = assign(top, upper) if upper else ([], [])
+    if lb is None or ub is None:
+        return None
+    extra = xb + xt
+    if extra:
+        # a fan to the loop's centroid, using the loop's edges the other way round
+        cap_v, cap_f = [], []
+        for lp in extra:
+            c = len(v) + len(cap_v)
+            cap_v.append(v[lp].mean(axis=0))
+            cap_f.extend((lp[(k + 1) % len(lp)], lp[k], c) for k in range(len(lp)))
+        v = np.vstack([v, np.array(cap_v)])
+        f = np.vstack([f, np.array(cap_f, dtype=np.int64)])
+    chi, _ = euler_characteristic(f)
+    if chi != 2 - (len(lower) + len(upper)):
+        return None
+    return v, f, lb, ub

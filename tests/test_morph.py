@@ -348,6 +348,8 @@ def _variant_cases():
 
 
 def test_core_extraction_of_the_variants_equals_numpy_extract_bit_for_bit():
+    from oracle import numpy_extract
+
     from toposlice.mesh import morph as mm
 
     built = 0
@@ -362,7 +364,7 @@ def test_core_extraction_of_the_variants_equals_numpy_extract_bit_for_bit():
                     assert got is None
                     continue
                 levels, ts, xs, ys, step, lower, upper = lv
-                want = mm.numpy_extract(levels, ts, xs, ys, step, lower + upper, lower, upper, 0.0, z1, extractor, False)
+                want = numpy_extract(levels, ts, xs, ys, step, lower + upper, lower, upper, 0.0, z1, extractor, False)
                 assert (want is None) == (got is None)
                 if want is None:
                     continue

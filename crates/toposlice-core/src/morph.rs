@@ -404,8 +404,9 @@ pub fn morph_part(lower: &[Contour], upper: &[Contour], z0: f64, z1: f64, blend:
 /// variants, in numpy): `phi` the levels node by node (`(nx, ny, nl)` in C order, the level
 /// fastest), sampled at `xs`, `ys` and the heights `ts` (0 at `z0`, 1 at `z1`); nodes within
 /// `delta` of the zero set are moved outside, then the part is extracted, checked and placed
-/// as [`morph_part`] does (`morph.numpy_extract`, then `morph.placed_part`'s turn and move onto
-/// the contours, operation for operation). None when no extraction has the asked topology.
+/// as [`morph_part`] does (operation for operation the numpy reference `numpy_extract` of
+/// `tests/oracle.py`, then the turn and the move onto the contours). None when no extraction
+/// has the asked topology.
 #[allow(clippy::too_many_arguments)]
 pub fn extract_part(mut phi: Vec<f64>, xs: &[f64], ys: &[f64], ts: &[f64], delta: f64, z0: f64, z1: f64, lower: &[Contour],
                     upper: &[Contour], dome: bool, extractor: Extractor, void: bool, onto: bool) -> Option<Morphed> {
@@ -471,7 +472,7 @@ fn extracted(phi: &[f64], xs: &[f64], ys: &[f64], ts: &[f64], z0: f64, z1: f64, 
 }
 
 /// The part with its loops matched to the contours, or None when its topology is not the one
-/// asked (`morph._checked`).
+/// asked (`_checked` of `tests/oracle.py`, its numpy reference).
 fn checked(mut v: Vec<V3>, mut f: Vec<[usize; 3]>, zs: &[f64], lower: &[Contour], upper: &[Contour], dome: bool) -> Option<Morphed> {
     // the grid may cut a thin tip off as a separate small piece: keep the largest piece when
     // the others are small

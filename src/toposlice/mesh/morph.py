@@ -40,11 +40,9 @@ from ..geometry.predicates import (
     inside_region,
     mean_width,
     nearest_on_polygon,
-    perimeter,
     signed_area,
 )
 
-from .check import boundary_loops, euler_characteristic, vertex_components
 
 __all__ = ["morph_part"]
 
@@ -157,16 +155,22 @@ def morph_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: b
     (``align``) or open corridors (``openings``) are built here, with the core's fields and
     extraction.
     """
-    if extractor != "auto" and extractor not in EXTRACTORS:
-        from ..errors import OutOfRangeError
-
-        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
-                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
+    _check_extractor(extractor)
     if _in_core(dome, align, openings):
         return core_part(lower, upper, z0, z1, dome=dome, neighbours=neighbours, extractor=extractor,
                          resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
     return _moved_or_opened(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
                             extractor=extractor, resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
+
+
+def _check_extractor(extractor: str) -> None:
+    """An :class:`OutOfRangeError` naming the allowed extractors for another one (before any
+    work; the core checks it too)."""
+    if extractor != "auto" and extractor not in EXTRACTORS:
+        from ..errors import OutOfRangeError
+
+        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
+                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
 
 
 def _in_core(dome: bool, align, openings) -> bool:
@@ -184,11 +188,7 @@ def placed_part(lower: list, upper: list, z0: float, z1: float, *, dome: bool = 
     if _in_core(dome, align, openings):  # one core call
         return core_part(lower, None if dome else upper, z0, z1, dome=dome, neighbours=neighbours,
                          extractor=extractor, void=void, onto=True)
-    if extractor != "auto" and extractor not in EXTRACTORS:
-        from ..errors import OutOfRangeError
-
-        raise OutOfRangeError(f"unknown extractor {extractor!r}; allowed: "
-                              f"{', '.join(map(repr, ('auto', *EXTRACTORS)))}")
+    _check_extractor(extractor)
     return _moved_or_opened(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
                             extractor=extractor, resolution=RESOLUTION, max_levels=MAX_LEVELS, max_nodes=MAX_NODES, void=void,
                             onto=True)
@@ -235,8 +235,8 @@ def core_part(lower: list, upper: list | None, z0: float, z1: float, *, dome: bo
 def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, openings, neighbours, extractor: str,
                      resolution: int, max_levels: int, max_nodes: int, void: bool = False, onto: bool = False):
     """:func:`morph_part` with ``align`` or ``openings``: the levels made here, the part
-    extracted, checked and placed by the core (``_core.extract_part``: what
-    :func:`numpy_extract` does, operation for operation; ``void`` and ``onto`` as
+    extracted, checked and placed by the core (``_core.extract_part``, which equals the numpy
+    reference in ``tests/oracle.py`` operation for operation; ``void`` and ``onto`` as
     :func:`core_part`)."""
     got = variant_levels(lower, upper, z0, z1, align=align, openings=openings, neighbours=neighbours,
                          resolution=resolution, max_levels=max_levels, max_nodes=max_nodes)
@@ -251,8 +251,8 @@ def _moved_or_opened(lower: list, upper: list, z0: float, z1: float, *, align, o
 
 
 def off_node_delta(step: float, allc) -> float:
-    """How near the zero set a node may lie before it is moved outside (see
-    :func:`numpy_extract`)."""
+    """How near the zero set a node may lie before it is moved outside, so that no triangle
+    degenerates (and folds) at a node: never more than a thin contour can spare."""
     return TOLERANCES.field_off_node * min(step, min(mean_width(c) for c in allc))
 
 
@@ -368,30 +368,6 @@ def hermite_levels(ts, dA, dB, neighbours, H: float, field) -> list:
         t2, t3 = t * t, t * t * t
         levels.append((2 * t3 - 3 * t2 + 1) * dA + (t3 - 2 * t2 + t) * mA + (3 * t2 - 2 * t3) * dB + (t3 - t2) * mB)
     return levels
-
-
-def numpy_extract(levels, ts, xs, ys, step, allc, lower, upper, z0, z1, extractor: str, dome: bool):
-    """The part from its levels: the zero set kept off the grid nodes, extracted (marching
-    cubes, then tetrahedra for ``"auto"``), mapped from ``t`` to heights and checked
-    (:func:`_checked`); None when no extraction has the asked topology."""
-    phi = np.stack(levels, axis=2)
-    # keep the zero set off the grid nodes: a node very close to it is moved outside, so that
-    # no triangle degenerates (and folds) at a node; never more than a thin contour can spare
-    delta = off_node_delta(step, allc)
-    phi = np.where(np.abs(phi) < delta, -delta, phi)
-    zs = z0 + ts * (z1 - z0)
-    for extract in (EXTRACTORS.values() if extractor == "auto" else (EXTRACTORS[extractor],)):
-        got = extract(phi, xs, ys, ts)
-        if len(got[1]) == 0:
-            continue
-        v, f = got[0], got[1]
-        v[:, 2] = z0 + v[:, 2] * (z1 - z0)  # levels were in t
-        if z1 < z0:  # levels run downward: the map reversed the orientation
-            f = f[:, ::-1]
-        res = _checked(v, f, zs, lower, upper, dome)
-        if res is not None:
-            return res
-    return None
 
 
 def _displaced_levels(lower, upper, ts, dA, dB, xs, ys, field):
@@ -520,74 +496,3 @@ def _polyline_distance(pts, poly):
         t = np.clip(((pts - a) @ ab) / L, 0, 1) if L > 0 else np.zeros(len(pts))
         best = np.minimum(best, np.linalg.norm(pts - (a + t[:, None] * ab), axis=1))
     return best
-
-
-def _checked(v, f, zs, lower, upper, dome):
-    """The part with its loops matched to the contours, or None when its topology is not the
-    one asked (see the module's notes)."""
-    # the grid may cut a thin tip off as a separate small piece: keep the largest piece when
-    # the others are small (the final checks still decide)
-    lab = vertex_components(f)[f[:, 0]]
-    ids, counts = np.unique(lab, return_counts=True)
-    if len(ids) > 1:
-        if counts.max() < 0.9 * len(f):
-            return None
-        f = f[lab == ids[np.argmax(counts)]]
-        used = np.unique(f)
-        remap = np.full(len(v), -1, dtype=np.int64)
-        remap[used] = np.arange(len(used))
-        v, f = v[used], remap[f]
-    loops = boundary_loops(f)
-    if loops is None:
-        return None
-    # match loops to contours: bottom loops to `lower`, top loops to `upper`
-    zb, zt = zs[0], zs[-1]
-    tol = TOLERANCES.level_rel * max(1.0, abs(zb), abs(zt))
-    bottom = [lp for lp in loops if abs(v[lp[0], 2] - zb) <= tol]
-    top = [lp for lp in loops if abs(v[lp[0], 2] - zt) <= tol] if not dome else []
-    if len(bottom) + len(top) != len(loops):
-        return None
-
-    def assign(lps, cs):
-        """One loop per contour (the longest near it); the other loops near a contour are
-        slivers of a thin tip that the grid cut apart: they are capped (a disc each keeps the
-        surface a sphere with one hole per kept loop)."""
-        near: list = [[] for _ in cs]
-        for lp in lps:
-            xy = v[lp, :2]
-            sample = xy[:: max(1, len(xy) // 16)]
-            d = [float(nearest_on_polygon(sample, c)[1].mean()) for c in cs]
-            near[int(np.argmin(d))].append(lp)
-        if any(not x for x in near):
-            return None, []
-        keep, extra = [], []
-        for group, c in zip(near, cs):
-            group = sorted(group, key=len, reverse=True)
-            keep.append(group[0])
-            # a sliver is small: a loop of a fifth of its contour's length or more is a real
-            # piece of the morph that does not belong there, and the morph is refused
-            limit = 0.2 * perimeter(c)
-            for lp in group[1:]:
-                if perimeter(v[lp, :2]) > limit:
-                    return None, []
-            extra.extend(group[1:])
-        return keep, extra
-
-    lb, xb = assign(bottom, lower)
-    ub, xt = assign(top, upper) if upper else ([], [])
-    if lb is None or ub is None:
-        return None
-    extra = xb + xt
-    if extra:
-        # a fan to the loop's centroid, using the loop's edges the other way round
-        cap_v, cap_f = [], []
-        for lp in extra:
-            c = len(v) + len(cap_v)
-            cap_v.append(v[lp].mean(axis=0))
-            cap_f.extend((lp[(k + 1) % len(lp)], lp[k], c) for k in range(len(lp)))
-        v = np.vstack([v, np.array(cap_v)])
-        f = np.vstack([f, np.array(cap_f, dtype=np.int64)])
-    chi, _ = euler_characteristic(f)
-    if chi != 2 - (len(lower) + len(upper)):
-        return None
-    return v, f, lb, ub
