@@ -732,7 +732,7 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
                                                                side="right") - 1}) if pairs else []
     if placed is None:
         placed = places_of(old, its, choices)
-    places = tuple(p for key in _place_keys(its, choices) for p in placed[key])
+    places = tuple(p for ps in placed.values() for p in ps)
     state = State(options=options, layout=lay, blocks=blocks, sums=sums, smoothed=smoothed, T=T, places=placed)
     frame = stack_frame(stack)
     if frame is not None:  # planes that are not axial: back to patient coordinates (a rotation)
@@ -747,19 +747,15 @@ def _build(stack, choices, options: dict, notes: list, progress=None, old=None) 
                                                        "crossing_blocks": crossing_blocks})
 
 
-def _place_keys(its, choices) -> list:
-    """What each interspace's singular points' places are made from (its index, its candidate)."""
+def places_of(old, its, choices) -> dict:
+    """The SPEC §7 places of each interspace's singular points, in interspace order, by what
+    they are made from (the interspace's index, its candidate's key); those of ``old`` (a
+    previous build's state) reused for unchanged choices."""
     from .pipeline import candidate_key
 
-    return [(it.index, candidate_key(c)) for it, c in zip(its, choices)]
-
-
-def places_of(old, its, choices) -> dict:
-    """The SPEC §7 places of each interspace's singular points by :func:`_place_keys`, those of
-    ``old`` (a previous build's state) reused for unchanged choices."""
     cache = old.places if old is not None else {}
-    return {key: cache[key] if key in cache else interspace_places(it, c)
-            for key, it, c in zip(_place_keys(its, choices), its, choices)}
+    keys = [(it.index, candidate_key(c)) for it, c in zip(its, choices)]
+    return {key: cache[key] if key in cache else interspace_places(it, c) for key, it, c in zip(keys, its, choices)}
 
 
 def _name(stack) -> str:
