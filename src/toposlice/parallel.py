@@ -41,33 +41,22 @@ def thread_pool(name: str):
     return _POOLS[name]
 
 
-class _Done:
-    """A result already there, as a future gives it."""
-
-    def __init__(self, fn):
-        self._value, self._error = None, None
-        try:
-            self._value = fn()
-        except BaseException as e:  # (raised again by result(), as a future would)
-            self._error = e
-
-    def result(self):
-        if self._error is not None:
-            raise self._error
-        return self._value
-
-
 def in_background(fn):
     """``fn()`` on a thread of its own while the caller goes on (a core call that releases the
     interpreter, beside the caller's Python): an object whose ``result()`` waits for it and
     gives it (or raises its error). Its kernels may use rayon's threads (the thread is not
     marked serial). In the calling thread when there is a single thread."""
-    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import Future, ThreadPoolExecutor
 
     from .limits import thread_count
 
     if thread_count() < 2:
-        return _Done(fn)
+        done: Future = Future()
+        try:
+            done.set_result(fn())
+        except BaseException as e:  # (raised again by result(), as the thread's would be)
+            done.set_exception(e)
+        return done
     if "background" not in _POOLS:
         _POOLS["background"] = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{_PREFIX}background")
     return _POOLS["background"].submit(fn)
