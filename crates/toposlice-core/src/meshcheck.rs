@@ -231,22 +231,12 @@ impl UnionFind {
 /// Do two faces of a mesh cross? Neighbours across an edge never do; faces that share one
 /// vertex can (a fold there), their contact at that vertex not counted.
 fn faces_cross(vertices: &[V3], f: &[usize; 3], g: &[usize; 3]) -> bool {
-    faces_cross_planes(vertices, f, g, None)
-}
-
-/// [`faces_cross`] with the faces' [`Plane`]s where the caller has them (else they are made
-/// here, for the faces that share fewer than two vertices).
-fn faces_cross_planes(vertices: &[V3], f: &[usize; 3], g: &[usize; 3], planes: Option<(&Plane, &Plane)>) -> bool {
     let (n_common, first) = shared_vertices(f, g);
     if n_common >= 2 {
         return false;
     }
     let (t1, t2) = (f.map(|k| vertices[k]), g.map(|k| vertices[k]));
-    let (p1, p2) = match planes {
-        Some((a, b)) => (*a, *b),
-        None => (Plane::of(&t1), Plane::of(&t2)),
-    };
-    tri_intersect(t1, &p1, t2, &p2, first.map(|c| vertices[c]))
+    tri_intersect(t1, &Plane::of(&t1), t2, &Plane::of(&t2), first.map(|c| vertices[c]))
 }
 
 /// How many vertices two faces share, and the first of them.

@@ -147,12 +147,12 @@ fn flat(v: &[V3], f: &[usize; 3]) -> bool {
 /// The topology of the mesh after merging vertices by float32 position; `crossing_limit`:
 /// also count the crossing face pairs, up to that many. Face indices must be valid.
 pub fn mesh_topology(vertices: &[V3], faces: &[[usize; 3]], crossing_limit: Option<usize>) -> MeshTopology {
-    let (wv, map) = weld_float32(vertices);
+    let (wv, map) = weld_keys(vertices);
     let merged_vertices = vertices.len() - wv.len();
     let mut degenerate_faces = 0;
     let mut f: Vec<[usize; 3]> = Vec::with_capacity(faces.len());
     for t in faces {
-        let g = [map[t[0]], map[t[1]], map[t[2]]];
+        let g = [map[t[0]] as usize, map[t[1]] as usize, map[t[2]] as usize];
         let collapsed = g[0] == g[1] || g[1] == g[2] || g[0] == g[2];
         if collapsed || flat(&wv, &g) {
             degenerate_faces += 1;
