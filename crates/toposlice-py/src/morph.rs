@@ -17,6 +17,16 @@ fn allowed(what: &str, got: &str, names: &[&str]) -> PyErr {
     out_of_range(format!("unknown {what} {got:?}; allowed: {}", names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")))
 }
 
+/// An extraction by name.
+fn extractor_of(name: &str) -> PyResult<Extractor> {
+    match name {
+        "auto" => Ok(Extractor::Auto),
+        "cubes" => Ok(Extractor::Cubes),
+        "tetrahedra" => Ok(Extractor::Tetrahedra),
+        other => Err(allowed("extractor", other, &EXTRACTORS)),
+    }
+}
+
 /// Points and offsets → contours (offsets checked, at least one point each).
 fn contours_of(points: &numpy::PyReadonlyArray2<'_, f64>, offsets: &[usize]) -> PyResult<Vec<Pt>> {
     let pts = points_of(points)?;
@@ -78,12 +88,7 @@ pub fn morph_part<'py>(py: Python<'py>, lower: numpy::PyReadonlyArray2<'_, f64>,
     if !BLENDS.contains(&blend) {
         return Err(allowed("blend", blend, &BLENDS));
     }
-    let extractor = match extractor {
-        "auto" => Extractor::Auto,
-        "cubes" => Extractor::Cubes,
-        "tetrahedra" => Extractor::Tetrahedra,
-        other => return Err(allowed("extractor", other, &EXTRACTORS)),
-    };
+    let extractor = extractor_of(extractor)?;
     if !(z0.is_finite() && z1.is_finite()) {
         return Err(out_of_range(format!("the morph's heights must be finite (got {z0} and {z1})")));
     }
@@ -137,12 +142,7 @@ pub fn extract_part<'py>(py: Python<'py>, phi: numpy::PyReadonlyArray3<'_, f64>,
                          upper: numpy::PyReadonlyArray2<'_, f64>, upper_offsets: Vec<usize>, upper_areas: Vec<f64>, z0: f64, z1: f64,
                          extractor: &str, void: bool, onto: bool)
                          -> PyResult<PartOut<'py>> {
-    let extractor = match extractor {
-        "auto" => Extractor::Auto,
-        "cubes" => Extractor::Cubes,
-        "tetrahedra" => Extractor::Tetrahedra,
-        other => return Err(allowed("extractor", other, &EXTRACTORS)),
-    };
+    let extractor = extractor_of(extractor)?;
     let shape = phi.as_array().shape().to_vec();
     if shape != [xs.len(), ys.len(), ts.len()] {
         return Err(argument(format!("phi must have shape (len(xs), len(ys), len(ts)) = ({}, {}, {}), got {shape:?}",
