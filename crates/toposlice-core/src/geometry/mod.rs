@@ -110,8 +110,8 @@ pub fn point_segment_distance(p: Pt, a: Pt, b: Pt) -> (f64, f64) {
 /// and not in its holes): a point is inside where a ray toward +x crosses an odd number of
 /// edges, an edge `ab` counting where it straddles the point's y (`(a.y > y) != (b.y > y)`)
 /// and meets that line beyond the point (`x < a.x + (y - a.y) (b.x - a.x) / (b.y - a.y)`).
-/// The arithmetic of `toposlice.geometry.predicates.inside_region`'s numpy, operation for
-/// operation.
+/// The arithmetic of the numpy broadcast it replaced, operation for operation (kept as the
+/// reference in `tests/test_untangle.py`).
 pub fn inside_region(points: &[Pt], contours: &[&[Pt]]) -> Vec<bool> {
     let mut odd = vec![false; points.len()];
     for c in contours {
