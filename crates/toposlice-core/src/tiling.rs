@@ -26,6 +26,9 @@ thread_local! {
 /// How many buffers a thread keeps.
 const SPARE_BUFFERS: usize = 4;
 
+/// How many rows of a search are computed together (see `Grid::rows_together`).
+const ROWS_AT_ONCE: usize = 4;
+
 fn take<T: Copy>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, len: usize, fill: T) -> Vec<T> {
     match spare.with(|s| s.borrow_mut().pop()) {
         Some(mut v) => {
@@ -34,6 +37,22 @@ fn take<T: Copy>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, le
             v
         }
         None => vec![fill; len],
+    }
+}
+
+/// A buffer of `len` values from the spare ones, its contents whatever they were (every
+/// entry read is written first).
+fn take_stale(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<f64>>>>, len: usize) -> Vec<f64> {
+    match spare.with(|s| s.borrow_mut().pop()) {
+        Some(mut v) => {
+            if v.len() >= len {
+                v.truncate(len);
+            } else {
+                v.resize(len, 0.0);
+            }
+            v
+        }
+        None => vec![0.0; len],
     }
 }
 
@@ -151,33 +170,20 @@ impl<'a> Grid<'a> {
         self.cost_q[self.at(i, t)]
     }
 
-    /// The costs of arriving at columns `a..=b` of row `i > 0` by a P step from row `i - 1`
-    /// (its columns `plo .. plo + prev.len()` in `prev`, infinite outside them), into `out`:
-    /// one pass without a carried dependency, apart from the scan along the row.
-    #[inline]
-    fn steps_from_below(&self, i: usize, (a, b): (usize, usize), prev: &[f64], plo: usize, out: &mut Vec<f64>) {
-        out.clear();
-        out.resize(b + 1 - a, f64::INFINITY);
-        if prev.is_empty() {
-            return;
-        }
-        let (s, e) = (a.max(plo), b.min(plo + prev.len() - 1));
-        if s > e {
-            return;
-        }
-        let dst = &mut out[s - a..=e - a];
-        let src = &prev[s - plo..=e - plo];
+    /// Rows `i0 ..` (`i0 > 0`, at most [`ROWS_AT_ONCE`] of them) of a search whose cells are
+    /// kept in `buf` as `cells` says, each cell the cheaper of a Q step from the left (none at
+    /// a row's first cell) and a P step from the row below, the left on a tie, as a one-row
+    /// scan computes it, operation for operation. The rows go column by column together:
+    /// each row's chain of dependent steps runs beside the others' instead of after them.
+    fn rows_together(&self, i0: usize, count: usize, cells: &Cells, buf: &mut [f64]) {
         if self.cost_p.is_empty() {
-            for (k, (d, &x)) in dst.iter_mut().zip(src).enumerate() {
-                *d = x + self.step_p(i - 1, s + k);
-            }
-        } else {
-            let at = self.at(i - 1, s);
-            let cost = &self.cost_p[at..=at + (e - s)];
-            for ((d, &x), &c) in dst.iter_mut().zip(src).zip(cost) {
-                *d = x + c;
-            }
+            let (fp, fq) = (|i: usize, t: usize| self.step_p(i, t), |i: usize, t: usize| self.step_q(i, t));
+            return rows_k_any(i0, count, cells, buf, fp, fq, None);
         }
+        let (cp, cq, w) = (&self.cost_p[..], &self.cost_q[..], self.stride);
+        // (spans stay within columns 0 ..= 2 n, where the tables need no reduction)
+        let (fp, fq) = (|i: usize, t: usize| cp[i * w + t], |i: usize, t: usize| cq[i * w + t]);
+        rows_k_any(i0, count, cells, buf, fp, fq, Some((cp, cq, w)))
     }
 
     /// Shortest path from (0, j) to (m, j + n), within per-row column bounds [lo_i, hi_i]
@@ -189,75 +195,31 @@ impl<'a> Grid<'a> {
         if j < lo[0] || j > hi[0] {
             return (inf, Vec::new(), Vec::new());
         }
-        // row i holds columns lo_i ..= hi_i at off[i] .. off[i + 1] of one flat buffer
-        let mut off = Vec::with_capacity(m + 2);
-        off.push(0usize);
-        for i in 0..=m {
-            off.push(off[i] + (hi[i] + 1).saturating_sub(lo[i]));
-        }
-        // the columns each row searches
-        let span = |i: usize| (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n));
-        let mut dist = take(&SPARE_F64, off[m + 1], inf);
-        let mut below = take(&SPARE_F64, 0, inf);
-        dist[j - lo[0]] = 0.0;
-        for i in 0..=m {
-            let (a, b) = span(i);
-            if a > b {
-                continue;
-            }
-            let row = off[i];
-            if i > 0 {
-                self.steps_from_below(i, (a, b), &dist[off[i - 1]..row], lo[i - 1], &mut below);
-            }
-            // along the row: from the left (a Q step) or from below, the left on a tie
-            let start = row + a - lo[i];
-            let mut left = dist[start];
-            if i > 0 && below[0] < left {
-                left = below[0];
-            }
-            dist[start] = left;
-            // (every cell but the start is unreached before its row is scanned)
-            let cells = &mut dist[start + 1..=start + (b - a)];
-            if self.cost_q.is_empty() {
-                for (x, t) in cells.iter_mut().zip(a + 1..=b) {
-                    let mut best = left + self.step_q(i, t - 1);
-                    if i > 0 && below[t - a] < best {
-                        best = below[t - a];
-                    }
-                    *x = best;
-                    left = best;
-                }
-            } else {
-                let at = self.at(i, a);
-                let cost = &self.cost_q[at..at + (b - a)];
-                if i > 0 {
-                    for ((x, &c), &d) in cells.iter_mut().zip(cost).zip(&below[1..]) {
-                        left = least(left + c, d);
-                        *x = left;
-                    }
-                } else {
-                    for (x, &c) in cells.iter_mut().zip(cost) {
-                        left += c;
-                        *x = left;
-                    }
-                }
+        // the columns each row searches (row 0 from the start on)
+        let cells = Cells::new((0..=m).map(|i| (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n))));
+        let mut dist = take_stale(&SPARE_F64, cells.len());
+        {
+            // row 0: Q steps from the start
+            let row = &mut dist[cells.off[0]..cells.off[1]];
+            let mut left = 0.0;
+            row[0] = left;
+            for (x, t) in row[1..].iter_mut().zip(j..) {
+                left += self.step_q(0, t);
+                *x = left;
             }
         }
-        give(&SPARE_F64, below);
+        for i0 in (1..=m).step_by(ROWS_AT_ONCE) {
+            self.rows_together(i0, (m + 1 - i0).min(ROWS_AT_ONCE), &cells, &mut dist);
+        }
         let end = j + n;
-        if end < lo[m] || end > hi[m] || !dist[off[m] + end - lo[m]].is_finite() {
+        let at = |i: usize, t: usize| cells.get(&dist, i, t);
+        let cost = at(m, end);
+        if !cost.is_finite() {
             give(&SPARE_F64, dist);
             return (inf, Vec::new(), Vec::new());
         }
-        let cost = dist[off[m] + end - lo[m]];
         // trace back: a cell was reached from below where that costs strictly less than from
         // the left (as the scan chose)
-        let at = |i: usize, t: usize| -> f64 {
-            if t < lo[i] || t > hi[i] {
-                return inf;
-            }
-            dist[off[i] + t - lo[i]]
-        };
         let mut rows = vec![(usize::MAX, 0usize); m + 1];
         let mut moves = Vec::with_capacity(m + n);
         let (mut i, mut t) = (m, end);
@@ -268,9 +230,8 @@ impl<'a> Grid<'a> {
             if i == 0 && t == j {
                 break;
             }
-            let (a, _) = span(i);
-            let from_left = if t > a { at(i, t - 1) + self.step_q(i, t - 1) } else { inf };
-            let from_below = if i > 0 && t >= span(i - 1).0 && t <= span(i - 1).1 { at(i - 1, t) + self.step_p(i - 1, t) } else { inf };
+            let from_left = if t > cells.a[i] { at(i, t - 1) + self.step_q(i, t - 1) } else { inf };
+            let from_below = if i > 0 && cells.has(i - 1, t) { at(i - 1, t) + self.step_p(i - 1, t) } else { inf };
             if from_below < from_left {
                 moves.push(true);
                 i -= 1;
@@ -283,16 +244,7 @@ impl<'a> Grid<'a> {
         moves.reverse();
         (cost, rows, moves)
     }
-}
 
-impl Drop for Grid<'_> {
-    fn drop(&mut self) {
-        give(&SPARE_F64, std::mem::take(&mut self.cost_p));
-        give(&SPARE_F64, std::mem::take(&mut self.cost_q));
-    }
-}
-
-impl Grid<'_> {
     /// The cheapest path within the strip (per-row columns `lo..=hi`) from any (0, s) to any
     /// (m, s' + n) with s, s' in `s_lo..=s_hi`: a lower bound on the closed paths (s' = s)
     /// of those starts.
@@ -300,48 +252,168 @@ impl Grid<'_> {
         let (m, n) = (self.p.len(), self.q.len());
 
         let inf = f64::INFINITY;
-        let mut prev: Vec<f64> = take(&SPARE_F64, 0, inf);
-        let mut row: Vec<f64> = take(&SPARE_F64, 0, inf);
-        let mut prev_lo = 0usize;
-        for i in 0..=m {
-            let (a, b) = (lo[i], hi[i]);
-            if a > b {
-                give(&SPARE_F64, prev);
-                give(&SPARE_F64, row);
-                return inf;
+        if (0..=m).any(|i| lo[i] > hi[i]) {
+            return inf;
+        }
+        let cells = Cells::new((0..=m).map(|i| (lo[i], hi[i])));
+        let mut dist = take_stale(&SPARE_F64, cells.len());
+        {
+            // row 0: free starts, then Q steps
+            let row = &mut dist[cells.off[0]..cells.off[1]];
+            let mut left = inf;
+            for (x, t) in row.iter_mut().zip(lo[0]..) {
+                let start = if t >= s_lo && t <= s_hi { 0.0 } else { inf };
+                left = if t == lo[0] { start } else { least(left + self.step_q(0, t - 1), start) };
+                *x = left;
             }
-            if i == 0 {
-                row.clear();
-                row.extend((a..=b).map(|t| if t >= s_lo && t <= s_hi { 0.0 } else { inf }));
-            } else {
-                self.steps_from_below(i, (a, b), &prev, prev_lo, &mut row);
-            }
-            if self.cost_q.is_empty() {
-                for t in a + 1..=b {
-                    let d = row[t - 1 - a] + self.step_q(i, t - 1);
-                    if d < row[t - a] {
-                        row[t - a] = d;
+        }
+        for i0 in (1..=m).step_by(ROWS_AT_ONCE) {
+            self.rows_together(i0, (m + 1 - i0).min(ROWS_AT_ONCE), &cells, &mut dist);
+        }
+        let out = (s_lo + n..=s_hi + n).map(|t| cells.get(&dist, m, t)).fold(inf, f64::min);
+        give(&SPARE_F64, dist);
+        out
+    }
+}
+
+/// Where the cells of a search are kept: row `i`'s columns `a[i] ..= b[i]` (none when
+/// `a[i] > b[i]`) at `off[i] ..` of one flat buffer; a cell outside them is not reached.
+struct Cells {
+    a: Vec<usize>,
+    b: Vec<usize>,
+    off: Vec<usize>,
+}
+
+impl Cells {
+    fn new(spans: impl Iterator<Item = (usize, usize)>) -> Self {
+        let (mut a, mut b, mut off) = (Vec::new(), Vec::new(), vec![0usize]);
+        for (x, y) in spans {
+            a.push(x);
+            b.push(y);
+            off.push(off[off.len() - 1] + (y + 1).saturating_sub(x));
+        }
+        Cells { a, b, off }
+    }
+    fn len(&self) -> usize {
+        self.off[self.off.len() - 1]
+    }
+    #[inline]
+    fn has(&self, i: usize, t: usize) -> bool {
+        t >= self.a[i] && t <= self.b[i]
+    }
+    /// The cost of reaching cell `(i, t)` (infinite when it is not a cell).
+    #[inline]
+    fn get(&self, buf: &[f64], i: usize, t: usize) -> f64 {
+        if self.has(i, t) { buf[self.off[i] + t - self.a[i]] } else { f64::INFINITY }
+    }
+}
+
+/// [`Grid::rows_together`] for `count` rows, with the step costs `fp(i, t)` (a P step from
+/// cell `(i, t)`) and `fq(i, t)` (a Q step).
+#[inline(always)]
+fn rows_k_any(i0: usize, count: usize, cells: &Cells, buf: &mut [f64], fp: impl Fn(usize, usize) -> f64,
+              fq: impl Fn(usize, usize) -> f64, tables: Option<(&[f64], &[f64], usize)>) {
+    match count {
+        0 => {}
+        1 => rows_k::<1>(i0, cells, buf, &fp, &fq, tables),
+        2 => rows_k::<2>(i0, cells, buf, &fp, &fq, tables),
+        3 => rows_k::<3>(i0, cells, buf, &fp, &fq, tables),
+        _ => rows_k::<ROWS_AT_ONCE>(i0, cells, buf, &fp, &fq, tables),
+    }
+}
+
+#[inline(always)]
+fn rows_k<const K: usize>(i0: usize, cells: &Cells, buf: &mut [f64], fp: &impl Fn(usize, usize) -> f64,
+                          fq: &impl Fn(usize, usize) -> f64, tables: Option<(&[f64], &[f64], usize)>) {
+    let inf = f64::INFINITY;
+    let (head, tail) = buf.split_at_mut(cells.off[i0]);
+    let below = &head[cells.off[i0 - 1]..];
+    let (pa, pb) = (cells.a[i0 - 1], cells.b[i0 - 1]);
+    let base = cells.off[i0];
+    // per row: its cells a ..= b, and where column t is kept in `tail` (wrapping: t >= a)
+    let (mut a, mut b, mut store) = ([0usize; K], [0usize; K], [0usize; K]);
+    let (mut first, mut last) = (usize::MAX, 0usize);
+    for k in 0..K {
+        let i = i0 + k;
+        (a[k], b[k]) = (cells.a[i], cells.b[i]);
+        store[k] = (cells.off[i] - base).wrapping_sub(a[k]);
+        if a[k] <= b[k] {
+            first = first.min(a[k]);
+            last = last.max(b[k]);
+        }
+    }
+    if first > last {
+        return;
+    }
+    let mut x = [inf; K];
+    // the columns where every row has a cell (after each row's first), without the checks
+    let (mid_lo, mid_hi) = ((0..K).map(|k| a[k] + 1).max().unwrap_or(0), (0..K).map(|k| b[k]).min().unwrap_or(0));
+    let mut t = first;
+    while t <= last {
+        if t == mid_lo && mid_lo <= mid_hi && K == ROWS_AT_ONCE {
+            if let Some((cp, cq, w)) = tables {
+                let len = mid_hi + 1 - mid_lo;
+                let und: Vec<f64>;
+                let und: &[f64] = if mid_lo >= pa && mid_hi <= pb {
+                    &below[mid_lo - pa..=mid_hi - pa]
+                } else {
+                    und = (mid_lo..=mid_hi).map(|u| if u >= pa && u <= pb { below[u - pa] } else { inf }).collect();
+                    &und
+                };
+                let ps: [&[f64]; K] = std::array::from_fn(|k| &cp[(i0 + k - 1) * w + mid_lo..][..len]);
+                let qs: [&[f64]; K] = std::array::from_fn(|k| &cq[(i0 + k) * w + mid_lo - 1..][..len]);
+                // the rows' cells in `tail`, in order
+                let rs: [&mut [f64]; K] = {
+                    let mut rest: &mut [f64] = &mut tail[store[0].wrapping_add(mid_lo)..];
+                    let mut out: [&mut [f64]; K] = std::array::from_fn(|_| &mut [][..]);
+                    for k in 0..K {
+                        let gap = if k + 1 < K { store[k + 1].wrapping_add(mid_lo) - store[k].wrapping_add(mid_lo) } else { len };
+                        let (row, more) = std::mem::take(&mut rest).split_at_mut(gap);
+                        out[k] = &mut row[..len];
+                        rest = more;
+                    }
+                    out
+                };
+                let und = &und[..len];
+                let mut xs = x;
+                for u in 0..len {
+                    let mut under = und[u];
+                    for k in 0..K {
+                        let v = least(xs[k] + qs[k][u], under + ps[k][u]);
+                        rs[k][u] = v;
+                        xs[k] = v;
+                        under = v;
                     }
                 }
-            } else {
-                let at = self.at(i, a);
-                let cost = &self.cost_q[at..at + (b - a)];
-                let mut left = row[0];
-                for (x, &c) in row[1..].iter_mut().zip(cost) {
-                    left = least(left + c, *x);
-                    *x = left;
-                }
+                x = xs;
+                t += len;
+                continue;
             }
-            std::mem::swap(&mut prev, &mut row);
-            prev_lo = a;
         }
-        let out = (s_lo + n..=s_hi + n)
-            .filter(|&t| t >= prev_lo && t < prev_lo + prev.len())
-            .map(|t| prev[t - prev_lo])
-            .fold(inf, f64::min);
-        give(&SPARE_F64, prev);
-        give(&SPARE_F64, row);
-        out
+        // the cost of the cell below this row's (the row under the first is kept already)
+        let mut under = if t >= pa && t <= pb { below[t - pa] } else { inf };
+        for k in 0..K {
+            if t < a[k] || t > b[k] {
+                x[k] = inf;
+                under = inf;
+                continue;
+            }
+            let i = i0 + k;
+            let up = under + fp(i - 1, t);
+            let left = if t == a[k] { inf } else { x[k] + fq(i, t - 1) };
+            let v = least(left, up);
+            tail[store[k].wrapping_add(t)] = v;
+            x[k] = v;
+            under = v;
+        }
+        t += 1;
+    }
+}
+
+impl Drop for Grid<'_> {
+    fn drop(&mut self) {
+        give(&SPARE_F64, std::mem::take(&mut self.cost_p));
+        give(&SPARE_F64, std::mem::take(&mut self.cost_q));
     }
 }
 
@@ -705,6 +777,99 @@ mod tests {
                 }
             }
             assert!((own - c).abs() < 1e-9, "seed {seed}: {own} against {c}");
+        }
+    }
+
+    /// The searches one row at a time, as written before the rows went together: every cell
+    /// the cheaper of the left and below, the left on a tie.
+    fn one_row_at_a_time(g: &Grid, start: &dyn Fn(usize) -> Option<f64>, spans: &[(usize, usize)]) -> Vec<Vec<f64>> {
+        let inf = f64::INFINITY;
+        let width = spans.iter().map(|s| s.1 + 2).max().unwrap_or(0);
+        let mut d = vec![vec![inf; width]; spans.len()];
+        for (i, &(a, b)) in spans.iter().enumerate() {
+            for t in a..=b.min(width.saturating_sub(1)) {
+                if a > b {
+                    break;
+                }
+                let left = if t == a { inf } else { d[i][t - 1] + g.step_q(i, t - 1) };
+                let below = if i == 0 { start(t).unwrap_or(inf) } else { d[i - 1][t] + g.step_p(i - 1, t) };
+                d[i][t] = least(left, below);
+            }
+        }
+        d
+    }
+
+    #[test]
+    fn rows_together_equal_one_row_at_a_time_bit_for_bit() {
+        // random contours of up to 120 points, with and without the step-cost tables, random
+        // strips (empty rows, rows ending before others, starts off the strip): every path
+        // (its cost, rows and moves) and every bound as the one-row search's
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move |k: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as usize % k.max(1)
+        };
+        for case in 0..120 {
+            let (m, n) = (3 + rnd(120), 3 + rnd(120));
+            let p3: Vec<[f64; 3]> = poly(case + 1, m, 5.0, 0.0).iter().map(|v| [v[0], v[1], 0.0]).collect();
+            let q3: Vec<[f64; 3]> = poly(case + 77, n, 4.0, 0.5 * rnd(3) as f64).iter().map(|v| [v[0], v[1], 1.5]).collect();
+            let mut g = Grid::new(&p3, &q3);
+            if case % 4 == 3 {
+                g.cost_p = Vec::new();
+                g.cost_q = Vec::new();
+            }
+            for _ in 0..6 {
+                let (lo, hi): (Vec<usize>, Vec<usize>) = if rnd(3) == 0 {
+                    (vec![0; m + 1], vec![2 * n; m + 1])
+                } else {
+                    (0..=m).map(|_| {
+                        let a = rnd(2 * n);
+                        let b = if rnd(10) == 0 { a.saturating_sub(1 + rnd(3)) } else { (a + rnd(n + 2)).min(2 * n) };
+                        (a, b)
+                    }).unzip()
+                };
+                // a path
+                let j = rnd(n);
+                let (cost, rows, moves) = g.path(j, &lo, &hi);
+                let spans: Vec<(usize, usize)> = (0..=m).map(|i| (lo[i].max(if i == 0 { j } else { 0 }), hi[i].min(j + n))).collect();
+                let want = if j < lo[0] || j > hi[0] { None } else { Some(one_row_at_a_time(&g, &|t| (t == j).then_some(0.0), &spans)) };
+                let want_cost = want.as_ref().map_or(f64::INFINITY, |d| d[m].get(j + n).copied().unwrap_or(f64::INFINITY));
+                assert_eq!(cost.to_bits(), want_cost.to_bits(), "case {case}: path from {j}");
+                if let Some(d) = want.filter(|_| want_cost.is_finite()) {
+                    // the same trace back over the reference's cells
+                    let (mut i, mut t, mut mv, mut rw) = (m, j + n, Vec::new(), vec![(usize::MAX, 0usize); m + 1]);
+                    loop {
+                        rw[i] = (rw[i].0.min(t), rw[i].1.max(t));
+                        if i == 0 && t == j {
+                            break;
+                        }
+                        let from_left = if t > spans[i].0 { d[i][t - 1] + g.step_q(i, t - 1) } else { f64::INFINITY };
+                        let from_below = if i > 0 && t >= spans[i - 1].0 && t <= spans[i - 1].1 { d[i - 1][t] + g.step_p(i - 1, t) } else { f64::INFINITY };
+                        if from_below < from_left {
+                            mv.push(true);
+                            i -= 1;
+                        } else {
+                            mv.push(false);
+                            t -= 1;
+                        }
+                    }
+                    mv.reverse();
+                    assert_eq!((rows, moves), (rw, mv), "case {case}: path from {j}");
+                }
+                // a bound
+                let (s_lo, s_hi) = { let a = rnd(n); (a, (a + rnd(n)).min(n)) };
+                let got = g.open_bound(s_lo, s_hi, &lo, &hi);
+                let spans: Vec<(usize, usize)> = (0..=m).map(|i| (lo[i], hi[i])).collect();
+                let want = if spans.iter().any(|s| s.0 > s.1) {
+                    f64::INFINITY
+                } else {
+                    let d = one_row_at_a_time(&g, &|t| (t >= s_lo && t <= s_hi).then_some(0.0), &spans);
+                    (s_lo + n..=s_hi + n).map(|t| d[m].get(t).copied().unwrap_or(f64::INFINITY)).fold(f64::INFINITY, f64::min)
+                };
+                assert_eq!(got.to_bits(), want.to_bits(), "case {case}: bound of {s_lo}..={s_hi}");
+            }
         }
     }
 
