@@ -360,3 +360,50 @@ def test_in_background_gives_the_result_or_raises_its_error(monkeypatch):
         assert in_background(lambda: 6 * 7).result() == 42
         with pytest.raises(ArgumentError, match="bad"):
             in_background(fail).result()
+
+
+def test_in_parallel_gives_results_in_order_and_the_first_error(monkeypatch):
+    """toposlice.parallel.in_parallel: the results in the jobs' order, on the pool or inline;
+    ``done(n)`` for every n in order, in the calling thread; a job's error is raised (that of
+    the first job in order that raised), and jobs not yet started then do not start; a job on
+    a pool thread runs its own jobs inline."""
+    import threading
+    import time
+
+    from toposlice.errors import ArgumentError
+    from toposlice.parallel import in_parallel, on_pool_thread
+
+    caller = threading.current_thread()
+    for threads in ("3", "2", "1"):
+        monkeypatch.setenv("RAYON_NUM_THREADS", threads)
+        seen = []
+
+        def done(n):
+            assert threading.current_thread() is caller
+            seen.append(n)
+
+        jobs = [lambda i=i: (time.sleep(0.001 * (i % 3)), i * i)[1] for i in range(25)]
+        assert in_parallel(jobs, done=done) == [i * i for i in range(25)]
+        assert seen == list(range(25))
+        assert in_parallel(jobs) == [i * i for i in range(25)]
+        assert in_parallel([]) == []
+        # nested: a pool thread runs the inner jobs itself
+        nested = in_parallel([lambda i=i: (on_pool_thread("blocks"), in_parallel([lambda: i] * 5)) for i in range(6)])
+        assert [r[1] for r in nested] == [[i] * 5 for i in range(6)]
+        if threads != "1":
+            assert all(r[0] for r in nested)
+        ran = []
+
+        def job(i):
+            ran.append(i)
+            if i in (3, 5):
+                time.sleep(0.01 if i == 3 else 0.0)
+                raise ArgumentError(f"job {i}")
+            time.sleep(0.001)  # (a job that lets the failing one's thread run meanwhile)
+            return i
+
+        for with_done in (None, lambda n: None):
+            ran.clear()
+            with pytest.raises(ArgumentError, match="job 3"):
+                in_parallel([lambda i=i: job(i) for i in range(200)], done=with_done)
+            assert len(ran) < 200  # the jobs after the failure did not all start

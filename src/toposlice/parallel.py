@@ -69,12 +69,67 @@ def on_pool_thread(name: str | None = None) -> bool:
 
 def in_parallel(jobs: list, done=None) -> list:
     """The results of ``jobs`` (callables), in order, on the "blocks" threads when there are
-    enough of them; ``done(n)`` is called in this thread as the n-th result (from 0) arrives."""
+    enough of them; ``done(n)`` is called in this thread before the n-th result (from 0) is
+    waited for. A job that raises stops the jobs not yet started; the error of the first job
+    (in order) that raised is raised once the started ones end.
+
+    Each thread of the pool takes the next job not yet taken until none is left (one task a
+    thread, not one a job: a build hands the pool hundreds of short jobs)."""
     pool = thread_pool("blocks") if len(jobs) >= PARALLEL_BLOCKS and not on_pool_thread("blocks") else None
-    pending = [pool.submit(job) for job in jobs] if pool is not None else jobs
-    out = []
-    for n, item in enumerate(pending):
-        if done is not None:
+    if pool is None:
+        out = []
+        for n, job in enumerate(jobs):
+            if done is not None:
+                done(n)
+            out.append(job())
+        return out
+    import itertools
+
+    from .limits import thread_count
+
+    n_jobs = len(jobs)
+    results: list = [None] * n_jobs
+    errors: list = [None] * n_jobs
+    finished = [False] * n_jobs
+    taken = itertools.count()  # (next() on it is atomic: the interpreter's lock holds around it)
+    failed = [False]
+    exited = [0]  # threads that found no job left
+    progress = threading.Condition() if done is not None else None
+
+    def take_jobs():
+        try:
+            while not failed[0]:
+                i = next(taken)
+                if i >= n_jobs:
+                    return
+                try:
+                    results[i] = jobs[i]()
+                except BaseException as e:  # (raised again in the calling thread)
+                    errors[i] = e
+                    failed[0] = True
+                if progress is not None:
+                    with progress:
+                        finished[i] = True
+                        progress.notify_all()
+        finally:
+            if progress is not None:
+                with progress:
+                    exited[0] += 1
+                    progress.notify_all()
+
+    tasks = [pool.submit(take_jobs) for _ in range(min(thread_count(), n_jobs))]
+    if progress is not None:
+        for n in range(n_jobs):
             done(n)
-        out.append(item.result() if pool is not None else item())
-    return out
+            with progress:
+                progress.wait_for(lambda n=n: finished[n] or exited[0] == len(tasks))
+            if not finished[n] or errors[n] is not None:
+                break
+    for t in tasks:
+        t.result()
+    for e in errors:
+        if e is not None:
+            raise e
+    return results
+
+
