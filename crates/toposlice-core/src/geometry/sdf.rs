@@ -3,7 +3,7 @@
 use super::segtree::{SegmentTree, ROUNDING_MARGIN};
 
 /// Nodes per side of the blocks whose candidate segments are gathered at once.
-const BLOCK: usize = 4;
+const BLOCK: usize = 8;
 use super::*;
 
 /// Signed distance to a region bounded by polygons, sampled on a rectilinear grid.
@@ -39,6 +39,7 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
     let mut stack: Vec<u32> = Vec::new();
     let (mut ax, mut ay, mut ex, mut ey, mut l2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut cand: Vec<usize> = Vec::new();
+    let (mut node_x, mut node_y, mut best) = (Vec::new(), Vec::new(), Vec::new());
     for bi in (0..nx).step_by(BLOCK) {
         let i1 = (bi + BLOCK).min(nx);
         for bj in (0..ny).step_by(BLOCK) {
@@ -72,35 +73,71 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
                 ey.push(e[1]);
                 l2.push(e[0] * e[0] + e[1] * e[1]);
             }
-            for i in bi..i1 {
-                let x = xs[i];
-                for j in bj..j1 {
-                    let y = ys[j];
-                    let mut best = f64::INFINITY;
-                    // point_segment_distance_squared, operation for operation
-                    for c in 0..ax.len() {
-                        let (px, py) = (x - ax[c], y - ay[c]);
-                        let t = if l2[c] > 0.0 { ((px * ex[c] + py * ey[c]) / l2[c]).clamp(0.0, 1.0) } else { 0.0 };
-                        let (qx, qy) = (ax[c] + t * ex[c], ay[c] + t * ey[c]);
-                        let (dx, dy) = (x - qx, y - qy);
-                        let d = dx * dx + dy * dy;
-                        best = if d < best { d } else { best };
-                    }
-                    out[i * ny + j] = best.sqrt();
+            // the block's nodes side by side, then the least over the candidates of each
+            node_x.clear();
+            node_y.clear();
+            for &x in &xs[bi..i1] {
+                for &y in &ys[bj..j1] {
+                    node_x.push(x);
+                    node_y.push(y);
                 }
+            }
+            best.clear();
+            best.resize(node_x.len(), f64::INFINITY);
+            let segs = (&ax[..], &ay[..], &ex[..], &ey[..], &l2[..]);
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above)
+                unsafe { least_squared_distances_avx2(&node_x, &node_y, &mut best, segs) }
+            } else {
+                least_squared_distances(&node_x, &node_y, &mut best, segs)
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            least_squared_distances(&node_x, &node_y, &mut best, segs);
+            let w = j1 - bj;
+            for (k, d) in best.iter().enumerate() {
+                out[(bi + k / w) * ny + bj + k % w] = d.sqrt();
             }
         }
     }
-    // even-odd inside test by scanlines along y for each grid column x
-    let mut ys_cross: Vec<f64> = Vec::new();
+    // even-odd inside test by scanlines along y for each grid column x: the crossings of the
+    // column's line with the segments, sorted; a node is inside past an odd number of them.
+    // A segment crosses the lines of the columns from its smaller x (included) to its larger
+    // (excluded), found by bisection (the columns increase), so each column gathers its own
+    // crossings without going through every segment
+    let finite = segs.iter().all(|(a, b)| a[0].is_finite() && b[0].is_finite());
+    let mut start = vec![0usize; nx + 1];
+    let spans: Vec<(usize, usize)> = segs
+        .iter()
+        .map(|(a, b)| {
+            if !finite {
+                return (0, nx); // (every column tests the segment, as written below)
+            }
+            let (lo, hi) = if a[0] <= b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
+            (xs.partition_point(|&x| x < lo), xs.partition_point(|&x| x < hi))
+        })
+        .collect();
+    for &(i0, i1) in &spans {
+        for i in i0..i1 {
+            start[i + 1] += 1;
+        }
+    }
     for i in 0..nx {
-        let x = xs[i];
-        ys_cross.clear();
-        for &(a, b) in &segs {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut crossings = vec![0.0f64; start[nx]];
+    for (&(a, b), &(i0, i1)) in segs.iter().zip(&spans) {
+        for i in i0..i1 {
+            let x = xs[i];
             if (a[0] <= x) != (b[0] <= x) {
-                ys_cross.push(a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]));
+                crossings[fill[i]] = a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]);
+                fill[i] += 1;
             }
         }
+    }
+    for i in 0..nx {
+        let ys_cross = &mut crossings[start[i]..fill[i]];
         ys_cross.sort_by(|p, q| p.total_cmp(q));
         let mut k = 0;
         for j in 0..ny {
@@ -118,6 +155,28 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn columns_through_vertices_and_vertical_edges_take_the_brute_force_sign() {
+        // grid columns exactly at the vertices' x (a segment crosses the columns from its
+        // smaller x, included, to its larger, excluded) and vertical edges along columns
+        let poly: Vec<Pt> = vec![[0.0, 0.0], [2.0, -1.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [1.0, 3.0], [0.0, 3.0]];
+        let hole: Vec<Pt> = vec![[2.5, 0.0], [3.5, 0.5], [3.0, 1.5], [2.5, 1.5]];
+        let xs: Vec<f64> = vec![-1.0, 0.0, 0.5, 1.0, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
+        let ys: Vec<f64> = (0..25).map(|j| -1.5 + 0.2 * j as f64).collect();
+        let contours: Vec<&[Pt]> = vec![&poly, &hole];
+        let got = signed_distance_grid(&contours, &xs, &ys);
+        let segs: Vec<(Pt, Pt)> =
+            contours.iter().flat_map(|c| (0..c.len()).map(move |k| (c[k], c[(k + 1) % c.len()]))).collect();
+        for (i, &x) in xs.iter().enumerate() {
+            for (j, &y) in ys.iter().enumerate() {
+                let want = segs.iter().map(|&(a, b)| point_segment_distance_squared([x, y], a, b)).fold(f64::INFINITY, f64::min).sqrt();
+                let crossings = segs.iter().filter(|&&(a, b)| (a[0] <= x) != (b[0] <= x) && a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]) < y).count();
+                let g = got[i * ys.len() + j];
+                assert_eq!(g, if crossings % 2 == 1 { want } else { -want }, "node ({x}, {y})");
+            }
+        }
+    }
 
     #[test]
     fn the_tree_search_is_the_least_distance_over_every_segment() {
@@ -182,4 +241,34 @@ mod tests {
         // no segment: outside everywhere
         assert!(signed_distance_grid(&[], &xs, &ys).iter().all(|&d| d == f64::NEG_INFINITY));
     }
+}
+
+/// Into `best[n]`, the least of itself and the squared distances from node `(x[n], y[n])` to
+/// the segments `a + t e` (`t` in [0, 1], `l2 = |e|²`): `point_segment_distance_squared`,
+/// operation for operation, segment by segment across the nodes (a loop the compiler runs
+/// on several nodes at once; the least of the same values in any order is the same value).
+#[inline(always)]
+fn least_squared_distances(x: &[f64], y: &[f64], best: &mut [f64], (ax, ay, ex, ey, l2): (&[f64], &[f64], &[f64], &[f64], &[f64])) {
+    let m = best.len();
+    let (x, y) = (&x[..m], &y[..m]);
+    for c in 0..ax.len() {
+        let (a0, a1, e0, e1, l) = (ax[c], ay[c], ex[c], ey[c], l2[c]);
+        let degenerate = !(l > 0.0);
+        for n in 0..m {
+            let (px, py) = (x[n] - a0, y[n] - a1);
+            let t = if degenerate { 0.0 } else { ((px * e0 + py * e1) / l).clamp(0.0, 1.0) };
+            let (qx, qy) = (a0 + t * e0, a1 + t * e1);
+            let (dx, dy) = (x[n] - qx, y[n] - qy);
+            let d = dx * dx + dy * dy;
+            best[n] = if d < best[n] { d } else { best[n] };
+        }
+    }
+}
+
+/// [`least_squared_distances`] compiled for AVX2 (four nodes at once; the same IEEE
+/// operations, so the same values: no fused multiply-add is enabled).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn least_squared_distances_avx2(x: &[f64], y: &[f64], best: &mut [f64], segs: (&[f64], &[f64], &[f64], &[f64], &[f64])) {
+    least_squared_distances(x, y, best, segs)
 }
