@@ -243,17 +243,21 @@ mod tests {
     }
 }
 
+/// Segments side by side: their first ends' x and y, their vectors' x and y, their squared
+/// lengths.
+type Segments<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+
 /// Into `best[n]`, the least of itself and the squared distances from node `(x[n], y[n])` to
 /// the segments `a + t e` (`t` in [0, 1], `l2 = |e|²`): `point_segment_distance_squared`,
 /// operation for operation, segment by segment across the nodes (a loop the compiler runs
 /// on several nodes at once; the least of the same values in any order is the same value).
 #[inline(always)]
-fn least_squared_distances(x: &[f64], y: &[f64], best: &mut [f64], (ax, ay, ex, ey, l2): (&[f64], &[f64], &[f64], &[f64], &[f64])) {
+fn least_squared_distances(x: &[f64], y: &[f64], best: &mut [f64], (ax, ay, ex, ey, l2): Segments) {
     let m = best.len();
     let (x, y) = (&x[..m], &y[..m]);
     for c in 0..ax.len() {
         let (a0, a1, e0, e1, l) = (ax[c], ay[c], ex[c], ey[c], l2[c]);
-        let degenerate = !(l > 0.0);
+        let degenerate = l.is_nan() || l <= 0.0; // (where the reference takes t = 0)
         for n in 0..m {
             let (px, py) = (x[n] - a0, y[n] - a1);
             let t = if degenerate { 0.0 } else { ((px * e0 + py * e1) / l).clamp(0.0, 1.0) };
@@ -269,6 +273,6 @@ fn least_squared_distances(x: &[f64], y: &[f64], best: &mut [f64], (ax, ay, ex, 
 /// operations, so the same values: no fused multiply-add is enabled).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn least_squared_distances_avx2(x: &[f64], y: &[f64], best: &mut [f64], segs: (&[f64], &[f64], &[f64], &[f64], &[f64])) {
+unsafe fn least_squared_distances_avx2(x: &[f64], y: &[f64], best: &mut [f64], segs: Segments) {
     least_squared_distances(x, y, best, segs)
 }
