@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _core
 from .errors import ContourError, LimitError
 from .limits import MAX_CONTOUR_POINTS, MAX_SLICE_CONTOURS
 from .geometry.predicates import (
@@ -415,7 +416,14 @@ class ContourStack:
                     f"(input slices {raw[a - 1][3]} and {raw[a][3]}); merge their contours into one slice",
                     path=path, slice=a, z=zs[a])
         built, found, repairs = [], [], []
+        fast = None if repair else _clean_in_core(raw, plane_tolerance, split_keyholes)
         for i, (z, contours, lab, _) in enumerate(raw):
+            if fast is not None and fast[i] is not None:  # (valid as it stands: cleaned in one core call)
+                cs, origin, parents = fast[i]
+                for c in cs:
+                    c.setflags(write=False)
+                built.append(Slice(z=z, contours=tuple(cs), origin=tuple(origin), _parents=tuple(parents)))
+                continue
             try:
                 built.append(_build_slice(i, z, contours, lab, path=path, units=units, split_keyholes=split_keyholes,
                                           plane_tolerance=plane_tolerance, repair=repair, repairs=repairs))
@@ -698,6 +706,37 @@ def _clean_contour(c, i, z, j, label, *, path, units, plane_tolerance):
 
 #: How many invalid contours one error message names.
 MAX_NAMED = 10
+
+
+def _clean_in_core(raw, plane_tolerance, split_keyholes):
+    """:func:`_build_slice` for the slices that are valid as they stand, all in one core call
+    (``_core.clean_slices``: the same steps, the same values): per slice ``(contours, origin,
+    parents)``, or None where the slice has anything to name or mend (:func:`_build_slice`
+    then says what). None for all when the contours are not all (n, 2) or all (n, 3) arrays of
+    numbers."""
+    arrays, per_slice = [], []
+    cols = None
+    for _, contours, _, _ in raw:
+        per_slice.append(len(contours))
+        for c in contours:
+            try:
+                a = np.asarray(c, dtype=np.float64)
+            except (TypeError, ValueError):
+                return None
+            if a.ndim != 2 or a.shape[1] not in (2, 3) or len(a) > MAX_CONTOUR_POINTS or (cols or a.shape[1]) != a.shape[1]:
+                return None
+            cols = a.shape[1]
+            arrays.append(a)
+    if cols is None:
+        return None
+    pts = np.ascontiguousarray(np.concatenate(arrays), dtype=np.float64)
+    contour_offsets = np.concatenate(([0], np.cumsum([len(a) for a in arrays]))).tolist()
+    slice_offsets = np.concatenate(([0], np.cumsum(per_slice))).tolist()
+    try:
+        tol = None if plane_tolerance is None else float(plane_tolerance)
+    except (TypeError, ValueError):
+        return None
+    return _core.clean_slices(pts, contour_offsets, slice_offsets, [z for z, _, _, _ in raw], tol, bool(split_keyholes))
 
 
 def _build_slice(i, z, contours, labels, *, path, units, split_keyholes, plane_tolerance, repair=False,

@@ -110,6 +110,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(slices::slice_defects, m)?)?;
     m.add_function(wrap_pyfunction!(slices::containment_parents, m)?)?;
     m.add_function(wrap_pyfunction!(slices::split_self_touching, m)?)?;
+    m.add_function(wrap_pyfunction!(slices::clean_slices, m)?)?;
     m.add_function(wrap_pyfunction!(slices::decimal_strings, m)?)?;
     m.add_function(wrap_pyfunction!(slices::nearest_on_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(slices::inside_region, m)?)?;

@@ -123,3 +123,50 @@ pub fn signed_distance_grid<'py>(py: Python<'py>, points: numpy::PyReadonlyArray
 pub fn decimal_strings<'py>(py: Python<'py>, raw: &[u8]) -> PyResult<Option<Bound<'py, numpy::PyArray1<f64>>>> {
     Ok(toposlice_core::text::decimal_strings(raw).map(|v| numpy::PyArray1::from_vec(py, v)))
 }
+
+/// A slice cleaned by the core: its contours ((n, 2) float64), the input contour of each and
+/// each one's parent by containment.
+type CleanedSlice<'py> = (Vec<Bound<'py, numpy::PyArray2<f64>>>, Vec<usize>, Vec<i64>);
+
+/// clean_slices(points (N, 2 or 3) float64, contour_offsets, slice_offsets, zs, plane_tol,
+/// split_keyholes) -> list of (contours, origin, parents) or None
+///
+/// The usual path of `toposlice.stack._build_slice` for every slice at once (see the core's
+/// `geometry::clean_slices`): None for a slice with anything to name or mend (the interpreter's
+/// path then runs on it). Contour k is points[contour_offsets[k]:contour_offsets[k+1]]; slice s
+/// holds contours slice_offsets[s]:slice_offsets[s+1], at height zs[s].
+#[pyfunction]
+#[pyo3(signature = (points, contour_offsets, slice_offsets, zs, plane_tol, split_keyholes))]
+pub fn clean_slices<'py>(py: Python<'py>, points: numpy::PyReadonlyArray2<'_, f64>, contour_offsets: Vec<usize>,
+                         slice_offsets: Vec<usize>, zs: Vec<f64>, plane_tol: Option<f64>,
+                         split_keyholes: bool) -> PyResult<Vec<Option<CleanedSlice<'py>>>> {
+    let a = points.as_array();
+    let cols = a.ncols();
+    if cols != 2 && cols != 3 {
+        return Err(out_of_range("points must have shape (n, 2) or (n, 3)"));
+    }
+    let flat: Vec<f64> = match a.as_slice() {
+        Some(s) => s.to_vec(),
+        None => a.iter().copied().collect(),
+    };
+    let got = guarded(py, move || {
+        Ok(geometry::clean_slices(&flat, cols, &contour_offsets, &slice_offsets, &zs, plane_tol, split_keyholes))
+    })?
+    .ok_or_else(|| out_of_range("contour_offsets and slice_offsets must be ascending, within the points, one slice a height"))?;
+    got.into_iter()
+        .map(|s| {
+            s.map(|c| {
+                let arrays = c
+                    .contours
+                    .into_iter()
+                    .map(|r| {
+                        let n = r.len();
+                        array2(py, r.into_iter().flatten().collect(), n, 2)
+                    })
+                    .collect::<PyResult<Vec<_>>>()?;
+                Ok((arrays, c.origin, c.parents))
+            })
+            .transpose()
+        })
+        .collect()
+}

@@ -609,10 +609,12 @@ pub fn split_self_touching(pts: &[Pt], tol: Tolerance) -> Vec<Vec<Pt>> {
 }
 
 mod area;
+mod clean;
 mod sdf;
 mod segtree;
 pub use area::{boundary_distance, box_distance, centroid, intersection_area};
 pub(crate) use area::Slabs;
+pub use clean::{clean_slice, clean_slices, CleanSlice};
 pub use sdf::signed_distance_grid;
 
 #[cfg(test)]
