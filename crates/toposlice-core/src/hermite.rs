@@ -21,19 +21,13 @@ type V3 = [f64; 3];
 /// floating sums agree bit for bit).
 #[allow(clippy::type_complexity)]
 pub fn tangent_sums(v: &[V3], f: &[[usize; 3]], n_fixed: usize) -> (Vec<usize>, Vec<V3>, Vec<f64>, Vec<V3>, Vec<f64>) {
-    let mut edges: Vec<(usize, usize)> = Vec::with_capacity(3 * f.len());
-    for t in f {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            edges.push((a.min(b), a.max(b)));
-        }
-    }
-    edges.sort_unstable();
-    edges.dedup();
+    let edges = sorted_edges(f.iter().flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3]))), v.len(), true);
     let directed = || edges.iter().copied().chain(edges.iter().map(|&(a, b)| (b, a))).filter(|&(src, _)| src < n_fixed);
-    let mut ids: Vec<usize> = directed().map(|(src, _)| src).collect();
-    ids.sort_unstable();
-    ids.dedup();
+    let mut starts = vec![false; n_fixed];
+    for (src, _) in directed() {
+        starts[src] = true;
+    }
+    let ids: Vec<usize> = (0..n_fixed).filter(|&i| starts[i]).collect();
     let mut pos = vec![usize::MAX; n_fixed];
     for (k, &i) in ids.iter().enumerate() {
         pos[i] = k;
@@ -50,6 +44,39 @@ pub fn tangent_sums(v: &[V3], f: &[[usize; 3]], n_fixed: usize) -> (Vec<usize>, 
         n[p] += 1.0;
     }
     (ids, up, up_n, down, down_n)
+}
+
+/// The edges `(a, b)` as `(smaller, larger)`, sorted (and without repeats when `dedup`), every
+/// vertex below `nv`: bucketed by the smaller end (a counting sort, linear), then each small
+/// bucket sorted: the same list as sorting them all.
+pub(crate) fn sorted_edges(edges: impl Iterator<Item = (usize, usize)> + Clone, nv: usize, dedup: bool) -> Vec<(usize, usize)> {
+    let mut start = vec![0usize; nv + 1];
+    for (a, b) in edges.clone() {
+        start[a.min(b) + 1] += 1;
+    }
+    for x in 0..nv {
+        start[x + 1] += start[x];
+    }
+    let mut next = start.clone();
+    let mut larger = vec![0usize; start[nv]];
+    for (a, b) in edges {
+        let lo = a.min(b);
+        larger[next[lo]] = a.max(b);
+        next[lo] += 1;
+    }
+    let mut out = Vec::with_capacity(larger.len());
+    for a in 0..nv {
+        let bucket = &mut larger[start[a]..start[a + 1]];
+        bucket.sort_unstable();
+        let mut last = usize::MAX;
+        for &b in bucket.iter() {
+            if !dedup || b != last {
+                out.push((a, b));
+            }
+            last = b;
+        }
+    }
+    out
 }
 
 /// The outcome of [`hermite_bands`].
@@ -151,9 +178,7 @@ pub fn hermite_bands(v: &[V3], f: &[[usize; 3]], fixed: &[bool], tangents: &[V3]
     let ord = |a: usize, c: usize| if a <= c { (a, c) } else { (c, a) };
     let mut slots: Vec<(usize, usize)> = b.pqr.iter().map(|&[p, _, r]| ord(p, r)).collect();
     slots.extend(b.pqr.iter().map(|&[_, q, r]| ord(q, r)));
-    let mut edges = slots.clone();
-    edges.sort_unstable();
-    edges.dedup();
+    let edges = sorted_edges(slots.iter().copied(), nv, true);
     let inv: Vec<usize> = slots.iter().map(|e| edges.binary_search(e).unwrap()).collect();
     b.e1 = inv[..nb].to_vec();
     b.e2 = inv[nb..].to_vec();
@@ -175,8 +200,7 @@ pub fn hermite_bands(v: &[V3], f: &[[usize; 3]], fixed: &[bool], tangents: &[V3]
         x.push([lin[0] + off[0], lin[1] + off[1], lin[2] + off[2]]);
     }
     // an edge is split only when every face on it is a band face (no T-junction)
-    let mut all: Vec<(usize, usize)> = f.iter().flat_map(|&[a, bb, c]| [ord(a, bb), ord(bb, c), ord(c, a)]).collect();
-    all.sort_unstable();
+    let all = sorted_edges(f.iter().flat_map(|&[a, bb, c]| [(a, bb), (bb, c), (c, a)]), nv, false);
     let mut n_band = vec![0usize; ne];
     for &e in &inv {
         n_band[e] += 1;
@@ -296,6 +320,26 @@ pub fn hermite_bands(v: &[V3], f: &[[usize; 3]], fixed: &[bool], tangents: &[V3]
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sorted_edges_is_the_plain_sort() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        for case in 0..50 {
+            let nv = 1 + rnd(40);
+            let edges: Vec<(usize, usize)> = (0..rnd(200)).map(|_| (rnd(nv), rnd(nv))).collect();
+            let mut want: Vec<(usize, usize)> = edges.iter().map(|&(a, b)| (a.min(b), a.max(b))).collect();
+            want.sort_unstable();
+            assert_eq!(sorted_edges(edges.iter().copied(), nv, false), want, "case {case}");
+            want.dedup();
+            assert_eq!(sorted_edges(edges.iter().copied(), nv, true), want, "case {case}");
+        }
+    }
 
     #[test]
     fn a_band_between_two_squares_is_refined_and_keeps_its_input_points() {
