@@ -93,6 +93,45 @@ struct Grid<'a> {
     stride: usize,
 }
 
+/// One row of the step costs: P's edge `a b` against Q's points `q0[.][t]` and, shifted by
+/// one, `q1[.][t]` (by coordinate).
+struct CostRow<'r> {
+    a: [f64; 3],
+    b: [f64; 3],
+    q0: [&'r [f64]; 3],
+    q1: [&'r [f64]; 3],
+}
+
+impl CostRow<'_> {
+    /// `rp[t] = tri_area(a, b, q[t])`, `rq[t] = tri_area(a, q[t], q[t + 1])`, [`tri_area`]'s
+    /// arithmetic operation for operation (straight loops over arrays, which the compiler runs
+    /// several spans at a time).
+    #[inline(always)]
+    fn fill(&self, rp: &mut [f64], rq: &mut [f64]) {
+        let (a, b) = (self.a, self.b);
+        let n = rp.len();
+        let ([x0, y0, z0], [x1, y1, z1]) = (self.q0.map(|c| &c[..n]), self.q1.map(|c| &c[..n]));
+        let rq = &mut rq[..n];
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        for t in 0..n {
+            let v = [x0[t] - a[0], y0[t] - a[1], z0[t] - a[2]];
+            let w = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            rp[t] = 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+            let v2 = [x1[t] - a[0], y1[t] - a[1], z1[t] - a[2]];
+            let w2 = [v[1] * v2[2] - v[2] * v2[1], v[2] * v2[0] - v[0] * v2[2], v[0] * v2[1] - v[1] * v2[0]];
+            rq[t] = 0.5 * (w2[0] * w2[0] + w2[1] * w2[1] + w2[2] * w2[2]).sqrt();
+        }
+    }
+
+    /// [`CostRow::fill`] compiled for AVX2 (four spans at once; the same IEEE operations, so
+    /// the same values: no fused multiply-add is enabled).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_avx2(&self, rp: &mut [f64], rq: &mut [f64]) {
+        self.fill(rp, rq)
+    }
+}
+
 impl<'a> Grid<'a> {
     fn new(p: &'a [[f64; 3]], q: &'a [[f64; 3]]) -> Self {
         let (m, n) = (p.len(), q.len());
@@ -112,18 +151,20 @@ impl<'a> Grid<'a> {
             let (qx, qy, qz) = (coord(0), coord(1), coord(2));
             let (x0, y0, z0) = (&qx[..n], &qy[..n], &qz[..n]);
             let (x1, y1, z1) = (&qx[1..=n], &qy[1..=n], &qz[1..=n]);
+            #[cfg(target_arch = "x86_64")]
+            let avx2 = std::arch::is_x86_feature_detected!("avx2");
             for i in 0..m {
                 let (a, b) = (p[i], p[(i + 1) % m]);
-                let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                for t in 0..n {
-                    // tri_area(a, b, q[t]) and tri_area(a, q[t], q[t + 1])
-                    let v = [x0[t] - a[0], y0[t] - a[1], z0[t] - a[2]];
-                    let w = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-                    rp[t] = 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-                    let v2 = [x1[t] - a[0], y1[t] - a[1], z1[t] - a[2]];
-                    let w2 = [v[1] * v2[2] - v[2] * v2[1], v[2] * v2[0] - v[0] * v2[2], v[0] * v2[1] - v[1] * v2[0]];
-                    rq[t] = 0.5 * (w2[0] * w2[0] + w2[1] * w2[1] + w2[2] * w2[2]).sqrt();
+                let row = CostRow { a, b, q0: [x0, y0, z0], q1: [x1, y1, z1] };
+                #[cfg(target_arch = "x86_64")]
+                if avx2 {
+                    // SAFETY: the CPU has AVX2 (checked above)
+                    unsafe { row.fill_avx2(&mut rp, &mut rq) }
+                } else {
+                    row.fill(&mut rp, &mut rq)
                 }
+                #[cfg(not(target_arch = "x86_64"))]
+                row.fill(&mut rp, &mut rq);
                 for (c, r) in [(&mut cp, &rp), (&mut cq, &rq)] {
                     c.extend_from_slice(r);
                     c.extend_from_slice(r);
@@ -569,18 +610,27 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
     let mut strips: Vec<Strip> = Vec::new();
     let push = |heap: &mut std::collections::BinaryHeap<(std::cmp::Reverse<u64>, usize)>,
                     strips: &mut Vec<_>, best: f64, ja: usize, ra: Vec<(usize, usize)>, jb: usize,
-                    rb: Vec<(usize, usize)>| {
+                    rb: Vec<(usize, usize)>, root: bool| {
         if jb - ja < 2 {
             return;
         }
-        let (b, lo, hi) = bound_of(ja, &ra, jb, &rb);
+        let (b, lo, hi) = if root {
+            // the whole torus: its bound is not worth a search of every cell (it drops the strip
+            // only where the first path is the optimum already, which the splits find too: an
+            // equal cost never replaces the best), so 0 (no cost is negative)
+            let lo: Vec<usize> = ra.iter().map(|&(a, _)| a).collect();
+            let hi: Vec<usize> = rb.iter().map(|&(_, b)| b).collect();
+            (0.0, lo, hi)
+        } else {
+            bound_of(ja, &ra, jb, &rb)
+        };
         if b < best {
             // (costs are non-negative: their bits order as the numbers do)
             heap.push((std::cmp::Reverse(b.to_bits()), strips.len()));
             strips.push((ja, ra, jb, rb, lo, hi));
         }
     };
-    push(&mut heap, &mut strips, best.0, 0, r0, n, rn);
+    push(&mut heap, &mut strips, best.0, 0, r0, n, rn, true);
     while let Some((std::cmp::Reverse(b), k)) = heap.pop() {
         if f64::from_bits(b) >= best.0 {
             break;
@@ -594,8 +644,8 @@ fn optimal_tiling_unchecked(p: &[[f64; 3]], q: &[[f64; 3]]) -> (f64, usize, Vec<
         if c < best.0 {
             best = (c, jm, mv);
         }
-        push(&mut heap, &mut strips, best.0, ja, ra, jm, rows.clone());
-        push(&mut heap, &mut strips, best.0, jm, rows, jb, rb);
+        push(&mut heap, &mut strips, best.0, ja, ra, jm, rows.clone(), false);
+        push(&mut heap, &mut strips, best.0, jm, rows, jb, rb, false);
     }
     best
 }
