@@ -110,6 +110,31 @@ class _Verts:
         return out
 
 
+class _Loop(list):
+    """A contour's vertex ids in the layout: a list, with the same ids as an int64 array
+    (``ids``, read-only) made once, which the builders read instead of converting the list
+    each time. A list made from it (a slice, a sum) is a plain list."""
+
+    __slots__ = ("ids",)
+
+    def __init__(self, ids):
+        super().__init__(ids)
+        self.ids = np.asarray(self, dtype=np.int64)
+        self.ids.setflags(write=False)
+
+
+def _ids(loop) -> np.ndarray:
+    """A loop's vertex ids as an int64 array."""
+    return loop.ids if type(loop) is _Loop else np.asarray(loop, dtype=np.int64)
+
+
+def _joined_ids(lo, up) -> np.ndarray:
+    """``lo + up`` as an int64 array."""
+    if type(lo) is _Loop and type(up) is _Loop:
+        return np.concatenate((lo.ids, up.ids))
+    return np.asarray(lo + up, dtype=np.int64)
+
+
 class _Builder:
     """Vertices and faces of one block of the surface, with its parts. ``base`` (N, 3): the
     input contours' points, which come first (ids 0 .. N-1)."""
@@ -150,7 +175,7 @@ class _Builder:
         return list(range(start, len(self.verts)))
 
     def xyz(self, ids) -> np.ndarray:
-        return self.verts.take(np.asarray(ids, dtype=np.int64))
+        return self.verts.take(_ids(ids))
 
 
 def _bridge(b: _Builder, lx: list, ly: list, z: float, upper_side: bool, slices=None, avoid=frozenset()) -> list:
@@ -257,7 +282,7 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
     pts = b.xyz(loop)
     c = _centroid(pts[:, :2])
     (apex,) = b.add([[c[0], c[1], z_apex]])
-    a = np.asarray(loop, dtype=np.int64)
+    a = _ids(loop)
     c2 = successors(a)
     tip = np.full(len(a), apex, dtype=np.int64)
     b.faces.push(np.c_[a, c2, tip] if upward else np.c_[tip, c2, a])
@@ -291,7 +316,7 @@ def _band(b: _Builder, lo: list, up: list, how: str = "area", ways=(), kind: str
         faces = _core.stitch3(lo_xyz, up_xyz)
     else:
         faces = _core.tile3(lo_xyz, _sheared(lo_xyz, up_xyz) if how == "sheared" else up_xyz)[1]
-    b.faces.push(np.asarray(lo + up, dtype=np.int64)[faces])
+    b.faces.push(_joined_ids(lo, up)[faces])
     b.part(kind, start, ways)
     return True
 
@@ -409,7 +434,7 @@ def _tile_bands(b: _Builder, jobs) -> None:
     results = list(pool.map(tile, jobs)) if pool is not None else [tile(j) for j in jobs]
     for (lo, up, _, _, ways), faces in zip(jobs, results):
         start = len(b.faces)
-        b.faces.push(np.asarray(lo + up, dtype=np.int64)[faces])
+        b.faces.push(_joined_ids(lo, up)[faces])
         b.part("band", start, ways)
 
 

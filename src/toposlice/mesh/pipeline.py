@@ -37,6 +37,7 @@ from .check import used_ids
 from .frames import component_frames, e0_height, openings
 from .parts import (
     _Builder,
+    _Loop,
     Way,
     _band_ways,
     _bridged,
@@ -97,7 +98,7 @@ def lay_out(stack) -> Layout:
             points[n:n + len(c), :2] = c
             points[n:n + len(c), 2] = s.z
             n += len(c)
-            row.append(ids if dep % 2 == 1 else ids[::-1])
+            row.append(_Loop(ids if dep % 2 == 1 else ids[::-1]))
         loops.append(row)
     return Layout(points=points, loops=loops, depths=depths, protected=contour_edges(loops))
 
