@@ -129,10 +129,8 @@ def _ids(loop) -> np.ndarray:
 
 
 def _joined_ids(lo, up) -> np.ndarray:
-    """``lo + up`` as an int64 array."""
-    if type(lo) is _Loop and type(up) is _Loop:
-        return np.concatenate((lo.ids, up.ids))
-    return np.asarray(lo + up, dtype=np.int64)
+    """The ids of loop ``lo`` then those of loop ``up`` (lists or arrays), as an int64 array."""
+    return np.concatenate((_ids(lo), _ids(up)))
 
 
 class _Builder:
@@ -288,8 +286,9 @@ def _cone(b: _Builder, loop: list, z_apex: float, upward: bool) -> None:
     b.faces.push(np.c_[a, c2, tip] if upward else np.c_[tip, c2, a])
 
 
-def _oriented_like(b: _Builder, loop: list, ref_ids: list) -> list:
-    """``loop`` turned to run the same way round as the contour ``ref_ids``."""
+def _oriented_like(b: _Builder, loop, ref_ids):
+    """``loop`` (a list or an array of vertex ids) turned to run the same way round as the
+    contour ``ref_ids``."""
     a = signed_area(b.xyz(loop)[:, :2])
     r = signed_area(b.xyz(ref_ids)[:, :2])
     return loop if (a > 0) == (r > 0) else loop[::-1]
@@ -340,15 +339,17 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     if res is None:
         return False
     v, f, lb, ub = res
-    ids = np.asarray(b.add(v))
+    start = len(b.verts)
+    b.verts.push(v)
+    ids = np.arange(start, len(b.verts), dtype=np.int64)
     b.faces.push(ids[f])
     down = z1 < z0  # the part lies below the contours it starts from
     for lp, contour in zip(lb, lower_loops):
-        mt = _oriented_like(b, ids[lp].tolist(), contour)
+        mt = _oriented_like(b, ids[lp], contour)
         lo, up = (mt, contour) if down else (contour, mt)
         _band(b, lo, up, "stitch", _band_ways(b, lo, up, ("area", "sheared")), kind="stitch")
     for lp, contour in zip(ub, upper_loops):
-        mt = _oriented_like(b, ids[lp].tolist(), contour)
+        mt = _oriented_like(b, ids[lp], contour)
         _band(b, mt, contour, "stitch", _band_ways(b, mt, contour, ("area", "sheared")), kind="stitch")
     return True
 
