@@ -75,7 +75,8 @@ def main():
         "load_each_structure_s": best_of(args.repeat, each_by_name),
         "lt_lung_info_s": best_of(args.repeat, lung_info),
         "big_slice_1800_s": best_of(args.repeat, lambda: big_slice(30)),
-        "big_slice_9800_s": best_of(args.repeat, lambda: big_slice(70)),
+        # (5,000 contours: a slice's limit, toposlice.limits.MAX_SLICE_CONTOURS)
+        "big_slice_5000_s": best_of(args.repeat, lambda: big_slice(50)),
         "structures": n_struct,
         "contours": n_contours,
     }
@@ -87,7 +88,7 @@ def main():
     print(f"load each structure by name (one read each)             {figures['load_each_structure_s'] * 1e3:8.1f} ms")
     print(f"Lt Lung: load + minimum s and count of 79 interspaces   {figures['lt_lung_info_s'] * 1e3:8.1f} ms")
     print(f"one slice of 1,800 contours (64-gons): validate + tree  {figures['big_slice_1800_s'] * 1e3:8.1f} ms")
-    print(f"one slice of 9,800 contours (64-gons): validate + tree  {figures['big_slice_9800_s'] * 1e3:8.1f} ms  (linear: spatial grids)")
+    print(f"one slice of 5,000 contours (64-gons): validate + tree  {figures['big_slice_5000_s'] * 1e3:8.1f} ms  (linear: spatial grids)")
     print("command: python benchmarks/loading.py" + (f" --repeat {args.repeat}" if args.repeat != 5 else ""))
 
 
