@@ -97,6 +97,7 @@ def repair_parts(b: _Builder, pairs, rounds: int = 4):
             old_hits[x] += 1
             old_hits[y] += 1
         accepted = np.zeros(len(b.faces), dtype=bool)
+        every_one = True
         for p, new, n_parts in tried:
             mask = np.zeros(len(b.faces), dtype=bool)
             owned(p, mask)
@@ -106,12 +107,15 @@ def repair_parts(b: _Builder, pairs, rounds: int = 4):
                 b.parts.append(new)
                 accepted[new.start:new.end] = True
             else:
+                every_one = False
                 removed[new.start:new.end] = True
                 for q in b.parts[n_parts:]:
                     q.alive = False
         pairs = [(x, y) for x, y in pairs if not removed[x] and not removed[y]]
         if accepted.any():
-            pairs = sorted(set(pairs) | set(crossings(accepted)))
+            # with every rebuilt part kept, the kept faces and the new ones are the trial's:
+            # its crossings are theirs
+            pairs = sorted(set(pairs) | set(sub if every_one else crossings(accepted)))
         if not pairs:
             break
     grow()
