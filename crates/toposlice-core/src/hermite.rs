@@ -323,13 +323,8 @@ mod tests {
 
     #[test]
     fn sorted_edges_is_the_plain_sort() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = |n: usize| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed % n as u64) as usize
-        };
+        let mut g = crate::testing::XorShift(0x9e37_79b9_7f4a_7c15);
+        let mut rnd = |n: usize| (g.next_u64() % n as u64) as usize;
         for case in 0..50 {
             let nv = 1 + rnd(40);
             let edges: Vec<(usize, usize)> = (0..rnd(200)).map(|_| (rnd(nv), rnd(nv))).collect();

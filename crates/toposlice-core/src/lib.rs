@@ -43,3 +43,6 @@ pub use enumerate::{Candidate, CandidateStream};
 pub use error::{CoreError, Result, Side};
 pub use transform::{Fate, SingularKind, SingularPoint, Transform, TransformGen};
 pub use tree::ContourTree;
+
+#[cfg(test)]
+mod testing;

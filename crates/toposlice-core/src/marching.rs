@@ -383,13 +383,8 @@ mod tests {
     /// its volume is that of the tetrahedra's within a little (both interpolate the same edges).
     #[test]
     fn cubes_on_random_fields_are_closed_manifolds() {
-        let mut seed: u64 = 0x2545F4914F6CDD1D;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut g = crate::testing::XorShift(0x2545F4914F6CDD1D);
+        let mut rnd = move || g.unit();
         for case in 0..200 {
             let (nx, ny, nz) = (3 + case % 6, 3 + (case / 6) % 5, 3 + case % 4);
             let xs: Vec<f64> = (0..nx).map(|i| i as f64 + 0.3 * rnd()).collect();

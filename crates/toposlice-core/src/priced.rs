@@ -566,13 +566,8 @@ mod tests {
 
     #[test]
     fn the_marginals_equal_brute_force_on_random_lists() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = |n: usize| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed % n as u64) as usize
-        };
+        let mut g = crate::testing::XorShift(0x2545_f491_4f6c_dd1d);
+        let mut rnd = |n: usize| (g.next_u64() % n as u64) as usize;
         for _ in 0..200 {
             let sizes: Vec<usize> = (0..4).map(|_| 1 + rnd(3)).collect();
             let mut sh = shape(&sizes);

@@ -854,13 +854,8 @@ mod tests {
         // random contours of up to 120 points, with and without the step-cost tables, random
         // strips (empty rows, rows ending before others, starts off the strip): every path
         // (its cost, rows and moves) and every bound as the one-row search's
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move |k: usize| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as usize % k.max(1)
-        };
+        let mut g = crate::testing::XorShift(0x9e37_79b9_7f4a_7c15);
+        let mut rnd = move |k: usize| (g.next_u64() >> 11) as usize % k.max(1);
         for case in 0..120 {
             let (m, n) = (3 + rnd(120), 3 + rnd(120));
             let p3: Vec<[f64; 3]> = poly(case + 1, m, 5.0, 0.0).iter().map(|v| [v[0], v[1], 0.0]).collect();

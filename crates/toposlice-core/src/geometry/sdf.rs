@@ -152,97 +152,6 @@ pub fn signed_distance_grid(contours: &[&[Pt]], xs: &[f64], ys: &[f64]) -> Vec<f
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn columns_through_vertices_and_vertical_edges_take_the_brute_force_sign() {
-        // grid columns exactly at the vertices' x (a segment crosses the columns from its
-        // smaller x, included, to its larger, excluded) and vertical edges along columns
-        let poly: Vec<Pt> = vec![[0.0, 0.0], [2.0, -1.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [1.0, 3.0], [0.0, 3.0]];
-        let hole: Vec<Pt> = vec![[2.5, 0.0], [3.5, 0.5], [3.0, 1.5], [2.5, 1.5]];
-        let xs: Vec<f64> = vec![-1.0, 0.0, 0.5, 1.0, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
-        let ys: Vec<f64> = (0..25).map(|j| -1.5 + 0.2 * j as f64).collect();
-        let contours: Vec<&[Pt]> = vec![&poly, &hole];
-        let got = signed_distance_grid(&contours, &xs, &ys);
-        let segs: Vec<(Pt, Pt)> =
-            contours.iter().flat_map(|c| (0..c.len()).map(move |k| (c[k], c[(k + 1) % c.len()]))).collect();
-        for (i, &x) in xs.iter().enumerate() {
-            for (j, &y) in ys.iter().enumerate() {
-                let want = segs.iter().map(|&(a, b)| point_segment_distance_squared([x, y], a, b)).fold(f64::INFINITY, f64::min).sqrt();
-                let crossings = segs.iter().filter(|&&(a, b)| (a[0] <= x) != (b[0] <= x) && a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]) < y).count();
-                let g = got[i * ys.len() + j];
-                assert_eq!(g, if crossings % 2 == 1 { want } else { -want }, "node ({x}, {y})");
-            }
-        }
-    }
-
-    #[test]
-    fn the_tree_search_is_the_least_distance_over_every_segment() {
-        // jagged contours (a star and a hole in it, and a far square), nodes inside, outside
-        // and on the boundary: every distance is the minimum over all segments, and the sign
-        // is the even-odd interior's
-        let star: Vec<Pt> = (0..57)
-            .map(|k| {
-                let t = k as f64 / 57.0 * std::f64::consts::TAU;
-                let r = if k % 2 == 0 { 5.0 } else { 2.0 + 0.03 * k as f64 };
-                [r * t.cos(), r * t.sin()]
-            })
-            .collect();
-        let hole: Vec<Pt> = vec![[-0.5, -0.5], [-0.5, 0.5], [0.5, 0.5], [0.5, -0.5]];
-        let far: Vec<Pt> = vec![[20.0, 20.0], [21.0, 20.0], [21.0, 21.0], [20.0, 21.0]];
-        let contours: Vec<&[Pt]> = vec![&star, &hole, &far];
-        let xs: Vec<f64> = (0..61).map(|i| -7.0137 + 0.25 * i as f64 + 1e-3 * (i % 3) as f64).collect();
-        let ys: Vec<f64> = (0..53).map(|j| -6.5 + 0.27 * j as f64).collect();
-        let got = signed_distance_grid(&contours, &xs, &ys);
-        let segs: Vec<(Pt, Pt)> =
-            contours.iter().flat_map(|c| (0..c.len()).map(move |k| (c[k], c[(k + 1) % c.len()]))).collect();
-        for (i, &x) in xs.iter().enumerate() {
-            for (j, &y) in ys.iter().enumerate() {
-                let want = segs.iter().map(|&(a, b)| point_segment_distance_squared([x, y], a, b)).fold(f64::INFINITY, f64::min).sqrt();
-                let g = got[i * ys.len() + j];
-                assert_eq!(g.abs(), want, "node ({x}, {y})");
-                let crossings = segs.iter().filter(|&&(a, b)| (a[0] <= x) != (b[0] <= x) && a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]) < y).count();
-                assert_eq!(g > 0.0, crossings % 2 == 1, "node ({x}, {y})");
-            }
-        }
-        // random jagged polygons on uneven grids (blocks cut at the grid's edges): every
-        // distance is still the least over every segment, bit for bit
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        for _ in 0..12 {
-            let n = 3 + (rnd() * 90.0) as usize;
-            let (cx, cy, r) = (rnd() * 10.0 - 5.0, rnd() * 10.0 - 5.0, 0.5 + rnd() * 6.0);
-            let poly: Vec<Pt> = (0..n)
-                .map(|k| {
-                    let t = k as f64 / n as f64 * std::f64::consts::TAU;
-                    let rr = r * (0.3 + 0.7 * rnd());
-                    [cx + rr * t.cos(), cy + rr * t.sin()]
-                })
-                .collect();
-            let mut xs: Vec<f64> = (0..(5 + (rnd() * 40.0) as usize)).map(|_| rnd() * 24.0 - 12.0).collect();
-            let mut ys: Vec<f64> = (0..(5 + (rnd() * 40.0) as usize)).map(|_| rnd() * 24.0 - 12.0).collect();
-            xs.sort_by(f64::total_cmp);
-            ys.sort_by(f64::total_cmp);
-            let got = signed_distance_grid(&[&poly], &xs, &ys);
-            for (i, &x) in xs.iter().enumerate() {
-                for (j, &y) in ys.iter().enumerate() {
-                    let want = (0..n).map(|k| point_segment_distance_squared([x, y], poly[k], poly[(k + 1) % n])).fold(f64::INFINITY, f64::min).sqrt();
-                    assert_eq!(got[i * ys.len() + j].abs(), want, "node ({x}, {y}) of a {n}-gon");
-                }
-            }
-        }
-        // no segment: outside everywhere
-        assert!(signed_distance_grid(&[], &xs, &ys).iter().all(|&d| d == f64::NEG_INFINITY));
-    }
-}
-
 /// Segments side by side: their first ends' x and y, their vectors' x and y, their squared
 /// lengths.
 type Segments<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64], &'a [f64]);
@@ -275,4 +184,93 @@ fn least_squared_distances(x: &[f64], y: &[f64], best: &mut [f64], (ax, ay, ex, 
 #[target_feature(enable = "avx2")]
 unsafe fn least_squared_distances_avx2(x: &[f64], y: &[f64], best: &mut [f64], segs: Segments) {
     least_squared_distances(x, y, best, segs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The least distance from (x, y) to every segment of the contours, and how many of their
+    /// segments cross the column's line below y (the even-odd count).
+    fn brute_force(contours: &[&[Pt]], x: f64, y: f64) -> (f64, usize) {
+        let segs: Vec<(Pt, Pt)> = contours.iter().flat_map(|c| (0..c.len()).map(move |k| (c[k], c[(k + 1) % c.len()]))).collect();
+        let want = segs.iter().map(|&(a, b)| point_segment_distance_squared([x, y], a, b)).fold(f64::INFINITY, f64::min).sqrt();
+        let crossings = segs.iter().filter(|&&(a, b)| (a[0] <= x) != (b[0] <= x) && a[1] + (x - a[0]) * (b[1] - a[1]) / (b[0] - a[0]) < y).count();
+        (want, crossings)
+    }
+
+    #[test]
+    fn columns_through_vertices_and_vertical_edges_take_the_brute_force_sign() {
+        // grid columns exactly at the vertices' x (a segment crosses the columns from its
+        // smaller x, included, to its larger, excluded) and vertical edges along columns
+        let poly: Vec<Pt> = vec![[0.0, 0.0], [2.0, -1.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [1.0, 3.0], [0.0, 3.0]];
+        let hole: Vec<Pt> = vec![[2.5, 0.0], [3.5, 0.5], [3.0, 1.5], [2.5, 1.5]];
+        let xs: Vec<f64> = vec![-1.0, 0.0, 0.5, 1.0, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
+        let ys: Vec<f64> = (0..25).map(|j| -1.5 + 0.2 * j as f64).collect();
+        let contours: Vec<&[Pt]> = vec![&poly, &hole];
+        let got = signed_distance_grid(&contours, &xs, &ys);
+        for (i, &x) in xs.iter().enumerate() {
+            for (j, &y) in ys.iter().enumerate() {
+                let (want, crossings) = brute_force(&contours, x, y);
+                let g = got[i * ys.len() + j];
+                assert_eq!(g, if crossings % 2 == 1 { want } else { -want }, "node ({x}, {y})");
+            }
+        }
+    }
+
+    #[test]
+    fn the_tree_search_is_the_least_distance_over_every_segment() {
+        // jagged contours (a star and a hole in it, and a far square), nodes inside, outside
+        // and on the boundary: every distance is the minimum over all segments, and the sign
+        // is the even-odd interior's
+        let star: Vec<Pt> = (0..57)
+            .map(|k| {
+                let t = k as f64 / 57.0 * std::f64::consts::TAU;
+                let r = if k % 2 == 0 { 5.0 } else { 2.0 + 0.03 * k as f64 };
+                [r * t.cos(), r * t.sin()]
+            })
+            .collect();
+        let hole: Vec<Pt> = vec![[-0.5, -0.5], [-0.5, 0.5], [0.5, 0.5], [0.5, -0.5]];
+        let far: Vec<Pt> = vec![[20.0, 20.0], [21.0, 20.0], [21.0, 21.0], [20.0, 21.0]];
+        let contours: Vec<&[Pt]> = vec![&star, &hole, &far];
+        let xs: Vec<f64> = (0..61).map(|i| -7.0137 + 0.25 * i as f64 + 1e-3 * (i % 3) as f64).collect();
+        let ys: Vec<f64> = (0..53).map(|j| -6.5 + 0.27 * j as f64).collect();
+        let got = signed_distance_grid(&contours, &xs, &ys);
+        for (i, &x) in xs.iter().enumerate() {
+            for (j, &y) in ys.iter().enumerate() {
+                let (want, crossings) = brute_force(&contours, x, y);
+                let g = got[i * ys.len() + j];
+                assert_eq!(g.abs(), want, "node ({x}, {y})");
+                assert_eq!(g > 0.0, crossings % 2 == 1, "node ({x}, {y})");
+            }
+        }
+        // random jagged polygons on uneven grids (blocks cut at the grid's edges): every
+        // distance is still the least over every segment, bit for bit
+        let mut g = crate::testing::XorShift(0x2545_f491_4f6c_dd1d);
+        let mut rnd = || g.unit();
+        for _ in 0..12 {
+            let n = 3 + (rnd() * 90.0) as usize;
+            let (cx, cy, r) = (rnd() * 10.0 - 5.0, rnd() * 10.0 - 5.0, 0.5 + rnd() * 6.0);
+            let poly: Vec<Pt> = (0..n)
+                .map(|k| {
+                    let t = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let rr = r * (0.3 + 0.7 * rnd());
+                    [cx + rr * t.cos(), cy + rr * t.sin()]
+                })
+                .collect();
+            let mut xs: Vec<f64> = (0..(5 + (rnd() * 40.0) as usize)).map(|_| rnd() * 24.0 - 12.0).collect();
+            let mut ys: Vec<f64> = (0..(5 + (rnd() * 40.0) as usize)).map(|_| rnd() * 24.0 - 12.0).collect();
+            xs.sort_by(f64::total_cmp);
+            ys.sort_by(f64::total_cmp);
+            let got = signed_distance_grid(&[&poly], &xs, &ys);
+            for (i, &x) in xs.iter().enumerate() {
+                for (j, &y) in ys.iter().enumerate() {
+                    let want = (0..n).map(|k| point_segment_distance_squared([x, y], poly[k], poly[(k + 1) % n])).fold(f64::INFINITY, f64::min).sqrt();
+                    assert_eq!(got[i * ys.len() + j].abs(), want, "node ({x}, {y}) of a {n}-gon");
+                }
+            }
+        }
+        // no segment: outside everywhere
+        assert!(signed_distance_grid(&[], &xs, &ys).iter().all(|&d| d == f64::NEG_INFINITY));
+    }
 }
