@@ -206,3 +206,46 @@ def test_a_hollow_ball_from_slices_has_one_cavity():
     assert rep.ok and rep.genus == 0
     assert (rep.components, rep.cavities, rep.pieces) == (2, 1, 1), rep
     assert r.volume == pytest.approx(4 / 3 * np.pi * (1000 - 125), rel=0.05)
+
+
+def test_block_checks_equal_the_checks_one_by_one():
+    """``_core.block_checks`` (the checks of a block in ``_finish``) gives what the separate
+    calls give: the used ids and faces, whether two used vertices share a float32 position,
+    and else the written crossings and degenerate faces; on random soups (crossing faces,
+    flat ones, a built vertex on another's position, unused points) and a closed mesh."""
+    from toposlice import _core
+    from toposlice.mesh.check import coincident_vertices, used_ids, written_crossings, written_degenerate
+
+    v0, f0 = implicit_mesh(torus)
+    cases = [(np.asarray(v0, dtype=np.float64), np.zeros((0, 3)), np.asarray(f0, dtype=np.int64))]
+    for seed in range(16):
+        r = np.random.default_rng(seed)
+        base = r.normal(size=(int(r.integers(20, 80)), 3))
+        own = r.normal(size=(int(r.integers(1, 30)), 3))
+        n = len(base) + len(own)
+        faces = r.integers(0, n, size=(int(r.integers(5, 60)), 3))
+        faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+        faces = np.vstack([faces, [[0, 1, len(base)]]])  # (the first built vertex is used)
+        if seed % 3 == 0:  # the first built vertex on a base point's float32 position
+            own[0] = base[0] + 1e-12
+        elif seed % 3 == 1:  # a flat face: the first built vertex halfway between two points
+            base[0], base[1], own[0] = (0.0, 0.0, 0.0), (2.0, 2.0, 2.0), (1.0, 1.0, 1.0)
+        cases.append((base, own, faces))
+    seen = {"coincident": 0, "pairs": 0, "flat": 0}
+    for base, own, faces in cases:
+        faces = np.ascontiguousarray(faces, dtype=np.int64)
+        ids, fc, vc, coincident, pairs, flat = _core.block_checks(np.ascontiguousarray(base), np.ascontiguousarray(own), faces,
+                                                                  100000)
+        want_ids, want_fc = used_ids(faces, len(base) + len(own))
+        assert np.array_equal(ids, want_ids) and np.array_equal(fc, want_fc)
+        assert np.array_equal(vc, np.vstack([base, own])[want_ids])
+        assert coincident == bool(coincident_vertices(vc))
+        if coincident:
+            seen["coincident"] += 1
+            assert pairs == [] and len(flat) == 0
+            continue
+        assert [tuple(p) for p in pairs] == [tuple(p) for p in written_crossings(vc, fc, limit=100000)]
+        assert np.array_equal(flat, written_degenerate(vc, fc))
+        seen["pairs"] += bool(pairs)
+        seen["flat"] += bool(len(flat))
+    assert all(seen.values()), seen

@@ -49,6 +49,37 @@ pub fn written_position(p: &V3) -> V3 {
     [p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64]
 }
 
+/// The vertex ids `faces` use (ascending, every id below `n`) and the faces renumbered to
+/// index them: `np.unique(faces)` and `np.searchsorted(ids, faces)`.
+pub fn used_ids(faces: &[[usize; 3]], n: usize) -> (Vec<usize>, Vec<[usize; 3]>) {
+    let mut used = vec![false; n];
+    for t in faces {
+        for &v in t {
+            used[v] = true;
+        }
+    }
+    let ids: Vec<usize> = (0..n).filter(|&v| used[v]).collect();
+    let mut at = vec![0u32; n];
+    for (k, &v) in ids.iter().enumerate() {
+        at[v] = k as u32;
+    }
+    (ids, faces.iter().map(|t| t.map(|v| at[v] as usize)).collect())
+}
+
+/// What a block's checks find (`toposlice.mesh.pipeline._finish`): whether two of the
+/// `vertices` share a float32 position ([`coincident_vertices`]; then nothing else is
+/// checked, the caller moves them apart first), else the crossing face pairs as a file holding
+/// float32 coordinates has them (at most `limit`) and the faces such a file makes degenerate.
+pub fn block_checks(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> (bool, Vec<(usize, usize)>, Vec<usize>) {
+    let (welded, _) = weld_keys(vertices);
+    if welded.len() != vertices.len() {
+        return (true, Vec::new(), Vec::new());
+    }
+    let written: Vec<V3> = vertices.iter().map(written_position).collect();
+    let pairs = crate::meshcheck::self_intersections_among(&written, faces, None, limit);
+    (false, pairs, written_degenerate(vertices, faces, None))
+}
+
 /// Merges vertices of equal float32 position: the merged positions (float32 values, in order
 /// of first appearance) and the new index of each vertex.
 pub fn weld_float32(vertices: &[V3]) -> (Vec<V3>, Vec<usize>) {

@@ -129,6 +129,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::weld_float32, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::coincident_vertices, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::written_degenerate, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::block_checks, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::boundary_loops, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::euler_characteristic, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::untangle_by_flips, m)?)?;

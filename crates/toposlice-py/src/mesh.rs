@@ -314,3 +314,45 @@ pub fn hermite_bands<'py>(py: Python<'py>, vertices: numpy::PyReadonlyArray2<'_,
     Ok((array2(py, r.vertices.into_iter().flatten().collect(), nv, 3)?,
         array2(py, r.faces.into_iter().flatten().map(|x| x as i64).collect(), nf, 3)?, r.crossings))
 }
+
+/// What `block_checks` gives: the used vertex ids, the faces on them, their positions, whether
+/// two share a float32 position, the crossing pairs and the degenerate faces.
+type BlockChecks<'py> = (Bound<'py, numpy::PyArray1<i64>>, Bound<'py, numpy::PyArray2<i64>>, Bound<'py, numpy::PyArray2<f64>>, bool,
+                         Vec<(usize, usize)>, Bound<'py, numpy::PyArray1<i64>>);
+
+/// block_checks(base (N, 3), own (K, 3), faces (F, 3), limit) -> (ids (U,), faces (F, 3),
+/// vertices (U, 3), coincident, crossing pairs, degenerate faces (D,))
+///
+/// A block's checks in one call: the vertices its faces use (ids into `base` then `own`,
+/// ascending) with the faces renumbered on them; whether two of them share a float32
+/// position (then no pair or degenerate face is looked for: they are moved apart first);
+/// else the crossing pairs and the degenerate faces as a float32 file has them.
+#[pyfunction]
+pub fn block_checks<'py>(py: Python<'py>, base: numpy::PyReadonlyArray2<'_, f64>, own: numpy::PyReadonlyArray2<'_, f64>,
+                         faces: numpy::PyReadonlyArray2<'_, i64>, limit: usize) -> PyResult<BlockChecks<'py>> {
+    let (b, o) = (base.as_array(), own.as_array());
+    if b.ncols() != 3 || o.ncols() != 3 {
+        return Err(argument("base and own must have shape (n, 3)"));
+    }
+    let nb = b.nrows();
+    let fs = faces_of(&faces, nb + o.nrows())?;
+    // (the used rows gathered here: the stack's points are not copied whole)
+    let (ids, fc) = meshtopo::used_ids(&fs, nb + o.nrows());
+    let verts: Vec<[f64; 3]> = ids
+        .iter()
+        .map(|&v| if v < nb { [b[[v, 0]], b[[v, 1]], b[[v, 2]]] } else { [o[[v - nb, 0]], o[[v - nb, 1]], o[[v - nb, 2]]] })
+        .collect();
+    let (verts, fc, (coincident, pairs, flat)) = guarded(py, move || {
+        let got = meshtopo::block_checks(&verts, &fc, limit);
+        Ok((verts, fc, got))
+    })?;
+    let (nu, nf) = (verts.len(), fc.len());
+    Ok((
+        numpy::PyArray1::from_vec(py, ids.into_iter().map(|x| x as i64).collect()),
+        array2(py, fc.into_iter().flatten().map(|x| x as i64).collect(), nf, 3)?,
+        array2(py, verts.into_iter().flatten().collect(), nu, 3)?,
+        coincident,
+        pairs,
+        numpy::PyArray1::from_vec(py, flat.into_iter().map(|x| x as i64).collect()),
+    ))
+}

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _core
 from .check import used_ids
 from .frames import component_frames, e0_height, openings
 from .parts import (
@@ -128,7 +129,11 @@ class Block:
         return self._fixed
 
 
-def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = 100000) -> list:
+#: At most this many crossing pairs are listed per check of a block.
+CROSSING_LIMIT = 100000
+
+
+def local_crossings(v: np.ndarray, f: np.ndarray, active=None, limit: int = CROSSING_LIMIT) -> list:
     """Crossing face pairs of ``f`` as a file holds them (see
     :func:`toposlice.mesh.check.written_crossings`), as ints."""
     from .check import written_crossings
@@ -145,12 +150,17 @@ def _finish(b: _Builder, lay: Layout, key) -> Block:
     f = b.faces.view()
     pairs, flat = [], []
     if len(f):  # built vertices a file reader would merge move apart first, so the repair sees that
-        ids, fc = used_ids(f, len(b.verts))
+        # (the checks on the vertices the faces use, the same faces; in one core call where no
+        # two of them share a float32 position, as in most blocks)
+        ids, fc, vc, coincident, pairs, flat = _core.block_checks(b.verts.base, b.verts.own.view(), f, CROSSING_LIMIT)
         n_fixed = int(np.searchsorted(ids, lay.n))
-        vc = _apart(b.xyz(ids), fc, n_fixed)  # (the checks on the vertices the faces use; the same faces)
-        pairs = local_crossings(vc, fc)
-        # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
-        flat = written_degenerate(vc, fc)
+        if coincident:
+            vc = _apart(vc, fc, n_fixed)
+            pairs = local_crossings(vc, fc)
+            # a face that a file makes degenerate is rebuilt like a crossing one: a pair with itself
+            flat = written_degenerate(vc, fc)
+        else:
+            pairs = [(int(a), int(c)) for a, c in pairs]
         if not pairs and not len(flat):
             # nothing to repair (most blocks): the block is the used vertices, renumbered (the
             # input points keep their ids, the block's own follow in order)
