@@ -93,7 +93,7 @@ def in_parallel(jobs: list, done=None) -> list:
     finished = [False] * n_jobs
     taken = itertools.count()  # (next() on it is atomic: the interpreter's lock holds around it)
     failed = [False]
-    exited = [0]  # threads that found no job left
+    exited = [0]  # threads done taking jobs (none left, or a job failed)
     progress = threading.Condition() if done is not None else None
 
     def take_jobs():
@@ -131,5 +131,3 @@ def in_parallel(jobs: list, done=None) -> list:
         if e is not None:
             raise e
     return results
-
-

@@ -714,6 +714,10 @@ def _clean_in_core(raw, plane_tolerance, split_keyholes):
     parents)``, or None where the slice has anything to name or mend (:func:`_build_slice`
     then says what). None for all when the contours are not all (n, 2) or all (n, 3) arrays of
     numbers."""
+    try:
+        tol = None if plane_tolerance is None else float(plane_tolerance)
+    except (TypeError, ValueError):
+        return None
     arrays, per_slice = [], []
     cols = None
     for _, contours, _, _ in raw:
@@ -723,7 +727,9 @@ def _clean_in_core(raw, plane_tolerance, split_keyholes):
                 a = np.asarray(c, dtype=np.float64)
             except (TypeError, ValueError):
                 return None
-            if a.ndim != 2 or a.shape[1] not in (2, 3) or len(a) > MAX_CONTOUR_POINTS or (cols or a.shape[1]) != a.shape[1]:
+            if a.ndim != 2 or a.shape[1] not in (2, 3) or len(a) > MAX_CONTOUR_POINTS:
+                return None
+            if cols is not None and a.shape[1] != cols:  # (mixed (n, 2) and (n, 3) contours)
                 return None
             cols = a.shape[1]
             arrays.append(a)
@@ -732,10 +738,6 @@ def _clean_in_core(raw, plane_tolerance, split_keyholes):
     pts = np.ascontiguousarray(np.concatenate(arrays), dtype=np.float64)
     contour_offsets = np.concatenate(([0], np.cumsum([len(a) for a in arrays]))).tolist()
     slice_offsets = np.concatenate(([0], np.cumsum(per_slice))).tolist()
-    try:
-        tol = None if plane_tolerance is None else float(plane_tolerance)
-    except (TypeError, ValueError):
-        return None
     return _core.clean_slices(pts, contour_offsets, slice_offsets, [z for z, _, _, _ in raw], tol, bool(split_keyholes))
 
 

@@ -71,8 +71,7 @@ pub fn used_ids(faces: &[[usize; 3]], n: usize) -> (Vec<usize>, Vec<[usize; 3]>)
 /// checked, the caller moves them apart first), else the crossing face pairs as a file holding
 /// float32 coordinates has them (at most `limit`) and the faces such a file makes degenerate.
 pub fn block_checks(vertices: &[V3], faces: &[[usize; 3]], limit: usize) -> (bool, Vec<(usize, usize)>, Vec<usize>) {
-    let (welded, _) = weld_keys(vertices);
-    if welded.len() != vertices.len() {
+    if !coincident_vertices(vertices).is_empty() {
         return (true, Vec::new(), Vec::new());
     }
     let written: Vec<V3> = vertices.iter().map(written_position).collect();

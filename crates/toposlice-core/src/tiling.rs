@@ -29,27 +29,12 @@ const SPARE_BUFFERS: usize = 4;
 /// How many rows of a search are computed together (see `Grid::rows_together`).
 const ROWS_AT_ONCE: usize = 4;
 
-fn take<T: Copy>(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<T>>>>, len: usize, fill: T) -> Vec<T> {
-    match spare.with(|s| s.borrow_mut().pop()) {
-        Some(mut v) => {
-            v.clear();
-            v.resize(len, fill);
-            v
-        }
-        None => vec![fill; len],
-    }
-}
-
-/// A buffer of `len` values from the spare ones, its contents whatever they were (every
-/// entry read is written first).
+/// A buffer of `len` values from the spare ones (their capacity kept), its contents whatever
+/// they were: every entry read is written first.
 fn take_stale(spare: &'static std::thread::LocalKey<RefCell<Vec<Vec<f64>>>>, len: usize) -> Vec<f64> {
     match spare.with(|s| s.borrow_mut().pop()) {
         Some(mut v) => {
-            if v.len() >= len {
-                v.truncate(len);
-            } else {
-                v.resize(len, 0.0);
-            }
+            v.resize(len, 0.0);
             v
         }
         None => vec![0.0; len],
@@ -139,8 +124,8 @@ impl<'a> Grid<'a> {
         let mut g = Grid { p, q, cost_p: Vec::new(), cost_q: Vec::new(), stride };
         if m * n <= 4_000_000 {
             // (every entry is written: the buffers are filled row by row, not cleared first)
-            let mut cp = take(&SPARE_F64, 0, 0.0);
-            let mut cq = take(&SPARE_F64, 0, 0.0);
+            let mut cp = take_stale(&SPARE_F64, 0);
+            let mut cq = take_stale(&SPARE_F64, 0);
             cp.reserve((m + 1) * stride);
             cq.reserve((m + 1) * stride);
             let (mut rp, mut rq) = (vec![0.0f64; n], vec![0.0f64; n]);

@@ -167,10 +167,15 @@ class _Builder:
         finally:
             self._inside = outer
 
-    def add(self, pts3) -> list[int]:
+    def add_rows(self, pts3) -> np.ndarray:
+        """Append vertices; their ids (int64)."""
         start = len(self.verts)
         self.verts.push(pts3)
-        return list(range(start, len(self.verts)))
+        return np.arange(start, len(self.verts), dtype=np.int64)
+
+    def add(self, pts3) -> list[int]:
+        """Append vertices; their ids (ints)."""
+        return self.add_rows(pts3).tolist()
 
     def xyz(self, ids) -> np.ndarray:
         return self.verts.take(_ids(ids))
@@ -339,9 +344,7 @@ def _morph(b: _Builder, lower_loops: list, upper_loops: list, z0: float, z1: flo
     if res is None:
         return False
     v, f, lb, ub = res
-    start = len(b.verts)
-    b.verts.push(v)
-    ids = np.arange(start, len(b.verts), dtype=np.int64)
+    ids = b.add_rows(v)
     b.faces.push(ids[f])
     down = z1 < z0  # the part lies below the contours it starts from
     for lp, contour in zip(lb, lower_loops):
